@@ -1,0 +1,1 @@
+//! The DQN agent (see issue 3).

@@ -1,0 +1,254 @@
+//! Reading the structure of a world: the path as an ordered chain with its corners,
+//! routes along it, shortest distances, and the start rule.
+
+use crate::cell::Cell;
+use crate::geom::{chebyshev, DIRS};
+use crate::world::World;
+use glam::IVec2;
+use thiserror::Error;
+
+/// Half-width, in cells, of the window used to find corners (see [`Layout`]).
+pub const CORNER_WINDOW: usize = 4;
+
+/// Why a world's path cannot be read as one simple line.
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+pub enum LayoutError {
+    /// A path cell has three or more path neighbours.
+    #[error(
+        "the path branches at ({x}, {y}); corner and route test sets need a path without branches"
+    )]
+    Branch {
+        /// Column of the branching cell.
+        x: i32,
+        /// Row of the branching cell.
+        y: i32,
+    },
+    /// The path closes on itself, so it has no ends.
+    #[error(
+        "the path is a loop with no ends; corner and route test sets need a path with two ends"
+    )]
+    Loop,
+}
+
+/// The path of a valid world read as a chain of cells from one end to the other.
+///
+/// *Corners* are where the path turns: chain index `i` turns when the directions
+/// `chain[i] - chain[i-k]` and `chain[i+k] - chain[i]` (`k` = [`CORNER_WINDOW`])
+/// differ by more than 50 degrees; turning indices less than `k` + 1 apart form one
+/// corner, placed at its sharpest index. On axis-aligned paths this finds exactly the right-angle
+/// turns; on the staircases of a rasterised slanted line it finds none (the
+/// direction over 4 cells of a digital line varies by at most 37 degrees).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Layout {
+    /// Path and target cells in order from one end to the other; the end with the
+    /// smaller row-major index comes first.
+    pub chain: Vec<IVec2>,
+    /// Indices into `chain` of the corners, ascending.
+    pub corners: Vec<usize>,
+    /// Indices into `chain` of the target cells, ascending.
+    pub targets: Vec<usize>,
+}
+
+impl Layout {
+    /// Reads the chain of a valid world. Fails on branching or looping paths.
+    pub fn from_world(world: &World) -> Result<Layout, LayoutError> {
+        let on = |p: IVec2| world.get(p).is_on_path();
+        let mut ends = Vec::new();
+        let mut count = 0;
+        for p in world.points() {
+            if !on(p) {
+                continue;
+            }
+            count += 1;
+            let n = DIRS.iter().filter(|&&d| on(p + d)).count();
+            if n >= 3 {
+                return Err(LayoutError::Branch { x: p.x, y: p.y });
+            }
+            if n <= 1 {
+                ends.push(p);
+            }
+        }
+        let Some(&first) = ends.first() else {
+            return Err(LayoutError::Loop);
+        };
+        let mut chain = Vec::with_capacity(count);
+        let mut prev: Option<IVec2> = None;
+        let mut cur = first;
+        loop {
+            chain.push(cur);
+            let next = DIRS
+                .iter()
+                .map(|&d| cur + d)
+                .find(|&q| on(q) && Some(q) != prev);
+            match next {
+                Some(q) => {
+                    prev = Some(cur);
+                    cur = q;
+                }
+                None => break,
+            }
+        }
+        let corners = find_corners(&chain);
+        let targets = (0..chain.len())
+            .filter(|&i| world.get(chain[i]) == Cell::Target)
+            .collect();
+        Ok(Layout {
+            chain,
+            corners,
+            targets,
+        })
+    }
+
+    /// The chain index nearest to `p` (Manhattan distance; ties go to the lower index).
+    pub fn nearest_index(&self, p: IVec2) -> usize {
+        let mut best = (u32::MAX, 0);
+        for (i, &c) in self.chain.iter().enumerate() {
+            let d = crate::geom::manhattan(p, c);
+            if d < best.0 {
+                best = (d, i);
+            }
+        }
+        best.1
+    }
+
+    /// How many corners the route along the path passes from chain index `from` to
+    /// the nearest target cell: the corners strictly between the two indices.
+    pub fn corners_on_route(&self, from: usize) -> usize {
+        let Some(t) = self
+            .targets
+            .iter()
+            .copied()
+            .min_by_key(|&t| t.abs_diff(from))
+        else {
+            return 0;
+        };
+        let (lo, hi) = if from < t { (from, t) } else { (t, from) };
+        self.corners.iter().filter(|&&c| c > lo && c < hi).count()
+    }
+}
+
+fn find_corners(chain: &[IVec2]) -> Vec<usize> {
+    let k = CORNER_WINDOW;
+    if chain.len() < 2 * k + 1 {
+        return Vec::new();
+    }
+    // turning score: 1000 * (1 - cos^2) for obtuse-enough turns, 0 otherwise
+    let mut score = vec![0i64; chain.len()];
+    for i in k..chain.len() - k {
+        let d1 = chain[i] - chain[i - k];
+        let d2 = chain[i + k] - chain[i];
+        let dot = (d1.x * d2.x + d1.y * d2.y) as i64;
+        let n = (d1.length_squared() as i64) * (d2.length_squared() as i64);
+        // angle > 50 degrees  <=>  dot <= 0  or  dot^2 < cos^2(50) * n  (cos^2(50) ~= 0.4132)
+        if dot <= 0 || dot * dot * 10_000 < 4_132 * n {
+            score[i] = 1 + (n * 10_000 - dot * dot.abs() * 10_000) / n.max(1);
+        }
+    }
+    // group turning indices that lie within `k` of each other into one corner
+    let mut corners = Vec::new();
+    let mut group: Option<(usize, usize)> = None; // (sharpest index, last index)
+    for i in 0..score.len() {
+        if score[i] == 0 {
+            continue;
+        }
+        group = match group {
+            Some((best, last)) if i - last <= k => {
+                Some((if score[i] > score[best] { i } else { best }, i))
+            }
+            Some((best, _)) => {
+                corners.push(best);
+                Some((i, i))
+            }
+            None => Some((i, i)),
+        };
+    }
+    corners.extend(group.map(|(best, _)| best));
+    corners
+}
+
+/// Shortest number of moves from every cell to the nearest target cell, by
+/// breadth-first search over the agent's moves: one pixel up, down, left or right,
+/// onto any cell of the map (background included; leaving the map is not a move
+/// but the end of an episode). Row-major, one entry per cell.
+pub fn distances_to_target(world: &World) -> Vec<u32> {
+    let mut dist = vec![u32::MAX; world.cells().len()];
+    let mut queue = std::collections::VecDeque::new();
+    for t in world.targets() {
+        let i = world.index(t);
+        dist[i] = 0;
+        queue.push_back(t);
+    }
+    while let Some(p) = queue.pop_front() {
+        let dp = dist[world.index(p)];
+        for d in DIRS {
+            let q = p + d;
+            if world.contains(q) {
+                let j = world.index(q);
+                if dist[j] == u32::MAX {
+                    dist[j] = dp + 1;
+                    queue.push_back(q);
+                }
+            }
+        }
+    }
+    dist
+}
+
+/// The start rule (III-B): a cell is a valid start when the `view` x `view` window
+/// centred on it (outside the map read as background) holds at least one path
+/// pixel and no target pixel. `view` is odd.
+pub fn is_valid_start(world: &World, p: IVec2, view: u32) -> bool {
+    if !world.contains(p) {
+        return false;
+    }
+    let r = (view / 2) as i32;
+    let mut path = false;
+    for dy in -r..=r {
+        for dx in -r..=r {
+            match world.get(p + IVec2::new(dx, dy)) {
+                Cell::Target => return false,
+                Cell::Path => path = true,
+                Cell::Background => {}
+            }
+        }
+    }
+    path
+}
+
+/// Every valid start of `world`, row by row.
+pub fn valid_starts(world: &World, view: u32) -> Vec<IVec2> {
+    world
+        .points()
+        .filter(|&p| is_valid_start(world, p, view))
+        .collect()
+}
+
+/// True if a `view` window at `p` shows only one straight vertical run of path
+/// filling its whole height (the aliased view of Fig. 6: nothing in it says which
+/// way the target is).
+pub fn shows_vertical_line_only(world: &World, p: IVec2, view: u32) -> bool {
+    let r = (view / 2) as i32;
+    let mut column = None;
+    for dy in -r..=r {
+        for dx in -r..=r {
+            let q = p + IVec2::new(dx, dy);
+            if world.get(q) != Cell::Background {
+                if world.get(q) != Cell::Path {
+                    return false;
+                }
+                match column {
+                    None => column = Some(q.x),
+                    Some(x) if x != q.x => return false,
+                    _ => {}
+                }
+            }
+        }
+    }
+    let Some(x) = column else { return false };
+    (-r..=r).all(|dy| world.get(IVec2::new(x, p.y + dy)) == Cell::Path)
+}
+
+/// True if `a` and `b` can both be seen in one `view` x `view` window.
+pub fn in_one_view(a: IVec2, b: IVec2, view: u32) -> bool {
+    chebyshev(a, b) < view
+}

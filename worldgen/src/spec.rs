@@ -1,0 +1,283 @@
+//! [`WorldSpec`]: a checked description of one world. Checking happens once, in
+//! [`WorldSpec::new`]; [`WorldSpec::generate`] then cannot fail.
+
+use crate::error::SpecError;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+
+/// The kinds of world.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Kind {
+    /// The canonical L-shaped world of Fig. 1, the same for every seed.
+    Static,
+    /// A seeded random L: corner position, leg lengths, orientation, target position.
+    OneCorner,
+    /// The static world turned by a seeded quarter turn, optionally mirrored
+    /// (8 distinct worlds), or by any angle with `any_angle`.
+    Rotated,
+    /// One non-self-intersecting path of axis-aligned segments with a seeded
+    /// number of corners.
+    MultiCorner,
+}
+
+impl Kind {
+    /// Every kind, in documentation order.
+    pub const ALL: [Kind; 4] = [
+        Kind::Static,
+        Kind::OneCorner,
+        Kind::Rotated,
+        Kind::MultiCorner,
+    ];
+
+    /// The name used on the command line and in JSON.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Kind::Static => "static",
+            Kind::OneCorner => "one-corner",
+            Kind::Rotated => "rotated",
+            Kind::MultiCorner => "multi-corner",
+        }
+    }
+}
+
+impl fmt::Display for Kind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Kind {
+    type Err = SpecError;
+    fn from_str(s: &str) -> Result<Kind, SpecError> {
+        Kind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| SpecError::UnknownKind(s.to_string()))
+    }
+}
+
+/// An inclusive range of corner counts, written `MIN..MAX` (both included) or `N`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct CornerRange {
+    /// Fewest corners.
+    pub min: u32,
+    /// Most corners (included).
+    pub max: u32,
+}
+
+impl Default for CornerRange {
+    fn default() -> Self {
+        CornerRange { min: 2, max: 6 }
+    }
+}
+
+impl fmt::Display for CornerRange {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}..{}", self.min, self.max)
+    }
+}
+
+impl FromStr for CornerRange {
+    type Err = SpecError;
+    fn from_str(s: &str) -> Result<CornerRange, SpecError> {
+        let bad = || SpecError::Parse {
+            what: "corner range",
+            text: s.to_string(),
+            expected: "MIN..MAX or N, for example 2..6",
+        };
+        let (a, b) = match s.split_once("..") {
+            Some((a, b)) => (a, b.strip_prefix('=').unwrap_or(b)),
+            None => (s, s),
+        };
+        let min = a.trim().parse().map_err(|_| bad())?;
+        let max = b.trim().parse().map_err(|_| bad())?;
+        Ok(CornerRange { min, max })
+    }
+}
+
+/// Parses a size written `WxH` or `N` (square).
+pub fn parse_size(s: &str) -> Result<(u32, u32), SpecError> {
+    let bad = || SpecError::Parse {
+        what: "size",
+        text: s.to_string(),
+        expected: "WxH or N, for example 70x70",
+    };
+    let (a, b) = s.split_once(['x', 'X']).unwrap_or((s, s));
+    Ok((
+        a.trim().parse().map_err(|_| bad())?,
+        b.trim().parse().map_err(|_| bad())?,
+    ))
+}
+
+/// Size of the static world and its rotations, in pixels.
+pub const STATIC_SIZE: u32 = 70;
+
+/// The parameters of a world before checking. Every field has a default.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct WorldParams {
+    /// Width and height in pixels (default 70 x 70).
+    pub size: (u32, u32),
+    /// Corner counts for `multi-corner` (default 2..6); `None` keeps the default.
+    pub corners: Option<CornerRange>,
+    /// For `rotated`: turn by a seeded angle in [0, 360) degrees instead of a quarter turn.
+    pub any_angle: bool,
+}
+
+impl Default for WorldParams {
+    fn default() -> Self {
+        WorldParams {
+            size: (STATIC_SIZE, STATIC_SIZE),
+            corners: None,
+            any_angle: false,
+        }
+    }
+}
+
+/// A checked description of one world: generation from it cannot fail, and is a
+/// pure function of its fields.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct WorldSpec {
+    kind: Kind,
+    seed: u64,
+    width: u32,
+    height: u32,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    corners: Option<CornerRange>,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    any_angle: bool,
+}
+
+impl WorldSpec {
+    /// Checks `params` for `kind` and returns the spec, or says what cannot be met.
+    pub fn new(kind: Kind, seed: u64, params: &WorldParams) -> Result<WorldSpec, SpecError> {
+        let (w, h) = params.size;
+        let bad_size = |why: String| SpecError::BadSize {
+            kind: kind.name(),
+            w,
+            h,
+            why,
+        };
+        if params.corners.is_some() && kind != Kind::MultiCorner {
+            return Err(SpecError::NotApplicable {
+                option: "--corners",
+                kind: kind.name(),
+            });
+        }
+        if params.any_angle && kind != Kind::Rotated {
+            return Err(SpecError::NotApplicable {
+                option: "--any-angle",
+                kind: kind.name(),
+            });
+        }
+        match kind {
+            Kind::Static | Kind::Rotated => {
+                if (w, h) != (STATIC_SIZE, STATIC_SIZE) {
+                    return Err(bad_size(format!(
+                        "the static world of Fig. 1 and its rotations are {STATIC_SIZE}x{STATIC_SIZE}; leave out --size"
+                    )));
+                }
+            }
+            Kind::OneCorner => {
+                let min = crate::gen::ONE_CORNER_MIN_SIZE;
+                if w < min || h < min || w > 4096 || h > 4096 {
+                    return Err(bad_size(format!("width and height must be {min}..=4096")));
+                }
+            }
+            Kind::MultiCorner => {
+                let min = crate::gen::MULTI_CORNER_MIN_SIZE;
+                if w < min || h < min || w > 4096 || h > 4096 {
+                    return Err(bad_size(format!("width and height must be {min}..=4096")));
+                }
+                let c = params.corners.unwrap_or_default();
+                let most = crate::gen::max_corners(w, h);
+                if c.min > c.max {
+                    return Err(SpecError::BadCorners {
+                        min: c.min,
+                        max: c.max,
+                        why: "MIN is larger than MAX".into(),
+                    });
+                }
+                if c.min < 1 {
+                    return Err(SpecError::BadCorners {
+                        min: c.min,
+                        max: c.max,
+                        why: "a multi-corner path needs at least 1 corner".into(),
+                    });
+                }
+                if c.min > most {
+                    return Err(SpecError::BadCorners {
+                        min: c.min,
+                        max: c.max,
+                        why: format!(
+                            "at most {most} corners fit in {w}x{h} with the {}-pixel gap between non-adjacent segments",
+                            crate::gen::GAP
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(WorldSpec {
+            kind,
+            seed,
+            width: w,
+            height: h,
+            corners: (kind == Kind::MultiCorner).then(|| params.corners.unwrap_or_default()),
+            any_angle: params.any_angle,
+        })
+    }
+
+    /// The spec of the static world.
+    pub fn static_world() -> WorldSpec {
+        WorldSpec::new(Kind::Static, 0, &WorldParams::default()).expect("defaults are valid")
+    }
+
+    /// The kind.
+    pub fn kind(&self) -> Kind {
+        self.kind
+    }
+
+    /// The seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Width and height in pixels.
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// The corner range of a `multi-corner` spec. Values above what fits are
+    /// clamped when generating.
+    pub fn corners(&self) -> Option<CornerRange> {
+        self.corners
+    }
+
+    /// True for `rotated` by any angle.
+    pub fn any_angle(&self) -> bool {
+        self.any_angle
+    }
+
+    /// A short human name, for example `multi-corner/seed=7/70x70/corners=2..6`.
+    pub fn label(&self) -> String {
+        let mut s = format!(
+            "{}/seed={}/{}x{}",
+            self.kind, self.seed, self.width, self.height
+        );
+        if let Some(c) = self.corners {
+            s += &format!("/corners={c}");
+        }
+        if self.any_angle {
+            s += "/any-angle";
+        }
+        s
+    }
+
+    /// Generates the world. Cannot fail; the result always passes
+    /// [`crate::World::validate`] and reads as a simple chain with
+    /// [`crate::Layout::from_world`].
+    pub fn generate(&self) -> crate::World {
+        crate::gen::generate(self)
+    }
+}

@@ -1,0 +1,258 @@
+//! [`World`]: a grid of [`Cell`]s, its validation, and its PNG, ASCII and hash forms.
+
+use crate::cell::Cell;
+use crate::error::WorldError;
+use glam::IVec2;
+use sha2::{Digest, Sha256};
+
+/// Smallest and largest width or height a world may have, in pixels.
+pub const SIZE_RANGE: std::ops::RangeInclusive<u32> = 8..=4096;
+
+/// A `width` x `height` grid of cells, row-major, `(0, 0)` at the top left,
+/// `x` growing to the right and `y` downwards (image coordinates).
+///
+/// A `World` obtained from a generator or from [`World::from_png`] has passed
+/// [`World::validate`]; one assembled by hand with [`World::from_cells`] may not have.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct World {
+    width: u32,
+    height: u32,
+    cells: Vec<Cell>,
+}
+
+impl World {
+    /// An all-background world. Sizes outside [`SIZE_RANGE`] are an error.
+    pub fn blank(width: u32, height: u32) -> Result<World, WorldError> {
+        if !SIZE_RANGE.contains(&width) || !SIZE_RANGE.contains(&height) {
+            return Err(WorldError::BadSize {
+                w: width,
+                h: height,
+            });
+        }
+        Ok(World {
+            width,
+            height,
+            cells: vec![Cell::Background; (width * height) as usize],
+        })
+    }
+
+    /// A world from row-major cells; the length must be `width * height`.
+    /// The result is not validated.
+    pub fn from_cells(width: u32, height: u32, cells: Vec<Cell>) -> Result<World, WorldError> {
+        let mut w = World::blank(width, height)?;
+        if cells.len() != w.cells.len() {
+            return Err(WorldError::BadSize {
+                w: width,
+                h: height,
+            });
+        }
+        w.cells = cells;
+        Ok(w)
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// All cells, row-major.
+    pub fn cells(&self) -> &[Cell] {
+        &self.cells
+    }
+
+    /// True if `p` lies inside the map.
+    pub fn contains(&self, p: IVec2) -> bool {
+        p.x >= 0 && p.y >= 0 && (p.x as u32) < self.width && (p.y as u32) < self.height
+    }
+
+    /// The cell at `p`; outside the map reads as background.
+    pub fn get(&self, p: IVec2) -> Cell {
+        if self.contains(p) {
+            self.cells[self.index(p)]
+        } else {
+            Cell::Background
+        }
+    }
+
+    /// Sets the cell at `p`; points outside the map are ignored.
+    pub fn set(&mut self, p: IVec2, cell: Cell) {
+        if self.contains(p) {
+            let i = self.index(p);
+            self.cells[i] = cell;
+        }
+    }
+
+    /// Row-major index of an inside point.
+    pub fn index(&self, p: IVec2) -> usize {
+        p.y as usize * self.width as usize + p.x as usize
+    }
+
+    /// The point of a row-major index.
+    pub fn point(&self, index: usize) -> IVec2 {
+        IVec2::new(
+            (index % self.width as usize) as i32,
+            (index / self.width as usize) as i32,
+        )
+    }
+
+    /// Every point of the map, row by row.
+    pub fn points(&self) -> impl Iterator<Item = IVec2> + '_ {
+        (0..self.cells.len()).map(|i| self.point(i))
+    }
+
+    /// The target pixels, row by row.
+    pub fn targets(&self) -> Vec<IVec2> {
+        self.points()
+            .filter(|&p| self.get(p) == Cell::Target)
+            .collect()
+    }
+
+    /// Checks what every world must satisfy: at least one path and one target pixel,
+    /// and all path and target pixels forming exactly one 4-connected component
+    /// (so the target lies on the path). Levels and size are checked by the PNG
+    /// loader, since a `World` cannot hold other levels.
+    pub fn validate(&self) -> Result<(), WorldError> {
+        if !SIZE_RANGE.contains(&self.width) || !SIZE_RANGE.contains(&self.height) {
+            return Err(WorldError::BadSize {
+                w: self.width,
+                h: self.height,
+            });
+        }
+        if !self.cells.contains(&Cell::Target) {
+            return Err(WorldError::NoTarget);
+        }
+        if !self.cells.contains(&Cell::Path) {
+            return Err(WorldError::NoPath);
+        }
+        let mut label = vec![0u32; self.cells.len()];
+        let mut components = 0;
+        let mut second = None;
+        let mut stack = Vec::new();
+        for start in 0..self.cells.len() {
+            if !self.cells[start].is_on_path() || label[start] != 0 {
+                continue;
+            }
+            components += 1;
+            if components == 2 {
+                second = Some(self.point(start));
+            }
+            label[start] = components;
+            stack.push(start);
+            while let Some(i) = stack.pop() {
+                let p = self.point(i);
+                for d in crate::geom::DIRS {
+                    let q = p + d;
+                    if self.contains(q) {
+                        let j = self.index(q);
+                        if self.cells[j].is_on_path() && label[j] == 0 {
+                            label[j] = components;
+                            stack.push(j);
+                        }
+                    }
+                }
+            }
+        }
+        if let Some(p) = second {
+            return Err(WorldError::Disconnected {
+                components: components as usize,
+                x: p.x as u32,
+                y: p.y as u32,
+            });
+        }
+        Ok(())
+    }
+
+    /// Encodes the world as an 8-bit grayscale PNG. The bytes depend only on the
+    /// cells (and the pinned version of the `image` crate), never on the machine.
+    pub fn to_png(&self) -> Vec<u8> {
+        use image::ImageEncoder;
+        let levels: Vec<u8> = self.cells.iter().map(|c| c.level()).collect();
+        let mut out = Vec::new();
+        image::codecs::png::PngEncoder::new(&mut out)
+            .write_image(
+                &levels,
+                self.width,
+                self.height,
+                image::ExtendedColorType::L8,
+            )
+            .expect("encoding a PNG into memory cannot fail");
+        out
+    }
+
+    /// Decodes and validates a PNG. `expected` is the declared size; `None` accepts
+    /// any size within [`SIZE_RANGE`]. Gray, gray+alpha, RGB and RGBA images are
+    /// accepted as long as every pixel is an opaque gray of one of the three levels.
+    pub fn from_png(bytes: &[u8], expected: Option<(u32, u32)>) -> Result<World, WorldError> {
+        let img = image::load_from_memory_with_format(bytes, image::ImageFormat::Png)
+            .map_err(|e| WorldError::NotPng(e.to_string()))?;
+        let (w, h) = (img.width(), img.height());
+        if let Some((want_w, want_h)) = expected {
+            if (w, h) != (want_w, want_h) {
+                return Err(WorldError::WrongSize {
+                    found_w: w,
+                    found_h: h,
+                    want_w,
+                    want_h,
+                });
+            }
+        }
+        if !SIZE_RANGE.contains(&w) || !SIZE_RANGE.contains(&h) {
+            return Err(WorldError::BadSize { w, h });
+        }
+        let rgba = img.to_rgba8();
+        let mut cells = Vec::with_capacity((w * h) as usize);
+        let mut stray: Option<(u32, u32, u8)> = None;
+        let mut stray_count = 0;
+        for (x, y, px) in rgba.enumerate_pixels() {
+            let [r, g, b, a] = px.0;
+            if r != g || g != b || a != 255 {
+                return Err(WorldError::NotGray { x, y });
+            }
+            match Cell::from_level(r) {
+                Some(c) => cells.push(c),
+                None => {
+                    stray_count += 1;
+                    stray.get_or_insert((x, y, r));
+                    cells.push(Cell::Background);
+                }
+            }
+        }
+        if let Some((x, y, level)) = stray {
+            return Err(WorldError::StrayLevel {
+                x,
+                y,
+                level,
+                count: stray_count,
+            });
+        }
+        let world = World::from_cells(w, h, cells)?;
+        world.validate()?;
+        Ok(world)
+    }
+
+    /// The world as text, one line per row: `.` background, `#` path, `T` target.
+    pub fn to_ascii(&self) -> String {
+        let mut s = String::with_capacity(((self.width + 1) * self.height) as usize);
+        for row in self.cells.chunks(self.width as usize) {
+            s.extend(row.iter().map(|c| c.ascii()));
+            s.push('\n');
+        }
+        s
+    }
+
+    /// Lowercase hex sha256 of [`World::to_png`]: the name of a world in test sets.
+    pub fn sha256(&self) -> String {
+        sha256_hex(&self.to_png())
+    }
+}
+
+/// Lowercase hex sha256 of `bytes`.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    let digest = Sha256::digest(bytes);
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
