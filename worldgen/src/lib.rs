@@ -29,6 +29,7 @@
 //! ```
 
 mod cell;
+pub mod datasets;
 mod error;
 pub mod gen;
 pub mod geom;

@@ -104,13 +104,14 @@ pub enum StartFilter {
 }
 
 /// The names of the built-in sets, as accepted by [`TestSet::builtin`].
-pub const BUILTIN: [&str; 7] = [
+pub const BUILTIN: [&str; 8] = [
     "standard",
     "corner",
     "above",
     "below",
     "one-corner",
     "rotated",
+    "rotated-any-angle",
     "multi-corner",
 ];
 
@@ -139,7 +140,7 @@ impl Default for GeneratedSize {
 #[derive(Debug, thiserror::Error)]
 pub enum TestSetError {
     /// The set name is not a built-in set.
-    #[error("unknown test set '{0}'; use one of: standard, corner, above, below, one-corner, rotated, multi-corner")]
+    #[error("unknown test set '{0}'; use one of: standard, corner, above, below, one-corner, rotated, rotated-any-angle, multi-corner")]
     Unknown(String),
     /// The world parameters were refused.
     #[error(transparent)]
@@ -192,6 +193,13 @@ impl TestSet {
             ),
             "one-corner" => TestSet::generated(Kind::OneCorner, size, params),
             "rotated" => TestSet::generated(Kind::Rotated, size, params),
+            "rotated-any-angle" => {
+                let params = WorldParams {
+                    any_angle: true,
+                    ..params.clone()
+                };
+                TestSet::generated(Kind::Rotated, size, &params)
+            }
             "multi-corner" => TestSet::generated(Kind::MultiCorner, size, params),
             other => Err(TestSetError::Unknown(other.to_string())),
         }
@@ -240,7 +248,7 @@ impl TestSet {
         }
         let mut label = kind.name().to_string();
         if params.any_angle {
-            label += " --any-angle";
+            label += "-any-angle";
         }
         let description = format!(
             "{} held-out {label} worlds (seeds 2^63+{}..2^63+{}), up to {} starts each whose route passes at least one corner",
@@ -250,7 +258,7 @@ impl TestSet {
             size.starts
         );
         TestSet::from_worlds(
-            kind.name(),
+            &label,
             &description,
             worlds,
             StartFilter::Corner,
