@@ -73,6 +73,10 @@ struct GenerateArgs {
     /// Write to FILE (atomically) instead of standard output.
     #[arg(short = 'o', long, value_name = "FILE")]
     output: Option<PathBuf>,
+    /// PNG only: enlarge each pixel to an NxN block, for viewing (1..=32; a
+    /// scaled image is a picture, not a world).
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=32))]
+    scale: u32,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -205,11 +209,23 @@ fn generate(a: GenerateArgs) -> Result<()> {
     let spec = WorldSpec::new(kind, a.seed, &p)?;
     let world = spec.generate();
     let bytes = match a.format {
+        Format::Png if a.scale > 1 => scaled_png(&world, a.scale),
         Format::Png => world.to_png(),
         Format::Ascii => world.to_ascii().into_bytes(),
         Format::Json => world_json(&spec, &world).into_bytes(),
     };
     emit(&bytes, a.output.as_deref(), matches!(a.format, Format::Png))
+}
+
+fn scaled_png(world: &World, scale: u32) -> Vec<u8> {
+    let img = image::GrayImage::from_fn(world.width() * scale, world.height() * scale, |x, y| {
+        let p = glam::IVec2::new((x / scale) as i32, (y / scale) as i32);
+        image::Luma([world.get(p).level()])
+    });
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png)
+        .expect("encoding a PNG into memory cannot fail");
+    out.into_inner()
 }
 
 fn world_json(spec: &WorldSpec, world: &World) -> String {
