@@ -1,1 +1,3 @@
+//! `bench-suite` (in progress).
+mod plots;
 fn main() {}
