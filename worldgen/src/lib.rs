@@ -31,6 +31,7 @@
 mod cell;
 pub mod datasets;
 mod error;
+pub mod fsutil;
 pub mod gen;
 pub mod geom;
 pub mod path;
