@@ -1,0 +1,314 @@
+//! [`Checkpoint`]: a network with its config, seed and episode, as bytes.
+//!
+//! Format (version 1, all integers little-endian):
+//!
+//! | bytes | content |
+//! | --- | --- |
+//! | 8 | magic `PSDQNCK\0` |
+//! | 4 | format version (1) |
+//! | 8 | total length in bytes, checksum included |
+//! | 4 | episodes completed |
+//! | 8 | run seed |
+//! | 4 + n | config as JSON: length n, then UTF-8 bytes |
+//! | 4 + 4k | layer sizes: count k, then each |
+//! | 4 + 4m | parameters: count m, then each f32 (layout of [`QNetwork::params`]) |
+//! | 8 | FNV-1a 64 checksum of all bytes before it |
+//!
+//! A checkpoint holds what evaluation needs; it does not hold the optimiser state
+//! or the replay, so training cannot resume from it bit for bit.
+
+use crate::error::CheckpointError;
+use crate::net::{param_count, QNetwork};
+use crate::Config;
+
+const MAGIC: &[u8; 8] = b"PSDQNCK\0";
+const VERSION: u32 = 1;
+/// Magic, version and length.
+const HEADER: usize = 8 + 4 + 8;
+
+/// A trained (or partly trained) network with what produced it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Checkpoint {
+    /// The run's configuration.
+    pub config: Config,
+    /// The run's seed.
+    pub seed: u64,
+    /// Training episodes completed when it was taken.
+    pub episode: u32,
+    /// The online network.
+    pub network: QNetwork,
+}
+
+fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+impl Checkpoint {
+    /// The checkpoint as bytes (format in the module doc).
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let config = serde_json::to_vec(&self.config).expect("a config serialises");
+        let sizes = self.network.sizes();
+        let params = self.network.params();
+        let mut out = Vec::with_capacity(HEADER + 64 + config.len() + 4 * params.len());
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&VERSION.to_le_bytes());
+        out.extend_from_slice(&0u64.to_le_bytes()); // length, filled in below
+        out.extend_from_slice(&self.episode.to_le_bytes());
+        out.extend_from_slice(&self.seed.to_le_bytes());
+        out.extend_from_slice(&(config.len() as u32).to_le_bytes());
+        out.extend_from_slice(&config);
+        out.extend_from_slice(&(sizes.len() as u32).to_le_bytes());
+        for &s in sizes {
+            out.extend_from_slice(&(s as u32).to_le_bytes());
+        }
+        out.extend_from_slice(&(params.len() as u32).to_le_bytes());
+        for &p in params {
+            out.extend_from_slice(&p.to_le_bytes());
+        }
+        let total = (out.len() + 8) as u64;
+        out[12..20].copy_from_slice(&total.to_le_bytes());
+        let sum = fnv1a(&out);
+        out.extend_from_slice(&sum.to_le_bytes());
+        out
+    }
+
+    /// Reads a checkpoint. Corrupt, truncated or inconsistent bytes (a network that
+    /// does not fit its config) give a [`CheckpointError`], never a panic.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Checkpoint, CheckpointError> {
+        let got = bytes.len() as u64;
+        if bytes.len() < 8 || &bytes[..8] != MAGIC {
+            if bytes.len() < 8 && MAGIC.starts_with(bytes) {
+                return Err(CheckpointError::Truncated {
+                    need: HEADER as u64,
+                    got,
+                });
+            }
+            return Err(CheckpointError::BadMagic);
+        }
+        if bytes.len() < HEADER {
+            return Err(CheckpointError::Truncated {
+                need: HEADER as u64,
+                got,
+            });
+        }
+        let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+        if version != VERSION {
+            return Err(CheckpointError::Version(version));
+        }
+        let total = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
+        if got < total || total < (HEADER + 8) as u64 {
+            return Err(CheckpointError::Truncated {
+                need: total.max((HEADER + 8) as u64),
+                got,
+            });
+        }
+        if got > total {
+            return Err(CheckpointError::TrailingBytes(got - total));
+        }
+        let body_end = bytes.len() - 8;
+        let sum = u64::from_le_bytes(bytes[body_end..].try_into().expect("8 bytes"));
+        if fnv1a(&bytes[..body_end]) != sum {
+            return Err(CheckpointError::Checksum);
+        }
+        let mut r = Reader {
+            bytes: &bytes[..body_end],
+            at: HEADER,
+        };
+        let episode = r.u32()?;
+        let seed = r.u64()?;
+        let n = r.u32()? as usize;
+        let config_bytes = r.take(n)?;
+        let config: Config = serde_json::from_slice(config_bytes)
+            .map_err(|e| CheckpointError::Config(e.to_string()))?;
+        config
+            .validate()
+            .map_err(|e| CheckpointError::Config(e.to_string()))?;
+        let k = r.u32()? as usize;
+        let mut sizes = Vec::with_capacity(k.min(64));
+        for _ in 0..k {
+            sizes.push(r.u32()? as usize);
+        }
+        let expected = config.layer_sizes();
+        if sizes != expected {
+            return Err(CheckpointError::Shape {
+                expected,
+                found: sizes,
+            });
+        }
+        let m = r.u32()? as usize;
+        if m != param_count(&sizes) {
+            return Err(CheckpointError::Shape {
+                expected,
+                found: sizes,
+            });
+        }
+        let raw = r.take(m.checked_mul(4).ok_or(CheckpointError::Checksum)?)?;
+        let params: Vec<f32> = raw
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes")))
+            .collect();
+        if r.at != r.bytes.len() {
+            return Err(CheckpointError::TrailingBytes(
+                (r.bytes.len() - r.at) as u64,
+            ));
+        }
+        let network =
+            QNetwork::from_parts(sizes.clone(), params).map_err(|_| CheckpointError::Shape {
+                expected: expected.clone(),
+                found: sizes,
+            })?;
+        Ok(Checkpoint {
+            config,
+            seed,
+            episode,
+            network,
+        })
+    }
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], CheckpointError> {
+        let end = self.at.checked_add(n).filter(|&e| e <= self.bytes.len());
+        match end {
+            Some(e) => {
+                let s = &self.bytes[self.at..e];
+                self.at = e;
+                Ok(s)
+            }
+            None => Err(CheckpointError::Truncated {
+                need: (self.at as u64).saturating_add(n as u64) + 8,
+                got: self.bytes.len() as u64 + 8,
+            }),
+        }
+    }
+
+    fn u32(&mut self) -> Result<u32, CheckpointError> {
+        Ok(u32::from_le_bytes(
+            self.take(4)?.try_into().expect("4 bytes"),
+        ))
+    }
+
+    fn u64(&mut self) -> Result<u64, CheckpointError> {
+        Ok(u64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::preset;
+
+    fn sample() -> Checkpoint {
+        let config = preset("best").unwrap();
+        let network = QNetwork::new(&config.layer_sizes(), &mut crate::rng::stream(1, 2));
+        Checkpoint {
+            config,
+            seed: 42,
+            episode: 250,
+            network,
+        }
+    }
+
+    #[test]
+    fn round_trip_is_exact() {
+        let c = sample();
+        let b = c.to_bytes();
+        let d = Checkpoint::from_bytes(&b).unwrap();
+        assert_eq!(d, c);
+        assert_eq!(d.to_bytes(), b);
+        let bits = |n: &QNetwork| n.params().iter().map(|p| p.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&d.network), bits(&c.network));
+    }
+
+    #[test]
+    fn every_truncation_is_an_error() {
+        let b = sample().to_bytes();
+        for n in 0..b.len() {
+            let e = Checkpoint::from_bytes(&b[..n]).unwrap_err();
+            assert!(
+                matches!(e, CheckpointError::Truncated { .. }),
+                "length {n}: {e:?}"
+            );
+        }
+        let mut longer = b.clone();
+        longer.push(0);
+        assert_eq!(
+            Checkpoint::from_bytes(&longer).unwrap_err(),
+            CheckpointError::TrailingBytes(1)
+        );
+    }
+
+    #[test]
+    fn corruption_is_an_error() {
+        let b = sample().to_bytes();
+        // flipping any byte is caught (magic, version, length or checksum)
+        for i in (0..b.len()).step_by(7) {
+            let mut c = b.clone();
+            c[i] ^= 0x10;
+            assert!(Checkpoint::from_bytes(&c).is_err(), "byte {i}");
+        }
+        let mut c = b.clone();
+        c[0] = b'X';
+        assert_eq!(
+            Checkpoint::from_bytes(&c).unwrap_err(),
+            CheckpointError::BadMagic
+        );
+        let mut c = b.clone();
+        c[8] = 9;
+        assert_eq!(
+            Checkpoint::from_bytes(&c).unwrap_err(),
+            CheckpointError::Version(9)
+        );
+        let mut c = b.clone();
+        let mid = c.len() / 2;
+        c[mid] ^= 1;
+        assert_eq!(
+            Checkpoint::from_bytes(&c).unwrap_err(),
+            CheckpointError::Checksum
+        );
+        assert_eq!(
+            Checkpoint::from_bytes(b"hello world, this is not a checkpoint").unwrap_err(),
+            CheckpointError::BadMagic
+        );
+    }
+
+    #[test]
+    fn a_network_that_does_not_fit_its_config_is_an_error() {
+        let mut c = sample();
+        c.network = QNetwork::new(&[65, 32, 4], &mut crate::rng::stream(1, 2));
+        let e = Checkpoint::from_bytes(&c.to_bytes()).unwrap_err();
+        assert_eq!(
+            e,
+            CheckpointError::Shape {
+                expected: vec![65, 64, 4],
+                found: vec![65, 32, 4]
+            }
+        );
+        // valid checksum around a config that does not parse
+        let mut b = sample().to_bytes();
+        assert_eq!(b[HEADER + 16], b'{');
+        b[HEADER + 16] = b'[';
+        let end = b.len() - 8;
+        let sum = fnv1a(&b[..end]);
+        b[end..].copy_from_slice(&sum.to_le_bytes());
+        let e = Checkpoint::from_bytes(&b).unwrap_err();
+        assert!(matches!(e, CheckpointError::Config(_)), "{e:?}");
+        // the config's history changes the input size
+        let mut c = sample();
+        c.config.history = crate::History::Last(2);
+        let e = Checkpoint::from_bytes(&c.to_bytes()).unwrap_err();
+        assert!(matches!(e, CheckpointError::Shape { .. }), "{e:?}");
+    }
+}

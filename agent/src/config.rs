@@ -1,0 +1,460 @@
+//! [`Config`]: every hyperparameter of a training run, as one serde structure.
+//!
+//! Defaults are Table IV of the report (and III-B), so `Config::default()` is the
+//! report's best agent (average:4 action history, proportional replay 0.5, L2
+//! 1e-4). JSON input refuses unknown fields and fills missing ones with defaults.
+
+use crate::Error;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+use worldgen::task::{Action, EnvConfig};
+
+/// A whole training run's configuration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Config {
+    /// The Q-network's hidden layers.
+    pub network: NetworkConfig,
+    /// Loss function and weight penalty.
+    pub loss: LossConfig,
+    /// RMSProp parameters.
+    pub optimizer: RmsPropConfig,
+    /// Q-learning parameters: discount, batch, schedule of learning steps, targets.
+    pub dqn: DqnConfig,
+    /// Experience replay.
+    pub replay: ReplayConfig,
+    /// Action history appended to the network input (II-B); `"none"`, `"last:N"`,
+    /// `"sum"` or `"average:N"` (default `"average:4"`).
+    pub history: History,
+    /// Exploration schedule during training.
+    pub epsilon: EpsilonSchedule,
+    /// Training episodes per run (default 1000).
+    pub episodes: u32,
+    /// Episodes over which expansive sampling (II-E) grows the start area to the
+    /// whole world (default 250; 0 samples every valid start from the first episode).
+    pub expansion_episodes: u32,
+    /// The task's rules: view size (pixels), step limit (steps), target reward and
+    /// reward shaping.
+    pub env: EnvConfig,
+    /// A checkpoint (and, if a test set is given, an evaluation) after every this many
+    /// episodes; 0 = none during training (default 100). The final network is
+    /// always in the [`crate::TrainResult`].
+    pub checkpoint_every: u32,
+    /// Probability of a random action during evaluation (default 0.1, as III-C;
+    /// 0 = greedy).
+    pub eval_epsilon: f32,
+    /// A run stops as diverged when any Q-value it computes is NaN, infinite or
+    /// larger in magnitude than this (default 1e6, in reward units).
+    pub divergence_q: f32,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            network: NetworkConfig::default(),
+            loss: LossConfig::default(),
+            optimizer: RmsPropConfig::default(),
+            dqn: DqnConfig::default(),
+            replay: ReplayConfig::default(),
+            history: History::Average(4),
+            epsilon: EpsilonSchedule::default(),
+            episodes: 1000,
+            expansion_episodes: 250,
+            env: EnvConfig::default(),
+            checkpoint_every: 100,
+            eval_epsilon: 0.1,
+            divergence_q: 1e6,
+        }
+    }
+}
+
+/// The multilayer perceptron: inputs -> hidden layers (ReLU) -> 4 linear outputs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NetworkConfig {
+    /// Widths of the hidden layers, in neurons, input side first (default `[64]`,
+    /// as II-A). Every width must be at least 1; an empty list is a linear model.
+    pub hidden: Vec<usize>,
+}
+
+impl Default for NetworkConfig {
+    fn default() -> Self {
+        NetworkConfig { hidden: vec![64] }
+    }
+}
+
+/// The per-sample loss on the TD error.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LossKind {
+    /// Squared TD error (II-A).
+    Mse,
+    /// Huber loss with [`LossConfig::huber_delta`] ("error clipping" of the DQN
+    /// paper: the gradient of the TD error is clipped to `[-delta, delta]`).
+    Huber,
+}
+
+/// The loss: `mean over the batch of loss(td) + l2 * sum(w^2)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LossConfig {
+    /// Per-sample loss on the TD error `y - Q(s, a)` (default `mse`).
+    pub kind: LossKind,
+    /// Huber threshold, in reward units (default 1; used by `huber` only).
+    pub huber_delta: f32,
+    /// L2 factor (II-D): `l2 * sum(w^2)` over the weight matrices of all layers,
+    /// biases excluded (as Keras' `kernel_regularizer=l2(..)`), is added to the
+    /// batch-mean loss; its gradient is `2 * l2 * w`. Default 1e-4; 0 = off.
+    pub l2: f32,
+}
+
+impl Default for LossConfig {
+    fn default() -> Self {
+        LossConfig {
+            kind: LossKind::Mse,
+            huber_delta: 1.0,
+            l2: 1e-4,
+        }
+    }
+}
+
+/// RMSProp: `v = rho * v + (1 - rho) * g^2; w -= lr * g / (sqrt(v) + eps)`, with
+/// `v` starting at 0 (the Keras 2 form: `eps` is added after the square root).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RmsPropConfig {
+    /// Learning rate (default 1e-4).
+    pub lr: f32,
+    /// Decay of the mean square (default 0.9).
+    pub rho: f32,
+    /// Added to `sqrt(v)` in the denominator (default 1e-6).
+    pub eps: f32,
+}
+
+impl Default for RmsPropConfig {
+    fn default() -> Self {
+        RmsPropConfig {
+            lr: 1e-4,
+            rho: 0.9,
+            eps: 1e-6,
+        }
+    }
+}
+
+/// What a truncated episode's last transition bootstraps from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Truncation {
+    /// As the report: the step limit ends the episode like a terminal state, target `y = r`.
+    Terminal,
+    /// Time-limit aware: `y = r + gamma * max Q(s', .)` on truncation; only
+    /// `terminated` transitions (target, off the map) use `y = r`.
+    Bootstrap,
+}
+
+/// Q-learning parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DqnConfig {
+    /// Discount factor per step (default 0.95).
+    pub gamma: f32,
+    /// Transitions per minibatch (default 32).
+    pub batch_size: usize,
+    /// Environment steps (counted over the whole run) before the first learning
+    /// step (default 1000).
+    pub learning_starts: u64,
+    /// A learning step after every this many environment steps (default 1).
+    pub learn_every: u32,
+    /// The target network is a copy of the online network, refreshed after every
+    /// this many learning steps (default 250).
+    pub target_update: u32,
+    /// Double DQN: the online network picks `argmax Q(s', .)`, the target network
+    /// values it (default false).
+    pub double_dqn: bool,
+    /// Handling of episodes cut by the step limit (default `terminal`, as the report).
+    pub truncation: Truncation,
+}
+
+impl Default for DqnConfig {
+    fn default() -> Self {
+        DqnConfig {
+            gamma: 0.95,
+            batch_size: 32,
+            learning_starts: 1000,
+            learn_every: 1,
+            target_update: 250,
+            double_dqn: false,
+            truncation: Truncation::Terminal,
+        }
+    }
+}
+
+/// Kind of experience replay.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReplayKind {
+    /// One ring buffer; minibatches drawn uniformly with replacement. A
+    /// transition can be sampled from the step it happens on.
+    Uniform,
+    /// Proportional replay (II-C): see [`ReplayConfig`].
+    Proportional,
+}
+
+/// Experience replay.
+///
+/// Proportional replay splits `capacity` into two rings of `capacity / 2`
+/// transitions each: one for every transition of the episodes that reached the
+/// target, one for all others; each overwrites its oldest entries independently.
+/// The current episode's transitions are held aside until it ends (only then is it
+/// known which section they belong to), so learning sees them only after their
+/// episode. A minibatch takes `round(portion * batch_size)` transitions from the
+/// rewarding section and the rest from the other, each uniformly with replacement;
+/// while one section is empty the whole batch comes from the other.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReplayConfig {
+    /// `uniform` or `proportional` (default `proportional`).
+    pub kind: ReplayKind,
+    /// Transitions kept in total (default 100 000).
+    pub capacity: usize,
+    /// Share of each minibatch from the rewarding section, in [0, 1] (default 0.5;
+    /// `proportional` only).
+    pub portion: f32,
+}
+
+impl Default for ReplayConfig {
+    fn default() -> Self {
+        ReplayConfig {
+            kind: ReplayKind::Proportional,
+            capacity: 100_000,
+            portion: 0.5,
+        }
+    }
+}
+
+/// Exploration: epsilon falls linearly from `start` to `end` over the first
+/// `anneal_fraction * episodes` episodes and stays at `end` after. Epsilon is
+/// fixed within an episode: episode `e` (from 0) uses
+/// `start + (end - start) * min(1, e / (anneal_fraction * episodes))`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EpsilonSchedule {
+    /// Epsilon of the first episode, a probability (default 1).
+    pub start: f32,
+    /// Epsilon after the annealing, a probability (default 0.1).
+    pub end: f32,
+    /// Share of the run's episodes over which epsilon is annealed (default 0.5).
+    pub anneal_fraction: f32,
+}
+
+impl Default for EpsilonSchedule {
+    fn default() -> Self {
+        EpsilonSchedule {
+            start: 1.0,
+            end: 0.1,
+            anneal_fraction: 0.5,
+        }
+    }
+}
+
+impl EpsilonSchedule {
+    /// Epsilon of episode `episode` (from 0) of a run of `episodes` episodes.
+    pub fn at(&self, episode: u32, episodes: u32) -> f32 {
+        let span = self.anneal_fraction as f64 * episodes as f64;
+        let t = if span <= 0.0 {
+            1.0
+        } else {
+            (episode as f64 / span).min(1.0)
+        };
+        (self.start as f64 + (self.end as f64 - self.start as f64) * t) as f32
+    }
+}
+
+/// The action-history function phi of II-B. Its features follow the view in the
+/// network input; all are reset at the start of each episode (all zeros before the
+/// first action). One-hot vectors use the action order Up, Down, Left, Right.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub enum History {
+    /// No history features.
+    None,
+    /// `last:N`: the last N actions as N one-hot rows, most recent first (rows of
+    /// actions not yet taken are zero); 4N features.
+    Last(usize),
+    /// `sum`: how often each action was taken, divided by the number of actions
+    /// taken so far (so each element is in [0, 1] and they add up to 1); 4 features.
+    Sum,
+    /// `average:N`: the running average of Fig. 2 with granularity N. After each
+    /// action, rows j = N-1 down to 1 become `(H[j] + H[j-1]) / 2` in place, then
+    /// row 0 becomes the new action's one-hot; 4N features.
+    Average(usize),
+}
+
+impl History {
+    /// Number of features this history adds to the network input.
+    pub fn features(&self) -> usize {
+        match *self {
+            History::None => 0,
+            History::Last(n) | History::Average(n) => n * Action::COUNT,
+            History::Sum => Action::COUNT,
+        }
+    }
+}
+
+impl fmt::Display for History {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            History::None => write!(f, "none"),
+            History::Last(n) => write!(f, "last:{n}"),
+            History::Sum => write!(f, "sum"),
+            History::Average(n) => write!(f, "average:{n}"),
+        }
+    }
+}
+
+impl FromStr for History {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<History, Error> {
+        let bad = || {
+            Error::Config(format!(
+                "history '{s}': use none, sum, last:N or average:N with N >= 1"
+            ))
+        };
+        let n = |rest: &str| -> Result<usize, Error> {
+            match rest.parse::<usize>() {
+                Ok(n) if n >= 1 => Ok(n),
+                _ => Err(bad()),
+            }
+        };
+        match s.split_once(':') {
+            None if s == "none" => Ok(History::None),
+            None if s == "sum" => Ok(History::Sum),
+            Some(("last", rest)) => Ok(History::Last(n(rest)?)),
+            Some(("average", rest)) => Ok(History::Average(n(rest)?)),
+            _ => Err(bad()),
+        }
+    }
+}
+
+impl TryFrom<String> for History {
+    type Error = Error;
+    fn try_from(s: String) -> Result<History, Error> {
+        s.parse()
+    }
+}
+
+impl From<History> for String {
+    fn from(h: History) -> String {
+        h.to_string()
+    }
+}
+
+impl Config {
+    /// Parses a JSON config (unknown fields refused, missing ones defaulted) and
+    /// validates it.
+    pub fn from_json(json: &str) -> Result<Config, Error> {
+        let c: Config = serde_json::from_str(json).map_err(|e| Error::ConfigJson(e.to_string()))?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// The config as pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a config serialises")
+    }
+
+    /// Length of the view part of the network input: `view * view`.
+    pub fn observation_len(&self) -> usize {
+        (self.env.view * self.env.view) as usize
+    }
+
+    /// Number of network inputs: view pixels, then history features.
+    pub fn input_len(&self) -> usize {
+        self.observation_len() + self.history.features()
+    }
+
+    /// The network's layer sizes: inputs, hidden widths, 4.
+    pub fn layer_sizes(&self) -> Vec<usize> {
+        let mut s = vec![self.input_len()];
+        s.extend_from_slice(&self.network.hidden);
+        s.push(Action::COUNT);
+        s
+    }
+
+    /// Checks every value's range; the message names the offending field.
+    pub fn validate(&self) -> Result<(), Error> {
+        let err = |m: &str| Err(Error::Config(m.to_string()));
+        let unit = |v: f32| (0.0..=1.0).contains(&v);
+        if self.network.hidden.contains(&0) {
+            return err("network.hidden: every layer needs at least 1 neuron");
+        }
+        if !(self.loss.huber_delta > 0.0 && self.loss.huber_delta.is_finite()) {
+            return err("loss.huber_delta must be positive");
+        }
+        if !(self.loss.l2 >= 0.0 && self.loss.l2.is_finite()) {
+            return err("loss.l2 must be >= 0");
+        }
+        let o = &self.optimizer;
+        if !(o.lr > 0.0 && o.lr.is_finite()) {
+            return err("optimizer.lr must be positive");
+        }
+        if !(0.0..1.0).contains(&o.rho) {
+            return err("optimizer.rho must be in [0, 1)");
+        }
+        if !(o.eps > 0.0 && o.eps.is_finite()) {
+            return err("optimizer.eps must be positive");
+        }
+        let d = &self.dqn;
+        if !unit(d.gamma) {
+            return err("dqn.gamma must be in [0, 1]");
+        }
+        if d.batch_size == 0 {
+            return err("dqn.batch_size must be at least 1");
+        }
+        if d.learn_every == 0 {
+            return err("dqn.learn_every must be at least 1");
+        }
+        if d.target_update == 0 {
+            return err("dqn.target_update must be at least 1");
+        }
+        let r = &self.replay;
+        let min_cap = if r.kind == ReplayKind::Proportional {
+            2
+        } else {
+            1
+        };
+        if r.capacity < min_cap {
+            return err("replay.capacity must be at least 1 (2 for proportional)");
+        }
+        if !unit(r.portion) {
+            return err("replay.portion must be in [0, 1]");
+        }
+        if let History::Last(0) | History::Average(0) = self.history {
+            return err("history: N must be at least 1");
+        }
+        let e = &self.epsilon;
+        if !unit(e.start) || !unit(e.end) {
+            return err("epsilon.start and epsilon.end must be in [0, 1]");
+        }
+        if !(e.anneal_fraction >= 0.0 && e.anneal_fraction.is_finite()) {
+            return err("epsilon.anneal_fraction must be >= 0");
+        }
+        if self.episodes == 0 {
+            return err("episodes must be at least 1");
+        }
+        if self.env.view % 2 == 0 {
+            return err("env.view must be odd");
+        }
+        if self.env.max_steps == 0 {
+            return err("env.max_steps must be at least 1");
+        }
+        if !unit(self.eval_epsilon) {
+            return err("eval_epsilon must be in [0, 1]");
+        }
+        if !(self.divergence_q > 0.0) {
+            return err("divergence_q must be positive");
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,553 @@
+//! [`Agent`]: the DQN learner. It sees observations, rewards and its own actions,
+//! never the world: [`crate::train`] owns the loop between task and agent.
+
+use crate::config::{Config, LossKind, ReplayKind};
+use crate::history::ActionHistory;
+use crate::net::{QNetwork, Workspace};
+use crate::optim::RmsProp;
+use crate::replay::{Batch, Replay, Transition};
+use crate::rng;
+use crate::Error;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use worldgen::task::Action;
+
+/// Why a run was stopped as diverged.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Divergence {
+    /// Environment steps of the run so far (transitions seen).
+    pub env_step: u64,
+    /// Learning steps of the run so far.
+    pub learn_step: u64,
+    /// The offending value (a Q-value, target value or loss).
+    pub value: f32,
+    /// What it was: `q` (online Q-value), `target` (target network's Q-value) or `loss`.
+    pub what: String,
+}
+
+impl fmt::Display for Divergence {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} = {} at environment step {} (learning step {})",
+            self.what, self.value, self.env_step, self.learn_step
+        )
+    }
+}
+
+/// How an episode ended, as the runner tells the agent.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EpisodeEnd {
+    /// The last state is terminal (target reached or map left): no bootstrap.
+    pub terminated: bool,
+    /// The episode was cut by the step limit.
+    pub truncated: bool,
+    /// The episode reached the target: proportional replay files its transitions
+    /// in the rewarding section.
+    pub reached_target: bool,
+}
+
+/// Per-episode learning statistics, taken with [`Agent::take_episode_stats`].
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct AgentEpisodeStats {
+    /// Learning steps in the episode.
+    pub learn_steps: u32,
+    /// Mean TD loss (without the L2 term) over those steps; `None` without any.
+    pub loss_mean: Option<f32>,
+    /// Largest |Q| the online network produced (greedy action choices and learning
+    /// batches); `None` if it ran on nothing.
+    pub max_abs_q: Option<f32>,
+}
+
+/// The per-sample TD loss and its derivative with respect to `Q(s, a)`, for the
+/// TD error `d = Q(s, a) - y`: MSE `d^2` (derivative `2d`), Huber `d^2 / 2` for
+/// `|d| <= delta`, else `delta * (|d| - delta / 2)` (derivative `clamp(d, -delta,
+/// delta)`).
+pub fn td_loss(kind: LossKind, delta: f32, d: f32) -> (f32, f32) {
+    match kind {
+        LossKind::Mse => (d * d, 2.0 * d),
+        LossKind::Huber => {
+            if d.abs() <= delta {
+                (0.5 * d * d, d)
+            } else {
+                (delta * (d.abs() - 0.5 * delta), delta * d.signum())
+            }
+        }
+    }
+}
+
+/// A DQN agent (II-A to II-D): online and target [`QNetwork`], RMSProp, replay,
+/// action history and epsilon-greedy acting.
+///
+/// Protocol per episode: [`Agent::begin_episode`] with the first observation, then
+/// [`Agent::step`] with each non-final reward and observation, then
+/// [`Agent::end_episode`] with the last. Every call after the first stores one
+/// transition and, from `dqn.learning_starts` environment steps on, runs a
+/// learning step on every `dqn.learn_every`-th.
+#[derive(Clone, Debug)]
+pub struct Agent {
+    config: Config,
+    obs_len: usize,
+    online: QNetwork,
+    target: QNetwork,
+    optimizer: RmsProp,
+    replay: Replay,
+    history: ActionHistory,
+    eps_rng: ChaCha8Rng,
+    action_rng: ChaCha8Rng,
+    batch_rng: ChaCha8Rng,
+    epsilon: f32,
+    in_episode: bool,
+    last_action: usize,
+    cur_obs: Vec<u8>,
+    cur_hist: Vec<f32>,
+    next_obs: Vec<u8>,
+    input: Vec<f32>,
+    env_steps: u64,
+    learn_steps: u64,
+    ws_act: Workspace,
+    ws_online: Workspace,
+    ws_target: Workspace,
+    ws_next: Workspace,
+    batch: Batch,
+    grads: Vec<f32>,
+    d_out: Vec<f32>,
+    targets: Vec<f32>,
+    stats_loss: f64,
+    stats_learn: u32,
+    stats_q: Option<f32>,
+}
+
+impl Agent {
+    /// A fresh agent for `config` (validated here), its streams from `seed`.
+    pub fn new(config: &Config, seed: u64) -> Result<Agent, Error> {
+        config.validate()?;
+        let sizes = config.layer_sizes();
+        let online = QNetwork::new(&sizes, &mut rng::stream(seed, rng::INIT));
+        Agent::with_network(config, seed, online)
+    }
+
+    /// An agent starting from `network` (its sizes must match `config`), for
+    /// example to continue from a checkpoint's weights (optimiser and replay start
+    /// empty).
+    pub fn with_network(config: &Config, seed: u64, network: QNetwork) -> Result<Agent, Error> {
+        config.validate()?;
+        let sizes = config.layer_sizes();
+        if network.sizes() != sizes {
+            return Err(Error::ShapeMismatch {
+                expected: sizes,
+                found: network.sizes().to_vec(),
+            });
+        }
+        let obs_len = config.observation_len();
+        let hist_len = config.history.features();
+        let b = config.dqn.batch_size;
+        Ok(Agent {
+            optimizer: RmsProp::new(&config.optimizer, network.params().len()),
+            replay: Replay::new(&config.replay, obs_len, hist_len),
+            history: ActionHistory::new(config.history),
+            eps_rng: rng::stream(seed, rng::EPSILON),
+            action_rng: rng::stream(seed, rng::ACTION),
+            batch_rng: rng::stream(seed, rng::MINIBATCH),
+            epsilon: 1.0,
+            in_episode: false,
+            last_action: 0,
+            cur_obs: vec![0; obs_len],
+            cur_hist: vec![0.0; hist_len],
+            next_obs: vec![0; obs_len],
+            input: vec![0.0; obs_len + hist_len],
+            env_steps: 0,
+            learn_steps: 0,
+            ws_act: Workspace::new(&sizes, 1),
+            ws_online: Workspace::new(&sizes, b),
+            ws_target: Workspace::new(&sizes, b),
+            ws_next: Workspace::new(&sizes, b),
+            batch: Batch::default(),
+            grads: vec![0.0; network.params().len()],
+            d_out: vec![0.0; b * Action::COUNT],
+            targets: vec![0.0; b],
+            stats_loss: 0.0,
+            stats_learn: 0,
+            stats_q: None,
+            target: network.clone(),
+            online: network,
+            config: config.clone(),
+            obs_len,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    /// The online network.
+    pub fn network(&self) -> &QNetwork {
+        &self.online
+    }
+
+    /// The replay memory.
+    pub fn replay(&self) -> &Replay {
+        &self.replay
+    }
+
+    /// Transitions seen so far.
+    pub fn env_steps(&self) -> u64 {
+        self.env_steps
+    }
+
+    /// Learning steps done so far.
+    pub fn learn_steps(&self) -> u64 {
+        self.learn_steps
+    }
+
+    /// Starts an episode: resets the action history, returns the first action.
+    /// `epsilon` is the exploration probability for the whole episode.
+    pub fn begin_episode(&mut self, obs: &[f32], epsilon: f32) -> Result<Action, Error> {
+        self.history.reset();
+        encode(obs, self.obs_len, &mut self.cur_obs)?;
+        self.cur_hist.copy_from_slice(self.history.features());
+        self.epsilon = epsilon;
+        self.in_episode = true;
+        self.act(obs)
+    }
+
+    /// Takes the reward and next observation of a step that did not end the
+    /// episode; stores the transition, maybe learns, returns the next action.
+    pub fn step(&mut self, reward: f32, obs: &[f32]) -> Result<Action, Error> {
+        self.observe(reward, obs, None)?;
+        std::mem::swap(&mut self.cur_obs, &mut self.next_obs);
+        self.cur_hist.copy_from_slice(self.history.features());
+        self.act(obs)
+    }
+
+    /// Takes the reward and observation of an episode's last step; stores the
+    /// transition, files the episode in the replay, maybe learns.
+    pub fn end_episode(&mut self, reward: f32, obs: &[f32], end: EpisodeEnd) -> Result<(), Error> {
+        self.observe(reward, obs, Some(end))?;
+        self.in_episode = false;
+        Ok(())
+    }
+
+    /// Statistics of the learning since the last call (one episode when called
+    /// after each episode), then resets them.
+    pub fn take_episode_stats(&mut self) -> AgentEpisodeStats {
+        let s = AgentEpisodeStats {
+            learn_steps: self.stats_learn,
+            loss_mean: (self.stats_learn > 0)
+                .then(|| (self.stats_loss / self.stats_learn as f64) as f32),
+            max_abs_q: self.stats_q,
+        };
+        self.stats_loss = 0.0;
+        self.stats_learn = 0;
+        self.stats_q = None;
+        s
+    }
+
+    fn observe(&mut self, reward: f32, obs: &[f32], end: Option<EpisodeEnd>) -> Result<(), Error> {
+        if !self.in_episode {
+            return Err(Error::Protocol("step or end_episode outside an episode"));
+        }
+        encode(obs, self.obs_len, &mut self.next_obs)?;
+        let end_ = end.unwrap_or(EpisodeEnd {
+            terminated: false,
+            truncated: false,
+            reached_target: false,
+        });
+        self.replay.push(&Transition {
+            obs: &self.cur_obs,
+            hist: &self.cur_hist,
+            action: self.last_action as u8,
+            reward,
+            next_obs: &self.next_obs,
+            next_hist: self.history.features(),
+            terminated: end_.terminated,
+            truncated: end_.truncated,
+        });
+        if let Some(e) = end {
+            self.replay.end_episode(e.reached_target);
+        }
+        self.env_steps += 1;
+        let d = &self.config.dqn;
+        if self.env_steps >= d.learning_starts && self.env_steps % d.learn_every as u64 == 0 {
+            self.learn()?;
+        }
+        Ok(())
+    }
+
+    /// Chooses an action for the current state (view `obs` + current history) and
+    /// records it in the history.
+    fn act(&mut self, obs: &[f32]) -> Result<Action, Error> {
+        let explore = self.eps_rng.random::<f32>() < self.epsilon;
+        let a = if explore {
+            self.action_rng.random_range(0..Action::COUNT)
+        } else {
+            self.input[..self.obs_len].copy_from_slice(obs);
+            self.input[self.obs_len..].copy_from_slice(&self.cur_hist);
+            let mut q = [0.0f32; Action::COUNT];
+            self.online.q_values(&self.input, &mut self.ws_act, &mut q);
+            self.check_q(&q, "q")?;
+            argmax(&q)
+        };
+        self.last_action = a;
+        let action = Action::from_index(a);
+        self.history.push(action);
+        Ok(action)
+    }
+
+    fn divergence(&self, value: f32, what: &str) -> Error {
+        Error::Diverged(Divergence {
+            env_step: self.env_steps,
+            learn_step: self.learn_steps,
+            value,
+            what: what.to_string(),
+        })
+    }
+
+    /// Updates the |Q| statistic; errors on a non-finite or too large value.
+    fn check_q(&mut self, q: &[f32], what: &str) -> Result<(), Error> {
+        let bound = self.config.divergence_q;
+        let mut m = 0.0f32;
+        for &v in q {
+            if !(v.abs() <= bound) {
+                return Err(self.divergence(v, what));
+            }
+            m = m.max(v.abs());
+        }
+        if what == "q" {
+            self.stats_q = Some(self.stats_q.map_or(m, |s| s.max(m)));
+        }
+        Ok(())
+    }
+
+    /// One learning step on a minibatch from the replay: TD targets from the target
+    /// network, loss gradient, L2 gradient, RMSProp update, and the target copy
+    /// every `dqn.target_update` steps. Returns the mean TD loss, or `None` when
+    /// the replay is still empty. Public for benchmarks; [`Agent::step`] calls it
+    /// on schedule.
+    pub fn learn(&mut self) -> Result<Option<f32>, Error> {
+        let d = self.config.dqn.clone();
+        let b = d.batch_size;
+        if !self
+            .replay
+            .sample(b, &mut self.batch_rng, &mut self.batch, d.truncation)
+        {
+            return Ok(None);
+        }
+        let na = Action::COUNT;
+        // targets y = r + gamma * V(s') where bootstrapping
+        let q_next = self
+            .target
+            .forward(&self.batch.x_next, b, &mut self.ws_target)
+            .to_vec();
+        self.check_q(&q_next, "target")?;
+        let q_next_online = if d.double_dqn {
+            Some(
+                self.online
+                    .forward(&self.batch.x_next, b, &mut self.ws_next)
+                    .to_vec(),
+            )
+        } else {
+            None
+        };
+        for s in 0..b {
+            let r = self.batch.rewards[s];
+            self.targets[s] = if self.batch.bootstrap[s] {
+                let qs = &q_next[s * na..(s + 1) * na];
+                let v = match &q_next_online {
+                    Some(qo) => qs[argmax(&qo[s * na..(s + 1) * na])],
+                    None => qs.iter().copied().fold(f32::NEG_INFINITY, f32::max),
+                };
+                r + d.gamma * v
+            } else {
+                r
+            };
+        }
+        // loss and its gradient with respect to the outputs
+        let q = self
+            .online
+            .forward(&self.batch.x, b, &mut self.ws_online)
+            .to_vec();
+        self.check_q(&q, "q")?;
+        let l = &self.config.loss;
+        let (kind, delta, l2) = (l.kind, l.huber_delta, l.l2);
+        self.d_out.fill(0.0);
+        let inv_b = 1.0 / b as f32;
+        let mut loss = 0.0f32;
+        for s in 0..b {
+            let a = self.batch.actions[s];
+            let (ls, g) = td_loss(kind, delta, q[s * na + a] - self.targets[s]);
+            loss += ls;
+            self.d_out[s * na + a] = g * inv_b;
+        }
+        let loss = loss * inv_b;
+        if !loss.is_finite() {
+            return Err(self.divergence(loss, "loss"));
+        }
+        self.online.backward(
+            &self.batch.x,
+            b,
+            &self.d_out,
+            &mut self.ws_online,
+            &mut self.grads,
+        );
+        if l2 > 0.0 {
+            let sizes = self.online.sizes().to_vec();
+            let params = self.online.params();
+            for l in 0..sizes.len() - 1 {
+                let off = self.online.layer_offset(l);
+                let n = sizes[l] * sizes[l + 1];
+                for (g, &w) in self.grads[off..off + n]
+                    .iter_mut()
+                    .zip(&params[off..off + n])
+                {
+                    *g += 2.0 * l2 * w;
+                }
+            }
+        }
+        self.optimizer.step(self.online.params_mut(), &self.grads);
+        self.learn_steps += 1;
+        if self.learn_steps % d.target_update as u64 == 0 {
+            self.target.copy_from(&self.online);
+        }
+        self.stats_learn += 1;
+        self.stats_loss += loss as f64;
+        Ok(Some(loss))
+    }
+
+    /// Kind of replay in use.
+    pub fn replay_kind(&self) -> ReplayKind {
+        self.config.replay.kind
+    }
+}
+
+/// Index of the largest value; the first on ties.
+pub fn argmax(q: &[f32]) -> usize {
+    let mut best = 0;
+    for (i, &v) in q.iter().enumerate().skip(1) {
+        if v > q[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+/// Encodes a view as replay levels (intensity * 2).
+fn encode(obs: &[f32], want: usize, out: &mut [u8]) -> Result<(), Error> {
+    if obs.len() != want {
+        return Err(Error::ObservationLength {
+            want,
+            got: obs.len(),
+        });
+    }
+    for (o, &v) in out.iter_mut().zip(obs) {
+        let l = v * 2.0;
+        if !(0.0..=255.0).contains(&l) || l.fract() != 0.0 {
+            return Err(Error::ObservationValue(v));
+        }
+        *o = l as u8;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn td_loss_derivatives_match_finite_differences() {
+        for kind in [LossKind::Mse, LossKind::Huber] {
+            for d in [-3.0f32, -1.2, -0.4, 0.0, 0.3, 0.9, 2.5] {
+                let h = 1e-3;
+                let (_, g) = td_loss(kind, 1.0, d);
+                let num = (td_loss(kind, 1.0, d + h).0 - td_loss(kind, 1.0, d - h).0) / (2.0 * h);
+                assert!((num - g).abs() < 1e-2, "{kind:?} at {d}: {num} vs {g}");
+            }
+        }
+        assert_eq!(td_loss(LossKind::Huber, 1.0, 5.0), (4.5, 1.0));
+        assert_eq!(td_loss(LossKind::Mse, 1.0, 3.0), (9.0, 6.0));
+    }
+
+    #[test]
+    fn l2_and_td_gradient_of_a_learning_step_match_finite_differences() {
+        // total loss of one step as a function of the parameters, in f64, against
+        // the gradient the agent applies (recovered from a plain SGD-like check:
+        // we compute the same gradient through the public pieces)
+        let mut cfg = Config {
+            history: crate::History::None,
+            ..Config::default()
+        };
+        cfg.env.view = 3;
+        cfg.network.hidden = vec![5];
+        cfg.loss.l2 = 0.01;
+        let net = QNetwork::new(&cfg.layer_sizes(), &mut rng::stream(1, 2));
+        let x: Vec<f32> = (0..2 * 9).map(|i| ((i * 7) % 5) as f32 * 0.25).collect();
+        let (actions, y) = ([1usize, 3], [0.7f32, -0.2]);
+        let loss_at = |n: &QNetwork| -> f64 {
+            let mut ws = Workspace::new(n.sizes(), 2);
+            let q = n.forward(&x, 2, &mut ws);
+            let mut s = 0.0f64;
+            for b in 0..2 {
+                let d = (q[b * 4 + actions[b]] - y[b]) as f64;
+                s += d * d / 2.0;
+            }
+            s + 0.01 * n.weight_square_sum()
+        };
+        let mut ws = Workspace::new(net.sizes(), 2);
+        let q = net.forward(&x, 2, &mut ws).to_vec();
+        let mut d_out = vec![0.0; 8];
+        for b in 0..2 {
+            d_out[b * 4 + actions[b]] =
+                td_loss(LossKind::Mse, 1.0, q[b * 4 + actions[b]] - y[b]).1 / 2.0;
+        }
+        let mut g = vec![0.0; net.params().len()];
+        net.backward(&x, 2, &d_out, &mut ws, &mut g);
+        for l in 0..net.layers() {
+            let off = net.layer_offset(l);
+            let n = net.sizes()[l] * net.sizes()[l + 1];
+            for k in off..off + n {
+                g[k] += 2.0 * 0.01 * net.params()[k];
+            }
+        }
+        for k in 0..g.len() {
+            let h = 1e-3f32;
+            let mut up = net.clone();
+            up.params_mut()[k] += h;
+            let mut down = net.clone();
+            down.params_mut()[k] -= h;
+            let num = (loss_at(&up) - loss_at(&down)) / (2.0 * h as f64);
+            assert!(
+                (num - g[k] as f64).abs() < 2e-3 * (1.0 + num.abs()),
+                "param {k}: {num} vs {}",
+                g[k]
+            );
+        }
+    }
+
+    #[test]
+    fn observations_must_fit_the_view_and_the_levels() {
+        let mut out = [0u8; 3];
+        encode(&[0.0, 0.5, 1.0], 3, &mut out).unwrap();
+        assert_eq!(out, [0, 1, 2]);
+        assert!(matches!(
+            encode(&[0.0; 2], 3, &mut out),
+            Err(Error::ObservationLength { .. })
+        ));
+        assert!(matches!(
+            encode(&[0.0, 0.3, 1.0], 3, &mut out),
+            Err(Error::ObservationValue(_))
+        ));
+        assert!(matches!(
+            encode(&[0.0, f32::NAN, 1.0], 3, &mut out),
+            Err(Error::ObservationValue(_))
+        ));
+    }
+
+    #[test]
+    fn argmax_takes_the_first_of_ties() {
+        assert_eq!(argmax(&[1.0, 3.0, 3.0, 0.0]), 1);
+        assert_eq!(argmax(&[0.0; 4]), 0);
+    }
+}

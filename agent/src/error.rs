@@ -1,0 +1,105 @@
+//! The crate's typed errors.
+
+use worldgen::task::TaskError;
+
+/// Everything that can go wrong in this crate. Training that diverges is not an
+/// error: [`crate::train`] returns a result flagged
+/// [`crate::TrainResult::diverged`]; only the low-level [`crate::Agent`] methods
+/// report it as [`Error::Diverged`].
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum Error {
+    /// `preset(name)` was given a name that is not a preset.
+    #[error("unknown preset '{name}'; known presets: {known}")]
+    UnknownPreset {
+        /// The name asked for.
+        name: String,
+        /// The known names, comma-separated.
+        known: String,
+    },
+    /// A configuration value is out of its range (the message names the field).
+    #[error("invalid config: {0}")]
+    Config(String),
+    /// A configuration could not be parsed from JSON.
+    #[error("config JSON: {0}")]
+    ConfigJson(String),
+    /// The environment refused its parameters or a start.
+    #[error(transparent)]
+    Task(#[from] TaskError),
+    /// `train` was given no world.
+    #[error("training needs at least one world")]
+    NoWorlds,
+    /// The worlds given for a test set do not match it.
+    #[error("test set '{set}': {reason}")]
+    WorldMismatch {
+        /// The test set's name.
+        set: String,
+        /// What does not match.
+        reason: String,
+    },
+    /// An observation has the wrong length for the configured view.
+    #[error("observation has {got} values, the config's view needs {want}")]
+    ObservationLength {
+        /// Values expected (`view * view`).
+        want: usize,
+        /// Values given.
+        got: usize,
+    },
+    /// An observation value is not a multiple of 0.5 in 0..=127.5, so it cannot be
+    /// stored as a replay level (the task's intensities are 0, 0.5 and 1).
+    #[error("observation value {0} is not a multiple of 0.5 in [0, 127.5]")]
+    ObservationValue(f32),
+    /// A network's layer sizes do not fit the config.
+    #[error("network layer sizes {found:?} do not match the config's {expected:?}")]
+    ShapeMismatch {
+        /// Sizes the config implies (inputs, hidden..., 4).
+        expected: Vec<usize>,
+        /// Sizes found.
+        found: Vec<usize>,
+    },
+    /// A Q-value or the loss became non-finite or exceeded the divergence bound.
+    #[error("training diverged: {0}")]
+    Diverged(crate::Divergence),
+    /// The agent's methods were called out of order (for example `step` before
+    /// `begin_episode`).
+    #[error("agent protocol: {0}")]
+    Protocol(&'static str),
+    /// Checkpoint bytes could not be read.
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+}
+
+/// Why checkpoint bytes could not be read ([`crate::Checkpoint::from_bytes`]).
+#[derive(Debug, thiserror::Error, Clone, PartialEq, Eq)]
+pub enum CheckpointError {
+    /// The bytes do not start with the checkpoint magic.
+    #[error("not a checkpoint (bad magic)")]
+    BadMagic,
+    /// The format version is not one this build reads.
+    #[error("checkpoint format version {0} is not supported (this build reads version 1)")]
+    Version(u32),
+    /// The bytes end before the checkpoint does.
+    #[error("checkpoint truncated: {got} bytes, at least {need} needed")]
+    Truncated {
+        /// Bytes needed.
+        need: u64,
+        /// Bytes present.
+        got: u64,
+    },
+    /// There are bytes after the end of the checkpoint.
+    #[error("checkpoint has {0} trailing bytes")]
+    TrailingBytes(u64),
+    /// The checksum does not match the contents.
+    #[error("checkpoint checksum mismatch (corrupt data)")]
+    Checksum,
+    /// The embedded config is not valid JSON for [`crate::Config`] or fails validation.
+    #[error("checkpoint config: {0}")]
+    Config(String),
+    /// The stored layer sizes or weight count do not match the embedded config.
+    #[error("checkpoint network {found:?} does not match its config's layer sizes {expected:?}")]
+    Shape {
+        /// Sizes the config implies.
+        expected: Vec<usize>,
+        /// Sizes stored.
+        found: Vec<usize>,
+    },
+}

@@ -1,0 +1,469 @@
+//! [`QNetwork`]: the multilayer perceptron of II-A with hand-written f32 kernels.
+//!
+//! Layers are fully connected; hidden layers use ReLU, the 4 outputs (one Q-value
+//! per action, in [`worldgen::task::Action`] order) are linear, so one forward pass
+//! values all actions.
+//!
+//! # Kernels and bit-identical results
+//! Every matrix product is written as a sequence of `axpy` updates: the outer loop
+//! runs over the terms of a sum (a layer's inputs, or the samples of a batch), the
+//! inner loop over independent outputs, `acc[k] += c * row[k]`, with a separate
+//! multiply and add (never `mul_add`; Rust never fuses or reassociates float
+//! operations on its own). The compiler vectorises the inner loop across outputs,
+//! so each output is still summed term by term in the same order, and the results
+//! are bit-identical at every SIMD level (SSE2, AVX2, AVX-512): the build baseline
+//! (`target-cpu`) changes only the speed. Terms whose coefficient is exactly zero
+//! are skipped (most of a view is background and most of a one-hot row is zero);
+//! that choice depends only on the data, never on the SIMD level.
+//!
+//! # Parameters
+//! All parameters live in one flat `Vec<f32>`: for each layer, its weight matrix
+//! (`inputs x outputs`, input-major: row `i` holds the weights from input `i`),
+//! then its biases. Initialisation is Glorot (Xavier) uniform, `U(-l, l)` with
+//! `l = sqrt(6 / (fan_in + fan_out))`, drawn layer by layer in that order from the
+//! given rng, and zero biases: the Keras defaults the report's code most likely
+//! used.
+
+use crate::Error;
+use rand::Rng;
+
+/// A fully connected ReLU network with flat parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct QNetwork {
+    sizes: Vec<usize>,
+    params: Vec<f32>,
+}
+
+/// Number of parameters of a network with layer sizes `sizes`.
+pub fn param_count(sizes: &[usize]) -> usize {
+    sizes.windows(2).map(|p| p[0] * p[1] + p[1]).sum()
+}
+
+impl QNetwork {
+    /// A network with layer sizes `sizes` (inputs, hidden..., outputs), Glorot
+    /// uniform weights from `rng` and zero biases. Panics on fewer than two sizes
+    /// or a zero size.
+    pub fn new<R: Rng + ?Sized>(sizes: &[usize], rng: &mut R) -> QNetwork {
+        assert!(
+            sizes.len() >= 2 && !sizes.contains(&0),
+            "bad sizes {sizes:?}"
+        );
+        let mut params = Vec::with_capacity(param_count(sizes));
+        for p in sizes.windows(2) {
+            let (fan_in, fan_out) = (p[0], p[1]);
+            let limit = (6.0 / (fan_in + fan_out) as f64).sqrt() as f32;
+            for _ in 0..fan_in * fan_out {
+                params.push((rng.random::<f32>() * 2.0 - 1.0) * limit);
+            }
+            params.extend(std::iter::repeat_n(0.0, fan_out));
+        }
+        QNetwork {
+            sizes: sizes.to_vec(),
+            params,
+        }
+    }
+
+    /// A network from layer sizes and flat parameters (layout in the module doc).
+    pub fn from_parts(sizes: Vec<usize>, params: Vec<f32>) -> Result<QNetwork, Error> {
+        if sizes.len() < 2 || sizes.contains(&0) || param_count(&sizes) != params.len() {
+            return Err(Error::ShapeMismatch {
+                expected: sizes.clone(),
+                found: vec![params.len()],
+            });
+        }
+        Ok(QNetwork { sizes, params })
+    }
+
+    /// Layer sizes: inputs, hidden widths, outputs.
+    pub fn sizes(&self) -> &[usize] {
+        &self.sizes
+    }
+
+    /// Number of inputs.
+    pub fn input_len(&self) -> usize {
+        self.sizes[0]
+    }
+
+    /// Number of outputs.
+    pub fn output_len(&self) -> usize {
+        self.sizes[self.sizes.len() - 1]
+    }
+
+    /// All parameters, flat (layout in the module doc).
+    pub fn params(&self) -> &[f32] {
+        &self.params
+    }
+
+    /// All parameters, mutable.
+    pub fn params_mut(&mut self) -> &mut [f32] {
+        &mut self.params
+    }
+
+    /// Copies the parameters of `other` (same sizes) into this network.
+    pub fn copy_from(&mut self, other: &QNetwork) {
+        assert_eq!(self.sizes, other.sizes);
+        self.params.copy_from_slice(&other.params);
+    }
+
+    /// Number of layers (weight matrices).
+    pub fn layers(&self) -> usize {
+        self.sizes.len() - 1
+    }
+
+    /// Offset of layer `l`'s weights in [`QNetwork::params`]; its biases follow
+    /// the `sizes[l] * sizes[l + 1]` weights.
+    pub fn layer_offset(&self, l: usize) -> usize {
+        param_count(&self.sizes[..=l])
+    }
+
+    fn layer(&self, l: usize) -> (&[f32], &[f32]) {
+        let (nin, nout) = (self.sizes[l], self.sizes[l + 1]);
+        let off = self.layer_offset(l);
+        let (w, rest) = self.params[off..].split_at(nin * nout);
+        (w, &rest[..nout])
+    }
+
+    /// Sum of the squared weights (biases excluded), the L2 penalty's base.
+    pub fn weight_square_sum(&self) -> f64 {
+        (0..self.layers())
+            .flat_map(|l| self.layer(l).0.iter())
+            .map(|&w| w as f64 * w as f64)
+            .sum()
+    }
+
+    /// Q-values of one input (`input_len()` values) into `out` (`output_len()` values).
+    pub fn q_values(&self, input: &[f32], ws: &mut Workspace, out: &mut [f32]) {
+        let q = self.forward(input, 1, ws);
+        out.copy_from_slice(q);
+    }
+
+    /// Forward pass of `batch` inputs (row-major, `batch x input_len()`). Returns
+    /// the outputs (`batch x output_len()`); the layer activations stay in `ws` for
+    /// [`QNetwork::backward`].
+    pub fn forward<'w>(&self, input: &[f32], batch: usize, ws: &'w mut Workspace) -> &'w [f32] {
+        let layers = self.layers();
+        assert_eq!(input.len(), batch * self.sizes[0]);
+        ws.fit(&self.sizes, batch);
+        for l in 0..layers {
+            let (nin, nout) = (self.sizes[l], self.sizes[l + 1]);
+            let (w, b) = self.layer(l);
+            let (prev, cur) = ws.acts.split_at_mut(l);
+            let x = if l == 0 { input } else { &prev[l - 1][..] };
+            let out = &mut cur[0][..batch * nout];
+            for (xs, os) in x.chunks_exact(nin).zip(out.chunks_exact_mut(nout)) {
+                accumulate(os, Some(b), xs.iter().copied(), w, nout);
+            }
+            if l + 1 < layers {
+                for v in out.iter_mut() {
+                    // NaN stays NaN so that divergence is seen downstream
+                    if *v < 0.0 {
+                        *v = 0.0;
+                    }
+                }
+            }
+        }
+        &ws.acts[layers - 1][..batch * self.output_len()]
+    }
+
+    /// Backward pass after [`QNetwork::forward`] of the same `input` and `batch`:
+    /// given `d_out` (`batch x output_len()`, the loss gradient with respect to the
+    /// outputs), writes the loss gradient with respect to every parameter into
+    /// `grads` (same layout as [`QNetwork::params`]). Sums over the batch run in
+    /// sample order.
+    pub fn backward(
+        &self,
+        input: &[f32],
+        batch: usize,
+        d_out: &[f32],
+        ws: &mut Workspace,
+        grads: &mut [f32],
+    ) {
+        let layers = self.layers();
+        assert_eq!(grads.len(), self.params.len());
+        assert_eq!(d_out.len(), batch * self.output_len());
+        ws.deltas[layers - 1][..d_out.len()].copy_from_slice(d_out);
+        for l in (0..layers).rev() {
+            let (nin, nout) = (self.sizes[l], self.sizes[l + 1]);
+            let off = self.layer_offset(l);
+            let (gw, rest) = grads[off..].split_at_mut(nin * nout);
+            let gb = &mut rest[..nout];
+            let x = if l == 0 {
+                input
+            } else {
+                &ws.acts[l - 1][..batch * nin]
+            };
+            let (lower, upper) = ws.deltas.split_at_mut(l);
+            let dy = &upper[0][..batch * nout];
+            // dW[i][j] = sum_b x[b][i] * dy[b][j]
+            for (i, row) in gw.chunks_exact_mut(nout).enumerate() {
+                accumulate(row, None, (0..batch).map(|b| x[b * nin + i]), dy, nout);
+            }
+            // db[j] = sum_b dy[b][j]
+            accumulate(gb, None, std::iter::repeat_n(1.0, batch), dy, nout);
+            if l > 0 {
+                // dx[b][i] = sum_j dy[b][j] * W[i][j], through the transpose of W
+                let (w, _) = self.layer(l);
+                let wt = &mut ws.wt;
+                wt.clear();
+                wt.resize(nin * nout, 0.0);
+                for i in 0..nin {
+                    for j in 0..nout {
+                        wt[j * nin + i] = w[i * nout + j];
+                    }
+                }
+                let dx = &mut lower[l - 1][..batch * nin];
+                let act = &ws.acts[l - 1][..batch * nin];
+                for ((dxs, dys), a) in dx
+                    .chunks_exact_mut(nin)
+                    .zip(dy.chunks_exact(nout))
+                    .zip(act.chunks_exact(nin))
+                {
+                    accumulate(dxs, None, dys.iter().copied(), wt, nin);
+                    for (d, &h) in dxs.iter_mut().zip(a) {
+                        if !(h > 0.0) {
+                            *d = 0.0;
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Activation and gradient buffers for [`QNetwork::forward`] and
+/// [`QNetwork::backward`], reused across calls so that they do not allocate.
+#[derive(Clone, Debug, Default)]
+pub struct Workspace {
+    acts: Vec<Vec<f32>>,
+    deltas: Vec<Vec<f32>>,
+    wt: Vec<f32>,
+}
+
+impl Workspace {
+    /// Buffers for a network of `sizes` and batches of up to `batch` samples.
+    pub fn new(sizes: &[usize], batch: usize) -> Workspace {
+        let mut ws = Workspace::default();
+        ws.fit(sizes, batch);
+        ws
+    }
+
+    fn fit(&mut self, sizes: &[usize], batch: usize) {
+        let layers = sizes.len() - 1;
+        if self.acts.len() != layers {
+            self.acts = vec![Vec::new(); layers];
+            self.deltas = vec![Vec::new(); layers];
+        }
+        for l in 0..layers {
+            let n = batch * sizes[l + 1];
+            if self.acts[l].len() < n {
+                self.acts[l].resize(n, 0.0);
+                self.deltas[l].resize(n, 0.0);
+            }
+        }
+    }
+}
+
+/// `out[k] = init[k] (or 0) + sum_t c_t * mat[t * stride + k]`, summed in order of
+/// `t`, skipping terms with `c_t == 0`. `mat` rows are `stride` apart; `out.len()`
+/// columns are used. Outputs are processed in register-sized blocks.
+#[inline]
+fn accumulate<I>(out: &mut [f32], init: Option<&[f32]>, coefs: I, mat: &[f32], stride: usize)
+where
+    I: Iterator<Item = f32> + Clone,
+{
+    let n = out.len();
+    let mut j = 0;
+    while j + 32 <= n {
+        block::<32, I>(out, init, coefs.clone(), mat, stride, j);
+        j += 32;
+    }
+    while j + 8 <= n {
+        block::<8, I>(out, init, coefs.clone(), mat, stride, j);
+        j += 8;
+    }
+    while j + 4 <= n {
+        block::<4, I>(out, init, coefs.clone(), mat, stride, j);
+        j += 4;
+    }
+    while j < n {
+        block::<1, I>(out, init, coefs.clone(), mat, stride, j);
+        j += 1;
+    }
+}
+
+#[inline(always)]
+fn block<const N: usize, I>(
+    out: &mut [f32],
+    init: Option<&[f32]>,
+    coefs: I,
+    mat: &[f32],
+    stride: usize,
+    j: usize,
+) where
+    I: Iterator<Item = f32>,
+{
+    let mut acc = [0.0f32; N];
+    if let Some(init) = init {
+        acc.copy_from_slice(&init[j..j + N]);
+    }
+    for (t, c) in coefs.enumerate() {
+        if c != 0.0 {
+            let row: &[f32; N] = mat[t * stride + j..t * stride + j + N]
+                .try_into()
+                .expect("block in range");
+            for k in 0..N {
+                acc[k] += c * row[k];
+            }
+        }
+    }
+    out[j..j + N].copy_from_slice(&acc);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    /// f64 reference forward pass of the same network.
+    fn forward_f64(net: &QNetwork, p: &[f64], x: &[f64]) -> Vec<f64> {
+        let mut a = x.to_vec();
+        let s = net.sizes();
+        for l in 0..net.layers() {
+            let off = net.layer_offset(l);
+            let (nin, nout) = (s[l], s[l + 1]);
+            let mut o: Vec<f64> = p[off + nin * nout..off + nin * nout + nout].to_vec();
+            for i in 0..nin {
+                for j in 0..nout {
+                    o[j] += a[i] * p[off + i * nout + j];
+                }
+            }
+            if l + 1 < net.layers() {
+                o.iter_mut().for_each(|v| *v = v.max(0.0));
+            }
+            a = o;
+        }
+        a
+    }
+
+    fn random_input(rng: &mut ChaCha8Rng, n: usize) -> Vec<f32> {
+        // a mix of exact zeros (skipped terms) and values
+        (0..n)
+            .map(|i| {
+                if i % 3 == 0 {
+                    0.0
+                } else {
+                    rng.random::<f32>() * 2.0 - 1.0
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn forward_matches_an_f64_reference() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let net = QNetwork::new(&[65, 64, 4], &mut rng);
+        let x = random_input(&mut rng, 3 * 65);
+        let mut ws = Workspace::new(net.sizes(), 3);
+        let q = net.forward(&x, 3, &mut ws).to_vec();
+        let p: Vec<f64> = net.params().iter().map(|&v| v as f64).collect();
+        for b in 0..3 {
+            let xs: Vec<f64> = x[b * 65..(b + 1) * 65].iter().map(|&v| v as f64).collect();
+            let r = forward_f64(&net, &p, &xs);
+            for k in 0..4 {
+                assert!((q[b * 4 + k] as f64 - r[k]).abs() < 1e-5, "{b} {k}");
+            }
+        }
+    }
+
+    /// Finite-difference check of `backward` in f64: for L = sum G[b][k] Q[b][k]
+    /// with random G, dL/dp from `backward` (f32) against central differences of
+    /// the f64 reference.
+    #[test]
+    fn backward_matches_finite_differences() {
+        for sizes in [vec![7, 5, 4], vec![9, 6, 5, 4], vec![70, 40, 4]] {
+            let mut rng = ChaCha8Rng::seed_from_u64(2);
+            let net = QNetwork::new(&sizes, &mut rng);
+            // non-zero biases so that every parameter matters
+            let mut net = net;
+            for v in net.params_mut().iter_mut() {
+                *v += 0.05 * (rng.random::<f32>() - 0.5);
+            }
+            let batch = 3;
+            let x = random_input(&mut rng, batch * sizes[0]);
+            let g: Vec<f32> = (0..batch * 4).map(|_| rng.random::<f32>() - 0.5).collect();
+            let mut ws = Workspace::new(net.sizes(), batch);
+            net.forward(&x, batch, &mut ws);
+            let mut grads = vec![0.0; net.params().len()];
+            net.backward(&x, batch, &g, &mut ws, &mut grads);
+
+            let p: Vec<f64> = net.params().iter().map(|&v| v as f64).collect();
+            let loss = |p: &[f64]| -> f64 {
+                let mut s = 0.0;
+                for b in 0..batch {
+                    let xs: Vec<f64> = x[b * sizes[0]..(b + 1) * sizes[0]]
+                        .iter()
+                        .map(|&v| v as f64)
+                        .collect();
+                    let q = forward_f64(&net, p, &xs);
+                    for k in 0..4 {
+                        s += g[b * 4 + k] as f64 * q[k];
+                    }
+                }
+                s
+            };
+            let h = 1e-6;
+            let mut worst: f64 = 0.0;
+            for i in 0..p.len() {
+                let mut pp = p.clone();
+                pp[i] += h;
+                let up = loss(&pp);
+                pp[i] -= 2.0 * h;
+                let down = loss(&pp);
+                let numeric = (up - down) / (2.0 * h);
+                let err = (numeric - grads[i] as f64).abs() / (1e-3 + numeric.abs());
+                worst = worst.max(err);
+                assert!(
+                    err < 1e-3,
+                    "{sizes:?} param {i}: numeric {numeric}, backward {}",
+                    grads[i]
+                );
+            }
+            assert!(worst < 1e-3);
+        }
+    }
+
+    #[test]
+    fn glorot_init_is_bounded_and_seeded() {
+        let n1 = QNetwork::new(&[65, 64, 4], &mut ChaCha8Rng::seed_from_u64(3));
+        let n2 = QNetwork::new(&[65, 64, 4], &mut ChaCha8Rng::seed_from_u64(3));
+        let n3 = QNetwork::new(&[65, 64, 4], &mut ChaCha8Rng::seed_from_u64(4));
+        assert_eq!(n1, n2);
+        assert_ne!(n1, n3);
+        assert_eq!(n1.params().len(), 65 * 64 + 64 + 64 * 4 + 4);
+        let limit = (6.0f32 / (65.0 + 64.0)).sqrt();
+        let w1 = &n1.params()[..65 * 64];
+        assert!(w1.iter().all(|w| w.abs() <= limit));
+        assert!(w1.iter().any(|w| w.abs() > 0.9 * limit));
+        assert!(n1.params()[65 * 64..65 * 64 + 64].iter().all(|&b| b == 0.0));
+    }
+
+    #[test]
+    fn batched_forward_equals_single_forward_bit_for_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let net = QNetwork::new(&[65, 100, 37, 4], &mut rng);
+        let x = random_input(&mut rng, 5 * 65);
+        let mut ws = Workspace::new(net.sizes(), 5);
+        let all = net.forward(&x, 5, &mut ws).to_vec();
+        let mut one = [0.0; 4];
+        for b in 0..5 {
+            net.q_values(&x[b * 65..(b + 1) * 65], &mut ws, &mut one);
+            assert_eq!(
+                one.map(f32::to_bits),
+                <[f32; 4]>::try_from(&all[b * 4..b * 4 + 4])
+                    .unwrap()
+                    .map(f32::to_bits)
+            );
+        }
+    }
+}

@@ -1,0 +1,79 @@
+//! [`RmsProp`]: the optimiser of Table IV.
+
+use crate::config::RmsPropConfig;
+
+/// RMSProp with a mean-square accumulator per parameter, starting at zero:
+/// `v = rho * v + (1 - rho) * g^2; p -= lr * g / (sqrt(v) + eps)`.
+///
+/// Element-wise only (square root and division are correctly rounded IEEE
+/// operations), so vectorisation never changes a bit.
+#[derive(Clone, Debug)]
+pub struct RmsProp {
+    lr: f32,
+    rho: f32,
+    eps: f32,
+    v: Vec<f32>,
+}
+
+impl RmsProp {
+    /// An optimiser for `n` parameters.
+    pub fn new(config: &RmsPropConfig, n: usize) -> RmsProp {
+        RmsProp {
+            lr: config.lr,
+            rho: config.rho,
+            eps: config.eps,
+            v: vec![0.0; n],
+        }
+    }
+
+    /// One update of `params` along `grads`.
+    pub fn step(&mut self, params: &mut [f32], grads: &[f32]) {
+        assert_eq!(params.len(), self.v.len());
+        assert_eq!(grads.len(), self.v.len());
+        let (lr, rho, eps) = (self.lr, self.rho, self.eps);
+        let one_minus_rho = 1.0 - rho;
+        for ((p, &g), v) in params.iter_mut().zip(grads).zip(self.v.iter_mut()) {
+            *v = rho * *v + one_minus_rho * (g * g);
+            *p -= lr * g / (v.sqrt() + eps);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn first_step_matches_the_formula() {
+        let cfg = RmsPropConfig::default();
+        let mut o = RmsProp::new(&cfg, 2);
+        let mut p = [1.0f32, -2.0];
+        o.step(&mut p, &[0.5, -4.0]);
+        // v = 0.1 g^2, step = lr * g / (sqrt(0.1) |g| + eps) ~= lr * sign(g) / sqrt(0.1)
+        for (i, g) in [0.5f32, -4.0].into_iter().enumerate() {
+            let v = (1.0f32 - 0.9) * (g * g);
+            let want = [1.0f32, -2.0][i] - 1e-4 * g / (v.sqrt() + 1e-6);
+            assert_eq!(p[i], want);
+        }
+        assert!((p[0] - (1.0 - 1e-4 / 0.1f32.sqrt())).abs() < 1e-7);
+    }
+
+    #[test]
+    fn minimises_a_quadratic() {
+        // f(p) = sum (p_i - c_i)^2 from p = 0
+        let cfg = RmsPropConfig {
+            lr: 0.01,
+            ..RmsPropConfig::default()
+        };
+        let c = [3.0f32, -1.0, 0.5];
+        let mut p = [0.0f32; 3];
+        let mut o = RmsProp::new(&cfg, 3);
+        for _ in 0..3000 {
+            let g: Vec<f32> = p.iter().zip(&c).map(|(p, c)| 2.0 * (p - c)).collect();
+            o.step(&mut p, &g);
+        }
+        for (p, c) in p.iter().zip(&c) {
+            assert!((p - c).abs() < 0.05, "{p} vs {c}");
+        }
+    }
+}

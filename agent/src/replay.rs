@@ -1,0 +1,486 @@
+//! [`Replay`]: uniform and proportional experience replay (II-C).
+//!
+//! A transition is stored compactly: the two views (`s` and `s'`) as `u8` levels
+//! (intensity times 2: the task's 0, 0.5 and 1 become 0, 1 and 2; 49 bytes each
+//! instead of 196), the two action histories and the reward as `f32`, and one byte
+//! for the action and the `terminated` / `truncated` flags, kept apart so that the
+//! truncation policy is applied when targets are computed. For `best` that is 98 +
+//! 132 + 1 = 231 bytes a transition, 23 MB for 100 000 (f32 views: 525 bytes, 53 MB).
+
+use crate::config::{ReplayConfig, ReplayKind, Truncation};
+use rand::Rng;
+
+const TERMINATED: u8 = 1 << 2;
+const TRUNCATED: u8 = 1 << 3;
+
+/// One transition as given to [`Replay::push`].
+#[derive(Clone, Copy, Debug)]
+pub struct Transition<'a> {
+    /// The view of `s` as levels (intensity * 2).
+    pub obs: &'a [u8],
+    /// The action history of `s`.
+    pub hist: &'a [f32],
+    /// Index of the action taken (0..4).
+    pub action: u8,
+    /// Reward of the step.
+    pub reward: f32,
+    /// The view of `s'` as levels.
+    pub next_obs: &'a [u8],
+    /// The action history of `s'`.
+    pub next_hist: &'a [f32],
+    /// `s'` is terminal (target or off the map).
+    pub terminated: bool,
+    /// The episode was cut by the step limit at `s'`.
+    pub truncated: bool,
+}
+
+/// Transitions in flat arrays (one record per transition).
+#[derive(Clone, Debug)]
+struct Store {
+    obs_len: usize,
+    hist_len: usize,
+    bytes: Vec<u8>,
+    floats: Vec<f32>,
+    meta: Vec<u8>,
+}
+
+impl Store {
+    fn new(obs_len: usize, hist_len: usize) -> Store {
+        Store {
+            obs_len,
+            hist_len,
+            bytes: Vec::new(),
+            floats: Vec::new(),
+            meta: Vec::new(),
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.meta.len()
+    }
+
+    fn clear(&mut self) {
+        self.bytes.clear();
+        self.floats.clear();
+        self.meta.clear();
+    }
+
+    fn push(&mut self, t: &Transition) {
+        debug_assert_eq!(t.obs.len(), self.obs_len);
+        debug_assert_eq!(t.hist.len(), self.hist_len);
+        self.bytes.extend_from_slice(t.obs);
+        self.bytes.extend_from_slice(t.next_obs);
+        self.floats.extend_from_slice(t.hist);
+        self.floats.extend_from_slice(t.next_hist);
+        self.floats.push(t.reward);
+        self.meta.push(Self::meta(t));
+    }
+
+    /// Overwrites record `i` with `t`.
+    fn write(&mut self, i: usize, t: &Transition) {
+        let (ol, hl) = (self.obs_len, self.hist_len);
+        let b = &mut self.bytes[i * 2 * ol..(i + 1) * 2 * ol];
+        b[..ol].copy_from_slice(t.obs);
+        b[ol..].copy_from_slice(t.next_obs);
+        let f = &mut self.floats[i * (2 * hl + 1)..(i + 1) * (2 * hl + 1)];
+        f[..hl].copy_from_slice(t.hist);
+        f[hl..2 * hl].copy_from_slice(t.next_hist);
+        f[2 * hl] = t.reward;
+        self.meta[i] = Self::meta(t);
+    }
+
+    fn meta(t: &Transition) -> u8 {
+        t.action
+            | if t.terminated { TERMINATED } else { 0 }
+            | if t.truncated { TRUNCATED } else { 0 }
+    }
+
+    fn bytes_stride(&self) -> usize {
+        2 * self.obs_len
+    }
+
+    fn floats_stride(&self) -> usize {
+        2 * self.hist_len + 1
+    }
+
+    /// Overwrites record `i` with record `j` of `src` (same shape).
+    fn set_from(&mut self, i: usize, src: &Store, j: usize) {
+        let (bs, fs) = (self.bytes_stride(), self.floats_stride());
+        self.bytes[i * bs..(i + 1) * bs].copy_from_slice(&src.bytes[j * bs..(j + 1) * bs]);
+        self.floats[i * fs..(i + 1) * fs].copy_from_slice(&src.floats[j * fs..(j + 1) * fs]);
+        self.meta[i] = src.meta[j];
+    }
+
+    fn push_from(&mut self, src: &Store, j: usize) {
+        let (bs, fs) = (self.bytes_stride(), self.floats_stride());
+        self.bytes
+            .extend_from_slice(&src.bytes[j * bs..(j + 1) * bs]);
+        self.floats
+            .extend_from_slice(&src.floats[j * fs..(j + 1) * fs]);
+        self.meta.push(src.meta[j]);
+    }
+
+    /// Writes record `i` into row `row` of the batch.
+    fn decode(&self, i: usize, row: usize, out: &mut Batch, truncation: Truncation) {
+        let (ol, hl) = (self.obs_len, self.hist_len);
+        let n = ol + hl;
+        let b = &self.bytes[i * 2 * ol..(i + 1) * 2 * ol];
+        let f = &self.floats[i * (2 * hl + 1)..(i + 1) * (2 * hl + 1)];
+        let x = &mut out.x[row * n..(row + 1) * n];
+        for (v, &l) in x[..ol].iter_mut().zip(&b[..ol]) {
+            *v = l as f32 * 0.5;
+        }
+        x[ol..].copy_from_slice(&f[..hl]);
+        let x = &mut out.x_next[row * n..(row + 1) * n];
+        for (v, &l) in x[..ol].iter_mut().zip(&b[ol..]) {
+            *v = l as f32 * 0.5;
+        }
+        x[ol..].copy_from_slice(&f[hl..2 * hl]);
+        let m = self.meta[i];
+        out.actions[row] = (m & 3) as usize;
+        out.rewards[row] = f[2 * hl];
+        out.bootstrap[row] =
+            m & TERMINATED == 0 && (m & TRUNCATED == 0 || truncation == Truncation::Bootstrap);
+    }
+}
+
+/// A ring of at most `cap` transitions overwriting its oldest.
+#[derive(Clone, Debug)]
+struct Ring {
+    store: Store,
+    cap: usize,
+    next: usize,
+}
+
+impl Ring {
+    fn new(cap: usize, obs_len: usize, hist_len: usize) -> Ring {
+        Ring {
+            store: Store::new(obs_len, hist_len),
+            cap,
+            next: 0,
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.store.len()
+    }
+
+    fn push(&mut self, t: &Transition) {
+        if self.store.len() < self.cap {
+            self.store.push(t);
+        } else {
+            self.store.write(self.next, t);
+        }
+        self.next = (self.next + 1) % self.cap;
+    }
+
+    fn push_from(&mut self, src: &Store, j: usize) {
+        if self.store.len() < self.cap {
+            self.store.push_from(src, j);
+        } else {
+            self.store.set_from(self.next, src, j);
+        }
+        self.next = (self.next + 1) % self.cap;
+    }
+}
+
+/// A minibatch, decoded for the network: inputs of `s` and `s'` (row-major,
+/// `batch x (view + history)`), actions, rewards, and whether each target
+/// bootstraps from `s'`.
+#[derive(Clone, Debug, Default)]
+pub struct Batch {
+    /// Inputs of `s`.
+    pub x: Vec<f32>,
+    /// Inputs of `s'`.
+    pub x_next: Vec<f32>,
+    /// Action indices.
+    pub actions: Vec<usize>,
+    /// Rewards.
+    pub rewards: Vec<f32>,
+    /// True where the target is `r + gamma * V(s')`, false where it is `r`.
+    pub bootstrap: Vec<bool>,
+}
+
+impl Batch {
+    fn fit(&mut self, batch: usize, input_len: usize) {
+        self.x.resize(batch * input_len, 0.0);
+        self.x_next.resize(batch * input_len, 0.0);
+        self.actions.resize(batch, 0);
+        self.rewards.resize(batch, 0.0);
+        self.bootstrap.resize(batch, false);
+    }
+}
+
+/// Experience replay, uniform or proportional (see [`ReplayConfig`]).
+#[derive(Clone, Debug)]
+pub struct Replay {
+    kind: ReplayKind,
+    portion: f32,
+    /// The uniform ring, or the proportional "other" (non-rewarding) section.
+    other: Ring,
+    /// The proportional rewarding section (unused for uniform).
+    rewarding: Ring,
+    /// The current episode's transitions (proportional only).
+    pending: Store,
+}
+
+impl Replay {
+    /// An empty replay for views of `obs_len` pixels and `hist_len` history features.
+    pub fn new(config: &ReplayConfig, obs_len: usize, hist_len: usize) -> Replay {
+        let (other_cap, rew_cap) = match config.kind {
+            ReplayKind::Uniform => (config.capacity, 1),
+            ReplayKind::Proportional => (config.capacity / 2, config.capacity / 2),
+        };
+        Replay {
+            kind: config.kind,
+            portion: config.portion,
+            other: Ring::new(other_cap.max(1), obs_len, hist_len),
+            rewarding: Ring::new(rew_cap.max(1), obs_len, hist_len),
+            pending: Store::new(obs_len, hist_len),
+        }
+    }
+
+    /// Stores a transition: straight into the ring for uniform replay, aside until
+    /// [`Replay::end_episode`] for proportional replay.
+    pub fn push(&mut self, t: &Transition) {
+        match self.kind {
+            ReplayKind::Uniform => self.other.push(t),
+            ReplayKind::Proportional => self.pending.push(t),
+        }
+    }
+
+    /// Ends the current episode: for proportional replay its transitions go to the
+    /// rewarding section if `rewarding` (the episode reached the target), else to
+    /// the other one.
+    pub fn end_episode(&mut self, rewarding: bool) {
+        if self.kind == ReplayKind::Proportional {
+            let ring = if rewarding {
+                &mut self.rewarding
+            } else {
+                &mut self.other
+            };
+            for j in 0..self.pending.len() {
+                ring.push_from(&self.pending, j);
+            }
+            self.pending.clear();
+        }
+    }
+
+    /// Transitions that can be sampled: `(rewarding, other)`; for uniform replay
+    /// everything counts as `other`.
+    pub fn lens(&self) -> (usize, usize) {
+        match self.kind {
+            ReplayKind::Uniform => (0, self.other.len()),
+            ReplayKind::Proportional => (self.rewarding.len(), self.other.len()),
+        }
+    }
+
+    /// Transitions that can be sampled.
+    pub fn len(&self) -> usize {
+        let (a, b) = self.lens();
+        a + b
+    }
+
+    /// True when nothing can be sampled yet.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Draws `batch` transitions with replacement into `out`; false (and `out`
+    /// untouched) when the replay is empty. Proportional: the first
+    /// `round(portion * batch)` rows come from the rewarding section, the rest from
+    /// the other; all from one section while the other is empty.
+    pub fn sample<R: Rng + ?Sized>(
+        &self,
+        batch: usize,
+        rng: &mut R,
+        out: &mut Batch,
+        truncation: Truncation,
+    ) -> bool {
+        let (nr, no) = self.lens();
+        if nr + no == 0 {
+            return false;
+        }
+        let input_len = self.other.store.obs_len + self.other.store.hist_len;
+        out.fit(batch, input_len);
+        let from_rewarding = if nr == 0 {
+            0
+        } else if no == 0 {
+            batch
+        } else {
+            ((self.portion * batch as f32).round() as usize).min(batch)
+        };
+        for row in 0..batch {
+            let ring = if row < from_rewarding {
+                &self.rewarding
+            } else {
+                &self.other
+            };
+            let i = rng.random_range(0..ring.len());
+            ring.store.decode(i, row, out, truncation);
+        }
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    fn push_episode(r: &mut Replay, n: usize, tag: f32, rewarding: bool) {
+        for k in 0..n {
+            let obs = [k as u8 % 3; 2];
+            r.push(&Transition {
+                obs: &obs,
+                hist: &[tag],
+                action: (k % 4) as u8,
+                reward: tag,
+                next_obs: &obs,
+                next_hist: &[tag],
+                terminated: k + 1 == n,
+                truncated: false,
+            });
+        }
+        r.end_episode(rewarding);
+    }
+
+    fn config(kind: ReplayKind, capacity: usize, portion: f32) -> ReplayConfig {
+        ReplayConfig {
+            kind,
+            capacity,
+            portion,
+        }
+    }
+
+    #[test]
+    fn proportional_batches_take_the_portion_from_the_rewarding_section() {
+        for portion in [0.25f32, 0.5, 0.75] {
+            let mut r = Replay::new(&config(ReplayKind::Proportional, 1000, portion), 2, 1);
+            push_episode(&mut r, 30, 1.0, true);
+            push_episode(&mut r, 400, 0.0, false);
+            assert_eq!(r.lens(), (30, 400));
+            let mut rng = ChaCha8Rng::seed_from_u64(7);
+            let mut b = Batch::default();
+            let (mut rewarding, mut total) = (0usize, 0usize);
+            let mut seen = std::collections::BTreeSet::new();
+            for _ in 0..2000 {
+                assert!(r.sample(32, &mut rng, &mut b, Truncation::Terminal));
+                rewarding += b.rewards.iter().filter(|&&v| v == 1.0).count();
+                total += 32;
+                for row in 0..32 {
+                    // the history column tags the section too
+                    assert_eq!(b.x[row * 3 + 2], b.rewards[row]);
+                    let level = (b.x[row * 3] * 2.0) as u32;
+                    seen.insert((level, b.actions[row], b.rewards[row] as u32));
+                }
+            }
+            let share = rewarding as f64 / total as f64;
+            let want = (portion as f64 * 32.0).round() / 32.0;
+            assert!((share - want).abs() < 1e-9, "portion {portion}: {share}");
+            // within a section, draws are uniform: every (level, action) pair appears
+            assert_eq!(seen.len(), 2 * 12);
+        }
+    }
+
+    #[test]
+    fn uniform_draws_are_uniform_over_the_ring() {
+        let mut r = Replay::new(&config(ReplayKind::Uniform, 1000, 0.5), 2, 1);
+        push_episode(&mut r, 100, 1.0, true);
+        push_episode(&mut r, 300, 0.0, false);
+        assert_eq!(r.lens(), (0, 400));
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let mut b = Batch::default();
+        let mut ones = 0usize;
+        let n = 4000 * 32;
+        for _ in 0..4000 {
+            r.sample(32, &mut rng, &mut b, Truncation::Terminal);
+            ones += b.rewards.iter().filter(|&&v| v == 1.0).count();
+        }
+        // expected share 0.25, standard error about 0.0012
+        let share = ones as f64 / n as f64;
+        assert!((share - 0.25).abs() < 0.006, "{share}");
+    }
+
+    #[test]
+    fn an_empty_section_falls_back_to_the_other() {
+        let mut r = Replay::new(&config(ReplayKind::Proportional, 100, 0.5), 2, 1);
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut b = Batch::default();
+        assert!(!r.sample(4, &mut rng, &mut b, Truncation::Terminal));
+        push_episode(&mut r, 5, 0.0, false);
+        assert!(r.sample(8, &mut rng, &mut b, Truncation::Terminal));
+        assert!(b.rewards.iter().all(|&v| v == 0.0));
+        let mut r = Replay::new(&config(ReplayKind::Proportional, 100, 0.5), 2, 1);
+        push_episode(&mut r, 5, 1.0, true);
+        assert!(r.sample(8, &mut rng, &mut b, Truncation::Terminal));
+        assert!(b.rewards.iter().all(|&v| v == 1.0));
+    }
+
+    #[test]
+    fn proportional_holds_the_episode_until_it_ends_and_rings_overwrite_independently() {
+        let mut r = Replay::new(&config(ReplayKind::Proportional, 20, 0.5), 2, 1);
+        let obs = [0u8; 2];
+        let t = Transition {
+            obs: &obs,
+            hist: &[2.0],
+            action: 1,
+            reward: 2.0,
+            next_obs: &obs,
+            next_hist: &[2.0],
+            terminated: false,
+            truncated: false,
+        };
+        r.push(&t);
+        assert!(r.is_empty());
+        r.end_episode(true);
+        assert_eq!(r.lens(), (1, 0));
+        push_episode(&mut r, 25, 0.0, false);
+        assert_eq!(r.lens(), (1, 10));
+        push_episode(&mut r, 3, 1.0, true);
+        assert_eq!(r.lens(), (4, 10));
+        // the newest ten of the 25 are kept: levels of k = 15..25
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let mut b = Batch::default();
+        let mut actions = std::collections::BTreeSet::new();
+        for _ in 0..200 {
+            r.sample(2, &mut rng, &mut b, Truncation::Terminal);
+            actions.insert((b.actions[1], b.bootstrap[1]));
+        }
+        // k = 15..24: actions k % 4 all appear; only k = 24 is terminal
+        assert_eq!(
+            actions.into_iter().collect::<Vec<_>>(),
+            vec![(0, false), (0, true), (1, true), (2, true), (3, true)]
+        );
+    }
+
+    #[test]
+    fn truncation_policy_decides_bootstrapping() {
+        let obs = [1u8, 2];
+        for (term, trunc, policy, want) in [
+            (false, false, Truncation::Terminal, true),
+            (true, false, Truncation::Terminal, false),
+            (false, true, Truncation::Terminal, false),
+            (false, true, Truncation::Bootstrap, true),
+            (true, false, Truncation::Bootstrap, false),
+        ] {
+            let mut r = Replay::new(&config(ReplayKind::Uniform, 4, 0.5), 2, 0);
+            r.push(&Transition {
+                obs: &obs,
+                hist: &[],
+                action: 3,
+                reward: 0.5,
+                next_obs: &obs,
+                next_hist: &[],
+                terminated: term,
+                truncated: trunc,
+            });
+            let mut b = Batch::default();
+            r.sample(1, &mut ChaCha8Rng::seed_from_u64(0), &mut b, policy);
+            assert_eq!(b.bootstrap[0], want, "{term} {trunc} {policy:?}");
+            assert_eq!(b.x, vec![0.5, 1.0]);
+            assert_eq!((b.actions[0], b.rewards[0]), (3, 0.5));
+        }
+    }
+}

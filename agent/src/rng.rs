@@ -1,0 +1,29 @@
+//! The random streams of a run (III-A's five stochastic processes).
+//!
+//! One `u64` seed fixes a training run: every process draws from its own ChaCha8
+//! stream, `ChaCha8Rng::seed_from_u64(seed)` with `set_stream(k)`, so a change in
+//! how often one process draws never shifts another.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// Stream of the choice of world (when training on several) and start position.
+pub const START: u64 = 1;
+/// Stream of the network's weight initialisation.
+pub const INIT: u64 = 2;
+/// Stream of the epsilon-greedy draws (explore or not), one per step.
+pub const EPSILON: u64 = 3;
+/// Stream of the random action when exploring.
+pub const ACTION: u64 = 4;
+/// Stream of the minibatch composition.
+pub const MINIBATCH: u64 = 5;
+/// Evaluation: start `i` of a test set draws from stream `EVAL + i` of the
+/// evaluation seed (both the epsilon draw and the random action).
+pub const EVAL: u64 = 1 << 32;
+
+/// The ChaCha8 stream `stream` of `seed`.
+pub fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
+    let mut r = ChaCha8Rng::seed_from_u64(seed);
+    r.set_stream(stream);
+    r
+}

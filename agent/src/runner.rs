@@ -1,0 +1,225 @@
+//! [`train`]: the runner that owns the loop between the task
+//! ([`worldgen::task::Env`] and [`worldgen::task::StartSampler`]) and the
+//! [`Agent`], as Dopamine's `Runner` does.
+
+use crate::checkpoint::Checkpoint;
+use crate::dqn::{Agent, Divergence, EpisodeEnd};
+use crate::eval::{Evaluation, Evaluator};
+use crate::rng;
+use crate::{Config, Error};
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+use worldgen::task::{Env, Outcome, StartSampler};
+use worldgen::{TestSet, World};
+
+/// What happened in one training episode.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeStats {
+    /// Episode index, from 0.
+    pub episode: u32,
+    /// Index of the training world it ran on.
+    pub world: usize,
+    /// Start position `(x, y)`, in pixels.
+    pub start: (i32, i32),
+    /// Sum of the rewards (shaping included).
+    pub ret: f32,
+    /// Steps taken.
+    pub steps: u32,
+    /// The episode reached the target.
+    pub success: bool,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Exploration probability used.
+    pub epsilon: f32,
+    /// Learning steps in the episode.
+    pub learn_steps: u32,
+    /// Mean TD loss (without the L2 term) of those learning steps; `None` without any.
+    pub loss_mean: Option<f32>,
+    /// Largest |Q| the online network produced in the episode (greedy choices and
+    /// learning batches); `None` if it produced none.
+    pub max_abs_q: Option<f32>,
+}
+
+/// What [`train`] reports to its callback.
+#[derive(Debug)]
+pub enum Event<'a> {
+    /// After every episode.
+    Episode(&'a EpisodeStats),
+    /// After every `checkpoint_every` episodes: the network so far and, if `train`
+    /// was given a test set, its evaluation (epsilon `config.eval_epsilon`, seed
+    /// the run's seed, so every checkpoint of a run is scored on the same draws).
+    Checkpoint {
+        /// The checkpoint (episode = episodes completed).
+        checkpoint: &'a Checkpoint,
+        /// The evaluation on the test set, if one was given.
+        evaluation: Option<&'a Evaluation>,
+    },
+}
+
+/// A test set and its worlds (in the order of `set.worlds`), for evaluation at
+/// checkpoints.
+#[derive(Clone, Copy, Debug)]
+pub struct EvalTarget<'a> {
+    /// The set.
+    pub set: &'a TestSet,
+    /// Its worlds.
+    pub worlds: &'a [World],
+}
+
+/// The outcome of a training run.
+#[derive(Clone, Debug)]
+pub struct TrainResult {
+    /// The last network, with the config, seed and episodes completed.
+    pub checkpoint: Checkpoint,
+    /// Every episode's statistics, in order.
+    pub episodes: Vec<EpisodeStats>,
+    /// `Some` if the run was stopped early because Q-values diverged; the
+    /// checkpoint then holds the network at that point.
+    pub diverged: Option<Divergence>,
+    /// Environment steps taken.
+    pub env_steps: u64,
+    /// Learning steps taken.
+    pub learn_steps: u64,
+}
+
+impl TrainResult {
+    /// True if the run was stopped as diverged.
+    pub fn is_diverged(&self) -> bool {
+        self.diverged.is_some()
+    }
+}
+
+/// Trains a fresh agent for `config` on `worlds` with one seed.
+///
+/// Each episode draws a world (uniformly, only when there are several) and then a
+/// start by the start rule with expansive sampling over
+/// `config.expansion_episodes` (counted in run episodes, the same schedule for
+/// every world), both from the start stream of `seed` (see [`crate::rng`]). The
+/// callback gets every [`Event`]; the agent writes no files. Divergence stops the
+/// run and is flagged in the result, never an error.
+pub fn train<F>(
+    config: &Config,
+    worlds: &[World],
+    seed: u64,
+    eval: Option<EvalTarget<'_>>,
+    mut on_event: F,
+) -> Result<TrainResult, Error>
+where
+    F: FnMut(Event<'_>),
+{
+    config.validate()?;
+    if worlds.is_empty() {
+        return Err(Error::NoWorlds);
+    }
+    let mut envs = Vec::with_capacity(worlds.len());
+    let mut samplers = Vec::with_capacity(worlds.len());
+    for w in worlds {
+        envs.push(Env::new(w, config.env)?);
+        samplers.push(StartSampler::new(
+            w,
+            config.env.view,
+            config.expansion_episodes,
+        )?);
+    }
+    let mut evaluator = match eval {
+        Some(t) => Some(Evaluator::new(t.set, t.worlds, config)?),
+        None => None,
+    };
+    let mut agent = Agent::new(config, seed)?;
+    let mut start_rng = rng::stream(seed, rng::START);
+    let mut episodes = Vec::with_capacity(config.episodes as usize);
+    let mut diverged = None;
+    let checkpoint = |agent: &Agent, episode: u32| Checkpoint {
+        config: config.clone(),
+        seed,
+        episode,
+        network: agent.network().clone(),
+    };
+    for e in 0..config.episodes {
+        let wi = if worlds.len() > 1 {
+            start_rng.random_range(0..worlds.len())
+        } else {
+            0
+        };
+        let start = samplers[wi].sample(e, &mut start_rng);
+        let env = &mut envs[wi];
+        let epsilon = config.epsilon.at(e, config.episodes);
+        let mut ret = 0.0f32;
+        let run = run_episode(&mut agent, env, start, epsilon, &mut ret);
+        let outcome = match run {
+            Ok(o) => o,
+            Err(Error::Diverged(d)) => {
+                diverged = Some(d);
+                Outcome::Running
+            }
+            Err(other) => return Err(other),
+        };
+        let a = agent.take_episode_stats();
+        let stats = EpisodeStats {
+            episode: e,
+            world: wi,
+            start: (start.x, start.y),
+            ret,
+            steps: env.steps(),
+            success: outcome == Outcome::Target,
+            outcome,
+            epsilon,
+            learn_steps: a.learn_steps,
+            loss_mean: a.loss_mean,
+            max_abs_q: a.max_abs_q,
+        };
+        on_event(Event::Episode(&stats));
+        episodes.push(stats);
+        if diverged.is_some() {
+            break;
+        }
+        let done = e + 1;
+        if config.checkpoint_every > 0 && done % config.checkpoint_every == 0 {
+            let c = checkpoint(&agent, done);
+            let evaluation = evaluator
+                .as_mut()
+                .map(|ev| ev.run(&c.network, config.eval_epsilon, seed))
+                .transpose()?;
+            on_event(Event::Checkpoint {
+                checkpoint: &c,
+                evaluation: evaluation.as_ref(),
+            });
+        }
+    }
+    Ok(TrainResult {
+        checkpoint: checkpoint(&agent, episodes.len() as u32),
+        episodes,
+        diverged,
+        env_steps: agent.env_steps(),
+        learn_steps: agent.learn_steps(),
+    })
+}
+
+/// One training episode from `start`; the rewards are added to `ret`.
+fn run_episode(
+    agent: &mut Agent,
+    env: &mut Env,
+    start: glam::IVec2,
+    epsilon: f32,
+    ret: &mut f32,
+) -> Result<Outcome, Error> {
+    let obs = env.reset(start)?;
+    let mut action = agent.begin_episode(obs, epsilon)?;
+    loop {
+        let s = env.step(action);
+        *ret += s.reward;
+        if s.done() {
+            agent.end_episode(
+                s.reward,
+                env.observation(),
+                EpisodeEnd {
+                    terminated: s.terminated,
+                    truncated: s.truncated,
+                    reached_target: s.outcome == Outcome::Target,
+                },
+            )?;
+            return Ok(s.outcome);
+        }
+        action = agent.step(s.reward, env.observation())?;
+    }
+}
