@@ -91,8 +91,18 @@ enum Format {
 
 #[derive(Args, Debug)]
 struct TestsetArgs {
-    /// Set: standard, corner, above, below, one-corner, rotated, rotated-any-angle, multi-corner.
-    name: String,
+    /// Set: standard, corner, above, below, one-corner, rotated, rotated-any-angle,
+    /// multi-corner (or leave out and give --from-dir).
+    #[arg(required_unless_present = "from_dir")]
+    name: Option<String>,
+    /// Build a set from every PNG world in DIR (each validated; every bad file is
+    /// named). Starts: up to --starts per world whose route passes a corner (all
+    /// valid starts with --any-start).
+    #[arg(long, value_name = "DIR", conflicts_with = "name")]
+    from_dir: Option<PathBuf>,
+    /// With --from-dir: keep any valid start, not only those whose route passes a corner.
+    #[arg(long, requires = "from_dir")]
+    any_start: bool,
     /// Generated sets: number of held-out worlds.
     #[arg(long, default_value_t = 100)]
     worlds: u32,
@@ -277,8 +287,81 @@ fn testset(a: TestsetArgs) -> Result<()> {
         starts: a.starts,
         first: a.first,
     };
-    let set = TestSet::builtin(&a.name, size, &p)?;
+    let set = match (&a.name, &a.from_dir) {
+        (Some(name), _) => TestSet::builtin(name, size, &p)?,
+        (None, Some(dir)) => from_dir(dir, a.starts, a.any_start)?,
+        (None, None) => bail!("give a set name or --from-dir DIR"),
+    };
     emit(set.to_json().as_bytes(), a.output.as_deref(), false)
+}
+
+/// A test set from the PNG worlds of a folder, in file-name order. World paths are
+/// stored as found (`DIR/NAME.png`).
+fn from_dir(dir: &Path, starts: u32, any_start: bool) -> Result<TestSet> {
+    let entries =
+        std::fs::read_dir(dir).with_context(|| format!("cannot read folder {}", dir.display()))?;
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x.eq_ignore_ascii_case("png")))
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        bail!("{} holds no .png file", dir.display());
+    }
+    let mut worlds = Vec::new();
+    let mut bad = Vec::new();
+    for f in &files {
+        let checked = std::fs::read(f)
+            .map_err(|e| e.to_string())
+            .and_then(|b| World::from_png(&b, None).map_err(|e| e.to_string()))
+            .and_then(|w| match Layout::from_world(&w) {
+                Ok(_) => Ok(w),
+                Err(e) => Err(e.to_string()),
+            });
+        match checked {
+            Ok(w) => worlds.push((
+                worldgen::testset::WorldSource::File(f.display().to_string()),
+                w,
+            )),
+            Err(e) => bad.push(format!("{}: {e}", f.display())),
+        }
+    }
+    if !bad.is_empty() {
+        for b in &bad[1..] {
+            eprintln!("worldgen: {b}");
+        }
+        bail!(
+            "{} ({} of {} files are not valid worlds)",
+            bad[0],
+            bad.len(),
+            files.len()
+        );
+    }
+    let filter = if any_start {
+        worldgen::testset::StartFilter::Any
+    } else {
+        worldgen::testset::StartFilter::Corner
+    };
+    let name = dir
+        .file_name()
+        .map_or("user".into(), |n| n.to_string_lossy().into_owned());
+    let description = format!(
+        "{} user worlds from {}, up to {starts} starts each{}",
+        worlds.len(),
+        dir.display(),
+        if any_start {
+            ""
+        } else {
+            " whose route passes at least one corner"
+        }
+    );
+    Ok(TestSet::from_worlds(
+        &name,
+        &description,
+        worlds,
+        filter,
+        Some(starts as usize),
+    )?)
 }
 
 fn check(a: CheckArgs) -> Result<()> {

@@ -243,3 +243,38 @@ fn help_lists_every_option_with_an_example() {
     }
     assert!(h.contains("worldgen --kind multi-corner --seed 7 > world.png"));
 }
+
+#[test]
+fn testset_from_dir_names_each_bad_file() {
+    let d = temp_dir("fromdir");
+    for s in 1..=3u64 {
+        let spec = worldgen::WorldSpec::new(
+            worldgen::Kind::OneCorner,
+            s,
+            &worldgen::WorldParams::default(),
+        )
+        .unwrap();
+        std::fs::write(d.join(format!("w{s}.png")), spec.generate().to_png()).unwrap();
+    }
+    let o = worldgen(&[
+        "testset",
+        "--from-dir",
+        d.to_str().unwrap(),
+        "--starts",
+        "4",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let set: worldgen::TestSet = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(set.worlds.len(), 3);
+    assert!(set.starts.iter().all(|s| s.corners >= 1));
+    assert!(set.starts.len() <= 12 && !set.starts.is_empty());
+    std::fs::write(d.join("broken.png"), b"not a png").unwrap();
+    std::fs::write(d.join("empty.png"), png_of(70, 70, |_, _| 0)).unwrap();
+    let o = worldgen(&["testset", "--from-dir", d.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(o.stdout.is_empty());
+    let e = stderr(&o);
+    assert!(e.contains("broken.png: not a readable PNG"), "{e}");
+    assert!(e.contains("empty.png: no target"), "{e}");
+    assert!(e.contains("2 of 5 files are not valid worlds"), "{e}");
+}
