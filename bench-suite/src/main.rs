@@ -1,3 +1,227 @@
-//! `bench-suite` (in progress).
+//! `bench-suite`: trains and scores agents over many seeds in parallel and
+//! reproduces the report's tables and figures.
+//!
+//! The flow: the command line becomes [`sweep::Arm`]s (an agent config, a training
+//! world, test sets and a run folder) and their seeds; [`sweep::execute`] runs
+//! every (arm, seed) job on a rayon pool, each job a pure function of its arm and
+//! seed ([`job::run_job`]); each finished seed is written atomically to its run
+//! folder; [`output::finish_run`] summarises the folder ([`results::Summary`]) and
+//! draws the figures ([`plots`]); [`experiments`] turn several arms into one of
+//! the report's tables.
+//!
+//! A thin binary: `main` maps errors to exit codes, `run` does the work.
+
+mod experiments;
+mod job;
+mod output;
 mod plots;
-fn main() {}
+mod progress;
+mod results;
+mod stats;
+mod sweep;
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+const EXAMPLES: &str = "\
+Examples:
+  bench-suite run --agent best
+  bench-suite run --agent prop-ah --seeds 0..4 --out results/prop-ah
+  bench-suite run --agent my-config.json --world multi-corner --train-worlds fresh
+  bench-suite run --agent best --shard 0/4 --out results/best-shard-0
+  bench-suite merge results/best-shard-*/ --out results/best
+  bench-suite experiment table1
+  bench-suite list";
+
+/// Trains agents of a preset or a config file over many seeds and scores them on
+/// the report's test sets (success mean ± std, IQM with a 95% bootstrap interval,
+/// mean steps), writing results, a report and PNG figures.
+#[derive(Parser, Debug)]
+#[command(name = "bench-suite", version, after_help = EXAMPLES)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Train and score one agent over many seeds.
+    #[command(
+        after_help = "Examples:\n  bench-suite run --agent best\n  bench-suite run --agent best --seeds 0..4 --episodes 300 --out results/quick"
+    )]
+    Run(RunArgs),
+    /// Join the folders of shards (`run --shard i/n`) into one run folder.
+    #[command(
+        after_help = "Example:\n  bench-suite merge results/best-shard-0 results/best-shard-1 --out results/best"
+    )]
+    Merge(MergeArgs),
+    /// Run a named sweep of the report and write its table beside the report's numbers.
+    #[command(
+        after_help = "Experiments: table1, table2, table3, regularization, portion, randomized, variants\nExample:\n  bench-suite experiment table1 --out results/experiments"
+    )]
+    Experiment(ExperimentArgs),
+    /// List the agent presets and the experiments.
+    List,
+}
+
+/// Options shared by `run` and `experiment`.
+#[derive(Args, Debug, Clone)]
+pub struct Common {
+    /// Seeds: `A..B` (B excluded), `A..=B`, or a comma list `0,3,7`.
+    #[arg(long, default_value = "0..20", value_name = "SEEDS")]
+    pub seeds: String,
+    /// Training episodes per run (default: the config's, 1000).
+    #[arg(long, value_name = "N")]
+    pub episodes: Option<u32>,
+    /// Worker threads (default: every core). Results do not depend on it.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Run only every n-th job, starting at job i (0 <= i < n): `--shard i/n`.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// No progress output.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Args, Debug)]
+struct RunArgs {
+    /// A preset name (see `bench-suite list`) or a JSON config file.
+    #[arg(long, default_value = "best", value_name = "NAME|FILE.json")]
+    agent: String,
+    /// Training world: static, one-corner, rotated, rotated-any-angle, multi-corner.
+    #[arg(long, default_value = "static", value_name = "KIND")]
+    world: String,
+    /// For random kinds: `fresh` (a new training world every episode) or N (the
+    /// training worlds of seeds 0..N).
+    #[arg(long, default_value = "fresh", value_name = "N|fresh")]
+    train_worlds: String,
+    /// Extra test set files (JSON from `worldgen testset`) to score on.
+    #[arg(long, value_name = "FILE.json")]
+    testset: Vec<PathBuf>,
+    /// Output folder (default `results/<agent>-<UTC time>/`); an existing run
+    /// folder of the same config is resumed.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    common: Common,
+}
+
+#[derive(Args, Debug)]
+struct MergeArgs {
+    /// Shard folders.
+    #[arg(required = true, value_name = "DIR")]
+    dirs: Vec<PathBuf>,
+    /// Merged folder to write.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+}
+
+#[derive(Args, Debug)]
+struct ExperimentArgs {
+    /// table1, table2, table3, regularization, portion, randomized, variants.
+    name: String,
+    /// Root folder: one run folder per arm, shared between experiments so that an
+    /// arm two experiments have in common is trained once (default `results/experiments`).
+    #[arg(long, default_value = "results/experiments", value_name = "DIR")]
+    out: PathBuf,
+    #[command(flatten)]
+    common: Common,
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                let _ = e.print();
+                return ExitCode::SUCCESS;
+            }
+            if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                let _ = e.print();
+                return ExitCode::from(2);
+            }
+            let text = e.to_string();
+            let first = text
+                .lines()
+                .next()
+                .unwrap_or("bad arguments")
+                .trim_start_matches("error: ");
+            eprintln!("bench-suite: {first} (see bench-suite --help)");
+            return ExitCode::from(2);
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let msg: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+            eprintln!("bench-suite: {}", msg.join(": "));
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Run(a) => run_cmd(a),
+        Command::Merge(a) => output::merge(&a.dirs, &a.out),
+        Command::Experiment(a) => experiments::run(&a.name, &a.out, &a.common),
+        Command::List => {
+            println!("agents (presets; or pass a JSON config file):");
+            for p in agent::preset_names() {
+                println!("  {p}");
+            }
+            println!("experiments:");
+            for (name, what) in experiments::LIST {
+                println!("  {name:<15} {what}");
+            }
+            Ok(())
+        }
+    }
+}
+
+fn run_cmd(a: RunArgs) -> Result<()> {
+    let (label, mut config) = sweep::load_agent(&a.agent)?;
+    if let Some(e) = a.common.episodes {
+        if e == 0 {
+            bail!("--episodes must be at least 1");
+        }
+        config.episodes = e;
+    }
+    let train = sweep::TrainWorlds::parse(&a.world, &a.train_worlds)?;
+    let mut sets = sweep::default_sets(&train)?;
+    for f in &a.testset {
+        sets.push(sweep::load_testset(f).with_context(|| format!("test set {}", f.display()))?);
+    }
+    let seeds = sweep::parse_seeds(&a.common.seeds)?;
+    let shard = a
+        .common
+        .shard
+        .as_deref()
+        .map(sweep::parse_shard)
+        .transpose()?;
+    let out = a.out.unwrap_or_else(|| {
+        PathBuf::from("results").join(format!("{label}-{}", output::utc_stamp()))
+    });
+    let arm = sweep::Arm::new(label, config, train, sets, out)?;
+    let threads = a.common.threads;
+    let arms = [arm];
+    let report = sweep::execute(&arms, &seeds, shard, threads, a.common.quiet)?;
+    for (arm, summary) in &report.arms {
+        println!(
+            "{} on {}: {}",
+            arm.label,
+            arm.train.describe(),
+            arm.dir.display()
+        );
+        print!("{}", summary.to_markdown());
+    }
+    println!(
+        "{} runs in {:.1} s elapsed ({} skipped as already done)",
+        report.ran, report.elapsed_s, report.skipped
+    );
+    Ok(())
+}

@@ -1,0 +1,527 @@
+//! The report's experiments as named sweeps, each writing its table beside the
+//! report's numbers.
+//!
+//! Every arm of every experiment has its own run folder under the experiment root
+//! (default `results/experiments/ARM/`), named by the arm alone, so an arm that two
+//! experiments share (for example `best`, which is Table I's "prop. replay + a.h.
+//! with regularization", Table II's "average (granularity 4)", the 1e-4 point of
+//! the regularization sweep and the 0.5 point of the portion sweep) is trained
+//! once and resumed by the others.
+
+use crate::output::{read_seeds, write_file, write_json};
+use crate::results::{iqm_ci, pm, Summary};
+use crate::sweep::{self, Arm, TrainWorlds};
+use crate::{plots, Common};
+use anyhow::{bail, Result};
+use serde::Serialize;
+use std::path::Path;
+use worldgen::Kind;
+
+/// The experiments, with a line each.
+pub const LIST: [(&str, &str); 7] = [
+    ("table1", "{replay, prop. replay} x {no history, average:4} x {without, with L2} (Table I)"),
+    ("table2", "action-history variants with prop. replay and L2 (Table II)"),
+    ("table3", "share of agents reaching the target from both area 1 and area 2 (Table III)"),
+    ("regularization", "L2 factor 1e-2 .. 1e-6 on the best agent (IV-B)"),
+    ("portion", "proportional replay portion 0.25, 0.5, 0.75 (IV-B)"),
+    ("randomized", "train and test on random one-corner, rotated and multi-corner worlds, held-out test seeds (IV-D)"),
+    ("variants", "Double DQN, error clipping, larger network (static world) and reward shaping (a), (b), (c) (one-corner worlds) (IV-D, V-C)"),
+];
+
+/// What the report says about an arm.
+#[derive(Clone, Debug, Serialize)]
+#[serde(untagged)]
+enum Reference {
+    /// Mean ± std of success.
+    Pm(f64, f64),
+    /// A share of agents, in percent.
+    Percent(f64),
+    /// A mean success without a spread ("around 35%").
+    About(f64),
+    /// Only words.
+    Text(&'static str),
+}
+
+impl Reference {
+    fn show(&self) -> String {
+        match self {
+            Reference::Pm(m, s) => pm(*m, *s),
+            Reference::Percent(p) => format!("{p:.0}%"),
+            Reference::About(v) => format!("about {v:.2}"),
+            Reference::Text(t) => t.to_string(),
+        }
+    }
+    fn value(&self) -> Option<f64> {
+        match self {
+            Reference::Pm(m, _) | Reference::About(m) => Some(*m),
+            Reference::Percent(p) => Some(p / 100.0),
+            Reference::Text(_) => None,
+        }
+    }
+}
+
+struct ArmDef {
+    /// Run folder name and row label.
+    label: String,
+    /// Row text in the table.
+    row: String,
+    config: agent::Config,
+    train: TrainWorlds,
+    reference: Reference,
+}
+
+fn arm(label: &str, row: &str, reference: Reference) -> Result<ArmDef> {
+    Ok(ArmDef {
+        label: label.into(),
+        row: row.into(),
+        config: agent::preset(label)?,
+        train: TrainWorlds::Static,
+        reference,
+    })
+}
+
+fn with_l2(l2: f32) -> Result<agent::Config> {
+    let mut c = agent::preset("best")?;
+    c.loss.l2 = l2;
+    Ok(c)
+}
+
+fn with_portion(p: f32) -> Result<agent::Config> {
+    let mut c = agent::preset("best")?;
+    c.replay.portion = p;
+    Ok(c)
+}
+
+fn fresh(kind: Kind, any_angle: bool) -> TrainWorlds {
+    TrainWorlds::Fresh { kind, any_angle }
+}
+
+fn defs(name: &str) -> Result<Vec<ArmDef>> {
+    use Reference::*;
+    Ok(match name {
+        "table1" => vec![
+            arm(
+                "replay-ah",
+                "replay + a.h., w/o regularization",
+                Pm(0.03, 0.10),
+            )?,
+            arm(
+                "replay-ah-l2",
+                "replay + a.h., with regularization",
+                Pm(0.50, 0.12),
+            )?,
+            arm("replay", "replay, w/o regularization", Pm(0.46, 0.14))?,
+            arm("replay-l2", "replay, with regularization", Pm(0.63, 0.16))?,
+            arm("prop", "prop. replay, w/o regularization", Pm(0.38, 0.16))?,
+            arm(
+                "prop-l2",
+                "prop. replay, with regularization",
+                Pm(0.72, 0.17),
+            )?,
+            arm(
+                "prop-ah",
+                "prop. replay + a.h., w/o regularization",
+                Pm(0.67, 0.15),
+            )?,
+            arm(
+                "best",
+                "prop. replay + a.h., with regularization (best)",
+                Pm(0.91, 0.12),
+            )?,
+        ],
+        "table2" => vec![
+            arm("prop-l2", "no a.h.", Pm(0.72, 0.17))?,
+            arm("history-last-4", "last 4 actions", Pm(0.37, 0.09))?,
+            arm("history-last-32", "last 32 actions", Pm(0.70, 0.26))?,
+            arm("best", "average (granularity 4)", Pm(0.89, 0.12))?,
+            arm(
+                "history-average-32",
+                "average (granularity 32)",
+                Pm(0.89, 0.14),
+            )?,
+            arm("history-sum", "normed sum", Pm(0.90, 0.14))?,
+        ],
+        "table3" => vec![
+            arm("replay-l2", "replay", Percent(20.0))?,
+            arm("replay-ah-l2", "replay + a.h.", Percent(60.0))?,
+            arm("prop-l2", "prop. replay", Percent(35.0))?,
+            arm("best", "prop. replay + a.h.", Percent(100.0))?,
+        ],
+        "regularization" => {
+            let mut v = Vec::new();
+            for (l2, label) in [
+                (1e-2, "l2-1e-2"),
+                (1e-3, "l2-1e-3"),
+                (1e-4, "best"),
+                (1e-5, "l2-1e-5"),
+                (1e-6, "l2-1e-6"),
+            ] {
+                let reference = if label == "best" {
+                    Text("best of the five")
+                } else {
+                    Text("worse than 1e-4")
+                };
+                v.push(ArmDef {
+                    label: label.into(),
+                    row: format!("L2 {l2:e}"),
+                    config: with_l2(l2)?,
+                    train: TrainWorlds::Static,
+                    reference,
+                });
+            }
+            v
+        }
+        "portion" => {
+            let mut v = Vec::new();
+            for (p, label) in [
+                (0.25, "portion-0.25"),
+                (0.5, "best"),
+                (0.75, "portion-0.75"),
+            ] {
+                let reference = if p == 0.75 {
+                    Text("same performance, more overestimated Q-values")
+                } else {
+                    Text("same performance")
+                };
+                v.push(ArmDef {
+                    label: label.into(),
+                    row: format!("portion {p}"),
+                    config: with_portion(p)?,
+                    train: TrainWorlds::Static,
+                    reference,
+                });
+            }
+            v
+        }
+        "randomized" => {
+            let mut v = Vec::new();
+            for (kind, any, label, reference) in [
+                (Kind::OneCorner, false, "best@one-corner", About(0.35)),
+                (
+                    Kind::Rotated,
+                    false,
+                    "best@rotated",
+                    Text("one-corner worlds: about 0.35"),
+                ),
+                (Kind::MultiCorner, false, "best@multi-corner", About(0.20)),
+                (Kind::MultiCorner, false, "large@multi-corner", About(0.20)),
+            ] {
+                let preset = label.split('@').next().expect("has a preset");
+                v.push(ArmDef {
+                    label: label.into(),
+                    row: format!("{preset}, {}", fresh(kind, any).describe()),
+                    config: agent::preset(preset)?,
+                    train: fresh(kind, any),
+                    reference,
+                });
+            }
+            v
+        }
+        "variants" => {
+            let mut v = vec![
+                arm("best", "best (reference)", Pm(0.91, 0.12))?,
+                arm(
+                    "double-dqn",
+                    "Double DQN",
+                    Text("no better than best (V-C)"),
+                )?,
+                arm(
+                    "huber",
+                    "error clipping (Huber)",
+                    Text("no better than best (V-C)"),
+                )?,
+                arm("large", "2 x 128 hidden units", Text("no better (IV-D)"))?,
+            ];
+            for (label, row) in [
+                ("best", "best, no shaping"),
+                ("shaping-a", "(a) bonus on the path"),
+                ("shaping-b", "(b) view sum x factor"),
+                ("shaping-c", "(c) penalty for leaving / time-out"),
+            ] {
+                v.push(ArmDef {
+                    label: format!("{label}@one-corner"),
+                    row: format!("{row}, one-corner worlds"),
+                    config: agent::preset(label)?,
+                    train: fresh(Kind::OneCorner, false),
+                    reference: if label == "best" {
+                        About(0.35)
+                    } else {
+                        Text("no difference to no shaping (IV-D)")
+                    },
+                });
+            }
+            v
+        }
+        other => bail!(
+            "unknown experiment '{other}'; use one of: {}",
+            LIST.map(|(n, _)| n).join(", ")
+        ),
+    })
+}
+
+#[derive(Serialize)]
+struct Row {
+    arm: String,
+    row: String,
+    train: String,
+    test_set: String,
+    reference: Reference,
+    seeds: usize,
+    diverged: usize,
+    success_mean: f64,
+    success_std: f64,
+    success_iqm: f64,
+    success_iqm_lo: f64,
+    success_iqm_hi: f64,
+    steps_mean: Option<f64>,
+    final_max_q_mean: f64,
+    /// Table III: share of agents with success >= 0.5 on both `above` and `below`.
+    both_areas: Option<f64>,
+    above_mean: Option<f64>,
+    below_mean: Option<f64>,
+}
+
+/// Success threshold on each of `above` and `below` for Table III's "learned to
+/// reach the target from area 1 and 2".
+pub const BOTH_AREAS_THRESHOLD: f64 = 0.5;
+
+/// Runs experiment `name` with its arms under `root`.
+pub fn run(name: &str, root: &Path, common: &Common) -> Result<()> {
+    let defs = defs(name)?;
+    let seeds = sweep::parse_seeds(&common.seeds)?;
+    let shard = common
+        .shard
+        .as_deref()
+        .map(sweep::parse_shard)
+        .transpose()?;
+    let mut arms = Vec::new();
+    for d in &defs {
+        let mut config = d.config.clone();
+        if let Some(e) = common.episodes {
+            if e == 0 {
+                bail!("--episodes must be at least 1");
+            }
+            config.episodes = e;
+        }
+        let sets = sweep::default_sets(&d.train)?;
+        let dir = root.join(d.label.replace('@', "-on-"));
+        arms.push(Arm::new(
+            d.label.clone(),
+            config,
+            d.train.clone(),
+            sets,
+            dir,
+        )?);
+    }
+    let report = sweep::execute(&arms, &seeds, shard, common.threads, common.quiet)?;
+    let threads = common.threads.unwrap_or_else(rayon::current_num_threads);
+    let mut rows = Vec::new();
+    for ((arm, summary), d) in report.arms.iter().zip(&defs) {
+        rows.push(make_row(arm, summary, d)?);
+    }
+    let mut md = format!(
+        "### {name}\n\n{}\n\n",
+        LIST.iter().find(|(n, _)| *n == name).map_or("", |(_, w)| w)
+    );
+    md += &table(name, &rows);
+    let summed: f64 = report.arms.iter().map(|(_, s)| s.wall_s).sum();
+    md += &format!(
+        "\nSeeds {}; {} runs trained now in {:.0} s elapsed on {threads} threads ({} already done and reused); run time summed over all {} runs of the table: {:.0} s.\n",
+        common.seeds,
+        report.ran,
+        report.elapsed_s,
+        report.skipped,
+        rows.iter().map(|r| r.seeds).sum::<usize>(),
+        summed
+    );
+    write_file(&root.join(format!("{name}.md")), md.as_bytes())?;
+    write_json(&root.join(format!("{name}.json")), &rows)?;
+    let bars: Vec<plots::Bar> = rows
+        .iter()
+        .map(|r| {
+            let (value, reference) = if name == "table3" {
+                (r.both_areas.unwrap_or(0.0), r.reference.value())
+            } else {
+                (r.success_mean, r.reference.value())
+            };
+            plots::Bar {
+                label: r.row.clone(),
+                value,
+                lo: if name == "table3" {
+                    value
+                } else {
+                    (r.success_mean - r.success_std).max(0.0)
+                },
+                hi: if name == "table3" {
+                    value
+                } else {
+                    (r.success_mean + r.success_std).min(1.0)
+                },
+                reference,
+            }
+        })
+        .collect();
+    let y = if name == "table3" {
+        "share of agents reaching the target from both areas"
+    } else {
+        "success (mean ± std over seeds)"
+    };
+    let png = plots::bar_chart(
+        &format!("{name}: ours (bars) and the report (markers)"),
+        y,
+        &bars,
+    )?;
+    write_file(&root.join(format!("{name}.png")), &png)?;
+    // every arm's learning curve on its first test set
+    let series: Vec<plots::Series> = report
+        .arms
+        .iter()
+        .zip(&rows)
+        .map(|((_, s), r)| plots::Series {
+            label: r.row.clone(),
+            points: s
+                .curve
+                .iter()
+                .filter(|c| c.set == r.test_set)
+                .map(|c| (f64::from(c.episode), c.success_mean))
+                .collect(),
+            band: None,
+        })
+        .collect();
+    if series.iter().any(|s| !s.points.is_empty()) {
+        let png = plots::multi_line(
+            &format!("{name}: success during training (mean over seeds)"),
+            "episode",
+            "success",
+            &series,
+            false,
+            Some((0.0, 1.0)),
+        )?;
+        write_file(&root.join(format!("{name}-curves.png")), &png)?;
+    }
+    print!("{md}");
+    Ok(())
+}
+
+fn make_row(arm: &Arm, s: &Summary, d: &ArmDef) -> Result<Row> {
+    let set_name = arm
+        .sets
+        .first()
+        .map_or(String::new(), |s| s.set.name.clone());
+    let t = s.sets.get(&set_name);
+    let (both, above, below) = if arm.train == TrainWorlds::Static {
+        let seeds = read_seeds(&arm.dir)?;
+        let mut n = 0;
+        let mut a = Vec::new();
+        let mut b = Vec::new();
+        for r in &seeds {
+            let (sa, sb) = (
+                r.final_scores.get("above").map_or(0.0, |x| x.success),
+                r.final_scores.get("below").map_or(0.0, |x| x.success),
+            );
+            a.push(sa);
+            b.push(sb);
+            if sa >= BOTH_AREAS_THRESHOLD && sb >= BOTH_AREAS_THRESHOLD {
+                n += 1;
+            }
+        }
+        let k = seeds.len().max(1) as f64;
+        (
+            Some(n as f64 / k),
+            Some(a.iter().sum::<f64>() / k),
+            Some(b.iter().sum::<f64>() / k),
+        )
+    } else {
+        (None, None, None)
+    };
+    Ok(Row {
+        arm: d.label.clone(),
+        row: d.row.clone(),
+        train: d.train.describe(),
+        test_set: set_name,
+        reference: d.reference.clone(),
+        seeds: s.seeds.len(),
+        diverged: s.diverged.len(),
+        success_mean: t.map_or(f64::NAN, |t| t.success_mean),
+        success_std: t.map_or(f64::NAN, |t| t.success_std),
+        success_iqm: t.map_or(f64::NAN, |t| t.success_iqm),
+        success_iqm_lo: t.map_or(f64::NAN, |t| t.success_iqm_lo),
+        success_iqm_hi: t.map_or(f64::NAN, |t| t.success_iqm_hi),
+        steps_mean: t.and_then(|t| t.steps_mean),
+        final_max_q_mean: s.final_max_q_mean,
+        both_areas: both,
+        above_mean: above,
+        below_mean: below,
+    })
+}
+
+fn table(name: &str, rows: &[Row]) -> String {
+    let mut s = String::new();
+    if name == "table3" {
+        s += &format!("| agent type | report | ours: agents with success >= {BOTH_AREAS_THRESHOLD} on both `above` and `below` | ours: mean success above / below | diverged |\n|---|---|---|---|---|\n");
+        for r in rows {
+            s += &format!(
+                "| {} | {} | {:.0}% of {} | {:.2} / {:.2} | {} |\n",
+                r.row,
+                r.reference.show(),
+                r.both_areas.unwrap_or(0.0) * 100.0,
+                r.seeds,
+                r.above_mean.unwrap_or(f64::NAN),
+                r.below_mean.unwrap_or(f64::NAN),
+                r.diverged
+            );
+        }
+        return s;
+    }
+    s += "| configuration | test set | report | ours: mean ± std | ours: IQM [95% CI] | steps | final max abs Q | diverged |\n|---|---|---|---|---|---|---|---|\n";
+    for r in rows {
+        s += &format!(
+            "| {} | {} | {} | {} | {} | {} | {:.2} | {}/{} |\n",
+            r.row,
+            r.test_set,
+            r.reference.show(),
+            pm(r.success_mean, r.success_std),
+            iqm_ci(r.success_iqm, r.success_iqm_lo, r.success_iqm_hi),
+            r.steps_mean.map_or("-".into(), |v| format!("{v:.1}")),
+            r.final_max_q_mean,
+            r.diverged,
+            r.seeds
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_experiment_has_arms_and_an_unknown_one_is_refused() {
+        for (name, _) in LIST {
+            let d = defs(name).unwrap();
+            assert!(!d.is_empty(), "{name}");
+            let mut labels: Vec<_> = d.iter().map(|a| &a.label).collect();
+            labels.sort();
+            labels.dedup();
+            assert_eq!(labels.len(), d.len(), "{name} has two arms with one folder");
+        }
+        assert!(defs("table9").is_err());
+    }
+
+    #[test]
+    fn shared_arms_have_identical_configs() {
+        // `best` appears in several experiments; its folder is shared, so the
+        // config must be the same everywhere
+        let best = agent::preset("best").unwrap();
+        for (name, _) in LIST {
+            for a in defs(name).unwrap() {
+                if a.label == "best" {
+                    assert_eq!(a.config, best, "{name}");
+                    assert_eq!(a.train, TrainWorlds::Static);
+                }
+            }
+        }
+        assert_eq!(with_l2(1e-4).unwrap(), best);
+        assert_eq!(with_portion(0.5).unwrap(), best);
+    }
+}

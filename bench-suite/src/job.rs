@@ -1,0 +1,243 @@
+//! One job: train one agent config with one seed, evaluate it on the arm's test
+//! sets at checkpoints and at the end, and return a [`SeedResult`].
+
+use crate::results::{CurvePoint, Example, SeedResult, SetScore, TrainCurve};
+use crate::sweep::Arm;
+use agent::{Evaluation, Evaluator, Event};
+use anyhow::{bail, Context, Result};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Instant;
+use worldgen::testset::{TestSet, WorldSource};
+use worldgen::World;
+
+/// A test set with its worlds in memory.
+pub struct LoadedSet {
+    /// The set.
+    pub set: TestSet,
+    /// Its worlds, in `set.worlds` order.
+    pub worlds: Vec<World>,
+    /// sha256 of the set's JSON.
+    pub sha256: String,
+}
+
+impl LoadedSet {
+    /// A set whose worlds are all generated from specs.
+    pub fn new(set: TestSet) -> Result<LoadedSet> {
+        LoadedSet::from_file_set(set, Path::new("."))
+    }
+
+    /// A set whose worlds are generated from specs or read from PNG files (paths as
+    /// written, else relative to `base`, the set file's folder); every world's
+    /// sha256 must match the set.
+    pub fn from_file_set(set: TestSet, base: &Path) -> Result<LoadedSet> {
+        let mut worlds = Vec::with_capacity(set.worlds.len());
+        for (i, w) in set.worlds.iter().enumerate() {
+            let world = match &w.source {
+                WorldSource::Spec(spec) => spec.generate(),
+                WorldSource::File(f) => {
+                    let p = if Path::new(f).exists() {
+                        Path::new(f).to_path_buf()
+                    } else {
+                        base.join(f)
+                    };
+                    let bytes = std::fs::read(&p)
+                        .with_context(|| format!("world {i}: cannot read {}", p.display()))?;
+                    World::from_png(&bytes, None)
+                        .with_context(|| format!("world {i}: {}", p.display()))?
+                }
+            };
+            if world.sha256() != w.sha256 {
+                bail!("world {i} of set {} does not match its sha256; the set was made by another generator version", set.name);
+            }
+            worlds.push(world);
+        }
+        for (k, st) in set.starts.iter().enumerate() {
+            let Some(world) = worlds.get(st.world) else {
+                bail!(
+                    "start {k} of set {} names world {}, which the set does not have",
+                    set.name,
+                    st.world
+                );
+            };
+            if !world.contains(st.point()) {
+                bail!("start {k} of set {} is outside its world", set.name);
+            }
+        }
+        let sha256 = worldgen::sha256_hex(set.to_json().as_bytes());
+        Ok(LoadedSet {
+            set,
+            worlds,
+            sha256,
+        })
+    }
+}
+
+/// Episodes per block of [`TrainCurve`].
+pub const TRAIN_BLOCK: u32 = 10;
+
+/// Trains and scores one seed of `arm`; `on_episodes(n)` is called as training
+/// episodes finish (for progress; a diverged run reports its unplayed episodes at
+/// the end).
+///
+/// Evaluation: at every checkpoint (`checkpoint_every` episodes) and at the end,
+/// every test set of the arm is run once with the config's `eval_epsilon`, the
+/// evaluation seed being the run's seed, so every checkpoint sees the same draws.
+pub fn run_job(arm: &Arm, seed: u64, on_episodes: &(dyn Fn(u64) + Sync)) -> Result<SeedResult> {
+    let t0 = Instant::now();
+    let config = &arm.config;
+    let worlds: Vec<World> = arm
+        .train
+        .specs(seed, config.episodes)
+        .iter()
+        .map(|s| s.generate())
+        .collect();
+    let mut evaluators = arm
+        .sets
+        .iter()
+        .map(|s| {
+            Evaluator::new(&s.set, &s.worlds, config)
+                .with_context(|| format!("test set {}", s.set.name))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let mut curve = Vec::new();
+    let mut eval_error = None;
+    let mut played = 0u64;
+    let result = agent::train(config, &worlds, seed, None, |event| match event {
+        Event::Episode(_) => {
+            played += 1;
+            on_episodes(1);
+        }
+        Event::Checkpoint { checkpoint, .. } => {
+            match evaluate_all(
+                &mut evaluators,
+                &checkpoint.network,
+                config.eval_epsilon,
+                seed,
+            ) {
+                Ok(evals) => curve.push(CurvePoint {
+                    episode: checkpoint.episode,
+                    sets: evals.iter().map(|e| (e.set.clone(), score(e))).collect(),
+                }),
+                Err(e) => {
+                    eval_error.get_or_insert(e);
+                }
+            }
+        }
+    })
+    .with_context(|| format!("{} seed {seed}", arm.label))?;
+    if let Some(e) = eval_error {
+        return Err(e.context(format!("{} seed {seed}: evaluation", arm.label)));
+    }
+    on_episodes(u64::from(config.episodes).saturating_sub(played));
+    let finals = evaluate_all(
+        &mut evaluators,
+        &result.checkpoint.network,
+        config.eval_epsilon,
+        seed,
+    )?;
+    let final_scores: BTreeMap<String, SetScore> =
+        finals.iter().map(|e| (e.set.clone(), score(e))).collect();
+    let final_max_q = finals
+        .iter()
+        .flat_map(|e| {
+            e.episodes
+                .iter()
+                .flat_map(|ep| ep.q_values.iter().flatten())
+        })
+        .fold(0.0f64, |m, &q| m.max(f64::from(q.abs())));
+    let example = pick_example(arm, &finals);
+    let train = train_curve(&result.episodes);
+    Ok(SeedResult {
+        seed,
+        diverged: result.is_diverged(),
+        diverged_at: result.is_diverged().then(|| result.episodes.len() as u32),
+        episodes: result.episodes.len() as u32,
+        env_steps: result.env_steps,
+        learn_steps: result.learn_steps,
+        wall_s: t0.elapsed().as_secs_f64(),
+        final_max_q,
+        final_scores,
+        curve,
+        train,
+        example,
+    })
+}
+
+fn evaluate_all(
+    evaluators: &mut [Evaluator],
+    network: &agent::QNetwork,
+    epsilon: f32,
+    seed: u64,
+) -> Result<Vec<Evaluation>> {
+    evaluators
+        .iter_mut()
+        .map(|ev| ev.run(network, epsilon, seed).map_err(anyhow::Error::from))
+        .collect()
+}
+
+fn score(e: &Evaluation) -> SetScore {
+    let ok: Vec<f64> = e
+        .episodes
+        .iter()
+        .filter(|x| x.success)
+        .map(|x| f64::from(x.steps))
+        .collect();
+    SetScore {
+        success: e.success_rate,
+        steps_success: (!ok.is_empty()).then(|| ok.iter().sum::<f64>() / ok.len() as f64),
+        steps_all: e.mean_steps,
+        starts: e.episodes.len(),
+    }
+}
+
+/// Fig. 5's episode: the first successful episode of the `corner` set (a path
+/// around the corner, as Fig. 5a), else of the first set, else the first episode.
+fn pick_example(arm: &Arm, finals: &[Evaluation]) -> Option<Example> {
+    let order: Vec<usize> = (0..finals.len())
+        .filter(|&i| finals[i].set == "corner")
+        .chain(0..finals.len())
+        .collect();
+    let (si, ei) = order
+        .iter()
+        .find_map(|&i| {
+            finals[i]
+                .episodes
+                .iter()
+                .position(|e| e.success)
+                .map(|j| (i, j))
+        })
+        .or_else(|| (!finals.is_empty() && !finals[0].episodes.is_empty()).then_some((0, 0)))?;
+    let ep = &finals[si].episodes[ei];
+    let set = &arm.sets[si].set;
+    Some(Example {
+        set: set.name.clone(),
+        world: set.worlds[ep.world].source.clone(),
+        start: ei,
+        success: ep.success,
+        path: ep.path.iter().map(|&(x, y)| [x, y]).collect(),
+        q: ep.q_values.clone(),
+        actions: ep.actions.iter().map(|a| a.index() as u8).collect(),
+    })
+}
+
+fn train_curve(episodes: &[agent::EpisodeStats]) -> TrainCurve {
+    let mut t = TrainCurve {
+        block: TRAIN_BLOCK,
+        ..TrainCurve::default()
+    };
+    for block in episodes.chunks(TRAIN_BLOCK as usize) {
+        let k = block.len() as f64;
+        t.success
+            .push(block.iter().filter(|e| e.success).count() as f64 / k);
+        t.steps
+            .push(block.iter().map(|e| f64::from(e.steps)).sum::<f64>() / k);
+        t.max_q.push(
+            block
+                .iter()
+                .filter_map(|e| e.max_abs_q)
+                .fold(0.0f64, |m, q| m.max(f64::from(q))),
+        );
+    }
+    t
+}

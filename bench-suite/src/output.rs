@@ -1,0 +1,326 @@
+//! Run folders on disk: atomic JSON, the summary, report and figures of a folder,
+//! and merging shard folders.
+
+use crate::plots;
+use crate::results::{SeedResult, Summary};
+use crate::sweep::RunConfig;
+use anyhow::{bail, Context, Result};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use worldgen::fsutil::write_atomic;
+use worldgen::testset::WorldSource;
+use worldgen::World;
+
+/// Writes pretty JSON atomically.
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
+    let text = serde_json::to_string_pretty(value).context("serialising")? + "\n";
+    write_file(path, text.as_bytes())
+}
+
+/// Writes bytes atomically.
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_atomic(path, bytes).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// The build that produced a result.
+#[derive(Serialize)]
+pub struct VersionInfo {
+    /// bench-suite's crate version.
+    pub version: &'static str,
+    /// `git describe --always --dirty` of the working tree, when git is there.
+    pub git: Option<String>,
+    /// `release` or `debug`.
+    pub profile: &'static str,
+    /// Target architecture and enabled SIMD level.
+    pub target: String,
+    /// When the folder was made (UTC).
+    pub created: String,
+}
+
+/// Version information of this build.
+pub fn version_info() -> VersionInfo {
+    let git = std::process::Command::new("git")
+        .args(["describe", "--always", "--dirty"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
+    let simd = if cfg!(target_feature = "avx512f") {
+        "avx512f"
+    } else if cfg!(target_feature = "avx2") {
+        "avx2"
+    } else {
+        "baseline"
+    };
+    VersionInfo {
+        version: env!("CARGO_PKG_VERSION"),
+        git,
+        profile: if cfg!(debug_assertions) {
+            "debug"
+        } else {
+            "release"
+        },
+        target: format!(
+            "{}-{} ({simd})",
+            std::env::consts::ARCH,
+            std::env::consts::OS
+        ),
+        created: utc_stamp(),
+    }
+}
+
+/// The current UTC time as `YYYY-MM-DDTHH-MM-SSZ` (safe in file names).
+pub fn utc_stamp() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    // civil-from-days (Howard Hinnant)
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}-{:02}-{:02}Z",
+        rem / 3600,
+        rem / 60 % 60,
+        rem % 60
+    )
+}
+
+/// Reads every `seeds/*.json` of a run folder, sorted by seed.
+pub fn read_seeds(dir: &Path) -> Result<Vec<SeedResult>> {
+    let seeds_dir = dir.join("seeds");
+    let mut out = Vec::new();
+    let entries = std::fs::read_dir(&seeds_dir)
+        .with_context(|| format!("cannot read {}", seeds_dir.display()))?;
+    for e in entries {
+        let p = e?.path();
+        if p.extension().is_some_and(|x| x == "json") {
+            let text = std::fs::read_to_string(&p)
+                .with_context(|| format!("cannot read {}", p.display()))?;
+            let r: SeedResult = serde_json::from_str(&text)
+                .with_context(|| format!("{} is not a seed result", p.display()))?;
+            out.push(r);
+        }
+    }
+    out.sort_by_key(|r| r.seed);
+    Ok(out)
+}
+
+fn read_run_config(dir: &Path) -> Result<RunConfig> {
+    let p = dir.join("config.json");
+    let text = std::fs::read_to_string(&p).with_context(|| {
+        format!(
+            "cannot read {}; is {} a bench-suite run folder?",
+            p.display(),
+            dir.display()
+        )
+    })?;
+    serde_json::from_str(&text).with_context(|| format!("{} is not a run config", p.display()))
+}
+
+/// Summarises a run folder from its seed files: writes `summary.json`,
+/// `summary.csv`, `report.md` and the figures, and returns the summary.
+pub fn finish_run(dir: &Path, label: &str) -> Result<Summary> {
+    let results = read_seeds(dir)?;
+    let summary = Summary::new(label, &results);
+    write_json(&dir.join("summary.json"), &summary)?;
+    write_file(&dir.join("summary.csv"), summary.to_csv().as_bytes())?;
+    let figures = draw_figures(dir, &summary, &results)?;
+    let rc = read_run_config(dir)?;
+    let mut md = format!(
+        "# {label}\n\nTrained on {} for {} episodes; {} seeds ({}).\n\n",
+        rc.train.describe(),
+        rc.config.episodes,
+        summary.seeds.len(),
+        seed_list(&summary.seeds)
+    );
+    md += &summary.to_markdown();
+    md += &format!(
+        "\nTraining: {} environment steps, {:.1} s of run time in all (summed over seeds), mean final max |Q| {:.3}.\n\n",
+        summary.env_steps, summary.wall_s, summary.final_max_q_mean
+    );
+    md += "Success is the share of a test set's starts from which an agent reached the target (evaluation with the config's epsilon); mean ± std are over seeds (population std, as the report); IQM is the interquartile mean over seeds with a 95% stratified bootstrap interval (2000 resamples, as rliable); steps are the mean length of successful episodes (the report's statistic) and of all episodes.\n\n";
+    for (file, caption) in &figures {
+        md += &format!("![{caption}]({file})\n\n");
+    }
+    md += &format!("## Config\n\n```json\n{}\n```\n", rc.config.to_json());
+    write_file(&dir.join("report.md"), md.as_bytes())?;
+    Ok(summary)
+}
+
+fn seed_list(seeds: &[u64]) -> String {
+    match (seeds.first(), seeds.last()) {
+        (Some(a), Some(b)) if (b - a) as usize + 1 == seeds.len() => format!("{a}..={b}"),
+        _ => format!("{seeds:?}"),
+    }
+}
+
+fn world_of(source: &WorldSource, dir: &Path) -> Option<World> {
+    match source {
+        WorldSource::Spec(spec) => Some(spec.generate()),
+        WorldSource::File(f) => {
+            let p = PathBuf::from(f);
+            let p = if p.is_absolute() { p } else { dir.join(p) };
+            World::from_png(&std::fs::read(p).ok()?, None).ok()
+        }
+    }
+}
+
+fn draw_figures(
+    dir: &Path,
+    summary: &Summary,
+    results: &[SeedResult],
+) -> Result<Vec<(String, String)>> {
+    let mut figures = Vec::new();
+    // Fig. 4: learning curve on `standard`, else the first test set
+    let first = summary
+        .sets
+        .keys()
+        .find(|k| *k == "standard")
+        .or(summary.sets.keys().next());
+    if let Some(set) = first {
+        let pts: Vec<_> = summary.curve.iter().filter(|c| &c.set == set).collect();
+        if !pts.is_empty() {
+            let success = plots::Series {
+                label: format!("success on {set}"),
+                points: pts
+                    .iter()
+                    .map(|c| (c.episode as f64, c.success_mean))
+                    .collect(),
+                band: Some(
+                    pts.iter()
+                        .map(|c| {
+                            (
+                                c.episode as f64,
+                                (c.success_mean - c.success_std).max(0.0),
+                                (c.success_mean + c.success_std).min(1.0),
+                            )
+                        })
+                        .collect(),
+                ),
+            };
+            let steps = plots::Series {
+                label: "steps (successful episodes)".into(),
+                points: pts
+                    .iter()
+                    .filter_map(|c| c.steps_mean.map(|s| (c.episode as f64, s)))
+                    .collect(),
+                band: None,
+            };
+            let title = format!(
+                "{}: mean over {} seeds (band: ± std)",
+                summary.agent,
+                summary.seeds.len()
+            );
+            let right = (!steps.points.is_empty()).then_some(&steps);
+            let png = plots::learning_curve(&title, &success, right)?;
+            write_file(&dir.join("learning_curve.png"), &png)?;
+            figures.push((
+                "learning_curve.png".into(),
+                "learning curve (Fig. 4)".into(),
+            ));
+        }
+    }
+    // Fig. 5: the lowest seed's example episode
+    if let Some(ex) = results
+        .iter()
+        .find_map(|r| r.example.as_ref().filter(|e| !e.path.is_empty()))
+    {
+        if let Some(world) = world_of(&ex.world, dir) {
+            let path: Vec<glam::IVec2> = ex
+                .path
+                .iter()
+                .map(|p| glam::IVec2::new(p[0], p[1]))
+                .collect();
+            let views = [path[0], *path.last().expect("a path has a start")];
+            let png = plots::path_figure(&world, &path, &views, 7, 8)?;
+            write_file(&dir.join("path.png"), &png)?;
+            figures.push((
+                "path.png".into(),
+                format!("path from a {} start (Fig. 5a)", ex.set),
+            ));
+            let actions: Vec<usize> = ex.actions.iter().map(|&a| a as usize).collect();
+            if !ex.q.is_empty() {
+                let png = plots::qvalue_figure(&ex.q, &actions)?;
+                write_file(&dir.join("qvalues.png"), &png)?;
+                figures.push((
+                    "qvalues.png".into(),
+                    "Q-values along that path (Fig. 5b)".into(),
+                ));
+            }
+        }
+    }
+    Ok(figures)
+}
+
+/// Joins shard folders: every seed file is copied into `out` (a seed present in two
+/// shards must be identical), then `out` is summarised. All shards must hold the
+/// same config.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
+    let first = read_run_config(&dirs[0])?;
+    for d in &dirs[1..] {
+        if read_run_config(d)? != first {
+            bail!(
+                "{} holds another config than {}; only shards of one run can be merged",
+                d.display(),
+                dirs[0].display()
+            );
+        }
+    }
+    if out.join("config.json").exists() {
+        if read_run_config(out)? != first {
+            bail!("{} holds another run; pass another --out", out.display());
+        }
+    } else {
+        std::fs::create_dir_all(out.join("seeds"))
+            .with_context(|| format!("cannot create {}", out.display()))?;
+        write_json(&out.join("config.json"), &first)?;
+        write_json(&out.join("version.json"), &version_info())?;
+    }
+    let mut n = 0;
+    for d in dirs {
+        for r in read_seeds(d)? {
+            let dest = out.join("seeds").join(format!("{}.json", r.seed));
+            let bytes = serde_json::to_string_pretty(&r)? + "\n";
+            if let Ok(existing) = std::fs::read_to_string(&dest) {
+                let old: SeedResult = serde_json::from_str(&existing)?;
+                if old.final_scores != r.final_scores || old.env_steps != r.env_steps {
+                    bail!("seed {} differs between shards ({}); results of one config and seed must be identical", r.seed, d.display());
+                }
+                continue;
+            }
+            write_file(&dest, bytes.as_bytes())?;
+            n += 1;
+        }
+    }
+    let summary = finish_run(out, &first.agent)?;
+    println!(
+        "merged {n} seeds from {} folders into {}",
+        dirs.len(),
+        out.display()
+    );
+    print!("{}", summary.to_markdown());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn utc_stamp_has_the_documented_shape() {
+        let s = utc_stamp();
+        assert_eq!(s.len(), 20, "{s}");
+        assert!(
+            s.starts_with("20") && s.ends_with('Z') && !s.contains(':'),
+            "{s}"
+        );
+    }
+}

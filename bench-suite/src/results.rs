@@ -1,0 +1,356 @@
+//! What a run stores: one [`SeedResult`] per seed, and the [`Summary`] over seeds.
+//!
+//! A run folder holds:
+//! * `config.json`: the exact agent config, the training world and the test sets;
+//! * `version.json`: crate version, git commit (when known), build profile, target;
+//! * `seeds/SEED.json`: one [`SeedResult`] per finished seed (written atomically
+//!   when the seed finishes, so a killed sweep keeps every finished seed);
+//! * `summary.json`, `summary.csv`, `report.md` and the figures, rewritten from
+//!   the seed files after every run or merge.
+
+use crate::stats::{iqm, mean_std, stratified_bootstrap_ci};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Evaluation of one agent on one test set.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SetScore {
+    /// Share of starts from which the agent reached the target, 0..=1.
+    pub success: f64,
+    /// Mean steps of the successful episodes (the report's "steps"); NaN-free:
+    /// `null` in JSON when no episode succeeded.
+    pub steps_success: Option<f64>,
+    /// Mean steps of all episodes, failures counted with their length.
+    pub steps_all: f64,
+    /// Number of starts.
+    pub starts: usize,
+}
+
+/// Evaluation at one checkpoint.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CurvePoint {
+    /// Episodes trained when evaluated.
+    pub episode: u32,
+    /// Score per test set name.
+    pub sets: BTreeMap<String, SetScore>,
+}
+
+/// Training statistics averaged over blocks of episodes.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrainCurve {
+    /// Episodes per block.
+    pub block: u32,
+    /// Share of training episodes that reached the target, per block.
+    pub success: Vec<f64>,
+    /// Mean episode length, per block (steps).
+    pub steps: Vec<f64>,
+    /// Largest |Q| seen in the block.
+    pub max_q: Vec<f64>,
+}
+
+/// One evaluation episode kept for the figures of Fig. 5.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Example {
+    /// Test set it comes from.
+    pub set: String,
+    /// The world it was played on.
+    pub world: worldgen::testset::WorldSource,
+    /// Index of its start in that set.
+    pub start: usize,
+    /// Whether it reached the target.
+    pub success: bool,
+    /// Positions, start first.
+    pub path: Vec<[i32; 2]>,
+    /// Q-values (up, down, left, right) before each step.
+    pub q: Vec<[f32; 4]>,
+    /// Action taken at each step (0 up, 1 down, 2 left, 3 right).
+    pub actions: Vec<u8>,
+}
+
+/// Everything one training run (one seed) produced.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SeedResult {
+    /// The run's seed.
+    pub seed: u64,
+    /// True when the run stopped because Q-values became NaN, infinite or exploded.
+    pub diverged: bool,
+    /// Episode at which it diverged.
+    pub diverged_at: Option<u32>,
+    /// Episodes trained.
+    pub episodes: u32,
+    /// Environment steps taken in training.
+    pub env_steps: u64,
+    /// Learning steps taken.
+    pub learn_steps: u64,
+    /// Wall time of training and evaluation, seconds.
+    pub wall_s: f64,
+    /// Largest |Q| at the end of training (overestimation shows as values above 1).
+    pub final_max_q: f64,
+    /// Final evaluation per test set.
+    pub final_scores: BTreeMap<String, SetScore>,
+    /// Evaluations at checkpoints.
+    pub curve: Vec<CurvePoint>,
+    /// Training statistics.
+    pub train: TrainCurve,
+    /// One evaluation episode for Fig. 5.
+    pub example: Option<Example>,
+}
+
+/// Statistics of one test set over seeds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SetSummary {
+    /// Mean over seeds of the per-seed success rate (the report's statistic).
+    pub success_mean: f64,
+    /// Population standard deviation over seeds of the per-seed success rate.
+    pub success_std: f64,
+    /// Interquartile mean over seeds of the per-seed success rate.
+    pub success_iqm: f64,
+    /// 95% stratified bootstrap interval of the IQM, lower end.
+    pub success_iqm_lo: f64,
+    /// 95% stratified bootstrap interval of the IQM, upper end.
+    pub success_iqm_hi: f64,
+    /// Mean over seeds of the mean steps of successful episodes (`null` if none).
+    pub steps_mean: Option<f64>,
+    /// Mean over seeds of the mean steps of all episodes.
+    pub steps_all_mean: f64,
+    /// Starts in the set.
+    pub starts: usize,
+}
+
+/// The summary of a run over all its finished seeds (`summary.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Agent name (preset or config file stem).
+    pub agent: String,
+    /// Seeds summarised, ascending.
+    pub seeds: Vec<u64>,
+    /// Seeds that diverged.
+    pub diverged: Vec<u64>,
+    /// Per test set.
+    pub sets: BTreeMap<String, SetSummary>,
+    /// Environment steps of all training runs together.
+    pub env_steps: u64,
+    /// Wall time of all runs together, seconds (sum over seeds; with parallel
+    /// workers the elapsed time is shorter).
+    pub wall_s: f64,
+    /// Mean over seeds of the largest final |Q|.
+    pub final_max_q_mean: f64,
+    /// Crate version that produced it.
+    pub version: String,
+    /// Mean over seeds of each checkpoint's evaluation: (episode, set, success
+    /// mean, success std, steps mean of successful episodes).
+    pub curve: Vec<CurveSummary>,
+}
+
+/// One checkpoint of the learning curve, over seeds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CurveSummary {
+    /// Episodes trained.
+    pub episode: u32,
+    /// Test set.
+    pub set: String,
+    /// Mean success over seeds.
+    pub success_mean: f64,
+    /// Population std of success over seeds.
+    pub success_std: f64,
+    /// Mean over seeds of the mean steps of successful episodes (`null` if none).
+    pub steps_mean: Option<f64>,
+}
+
+/// Seed of the bootstrap stream, fixed so that summaries are reproducible.
+pub const BOOTSTRAP_SEED: u64 = 0x5EED;
+
+impl Summary {
+    /// Summarises finished seeds (in any order; sorted by seed here).
+    pub fn new(agent: &str, results: &[SeedResult]) -> Summary {
+        let mut results: Vec<&SeedResult> = results.iter().collect();
+        results.sort_by_key(|r| r.seed);
+        let mut names: Vec<&String> = results.iter().flat_map(|r| r.final_scores.keys()).collect();
+        names.sort();
+        names.dedup();
+        let mut sets = BTreeMap::new();
+        for name in names {
+            let scores: Vec<&SetScore> = results
+                .iter()
+                .filter_map(|r| r.final_scores.get(name))
+                .collect();
+            let success: Vec<f64> = scores.iter().map(|s| s.success).collect();
+            let (m, sd) = mean_std(&success);
+            let (lo, hi) = stratified_bootstrap_ci(&[success.clone()], iqm, BOOTSTRAP_SEED);
+            let steps: Vec<f64> = scores.iter().filter_map(|s| s.steps_success).collect();
+            let steps_all: Vec<f64> = scores.iter().map(|s| s.steps_all).collect();
+            sets.insert(
+                name.clone(),
+                SetSummary {
+                    success_mean: m,
+                    success_std: sd,
+                    success_iqm: iqm(&success),
+                    success_iqm_lo: lo,
+                    success_iqm_hi: hi,
+                    steps_mean: (!steps.is_empty()).then(|| mean_std(&steps).0),
+                    steps_all_mean: mean_std(&steps_all).0,
+                    starts: scores.first().map_or(0, |s| s.starts),
+                },
+            );
+        }
+        let max_q: Vec<f64> = results.iter().map(|r| r.final_max_q).collect();
+        let mut points: BTreeMap<(u32, String), (Vec<f64>, Vec<f64>)> = BTreeMap::new();
+        for r in &results {
+            for c in &r.curve {
+                for (set, sc) in &c.sets {
+                    let e = points.entry((c.episode, set.clone())).or_default();
+                    e.0.push(sc.success);
+                    e.1.extend(sc.steps_success);
+                }
+            }
+        }
+        let curve = points
+            .into_iter()
+            .map(|((episode, set), (succ, steps))| {
+                let (m, sd) = mean_std(&succ);
+                CurveSummary {
+                    episode,
+                    set,
+                    success_mean: m,
+                    success_std: sd,
+                    steps_mean: (!steps.is_empty()).then(|| mean_std(&steps).0),
+                }
+            })
+            .collect();
+        Summary {
+            agent: agent.to_string(),
+            seeds: results.iter().map(|r| r.seed).collect(),
+            diverged: results
+                .iter()
+                .filter(|r| r.diverged)
+                .map(|r| r.seed)
+                .collect(),
+            sets,
+            env_steps: results.iter().map(|r| r.env_steps).sum(),
+            wall_s: results.iter().map(|r| r.wall_s).sum(),
+            final_max_q_mean: mean_std(&max_q).0,
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            curve,
+        }
+    }
+
+    /// `summary.csv`: one row per test set.
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from(
+            "agent,set,seeds,starts,success_mean,success_std,success_iqm,success_iqm_lo,success_iqm_hi,steps_mean,steps_all_mean\n",
+        );
+        for (name, t) in &self.sets {
+            s += &format!(
+                "{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{:.2}\n",
+                self.agent,
+                name,
+                self.seeds.len(),
+                t.starts,
+                t.success_mean,
+                t.success_std,
+                t.success_iqm,
+                t.success_iqm_lo,
+                t.success_iqm_hi,
+                t.steps_mean.map_or(String::new(), |v| format!("{v:.2}")),
+                t.steps_all_mean
+            );
+        }
+        s
+    }
+
+    /// The table printed after a run and put in `report.md`.
+    pub fn to_markdown(&self) -> String {
+        let mut s = format!(
+            "| test set ({} seeds) | starts | success mean ± std | IQM [95% CI] | steps (successful) | steps (all) |\n|---|---|---|---|---|---|\n",
+            self.seeds.len()
+        );
+        for (name, t) in &self.sets {
+            s += &format!(
+                "| {name} | {} | {} | {} | {} | {:.1} |\n",
+                t.starts,
+                pm(t.success_mean, t.success_std),
+                iqm_ci(t.success_iqm, t.success_iqm_lo, t.success_iqm_hi),
+                t.steps_mean.map_or("-".into(), |v| format!("{v:.1}")),
+                t.steps_all_mean
+            );
+        }
+        if !self.diverged.is_empty() {
+            s += &format!(
+                "\nDiverged seeds (scored as trained up to divergence): {:?}\n",
+                self.diverged
+            );
+        }
+        s
+    }
+}
+
+/// `0.91 ± 0.12`.
+pub fn pm(mean: f64, std: f64) -> String {
+    format!("{mean:.2} ± {std:.2}")
+}
+
+/// `0.93 [0.85, 0.97]`.
+pub fn iqm_ci(v: f64, lo: f64, hi: f64) -> String {
+    format!("{v:.2} [{lo:.2}, {hi:.2}]")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn seed(seed: u64, success: f64, steps: Option<f64>) -> SeedResult {
+        SeedResult {
+            seed,
+            diverged: seed == 2,
+            diverged_at: None,
+            episodes: 10,
+            env_steps: 100,
+            learn_steps: 50,
+            wall_s: 1.5,
+            final_max_q: 0.9,
+            final_scores: [(
+                "standard".to_string(),
+                SetScore {
+                    success,
+                    steps_success: steps,
+                    steps_all: 100.0,
+                    starts: 33,
+                },
+            )]
+            .into_iter()
+            .collect(),
+            curve: vec![],
+            train: TrainCurve::default(),
+            example: None,
+        }
+    }
+
+    #[test]
+    fn summary_aggregates_over_seeds_in_seed_order() {
+        let rs = [
+            seed(3, 1.0, Some(40.0)),
+            seed(1, 0.5, Some(60.0)),
+            seed(2, 0.0, None),
+        ];
+        let s = Summary::new("best", &rs);
+        assert_eq!(s.seeds, vec![1, 2, 3]);
+        assert_eq!(s.diverged, vec![2]);
+        let t = &s.sets["standard"];
+        assert!((t.success_mean - 0.5).abs() < 1e-12);
+        assert!((t.success_std - (1.0f64 / 6.0).sqrt()).abs() < 1e-12);
+        assert_eq!(t.steps_mean, Some(50.0));
+        assert_eq!(s.env_steps, 300);
+        assert!(t.success_iqm_lo <= t.success_iqm && t.success_iqm <= t.success_iqm_hi);
+        // the order results arrive in does not matter
+        let mut rev = rs.to_vec();
+        rev.reverse();
+        assert_eq!(Summary::new("best", &rev), s);
+        assert!(s
+            .to_csv()
+            .lines()
+            .nth(1)
+            .unwrap()
+            .starts_with("best,standard,3,33,0.5000"));
+        assert!(s.to_markdown().contains("0.50 ± 0.41"));
+    }
+}

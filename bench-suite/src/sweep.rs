@@ -1,0 +1,451 @@
+//! Arms, seeds and shards: what a sweep runs, and running it.
+//!
+//! An [`Arm`] is one agent config trained on one kind of world, scored on a list
+//! of test sets, stored in one run folder. [`execute`] runs the (arm, seed) jobs
+//! of one or more arms on a rayon pool. Each job is a pure function of its arm
+//! and seed, and results are gathered by seed, so the thread count never changes
+//! a result.
+
+use crate::job::{run_job, LoadedSet};
+use crate::output;
+use crate::progress::Progress;
+use crate::results::{SeedResult, Summary};
+use anyhow::{bail, Context, Result};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+use worldgen::testset::{GeneratedSize, TestSet};
+use worldgen::{Kind, WorldParams, WorldSpec};
+
+/// The worlds a run trains on.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TrainWorlds {
+    /// The static world of Fig. 1.
+    Static,
+    /// A fresh world of `kind` every episode: episode `e` of the run with seed `s`
+    /// uses world seed `s * 2^32 + e` (all in the training range, below 2^63).
+    Fresh {
+        /// Kind of world.
+        kind: Kind,
+        /// `rotated --any-angle`.
+        any_angle: bool,
+    },
+    /// The `n` training worlds of seeds `0..n` (the same for every run seed, as
+    /// Procgen's `num_levels`), one drawn per episode.
+    Fixed {
+        /// Kind of world.
+        kind: Kind,
+        /// `rotated --any-angle`.
+        any_angle: bool,
+        /// Number of training worlds.
+        n: u32,
+    },
+}
+
+impl TrainWorlds {
+    /// From `--world` and `--train-worlds`.
+    pub fn parse(world: &str, train_worlds: &str) -> Result<TrainWorlds> {
+        let (kind_name, any_angle) = match world.strip_suffix("-any-angle") {
+            Some(k) => (k, true),
+            None => (world, false),
+        };
+        let kind: Kind = kind_name
+            .parse()
+            .map_err(|_| anyhow::anyhow!("unknown --world '{world}'; use static, one-corner, rotated, rotated-any-angle or multi-corner"))?;
+        if any_angle && kind != Kind::Rotated {
+            bail!("unknown --world '{world}'; only rotated takes -any-angle");
+        }
+        if kind == Kind::Static {
+            return Ok(TrainWorlds::Static);
+        }
+        if train_worlds == "fresh" {
+            return Ok(TrainWorlds::Fresh { kind, any_angle });
+        }
+        let n: u32 = train_worlds
+            .parse()
+            .ok()
+            .filter(|&n| n >= 1)
+            .with_context(|| format!("--train-worlds '{train_worlds}' must be 'fresh' or a whole number of worlds >= 1"))?;
+        Ok(TrainWorlds::Fixed { kind, any_angle, n })
+    }
+
+    /// A short description, e.g. `multi-corner (fresh world per episode)`.
+    pub fn describe(&self) -> String {
+        match self {
+            TrainWorlds::Static => "the static world".into(),
+            TrainWorlds::Fresh { kind, any_angle } => {
+                format!(
+                    "{}{} (a fresh world per episode)",
+                    kind,
+                    if *any_angle { "-any-angle" } else { "" }
+                )
+            }
+            TrainWorlds::Fixed { kind, any_angle, n } => {
+                format!(
+                    "{}{} ({n} training worlds)",
+                    kind,
+                    if *any_angle { "-any-angle" } else { "" }
+                )
+            }
+        }
+    }
+
+    /// The specs of the training worlds of run `seed` (`episodes` of them for `Fresh`).
+    pub fn specs(&self, seed: u64, episodes: u32) -> Vec<WorldSpec> {
+        let params = |any_angle: bool| WorldParams {
+            any_angle,
+            ..WorldParams::default()
+        };
+        let spec = |kind: Kind, any_angle: bool, s: u64| {
+            WorldSpec::new(kind, s, &params(any_angle)).expect("default parameters are valid")
+        };
+        match *self {
+            TrainWorlds::Static => vec![WorldSpec::static_world()],
+            TrainWorlds::Fresh { kind, any_angle } => (0..episodes as u64)
+                .map(|e| {
+                    spec(
+                        kind,
+                        any_angle,
+                        ((seed << 32) | e) & (worldgen::TEST_SEED_BASE - 1),
+                    )
+                })
+                .collect(),
+            TrainWorlds::Fixed { kind, any_angle, n } => {
+                (0..n as u64).map(|s| spec(kind, any_angle, s)).collect()
+            }
+        }
+    }
+
+    /// Name of the built-in held-out test set of this kind.
+    pub fn heldout_set(&self) -> Option<String> {
+        match self {
+            TrainWorlds::Static => None,
+            TrainWorlds::Fresh { kind, any_angle }
+            | TrainWorlds::Fixed {
+                kind, any_angle, ..
+            } => Some(format!(
+                "{}{}",
+                kind,
+                if *any_angle { "-any-angle" } else { "" }
+            )),
+        }
+    }
+}
+
+/// The test sets a run is scored on by default: the four static-world sets for
+/// the static world, the held-out set of the kind otherwise.
+pub fn default_sets(train: &TrainWorlds) -> Result<Vec<LoadedSet>> {
+    let names: Vec<String> = match train.heldout_set() {
+        None => ["standard", "corner", "above", "below"]
+            .map(String::from)
+            .to_vec(),
+        Some(name) => vec![name],
+    };
+    names
+        .iter()
+        .map(|n| {
+            let set = TestSet::builtin(n, GeneratedSize::default(), &WorldParams::default())?;
+            LoadedSet::new(set)
+        })
+        .collect()
+}
+
+/// Reads a test set file and the worlds it names (regenerated from their specs or
+/// read from their PNG files), checking each world's sha256.
+pub fn load_testset(path: &Path) -> Result<LoadedSet> {
+    let text = std::fs::read_to_string(path).context("cannot read it")?;
+    let set: TestSet =
+        serde_json::from_str(&text).context("not a test set (make one with `worldgen testset`)")?;
+    LoadedSet::from_file_set(set, path.parent().unwrap_or(Path::new(".")))
+}
+
+/// An agent config by preset name or JSON file, with its label (the preset name
+/// or the file stem).
+pub fn load_agent(name: &str) -> Result<(String, agent::Config)> {
+    if name.ends_with(".json") || Path::new(name).is_file() {
+        let text = std::fs::read_to_string(name)
+            .with_context(|| format!("cannot read agent config {name}"))?;
+        let config =
+            agent::Config::from_json(&text).with_context(|| format!("agent config {name}"))?;
+        let label = Path::new(name)
+            .file_stem()
+            .map_or("agent".into(), |s| s.to_string_lossy().into_owned());
+        return Ok((label, config));
+    }
+    let config = agent::preset(name)?;
+    Ok((name.to_string(), config))
+}
+
+/// Parses `A..B`, `A..=B` or `a,b,c` into ascending, distinct seeds.
+pub fn parse_seeds(s: &str) -> Result<Vec<u64>> {
+    let bad = || anyhow::anyhow!("--seeds '{s}': expected A..B, A..=B or a list like 0,3,7");
+    let mut seeds: Vec<u64> = if let Some((a, b)) = s.split_once("..") {
+        let a: u64 = a.trim().parse().map_err(|_| bad())?;
+        let (b, inclusive) = match b.strip_prefix('=') {
+            Some(b) => (b, true),
+            None => (b, false),
+        };
+        let b: u64 = b.trim().parse().map_err(|_| bad())?;
+        let end = if inclusive {
+            b.checked_add(1).ok_or_else(bad)?
+        } else {
+            b
+        };
+        if end <= a {
+            bail!("--seeds '{s}' is empty");
+        }
+        if end - a > 100_000 {
+            bail!("--seeds '{s}' has more than 100000 seeds");
+        }
+        (a..end).collect()
+    } else {
+        s.split(',')
+            .map(|x| x.trim().parse::<u64>().map_err(|_| bad()))
+            .collect::<Result<_>>()?
+    };
+    seeds.sort_unstable();
+    seeds.dedup();
+    Ok(seeds)
+}
+
+/// Parses `i/n` with `0 <= i < n`.
+pub fn parse_shard(s: &str) -> Result<(usize, usize)> {
+    let bad = || anyhow::anyhow!("--shard '{s}': expected I/N with 0 <= I < N, e.g. 0/4");
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if n == 0 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}
+
+/// What a run folder's `config.json` holds; a resumed run must match it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunConfig {
+    /// Agent label.
+    pub agent: String,
+    /// The exact agent config.
+    pub config: agent::Config,
+    /// Training worlds.
+    pub train: TrainWorlds,
+    /// Test sets: name and sha256 of their JSON.
+    pub test_sets: Vec<(String, String)>,
+}
+
+/// One agent config on one kind of world, its test sets and its run folder.
+pub struct Arm {
+    /// Label (preset name, file stem or experiment arm name).
+    pub label: String,
+    /// The agent config.
+    pub config: agent::Config,
+    /// Training worlds.
+    pub train: TrainWorlds,
+    /// Test sets with their worlds.
+    pub sets: Arc<Vec<LoadedSet>>,
+    /// Run folder.
+    pub dir: PathBuf,
+}
+
+impl Arm {
+    /// Checks the config and prepares the run folder: a new folder gets
+    /// `config.json` and `version.json`; an existing one must hold the same config.
+    pub fn new(
+        label: String,
+        config: agent::Config,
+        train: TrainWorlds,
+        sets: Vec<LoadedSet>,
+        dir: PathBuf,
+    ) -> Result<Arm> {
+        config
+            .validate()
+            .with_context(|| format!("agent {label}"))?;
+        let arm = Arm {
+            label,
+            config,
+            train,
+            sets: Arc::new(sets),
+            dir,
+        };
+        let rc = arm.run_config();
+        let cfg_path = arm.dir.join("config.json");
+        if cfg_path.exists() {
+            let text = std::fs::read_to_string(&cfg_path)
+                .with_context(|| format!("cannot read {}", cfg_path.display()))?;
+            let old: RunConfig = serde_json::from_str(&text).with_context(|| {
+                format!(
+                    "{} is not a bench-suite run config; pass another --out",
+                    cfg_path.display()
+                )
+            })?;
+            if old != rc {
+                bail!(
+                    "{} holds a run of another config; pass another --out (or delete the folder)",
+                    arm.dir.display()
+                );
+            }
+        } else {
+            std::fs::create_dir_all(arm.dir.join("seeds"))
+                .with_context(|| format!("cannot create {}", arm.dir.display()))?;
+            output::write_json(&cfg_path, &rc)?;
+            output::write_json(&arm.dir.join("version.json"), &output::version_info())?;
+        }
+        Ok(arm)
+    }
+
+    /// The config recorded in the run folder.
+    pub fn run_config(&self) -> RunConfig {
+        RunConfig {
+            agent: self.label.clone(),
+            config: self.config.clone(),
+            train: self.train.clone(),
+            test_sets: self
+                .sets
+                .iter()
+                .map(|s| (s.set.name.clone(), s.sha256.clone()))
+                .collect(),
+        }
+    }
+
+    /// Path of a seed's result file.
+    pub fn seed_path(&self, seed: u64) -> PathBuf {
+        self.dir.join("seeds").join(format!("{seed}.json"))
+    }
+}
+
+/// What [`execute`] did.
+pub struct Report<'a> {
+    /// Each arm with the summary of all its finished seeds.
+    pub arms: Vec<(&'a Arm, Summary)>,
+    /// Jobs run now.
+    pub ran: usize,
+    /// Jobs skipped because their seed file existed.
+    pub skipped: usize,
+    /// Elapsed wall time, seconds.
+    pub elapsed_s: f64,
+}
+
+/// Runs every (arm, seed) job of `arms` x `seeds` (in that order; with `shard =
+/// (i, n)` only jobs `i, i + n, ...`), skipping seeds already finished, on
+/// `threads` workers; then summarises each arm's folder.
+pub fn execute<'a>(
+    arms: &'a [Arm],
+    seeds: &[u64],
+    shard: Option<(usize, usize)>,
+    threads: Option<usize>,
+    quiet: bool,
+) -> Result<Report<'a>> {
+    let all: Vec<(usize, u64)> = (0..arms.len())
+        .flat_map(|a| seeds.iter().map(move |&s| (a, s)))
+        .collect();
+    let mine: Vec<(usize, u64)> = all
+        .into_iter()
+        .enumerate()
+        .filter(|(k, _)| shard.is_none_or(|(i, n)| k % n == i))
+        .map(|(_, j)| j)
+        .collect();
+    let todo: Vec<(usize, u64)> = mine
+        .iter()
+        .copied()
+        .filter(|&(a, s)| !arms[a].seed_path(s).exists())
+        .collect();
+    let skipped = mine.len() - todo.len();
+    let episodes: u64 = todo
+        .iter()
+        .map(|&(a, _)| arms[a].config.episodes as u64)
+        .sum();
+    let progress = Progress::new(todo.len(), episodes, quiet);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .context("cannot start worker threads")?;
+    let start = Instant::now();
+    let outcomes: Vec<Result<()>> = pool.install(|| {
+        todo.par_iter()
+            .map(|&(a, seed)| {
+                let arm = &arms[a];
+                let result: SeedResult = run_job(arm, seed, &|n| progress.episodes(n))?;
+                output::write_json(&arm.seed_path(seed), &result)?;
+                progress.run_done(&arm.label, seed, &result);
+                Ok(())
+            })
+            .collect()
+    });
+    progress.finish();
+    for o in outcomes {
+        o?;
+    }
+    let elapsed_s = start.elapsed().as_secs_f64();
+    let mut summaries = Vec::new();
+    for arm in arms {
+        summaries.push((arm, output::finish_run(&arm.dir, &arm.label)?));
+    }
+    Ok(Report {
+        arms: summaries,
+        ran: todo.len(),
+        skipped,
+        elapsed_s,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seeds_parse_as_ranges_and_lists() {
+        assert_eq!(parse_seeds("0..3").unwrap(), vec![0, 1, 2]);
+        assert_eq!(parse_seeds("2..=4").unwrap(), vec![2, 3, 4]);
+        assert_eq!(parse_seeds("7, 3,3").unwrap(), vec![3, 7]);
+        assert!(parse_seeds("5..5").is_err());
+        assert!(parse_seeds("a..b").is_err());
+        assert!(parse_seeds("1,x").is_err());
+    }
+
+    #[test]
+    fn shards_parse_and_reject_out_of_range() {
+        assert_eq!(parse_shard("1/4").unwrap(), (1, 4));
+        assert!(parse_shard("4/4").is_err());
+        assert!(parse_shard("0/0").is_err());
+        assert!(parse_shard("1-4").is_err());
+    }
+
+    #[test]
+    fn train_worlds_parse() {
+        assert_eq!(
+            TrainWorlds::parse("static", "fresh").unwrap(),
+            TrainWorlds::Static
+        );
+        assert_eq!(
+            TrainWorlds::parse("rotated-any-angle", "10").unwrap(),
+            TrainWorlds::Fixed {
+                kind: Kind::Rotated,
+                any_angle: true,
+                n: 10
+            }
+        );
+        assert!(TrainWorlds::parse("one-corner-any-angle", "fresh").is_err());
+        assert!(TrainWorlds::parse("maze", "fresh").is_err());
+        assert!(TrainWorlds::parse("one-corner", "0").is_err());
+    }
+
+    #[test]
+    fn fresh_training_worlds_stay_in_the_training_range_and_differ_by_seed() {
+        let t = TrainWorlds::Fresh {
+            kind: Kind::MultiCorner,
+            any_angle: false,
+        };
+        let a = t.specs(1, 5);
+        let b = t.specs(2, 5);
+        assert_eq!(a.len(), 5);
+        for s in a.iter().chain(&b) {
+            assert!(!worldgen::testset::is_test_seed(s.seed()));
+        }
+        assert!(a.iter().all(|x| !b.contains(x)));
+    }
+}
