@@ -287,7 +287,8 @@ pub enum History {
     Sum,
     /// `average:N`: the running average of Fig. 2 with granularity N. After each
     /// action, rows j = N-1 down to 1 become `(H[j] + H[j-1]) / 2` in place, then
-    /// row 0 becomes the new action's one-hot; 4N features.
+    /// row 0 becomes the new action's one-hot; 4N features. Values that halve below
+    /// [`crate::TINY`] (2^-40, an action not taken for about 40 steps) become 0.
     Average(usize),
 }
 

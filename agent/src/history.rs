@@ -60,7 +60,8 @@ impl ActionHistory {
             History::Average(n) => {
                 for j in (1..n).rev() {
                     for k in 0..4 {
-                        f[j * 4 + k] = (f[j * 4 + k] + f[(j - 1) * 4 + k]) / 2.0;
+                        let v = (f[j * 4 + k] + f[(j - 1) * 4 + k]) / 2.0;
+                        f[j * 4 + k] = if v < crate::TINY { 0.0 } else { v };
                     }
                 }
                 f[..4].fill(0.0);

@@ -45,6 +45,13 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+/// Values below this magnitude (2^-40, about 9.1e-13) are flushed to zero in
+/// the parameters (after each RMSProp update) and in the average action history,
+/// so that no product of two such values is subnormal. Far below f32's resolution
+/// next to the O(1) values around them, they cannot change an output beyond
+/// rounding; subnormal arithmetic would make learning steps several times slower.
+pub const TINY: f32 = 1.0 / (1u64 << 40) as f32;
+
 mod checkpoint;
 mod config;
 mod dqn;

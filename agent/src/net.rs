@@ -12,9 +12,12 @@
 //! operations on its own). The compiler vectorises the inner loop across outputs,
 //! so each output is still summed term by term in the same order, and the results
 //! are bit-identical at every SIMD level (SSE2, AVX2, AVX-512): the build baseline
-//! (`target-cpu`) changes only the speed. Terms whose coefficient is exactly zero
-//! are skipped (most of a view is background and most of a one-hot row is zero);
-//! that choice depends only on the data, never on the SIMD level.
+//! (`target-cpu`) changes only the speed. Terms with an exactly zero factor are
+//! skipped (most of a view is background, most of a one-hot row is zero, and the
+//! output gradient of a sample is zero but for the action taken); which terms are
+//! skipped depends only on the data and the layer's width, never on the SIMD level.
+//! Narrow layers (fewer than [`WIDE`] outputs, i.e. the Q-value layer) sum all
+//! their terms, eight samples at a time to keep several accumulators in flight.
 //!
 //! # Parameters
 //! All parameters live in one flat `Vec<f32>`: for each layer, its weight matrix
@@ -132,6 +135,7 @@ impl QNetwork {
     }
 
     /// Q-values of one input (`input_len()` values) into `out` (`output_len()` values).
+    /// Bit-identical to the same row of a batched [`QNetwork::forward`].
     pub fn q_values(&self, input: &[f32], ws: &mut Workspace, out: &mut [f32]) {
         let q = self.forward(input, 1, ws);
         out.copy_from_slice(q);
@@ -140,6 +144,13 @@ impl QNetwork {
     /// Forward pass of `batch` inputs (row-major, `batch x input_len()`). Returns
     /// the outputs (`batch x output_len()`); the layer activations stay in `ws` for
     /// [`QNetwork::backward`].
+    ///
+    /// A layer with at least [`WIDE`] outputs runs sample by sample over the
+    /// sample's non-zero inputs, `out[b] = bias + sum_i x[b][i] * W[i]`; a narrower
+    /// layer (the 4 Q-values) over all its inputs. Either way every output is
+    /// summed over `i` in ascending order, vectorised across outputs, and the
+    /// choice depends on the layer's width only, so a batch row equals the
+    /// single-input result bit for bit.
     pub fn forward<'w>(&self, input: &[f32], batch: usize, ws: &'w mut Workspace) -> &'w [f32] {
         let layers = self.layers();
         assert_eq!(input.len(), batch * self.sizes[0]);
@@ -148,10 +159,22 @@ impl QNetwork {
             let (nin, nout) = (self.sizes[l], self.sizes[l + 1]);
             let (w, b) = self.layer(l);
             let (prev, cur) = ws.acts.split_at_mut(l);
-            let x = if l == 0 { input } else { &prev[l - 1][..] };
+            let x = if l == 0 {
+                input
+            } else {
+                &prev[l - 1][..batch * nin]
+            };
             let out = &mut cur[0][..batch * nout];
-            for (xs, os) in x.chunks_exact(nin).zip(out.chunks_exact_mut(nout)) {
-                accumulate(os, Some(b), xs.iter().copied(), w, nout);
+            if nout >= WIDE {
+                let nz = &mut ws.nz[l];
+                nz.build(x, nin, batch);
+                for (s, os) in out.chunks_exact_mut(nout).enumerate() {
+                    let xs = &x[s * nin..(s + 1) * nin];
+                    let terms = nz.row(s).iter().map(|&i| (i as usize, xs[i as usize]));
+                    accumulate(os, Some(b), terms, w, nout);
+                }
+            } else {
+                narrow(x, nin, batch, w, b, out, &mut ws.wp);
             }
             if l + 1 < layers {
                 for v in out.iter_mut() {
@@ -168,8 +191,9 @@ impl QNetwork {
     /// Backward pass after [`QNetwork::forward`] of the same `input` and `batch`:
     /// given `d_out` (`batch x output_len()`, the loss gradient with respect to the
     /// outputs), writes the loss gradient with respect to every parameter into
-    /// `grads` (same layout as [`QNetwork::params`]). Sums over the batch run in
-    /// sample order.
+    /// `grads` (same layout as [`QNetwork::params`]). Every sum over the batch runs
+    /// in sample order, skipping terms with a zero factor: for the first layer the
+    /// zero inputs, for the others the zero output gradients.
     pub fn backward(
         &self,
         input: &[f32],
@@ -181,6 +205,7 @@ impl QNetwork {
         let layers = self.layers();
         assert_eq!(grads.len(), self.params.len());
         assert_eq!(d_out.len(), batch * self.output_len());
+        assert_eq!(input.len(), batch * self.sizes[0]);
         ws.deltas[layers - 1][..d_out.len()].copy_from_slice(d_out);
         for l in (0..layers).rev() {
             let (nin, nout) = (self.sizes[l], self.sizes[l + 1]);
@@ -194,31 +219,54 @@ impl QNetwork {
             };
             let (lower, upper) = ws.deltas.split_at_mut(l);
             let dy = &upper[0][..batch * nout];
-            // dW[i][j] = sum_b x[b][i] * dy[b][j]
-            for (i, row) in gw.chunks_exact_mut(nout).enumerate() {
-                accumulate(row, None, (0..batch).map(|b| x[b * nin + i]), dy, nout);
-            }
             // db[j] = sum_b dy[b][j]
-            accumulate(gb, None, std::iter::repeat_n(1.0, batch), dy, nout);
-            if l > 0 {
-                // dx[b][i] = sum_j dy[b][j] * W[i][j], through the transpose of W
+            accumulate(gb, None, (0..batch).map(|s| (s, 1.0)), dy, nout);
+            gw.fill(0.0);
+            if l == 0 {
+                // dW[i] += x[b][i] * dy[b] over the non-zero inputs of each sample
+                let nz = &mut ws.nz[0];
+                if nout < WIDE {
+                    // a narrow first layer did not list them in the forward pass
+                    nz.build(x, nin, batch);
+                }
+                for s in 0..batch {
+                    let (xs, ds) = (&x[s * nin..(s + 1) * nin], &dy[s * nout..(s + 1) * nout]);
+                    for &i in nz.row(s) {
+                        let i = i as usize;
+                        axpy(&mut gw[i * nout..(i + 1) * nout], xs[i], ds);
+                    }
+                }
+            } else {
+                let nzd = &mut ws.nz_delta;
+                nzd.build(dy, nout, batch);
+                // dW^T[j] += dy[b][j] * x[b] over the non-zero output gradients
+                let gt = &mut ws.gt;
+                gt.clear();
+                gt.resize(nin * nout, 0.0);
+                for s in 0..batch {
+                    let (xs, ds) = (&x[s * nin..(s + 1) * nin], &dy[s * nout..(s + 1) * nout]);
+                    for &j in nzd.row(s) {
+                        let j = j as usize;
+                        axpy(&mut gt[j * nin..(j + 1) * nin], ds[j], xs);
+                    }
+                }
+                transpose(gt, nout, nin, gw);
+                // dx[b] = sum_j dy[b][j] * W^T[j], then the ReLU mask
                 let (w, _) = self.layer(l);
                 let wt = &mut ws.wt;
                 wt.clear();
                 wt.resize(nin * nout, 0.0);
-                for i in 0..nin {
-                    for j in 0..nout {
-                        wt[j * nin + i] = w[i * nout + j];
-                    }
-                }
+                transpose(w, nin, nout, wt);
                 let dx = &mut lower[l - 1][..batch * nin];
                 let act = &ws.acts[l - 1][..batch * nin];
-                for ((dxs, dys), a) in dx
+                for (s, (dxs, a)) in dx
                     .chunks_exact_mut(nin)
-                    .zip(dy.chunks_exact(nout))
                     .zip(act.chunks_exact(nin))
+                    .enumerate()
                 {
-                    accumulate(dxs, None, dys.iter().copied(), wt, nin);
+                    let ds = &dy[s * nout..(s + 1) * nout];
+                    let terms = nzd.row(s).iter().map(|&j| (j as usize, ds[j as usize]));
+                    accumulate(dxs, None, terms, wt, nin);
                     for (d, &h) in dxs.iter_mut().zip(a) {
                         if !(h > 0.0) {
                             *d = 0.0;
@@ -230,13 +278,57 @@ impl QNetwork {
     }
 }
 
+/// Layers with at least this many outputs are computed sample by sample over the
+/// non-zero inputs, vectorised across outputs; narrower ones (the Q-value layer)
+/// over all inputs, vectorised across their outputs padded to this width, eight
+/// samples at a time (see [`QNetwork::forward`]).
+pub const WIDE: usize = 8;
+
+/// Per-sample lists of the indices of non-zero values, built without branches.
+#[derive(Clone, Debug, Default)]
+struct NonZeros {
+    idx: Vec<u32>,
+    start: Vec<usize>,
+}
+
+impl NonZeros {
+    fn build(&mut self, x: &[f32], n: usize, batch: usize) {
+        self.idx.resize(batch * n, 0);
+        self.start.clear();
+        self.start.push(0);
+        let mut k = 0;
+        for row in x[..batch * n].chunks_exact(n) {
+            for (c, chunk) in row.chunks(64).enumerate() {
+                let mut m = 0u64;
+                for (i, &v) in chunk.iter().enumerate() {
+                    m |= ((v != 0.0) as u64) << i;
+                }
+                while m != 0 {
+                    self.idx[k] = (c * 64) as u32 + m.trailing_zeros();
+                    k += 1;
+                    m &= m - 1;
+                }
+            }
+            self.start.push(k);
+        }
+    }
+
+    fn row(&self, s: usize) -> &[u32] {
+        &self.idx[self.start[s]..self.start[s + 1]]
+    }
+}
+
 /// Activation and gradient buffers for [`QNetwork::forward`] and
 /// [`QNetwork::backward`], reused across calls so that they do not allocate.
 #[derive(Clone, Debug, Default)]
 pub struct Workspace {
     acts: Vec<Vec<f32>>,
     deltas: Vec<Vec<f32>>,
+    nz: Vec<NonZeros>,
+    nz_delta: NonZeros,
+    wp: Vec<f32>,
     wt: Vec<f32>,
+    gt: Vec<f32>,
 }
 
 impl Workspace {
@@ -252,6 +344,7 @@ impl Workspace {
         if self.acts.len() != layers {
             self.acts = vec![Vec::new(); layers];
             self.deltas = vec![Vec::new(); layers];
+            self.nz = vec![NonZeros::default(); layers];
         }
         for l in 0..layers {
             let n = batch * sizes[l + 1];
@@ -263,30 +356,124 @@ impl Workspace {
     }
 }
 
-/// `out[k] = init[k] (or 0) + sum_t c_t * mat[t * stride + k]`, summed in order of
-/// `t`, skipping terms with `c_t == 0`. `mat` rows are `stride` apart; `out.len()`
-/// columns are used. Outputs are processed in register-sized blocks.
+/// `out = src^T`, `src` being `rows x cols` row-major.
+fn transpose(src: &[f32], rows: usize, cols: usize, out: &mut [f32]) {
+    for r in 0..rows {
+        for c in 0..cols {
+            out[c * rows + r] = src[r * cols + c];
+        }
+    }
+}
+
+/// `out[k] += c * row[k]`.
 #[inline]
-fn accumulate<I>(out: &mut [f32], init: Option<&[f32]>, coefs: I, mat: &[f32], stride: usize)
+fn axpy(out: &mut [f32], c: f32, row: &[f32]) {
+    for (o, &r) in out.iter_mut().zip(row) {
+        *o += c * r;
+    }
+}
+
+/// Narrow layers have at most this many outputs, padded to this width.
+const PAD: usize = WIDE;
+
+/// A narrow layer: `out[b][j] = bias[j] + sum_i x[b][i] * W[i][j]` in ascending
+/// `i` (all terms), with the weights padded to [`PAD`] columns; 8 samples at a
+/// time keep 8 independent accumulators in flight.
+fn narrow(
+    x: &[f32],
+    nin: usize,
+    batch: usize,
+    w: &[f32],
+    bias: &[f32],
+    out: &mut [f32],
+    wp: &mut Vec<f32>,
+) {
+    let nout = bias.len();
+    debug_assert!(nout <= PAD);
+    wp.clear();
+    wp.resize((nin + 1) * PAD, 0.0);
+    for i in 0..nin {
+        wp[i * PAD..i * PAD + nout].copy_from_slice(&w[i * nout..(i + 1) * nout]);
+    }
+    wp[nin * PAD..nin * PAD + nout].copy_from_slice(bias);
+    let (wp, bp) = wp.split_at(nin * PAD);
+    let bp: &[f32; PAD] = bp.try_into().expect("padded bias");
+    let mut s0 = 0;
+    while s0 + 8 <= batch {
+        narrow_group::<8>(
+            &x[s0 * nin..(s0 + 8) * nin],
+            nin,
+            wp,
+            bp,
+            &mut out[s0 * nout..],
+            nout,
+        );
+        s0 += 8;
+    }
+    while s0 < batch {
+        narrow_group::<1>(
+            &x[s0 * nin..(s0 + 1) * nin],
+            nin,
+            wp,
+            bp,
+            &mut out[s0 * nout..],
+            nout,
+        );
+        s0 += 1;
+    }
+}
+
+#[inline(always)]
+fn narrow_group<const G: usize>(
+    x: &[f32],
+    nin: usize,
+    wp: &[f32],
+    bp: &[f32; PAD],
+    out: &mut [f32],
+    nout: usize,
+) {
+    let mut acc = [*bp; G];
+    let rows: [&[f32]; G] = std::array::from_fn(|g| &x[g * nin..(g + 1) * nin]);
+    for (i, wrow) in wp.chunks_exact(PAD).take(nin).enumerate() {
+        let wrow: &[f32; PAD] = wrow.try_into().expect("padded row");
+        let c: [f32; G] = std::array::from_fn(|g| rows[g][i]);
+        for g in 0..G {
+            let a = &mut acc[g];
+            let cg = c[g];
+            for k in 0..PAD {
+                a[k] += cg * wrow[k];
+            }
+        }
+    }
+    for (g, a) in acc.iter().enumerate() {
+        out[g * nout..(g + 1) * nout].copy_from_slice(&a[..nout]);
+    }
+}
+
+/// `out[k] = init[k] (or 0) + sum over terms (t, c) of c * mat[t * stride + k]`,
+/// summed in the order of the terms; `out.len()` columns are used. Outputs are
+/// processed in register-sized blocks.
+#[inline]
+fn accumulate<I>(out: &mut [f32], init: Option<&[f32]>, terms: I, mat: &[f32], stride: usize)
 where
-    I: Iterator<Item = f32> + Clone,
+    I: Iterator<Item = (usize, f32)> + Clone,
 {
     let n = out.len();
     let mut j = 0;
-    while j + 32 <= n {
-        block::<32, I>(out, init, coefs.clone(), mat, stride, j);
-        j += 32;
+    while j + 64 <= n {
+        block::<64, I>(out, init, terms.clone(), mat, stride, j);
+        j += 64;
     }
-    while j + 8 <= n {
-        block::<8, I>(out, init, coefs.clone(), mat, stride, j);
-        j += 8;
+    while j + 16 <= n {
+        block::<16, I>(out, init, terms.clone(), mat, stride, j);
+        j += 16;
     }
     while j + 4 <= n {
-        block::<4, I>(out, init, coefs.clone(), mat, stride, j);
+        block::<4, I>(out, init, terms.clone(), mat, stride, j);
         j += 4;
     }
     while j < n {
-        block::<1, I>(out, init, coefs.clone(), mat, stride, j);
+        block::<1, I>(out, init, terms.clone(), mat, stride, j);
         j += 1;
     }
 }
@@ -295,25 +482,23 @@ where
 fn block<const N: usize, I>(
     out: &mut [f32],
     init: Option<&[f32]>,
-    coefs: I,
+    terms: I,
     mat: &[f32],
     stride: usize,
     j: usize,
 ) where
-    I: Iterator<Item = f32>,
+    I: Iterator<Item = (usize, f32)>,
 {
     let mut acc = [0.0f32; N];
     if let Some(init) = init {
         acc.copy_from_slice(&init[j..j + N]);
     }
-    for (t, c) in coefs.enumerate() {
-        if c != 0.0 {
-            let row: &[f32; N] = mat[t * stride + j..t * stride + j + N]
-                .try_into()
-                .expect("block in range");
-            for k in 0..N {
-                acc[k] += c * row[k];
-            }
+    for (t, c) in terms {
+        let row: &[f32; N] = mat[t * stride + j..t * stride + j + N]
+            .try_into()
+            .expect("block in range");
+        for k in 0..N {
+            acc[k] += c * row[k];
         }
     }
     out[j..j + N].copy_from_slice(&acc);
