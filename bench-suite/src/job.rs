@@ -80,7 +80,8 @@ pub const TRAIN_BLOCK: u32 = 10;
 /// episodes finish (for progress; a diverged run reports its unplayed episodes at
 /// the end).
 ///
-/// Evaluation: at every checkpoint (`checkpoint_every` episodes) and at the end,
+/// Evaluation: at every checkpoint (`checkpoint_every` episodes) and at the end
+/// (the last point of the curve),
 /// every test set of the arm is run once with the config's `eval_epsilon`, the
 /// evaluation seed being the run's seed, so every checkpoint sees the same draws.
 pub fn run_job(arm: &Arm, seed: u64, on_episodes: &(dyn Fn(u64) + Sync)) -> Result<SeedResult> {
@@ -138,6 +139,16 @@ pub fn run_job(arm: &Arm, seed: u64, on_episodes: &(dyn Fn(u64) + Sync)) -> Resu
     )?;
     let final_scores: BTreeMap<String, SetScore> =
         finals.iter().map(|e| (e.set.clone(), score(e))).collect();
+    let trained = result.episodes.len() as u32;
+    if curve
+        .last()
+        .is_none_or(|c: &CurvePoint| c.episode != trained)
+    {
+        curve.push(CurvePoint {
+            episode: trained,
+            sets: final_scores.clone(),
+        });
+    }
     let final_max_q = finals
         .iter()
         .flat_map(|e| {

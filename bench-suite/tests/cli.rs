@@ -1,0 +1,336 @@
+//! The real `bench-suite` binary, run as a user would, on short runs.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn bench(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bench-suite"))
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("bench-suite-cli-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Bad input: exit code non-zero, one line on stderr containing `needle`, and
+/// nothing created at `out`.
+fn check_refused(args: &[&str], needle: &str, out: Option<&Path>) {
+    let o = bench(args);
+    assert!(!o.status.success(), "{args:?} succeeded");
+    let e = stderr(&o);
+    assert_eq!(e.lines().count(), 1, "{args:?}: not one line: {e}");
+    assert!(e.contains(needle), "{args:?}: {e:?} lacks {needle:?}");
+    if let Some(out) = out {
+        assert!(!out.exists(), "{args:?} created {}", out.display());
+    }
+}
+
+fn json(p: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
+}
+
+#[test]
+fn run_writes_the_documented_files_and_resume_skips_finished_seeds() {
+    let d = temp_dir("run");
+    let out = d.join("r");
+    let o = bench(&[
+        "run",
+        "--agent",
+        "best",
+        "--seeds",
+        "0..2",
+        "--episodes",
+        "40",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in [
+        "config.json",
+        "version.json",
+        "seeds/0.json",
+        "seeds/1.json",
+        "summary.json",
+        "summary.csv",
+        "report.md",
+        "learning_curve.png",
+    ] {
+        assert!(out.join(f).exists(), "missing {f}");
+    }
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["agent"], "best");
+    assert_eq!(s["seeds"], serde_json::json!([0, 1]));
+    for set in ["standard", "corner", "above", "below"] {
+        let t = &s["sets"][set];
+        let m = t["success_mean"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&m), "{set}: {m}");
+        assert!(t["success_std"].as_f64().is_some() && t["success_iqm"].as_f64().is_some());
+        assert!(t.get("steps_mean").is_some());
+    }
+    assert!(s["env_steps"].as_u64().unwrap() > 0 && s["wall_s"].as_f64().unwrap() > 0.0);
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    assert!(stdout.contains("| standard | 33 |"), "{stdout}");
+
+    let before = std::fs::read(out.join("seeds/0.json")).unwrap();
+    let o = bench(&[
+        "run",
+        "--agent",
+        "best",
+        "--seeds",
+        "0..3",
+        "--episodes",
+        "40",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).is_empty(), "--quiet printed {}", stderr(&o));
+    assert!(
+        String::from_utf8(o.stdout).unwrap().contains("1 runs in"),
+        "one new seed only"
+    );
+    assert_eq!(
+        std::fs::read(out.join("seeds/0.json")).unwrap(),
+        before,
+        "a finished seed was rewritten"
+    );
+    assert_eq!(
+        json(&out.join("summary.json"))["seeds"],
+        serde_json::json!([0, 1, 2])
+    );
+
+    // another config in the same folder is refused and touches nothing
+    let o = bench(&[
+        "run",
+        "--agent",
+        "prop",
+        "--seeds",
+        "0..1",
+        "--episodes",
+        "40",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("another config"), "{}", stderr(&o));
+    assert_eq!(
+        json(&out.join("summary.json"))["seeds"],
+        serde_json::json!([0, 1, 2])
+    );
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let d = temp_dir("threads");
+    let (a, b) = (d.join("one"), d.join("two"));
+    for (dir, t) in [(&a, "1"), (&b, "2")] {
+        let o = bench(&[
+            "run",
+            "--seeds",
+            "0..2",
+            "--episodes",
+            "30",
+            "--threads",
+            t,
+            "--quiet",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    for s in ["0", "1"] {
+        let mut x = json(&a.join(format!("seeds/{s}.json")));
+        let mut y = json(&b.join(format!("seeds/{s}.json")));
+        x["wall_s"] = 0.into();
+        y["wall_s"] = 0.into();
+        assert_eq!(x, y, "seed {s} differs between 1 and 2 threads");
+    }
+}
+
+#[test]
+fn shards_merge_into_the_whole_sweep() {
+    let d = temp_dir("shards");
+    let dirs: Vec<PathBuf> = (0..2).map(|i| d.join(format!("shard-{i}"))).collect();
+    for (i, dir) in dirs.iter().enumerate() {
+        let shard = format!("{i}/2");
+        let o = bench(&[
+            "run",
+            "--seeds",
+            "0..3",
+            "--episodes",
+            "30",
+            "--quiet",
+            "--shard",
+            &shard,
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    assert_eq!(
+        json(&dirs[0].join("summary.json"))["seeds"],
+        serde_json::json!([0, 2])
+    );
+    assert_eq!(
+        json(&dirs[1].join("summary.json"))["seeds"],
+        serde_json::json!([1])
+    );
+    let merged = d.join("merged");
+    let o = bench(&[
+        "merge",
+        dirs[0].to_str().unwrap(),
+        dirs[1].to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        json(&merged.join("summary.json"))["seeds"],
+        serde_json::json!([0, 1, 2])
+    );
+    // the merged seed files are the shards' seed files
+    assert_eq!(
+        json(&merged.join("seeds/1.json")),
+        json(&dirs[1].join("seeds/1.json"))
+    );
+}
+
+#[test]
+fn a_diverging_run_is_recorded_not_a_crash() {
+    let d = temp_dir("diverge");
+    let cfg = d.join("wild.json");
+    std::fs::write(
+        &cfg,
+        r#"{"optimizer": {"lr": 5.0}, "divergence_q": 20.0, "dqn": {"learning_starts": 50}}"#,
+    )
+    .unwrap();
+    let out = d.join("r");
+    let o = bench(&[
+        "run",
+        "--agent",
+        cfg.to_str().unwrap(),
+        "--seeds",
+        "0..1",
+        "--episodes",
+        "60",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = json(&out.join("seeds/0.json"));
+    assert_eq!(s["diverged"], true, "{s}");
+    assert_eq!(
+        json(&out.join("summary.json"))["diverged"],
+        serde_json::json!([0])
+    );
+    assert_eq!(json(&out.join("summary.json"))["agent"], "wild");
+}
+
+#[test]
+fn bad_input_is_refused_with_one_line_and_no_folder() {
+    let d = temp_dir("bad");
+    let out = d.join("never");
+    let o = out.to_str().unwrap();
+    check_refused(
+        &["run", "--agent", "bestest", "--out", o],
+        "bestest",
+        Some(&out),
+    );
+    check_refused(&["run", "--seeds", "5..5", "--out", o], "empty", Some(&out));
+    check_refused(&["run", "--seeds", "x", "--out", o], "--seeds", Some(&out));
+    check_refused(
+        &["run", "--shard", "3/3", "--out", o],
+        "--shard",
+        Some(&out),
+    );
+    check_refused(
+        &["run", "--world", "maze", "--out", o],
+        "unknown --world",
+        Some(&out),
+    );
+    check_refused(
+        &["run", "--episodes", "0", "--out", o],
+        "--episodes",
+        Some(&out),
+    );
+    check_refused(&["run", "--bogus"], "--bogus", None);
+    let bad = d.join("bad.json");
+    std::fs::write(&bad, r#"{"network": {"hiden": [64]}}"#).unwrap();
+    check_refused(
+        &["run", "--agent", bad.to_str().unwrap(), "--out", o],
+        "hiden",
+        Some(&out),
+    );
+    std::fs::write(&bad, r#"{"episodes": "#).unwrap();
+    check_refused(
+        &["run", "--agent", bad.to_str().unwrap(), "--out", o],
+        "bad.json",
+        Some(&out),
+    );
+    check_refused(
+        &[
+            "run",
+            "--agent",
+            d.join("missing.json").to_str().unwrap(),
+            "--out",
+            o,
+        ],
+        "cannot read",
+        Some(&out),
+    );
+    check_refused(
+        &["experiment", "table9", "--out", o],
+        "unknown experiment",
+        Some(&out),
+    );
+    check_refused(
+        &["merge", d.to_str().unwrap(), "--out", o],
+        "run folder",
+        Some(&out),
+    );
+}
+
+#[test]
+fn extra_test_sets_from_files_are_scored() {
+    let d = temp_dir("testset");
+    let set = worldgen::TestSet::builtin(
+        "one-corner",
+        worldgen::testset::GeneratedSize {
+            worlds: 2,
+            starts: 3,
+            first: 0,
+        },
+        &worldgen::WorldParams::default(),
+    )
+    .unwrap();
+    let f = d.join("mine.json");
+    std::fs::write(&f, set.to_json()).unwrap();
+    let out = d.join("r");
+    let o = bench(&[
+        "run",
+        "--seeds",
+        "0..1",
+        "--episodes",
+        "20",
+        "--quiet",
+        "--testset",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["sets"]["one-corner"]["starts"], 6);
+}
