@@ -2,12 +2,13 @@
 //! sets at checkpoints and at the end, and return a [`SeedResult`].
 
 use crate::results::{CurvePoint, Example, SeedResult, SetScore, TrainCurve};
-use crate::sweep::Arm;
+use crate::sweep::{Arm, Reference};
 use agent::{Evaluation, Evaluator, Event};
 use anyhow::{bail, Context, Result};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
+use worldgen::policy::{score_policy, FollowPolicy, OraclePolicy, Policy, RandomPolicy};
 use worldgen::testset::{TestSet, WorldSource};
 use worldgen::World;
 
@@ -85,6 +86,11 @@ pub const TRAIN_BLOCK: u32 = 10;
 /// every test set of the arm is run once with the config's `eval_epsilon`, the
 /// evaluation seed being the run's seed, so every checkpoint sees the same draws.
 pub fn run_job(arm: &Arm, seed: u64, on_episodes: &(dyn Fn(u64) + Sync)) -> Result<SeedResult> {
+    if let Some(r) = arm.reference {
+        let result = run_reference(arm, r, seed);
+        on_episodes(u64::from(arm.config.episodes));
+        return result;
+    }
     let t0 = Instant::now();
     let config = &arm.config;
     let worlds: Vec<World> = arm
@@ -171,6 +177,74 @@ pub fn run_job(arm: &Arm, seed: u64, on_episodes: &(dyn Fn(u64) + Sync)) -> Resu
         final_scores,
         curve,
         train,
+        example,
+    })
+}
+
+/// Scores a scripted reference policy on every test set: no training, no
+/// exploration (the policy's own moves only), start `i` drawing from stream `i` of
+/// the seed.
+fn run_reference(arm: &Arm, r: Reference, seed: u64) -> Result<SeedResult> {
+    let t0 = Instant::now();
+    let view = arm.config.env.view;
+    let make: Box<dyn Fn(&World) -> Box<dyn Policy>> = match r {
+        Reference::Random => Box::new(|_: &World| Box::new(RandomPolicy) as Box<dyn Policy>),
+        Reference::Oracle => {
+            Box::new(|w: &World| Box::new(OraclePolicy::new(w)) as Box<dyn Policy>)
+        }
+        Reference::Follow => {
+            Box::new(move |_: &World| Box::new(FollowPolicy::new(view)) as Box<dyn Policy>)
+        }
+    };
+    let mut final_scores = BTreeMap::new();
+    let mut example = None;
+    for s in arm.sets.iter() {
+        let eps = score_policy(&s.set, &s.worlds, arm.config.env, seed, &*make)
+            .with_context(|| format!("{} on {}", arm.label, s.set.name))?;
+        let ok: Vec<f64> = eps
+            .iter()
+            .filter(|e| e.success)
+            .map(|e| f64::from(e.steps))
+            .collect();
+        let k = eps.len().max(1) as f64;
+        final_scores.insert(
+            s.set.name.clone(),
+            SetScore {
+                success: ok.len() as f64 / k,
+                steps_success: (!ok.is_empty()).then(|| ok.iter().sum::<f64>() / ok.len() as f64),
+                steps_all: eps.iter().map(|e| f64::from(e.steps)).sum::<f64>() / k,
+                starts: eps.len(),
+            },
+        );
+        if example.is_none() || s.set.name == "corner" {
+            if let Some((i, e)) = eps.iter().enumerate().find(|(_, e)| e.success) {
+                example = Some(Example {
+                    set: s.set.name.clone(),
+                    world: s.set.worlds[s.set.starts[i].world].source.clone(),
+                    start: i,
+                    success: true,
+                    path: e.path.iter().map(|p| [p.x, p.y]).collect(),
+                    q: Vec::new(),
+                    actions: Vec::new(),
+                });
+            }
+        }
+    }
+    Ok(SeedResult {
+        seed,
+        diverged: false,
+        diverged_at: None,
+        episodes: 0,
+        env_steps: 0,
+        learn_steps: 0,
+        wall_s: t0.elapsed().as_secs_f64(),
+        final_max_q: 0.0,
+        curve: vec![CurvePoint {
+            episode: 0,
+            sets: final_scores.clone(),
+        }],
+        final_scores,
+        train: TrainCurve::default(),
         example,
     })
 }

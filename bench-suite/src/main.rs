@@ -88,7 +88,8 @@ pub struct Common {
 
 #[derive(Args, Debug)]
 struct RunArgs {
-    /// A preset name (see `bench-suite list`) or a JSON config file.
+    /// A preset name, a reference policy (random, oracle, follow; see
+    /// `bench-suite list`) or a JSON config file.
     #[arg(long, default_value = "best", value_name = "NAME|FILE.json")]
     agent: String,
     /// Training world: static, one-corner, rotated, rotated-any-angle, multi-corner.
@@ -174,6 +175,12 @@ fn run(cli: Cli) -> Result<()> {
             for p in agent::preset_names() {
                 println!("  {p}");
             }
+            println!("reference policies (scored like agents, nothing trained):");
+            println!("  random          a uniformly random move every step");
+            println!("  oracle          a shortest route, knowing the whole world");
+            println!(
+                "  follow          follows the path by view and own track, turns back at dead ends"
+            );
             println!("experiments:");
             for (name, what) in experiments::LIST {
                 println!("  {name:<15} {what}");

@@ -162,6 +162,30 @@ pub fn load_testset(path: &Path) -> Result<LoadedSet> {
     LoadedSet::from_file_set(set, path.parent().unwrap_or(Path::new(".")))
 }
 
+/// The scripted reference policies, named like agents.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Reference {
+    /// A uniformly random move every step.
+    Random,
+    /// A shortest route, knowing the whole world.
+    Oracle,
+    /// Follows the path by view and own track, turning back at dead ends.
+    Follow,
+}
+
+impl Reference {
+    /// The reference policy called `name`, if any.
+    pub fn parse(name: &str) -> Option<Reference> {
+        match name {
+            "random" => Some(Reference::Random),
+            "oracle" => Some(Reference::Oracle),
+            "follow" => Some(Reference::Follow),
+            _ => None,
+        }
+    }
+}
+
 /// An agent config by preset name or JSON file, with its label (the preset name
 /// or the file stem).
 pub fn load_agent(name: &str) -> Result<(String, agent::Config)> {
@@ -174,6 +198,10 @@ pub fn load_agent(name: &str) -> Result<(String, agent::Config)> {
             .file_stem()
             .map_or("agent".into(), |s| s.to_string_lossy().into_owned());
         return Ok((label, config));
+    }
+    if Reference::parse(name).is_some() {
+        // the rules of the default config; nothing is trained
+        return Ok((name.to_string(), agent::Config::default()));
     }
     let config = agent::preset(name)?;
     Ok((name.to_string(), config))
@@ -236,6 +264,10 @@ pub struct RunConfig {
     pub train: TrainWorlds,
     /// Test sets: name and sha256 of their JSON.
     pub test_sets: Vec<(String, String)>,
+    /// A scripted reference policy instead of a learned agent (the config then
+    /// only gives the task's rules).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<Reference>,
 }
 
 /// One agent config on one kind of world, its test sets and its run folder.
@@ -250,6 +282,8 @@ pub struct Arm {
     pub sets: Arc<Vec<LoadedSet>>,
     /// Run folder.
     pub dir: PathBuf,
+    /// A scripted reference policy instead of a learned agent.
+    pub reference: Option<Reference>,
 }
 
 impl Arm {
@@ -265,12 +299,14 @@ impl Arm {
         config
             .validate()
             .with_context(|| format!("agent {label}"))?;
+        let reference = Reference::parse(&label);
         let arm = Arm {
             label,
             config,
             train,
             sets: Arc::new(sets),
             dir,
+            reference,
         };
         let rc = arm.run_config();
         let cfg_path = arm.dir.join("config.json");
@@ -309,6 +345,7 @@ impl Arm {
                 .iter()
                 .map(|s| (s.set.name.clone(), s.sha256.clone()))
                 .collect(),
+            reference: self.reference,
         }
     }
 

@@ -35,6 +35,7 @@ pub mod fsutil;
 pub mod gen;
 pub mod geom;
 pub mod path;
+pub mod policy;
 mod spec;
 pub mod task;
 pub mod testset;
