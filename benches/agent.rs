@@ -1,1 +1,127 @@
-fn main() {}
+//! Benchmarks of the agent crate: environment steps, one learning step, and one
+//! whole training run. Each checks its own result so that a fast wrong answer
+//! fails.
+//!
+//! Run with `cargo bench -p pathsearch-benches --bench agent`.
+
+use agent::{preset, train, Agent, EpisodeEnd};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use rand::{RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::hint::black_box;
+use std::time::Duration;
+use worldgen::task::{Action, Env, EnvConfig, Outcome, StartSampler};
+use worldgen::WorldSpec;
+
+/// Steps per iteration of the environment benchmark.
+const ENV_STEPS: u64 = 10_000;
+
+fn env_step(c: &mut Criterion) {
+    let world = WorldSpec::static_world().generate();
+    let mut env = Env::new(&world, EnvConfig::default()).unwrap();
+    let sampler = StartSampler::new(&world, 7, 0).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let start = sampler.sample(0, &mut rng);
+    env.reset(start).unwrap();
+    let mut g = c.benchmark_group("agent/env-step");
+    g.throughput(Throughput::Elements(ENV_STEPS));
+    g.bench_function("random", |b| {
+        b.iter(|| {
+            // a random policy: 2 bits of a ChaCha8 word per action
+            let mut moved = 0u64;
+            let mut episodes = 0u64;
+            let mut bits = 0u64;
+            for k in 0..ENV_STEPS {
+                if k % 32 == 0 {
+                    bits = rng.next_u64();
+                }
+                let a = Action::from_index((bits & 3) as usize);
+                bits >>= 2;
+                let before = env.position();
+                let s = env.step(a);
+                moved += (env.position() != before) as u64;
+                black_box(env.observation());
+                if s.done() {
+                    episodes += 1;
+                    let start = sampler.sample(0, &mut rng);
+                    env.reset(start).unwrap();
+                }
+            }
+            assert_eq!(moved, ENV_STEPS, "every step moves the agent");
+            black_box(episodes)
+        })
+    });
+    g.finish();
+}
+
+/// An agent of `best` after a few training episodes on the static world, so that
+/// its replay holds rewarding and other transitions and its weights are trained.
+fn trained_agent() -> Agent {
+    let config = preset("best").unwrap();
+    let world = WorldSpec::static_world().generate();
+    let mut env = Env::new(&world, config.env).unwrap();
+    let sampler = StartSampler::new(&world, 7, config.expansion_episodes).unwrap();
+    let mut agent = Agent::new(&config, 3).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for e in 0..60 {
+        let obs = env.reset(sampler.sample(e, &mut rng)).unwrap();
+        let mut a = agent
+            .begin_episode(obs, config.epsilon.at(e, config.episodes))
+            .unwrap();
+        loop {
+            let s = env.step(a);
+            if s.done() {
+                let end = EpisodeEnd {
+                    terminated: s.terminated,
+                    truncated: s.truncated,
+                    reached_target: s.outcome == Outcome::Target,
+                };
+                agent.end_episode(s.reward, env.observation(), end).unwrap();
+                break;
+            }
+            a = agent.step(s.reward, env.observation()).unwrap();
+        }
+    }
+    let (rewarding, other) = agent.replay().lens();
+    assert!(rewarding > 0 && other > 0, "{rewarding} {other}");
+    agent
+}
+
+fn learn_step(c: &mut Criterion) {
+    let mut agent = trained_agent();
+    assert_eq!(agent.network().sizes(), &[65, 64, 4]);
+    let mut g = c.benchmark_group("agent/learn-step");
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("65-64-4", |b| {
+        b.iter(|| {
+            let loss = agent.learn().unwrap().expect("the replay is not empty");
+            assert!(loss.is_finite() && loss >= 0.0, "{loss}");
+            black_box(loss)
+        })
+    });
+    g.finish();
+}
+
+fn train_best(c: &mut Criterion) {
+    let config = preset("best").unwrap();
+    let worlds = [WorldSpec::static_world().generate()];
+    let mut g = c.benchmark_group("agent/train");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(1))
+        .measurement_time(Duration::from_secs(1));
+    g.sampling_mode(criterion::SamplingMode::Flat);
+    g.bench_function("best/static-1000", |b| {
+        b.iter(|| {
+            // the same seed every time: the same work, bit for bit
+            let r = train(&config, &worlds, 0, None, |_| {}).unwrap();
+            assert_eq!(r.episodes.len(), 1000);
+            let successes = r.episodes.iter().filter(|e| e.success).count();
+            assert!(successes > 0 && !r.is_diverged());
+            black_box(r.env_steps)
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, env_step, learn_step, train_best);
+criterion_main!(benches);

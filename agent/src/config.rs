@@ -120,7 +120,9 @@ impl Default for LossConfig {
 }
 
 /// RMSProp: `v = rho * v + (1 - rho) * g^2; w -= lr * g / (sqrt(v) + eps)`, with
-/// `v` starting at 0 (the Keras 2 form: `eps` is added after the square root).
+/// `v` starting at 0. By default `eps` is added after the square root, as in
+/// Keras (whose parameter names, `rho` and `epsilon`, Table IV uses);
+/// [`RmsPropConfig::eps_inside_sqrt`] selects TensorFlow's `sqrt(v + eps)`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RmsPropConfig {
@@ -130,6 +132,11 @@ pub struct RmsPropConfig {
     pub rho: f32,
     /// Added to `sqrt(v)` in the denominator (default 1e-6).
     pub eps: f32,
+    /// Use `sqrt(v + eps)` (TensorFlow's `RMSPropOptimizer`, the DQN paper's form)
+    /// instead of `sqrt(v) + eps` (default false). With `eps` = 1e-6 the
+    /// denominator then never falls below 1e-3, which slows steps on small
+    /// gradients (and the L2 decay of unused weights) a great deal.
+    pub eps_inside_sqrt: bool,
 }
 
 impl Default for RmsPropConfig {
@@ -138,6 +145,7 @@ impl Default for RmsPropConfig {
             lr: 1e-4,
             rho: 0.9,
             eps: 1e-6,
+            eps_inside_sqrt: false,
         }
     }
 }
@@ -453,7 +461,7 @@ impl Config {
         if !unit(self.eval_epsilon) {
             return err("eval_epsilon must be in [0, 1]");
         }
-        if !(self.divergence_q > 0.0) {
+        if self.divergence_q.is_nan() || self.divergence_q <= 0.0 {
             return err("divergence_q must be positive");
         }
         Ok(())

@@ -311,7 +311,7 @@ impl Agent {
         let bound = self.config.divergence_q;
         let mut m = 0.0f32;
         for &v in q {
-            if !(v.abs() <= bound) {
+            if v.is_nan() || v.abs() > bound {
                 return Err(self.divergence(v, what));
             }
             m = m.max(v.abs());
@@ -507,11 +507,11 @@ mod tests {
         for l in 0..net.layers() {
             let off = net.layer_offset(l);
             let n = net.sizes()[l] * net.sizes()[l + 1];
-            for k in off..off + n {
-                g[k] += 2.0 * 0.01 * net.params()[k];
+            for (gk, &w) in g[off..off + n].iter_mut().zip(&net.params()[off..off + n]) {
+                *gk += 2.0 * 0.01 * w;
             }
         }
-        for k in 0..g.len() {
+        for (k, &gk) in g.iter().enumerate() {
             let h = 1e-3f32;
             let mut up = net.clone();
             up.params_mut()[k] += h;
@@ -519,9 +519,9 @@ mod tests {
             down.params_mut()[k] -= h;
             let num = (loss_at(&up) - loss_at(&down)) / (2.0 * h as f64);
             assert!(
-                (num - g[k] as f64).abs() < 2e-3 * (1.0 + num.abs()),
+                (num - gk as f64).abs() < 2e-3 * (1.0 + num.abs()),
                 "param {k}: {num} vs {}",
-                g[k]
+                gk
             );
         }
     }

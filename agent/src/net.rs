@@ -58,7 +58,7 @@ impl QNetwork {
             for _ in 0..fan_in * fan_out {
                 params.push((rng.random::<f32>() * 2.0 - 1.0) * limit);
             }
-            params.extend(std::iter::repeat_n(0.0, fan_out));
+            params.extend(std::iter::repeat(0.0).take(fan_out));
         }
         QNetwork {
             sizes: sizes.to_vec(),
@@ -268,7 +268,7 @@ impl QNetwork {
                     let terms = nzd.row(s).iter().map(|&j| (j as usize, ds[j as usize]));
                     accumulate(dxs, None, terms, wt, nin);
                     for (d, &h) in dxs.iter_mut().zip(a) {
-                        if !(h > 0.0) {
+                        if h.is_nan() || h <= 0.0 {
                             *d = 0.0;
                         }
                     }

@@ -6,7 +6,8 @@ use crate::config::RmsPropConfig;
 pub const TINY_GRAD: f32 = 1.0 / (1u64 << 60) as f32;
 
 /// RMSProp with a mean-square accumulator per parameter, starting at zero:
-/// `v = rho * v + (1 - rho) * g^2; p -= lr * g / (sqrt(v) + eps)`.
+/// `v = rho * v + (1 - rho) * g^2; p -= lr * g / (sqrt(v) + eps)` (or
+/// `/ sqrt(v + eps)` with [`RmsPropConfig::eps_inside_sqrt`]).
 ///
 /// Element-wise only (square root and division are correctly rounded IEEE
 /// operations), so vectorisation never changes a bit.
@@ -21,6 +22,7 @@ pub struct RmsProp {
     lr: f32,
     rho: f32,
     eps: f32,
+    inside: bool,
     v: Vec<f32>,
 }
 
@@ -31,6 +33,7 @@ impl RmsProp {
             lr: config.lr,
             rho: config.rho,
             eps: config.eps,
+            inside: config.eps_inside_sqrt,
             v: vec![0.0; n],
         }
     }
@@ -45,7 +48,12 @@ impl RmsProp {
             let g = if g.abs() < TINY_GRAD { 0.0 } else { g };
             let nv = rho * *v + one_minus_rho * (g * g);
             *v = if nv < f32::MIN_POSITIVE { 0.0 } else { nv };
-            let np = *p - lr * g / (v.sqrt() + eps);
+            let den = if self.inside {
+                (*v + eps).sqrt()
+            } else {
+                v.sqrt() + eps
+            };
+            let np = *p - lr * g / den;
             *p = if np.abs() < crate::TINY { 0.0 } else { np };
         }
     }
@@ -68,6 +76,21 @@ mod tests {
             assert_eq!(p[i], want);
         }
         assert!((p[0] - (1.0 - 1e-4 / 0.1f32.sqrt())).abs() < 1e-7);
+    }
+
+    #[test]
+    fn eps_inside_the_square_root_bounds_the_denominator() {
+        let cfg = RmsPropConfig {
+            eps_inside_sqrt: true,
+            ..RmsPropConfig::default()
+        };
+        let mut o = RmsProp::new(&cfg, 1);
+        let mut p = [0.0f32];
+        o.step(&mut p, &[1e-4]);
+        let v = (1.0f32 - 0.9) * (1e-4f32 * 1e-4);
+        assert_eq!(p[0], 0.0 - 1e-4 * 1e-4 / (v + 1e-6).sqrt());
+        // about lr * g / 1e-3: a tenth of the gradient times lr
+        assert!((p[0] + 1e-5).abs() < 1e-7, "{}", p[0]);
     }
 
     #[test]

@@ -279,9 +279,25 @@ impl Env {
         let r = (v / 2) as i32;
         let x0 = (self.pos.x - r + self.pad) as usize;
         let y0 = (self.pos.y - r + self.pad) as usize;
-        for (row, out) in self.obs.chunks_exact_mut(v).enumerate() {
+        match v {
+            // fixed-size rows compile to a few vector moves instead of memcpy calls
+            // (about 2x faster steps for the default view)
+            7 => self.fill_rows::<7>(x0, y0),
+            _ => {
+                for (row, out) in self.obs.chunks_exact_mut(v).enumerate() {
+                    let at = (y0 + row) * self.stride + x0;
+                    out.copy_from_slice(&self.grid[at..at + v]);
+                }
+            }
+        }
+    }
+
+    fn fill_rows<const V: usize>(&mut self, x0: usize, y0: usize) {
+        for (row, out) in self.obs.chunks_exact_mut(V).enumerate() {
             let at = (y0 + row) * self.stride + x0;
-            out.copy_from_slice(&self.grid[at..at + v]);
+            let src: &[f32; V] = self.grid[at..at + V].try_into().expect("view row in grid");
+            let out: &mut [f32; V] = out.try_into().expect("view row");
+            *out = *src;
         }
     }
 }
