@@ -288,7 +288,7 @@ impl Agent {
             self.input[self.obs_len..].copy_from_slice(&self.cur_hist);
             let mut q = [0.0f32; Action::COUNT];
             self.online.q_values(&self.input, &mut self.ws_act, &mut q);
-            self.check_q(&q, "q")?;
+            self.check_q(&q)?;
             argmax(&q)
         };
         self.last_action = a;
@@ -307,19 +307,14 @@ impl Agent {
     }
 
     /// Updates the |Q| statistic; errors on a non-finite or too large value.
-    fn check_q(&mut self, q: &[f32], what: &str) -> Result<(), Error> {
-        let bound = self.config.divergence_q;
-        let mut m = 0.0f32;
-        for &v in q {
-            if v.is_nan() || v.abs() > bound {
-                return Err(self.divergence(v, what));
+    fn check_q(&mut self, q: &[f32]) -> Result<(), Error> {
+        match max_abs(q, self.config.divergence_q) {
+            Ok(m) => {
+                self.stats_q = Some(self.stats_q.map_or(m, |s| s.max(m)));
+                Ok(())
             }
-            m = m.max(v.abs());
+            Err(v) => Err(self.divergence(v, "q")),
         }
-        if what == "q" {
-            self.stats_q = Some(self.stats_q.map_or(m, |s| s.max(m)));
-        }
-        Ok(())
     }
 
     /// One learning step on a minibatch from the replay: TD targets from the target
@@ -328,61 +323,57 @@ impl Agent {
     /// the replay is still empty. Public for benchmarks; [`Agent::step`] calls it
     /// on schedule.
     pub fn learn(&mut self) -> Result<Option<f32>, Error> {
-        let d = self.config.dqn.clone();
-        let b = d.batch_size;
+        let d = &self.config.dqn;
+        let (b, gamma, double) = (d.batch_size, d.gamma, d.double_dqn);
         if !self
             .replay
             .sample(b, &mut self.batch_rng, &mut self.batch, d.truncation)
         {
             return Ok(None);
         }
+        let bound = self.config.divergence_q;
         let na = Action::COUNT;
+        let batch = &self.batch;
         // targets y = r + gamma * V(s') where bootstrapping
-        let q_next = self
-            .target
-            .forward(&self.batch.x_next, b, &mut self.ws_target)
-            .to_vec();
-        self.check_q(&q_next, "target")?;
-        let q_next_online = if d.double_dqn {
-            Some(
-                self.online
-                    .forward(&self.batch.x_next, b, &mut self.ws_next)
-                    .to_vec(),
-            )
+        let q_next = self.target.forward(&batch.x_next, b, &mut self.ws_target);
+        if let Err(v) = max_abs(q_next, bound) {
+            return Err(self.divergence(v, "target"));
+        }
+        let q_next_online = if double {
+            Some(&*self.online.forward(&batch.x_next, b, &mut self.ws_next))
         } else {
             None
         };
         for s in 0..b {
-            let r = self.batch.rewards[s];
-            self.targets[s] = if self.batch.bootstrap[s] {
+            self.targets[s] = if batch.bootstrap[s] {
                 let qs = &q_next[s * na..(s + 1) * na];
-                let v = match &q_next_online {
+                let v = match q_next_online {
                     Some(qo) => qs[argmax(&qo[s * na..(s + 1) * na])],
                     None => qs.iter().copied().fold(f32::NEG_INFINITY, f32::max),
                 };
-                r + d.gamma * v
+                batch.rewards[s] + gamma * v
             } else {
-                r
+                batch.rewards[s]
             };
         }
         // loss and its gradient with respect to the outputs
-        let q = self
-            .online
-            .forward(&self.batch.x, b, &mut self.ws_online)
-            .to_vec();
-        self.check_q(&q, "q")?;
+        let q = self.online.forward(&batch.x, b, &mut self.ws_online);
+        let m = match max_abs(q, bound) {
+            Ok(m) => m,
+            Err(v) => return Err(self.divergence(v, "q")),
+        };
         let l = &self.config.loss;
-        let (kind, delta, l2) = (l.kind, l.huber_delta, l.l2);
         self.d_out.fill(0.0);
         let inv_b = 1.0 / b as f32;
         let mut loss = 0.0f32;
         for s in 0..b {
-            let a = self.batch.actions[s];
-            let (ls, g) = td_loss(kind, delta, q[s * na + a] - self.targets[s]);
+            let a = batch.actions[s];
+            let (ls, g) = td_loss(l.kind, l.huber_delta, q[s * na + a] - self.targets[s]);
             loss += ls;
             self.d_out[s * na + a] = g * inv_b;
         }
         let loss = loss * inv_b;
+        self.stats_q = Some(self.stats_q.map_or(m, |s| s.max(m)));
         if !loss.is_finite() {
             return Err(self.divergence(loss, "loss"));
         }
@@ -393,12 +384,12 @@ impl Agent {
             &mut self.ws_online,
             &mut self.grads,
         );
+        let l2 = self.config.loss.l2;
         if l2 > 0.0 {
-            let sizes = self.online.sizes().to_vec();
             let params = self.online.params();
-            for l in 0..sizes.len() - 1 {
+            for l in 0..self.online.layers() {
                 let off = self.online.layer_offset(l);
-                let n = sizes[l] * sizes[l + 1];
+                let n = self.online.sizes()[l] * self.online.sizes()[l + 1];
                 for (g, &w) in self.grads[off..off + n]
                     .iter_mut()
                     .zip(&params[off..off + n])
@@ -409,7 +400,7 @@ impl Agent {
         }
         self.optimizer.step(self.online.params_mut(), &self.grads);
         self.learn_steps += 1;
-        if self.learn_steps % d.target_update as u64 == 0 {
+        if self.learn_steps % self.config.dqn.target_update as u64 == 0 {
             self.target.copy_from(&self.online);
         }
         self.stats_learn += 1;
@@ -421,6 +412,18 @@ impl Agent {
     pub fn replay_kind(&self) -> ReplayKind {
         self.config.replay.kind
     }
+}
+
+/// The largest |v| of `q`, or the first value that is NaN or beyond `bound`.
+fn max_abs(q: &[f32], bound: f32) -> Result<f32, f32> {
+    let mut m = 0.0f32;
+    for &v in q {
+        if v.is_nan() || v.abs() > bound {
+            return Err(v);
+        }
+        m = m.max(v.abs());
+    }
+    Ok(m)
 }
 
 /// Index of the largest value; the first on ties.

@@ -229,11 +229,17 @@ impl QNetwork {
                     // a narrow first layer did not list them in the forward pass
                     nz.build(x, nin, batch);
                 }
-                for s in 0..batch {
-                    let (xs, ds) = (&x[s * nin..(s + 1) * nin], &dy[s * nout..(s + 1) * nout]);
-                    for &i in nz.row(s) {
-                        let i = i as usize;
-                        axpy(&mut gw[i * nout..(i + 1) * nout], xs[i], ds);
+                // by input: the samples where input i is non-zero, in sample order,
+                // so that each row of dW is summed in registers
+                let by_input = &mut ws.by_input;
+                by_input.transpose_of(nz, nin, batch);
+                for (i, row) in gw.chunks_exact_mut(nout).enumerate() {
+                    let samples = by_input.row(i);
+                    if !samples.is_empty() {
+                        let terms = samples
+                            .iter()
+                            .map(|&s| (s as usize, x[s as usize * nin + i]));
+                        accumulate(row, None, terms, dy, nout);
                     }
                 }
             } else {
@@ -313,6 +319,28 @@ impl NonZeros {
         }
     }
 
+    /// The lists by column of `src` (lists by row over `cols` columns, `rows`
+    /// rows): for each column, the rows where it is non-zero, ascending.
+    fn transpose_of(&mut self, src: &NonZeros, cols: usize, rows: usize) {
+        self.start.clear();
+        self.start.resize(cols + 2, 0);
+        for &c in &src.idx[..src.start[rows]] {
+            self.start[c as usize + 2] += 1;
+        }
+        for c in 2..cols + 2 {
+            self.start[c] += self.start[c - 1];
+        }
+        self.idx.resize(src.start[rows], 0);
+        for r in 0..rows {
+            for &c in src.row(r) {
+                let at = &mut self.start[c as usize + 1];
+                self.idx[*at] = r as u32;
+                *at += 1;
+            }
+        }
+        self.start.pop();
+    }
+
     fn row(&self, s: usize) -> &[u32] {
         &self.idx[self.start[s]..self.start[s + 1]]
     }
@@ -326,6 +354,7 @@ pub struct Workspace {
     deltas: Vec<Vec<f32>>,
     nz: Vec<NonZeros>,
     nz_delta: NonZeros,
+    by_input: NonZeros,
     wp: Vec<f32>,
     wt: Vec<f32>,
     gt: Vec<f32>,
@@ -392,10 +421,17 @@ fn narrow(
     debug_assert!(nout <= PAD);
     wp.clear();
     wp.resize((nin + 1) * PAD, 0.0);
-    for i in 0..nin {
-        wp[i * PAD..i * PAD + nout].copy_from_slice(&w[i * nout..(i + 1) * nout]);
+    // element by element: a `copy_from_slice` per 4-value row is a memcpy call
+    let pad = |row: &[f32]| -> [f32; PAD] {
+        std::array::from_fn(|k| if k < nout { row[k] } else { 0.0 })
+    };
+    for (dst, row) in wp
+        .chunks_exact_mut(PAD)
+        .zip(w.chunks_exact(nout).chain([bias]))
+    {
+        let dst: &mut [f32; PAD] = dst.try_into().expect("padded row");
+        *dst = pad(row);
     }
-    wp[nin * PAD..nin * PAD + nout].copy_from_slice(bias);
     let (wp, bp) = wp.split_at(nin * PAD);
     let bp: &[f32; PAD] = bp.try_into().expect("padded bias");
     let mut s0 = 0;
