@@ -340,7 +340,7 @@ impl Agent {
             return Err(self.divergence(v, "target"));
         }
         let q_next_online = if double {
-            Some(&*self.online.forward(&batch.x_next, b, &mut self.ws_next))
+            Some(self.online.forward(&batch.x_next, b, &mut self.ws_next))
         } else {
             None
         };
