@@ -308,3 +308,28 @@ fn best_learns_the_static_world() {
     let mean = rates.iter().sum::<f64>() / rates.len() as f64;
     assert!(mean >= 0.35, "mean success {mean:.3} from {rates:?}");
 }
+
+#[test]
+fn every_preset_trains_a_few_episodes() {
+    for &name in agent::preset_names() {
+        let mut c = preset(name).unwrap();
+        c.episodes = 6;
+        c.expansion_episodes = 2;
+        c.dqn.learning_starts = 100;
+        c.checkpoint_every = 3;
+        let mut checkpoints = 0;
+        let r = train(&c, &[static_world()], 1, None, |e| {
+            if let Event::Checkpoint { checkpoint, .. } = e {
+                checkpoints += 1;
+                let back = agent::Checkpoint::from_bytes(&checkpoint.to_bytes()).unwrap();
+                assert_eq!(&back, checkpoint);
+            }
+        })
+        .unwrap();
+        assert_eq!(r.episodes.len(), 6, "{name}");
+        assert_eq!(checkpoints, 2, "{name}");
+        assert!(r.learn_steps > 0, "{name}");
+        assert!(!r.is_diverged(), "{name}");
+        assert_eq!(r.checkpoint.network.sizes(), &c.layer_sizes()[..], "{name}");
+    }
+}
