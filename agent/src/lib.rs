@@ -24,6 +24,18 @@
 //! same seed gives bit-identical weights on every run and machine with the same
 //! build. The crate reads and writes no files.
 //!
+//! # Against the report
+//! Measured with this crate (release build, `standard` test set, epsilon 0.1,
+//! 1000 episodes on the static world, mean +- std over seeds): `best` 0.48 +- 0.26
+//! (10 seeds; the report: 0.91 +- 0.12). Over 6 seeds: `prop-ah` (no L2) 0.76,
+//! `best` with L2 5e-5 0.65, `best` with `eps_inside_sqrt` 0.62, `history-sum`
+//! 0.85, `replay` 0.52, `prop` 0.50, `replay-ah` 0.73, `replay-l2` 0.03. Here L2
+//! 1e-4 (as `l2 * sum(w^2)` with RMSProp) hurts, most of all with uniform replay,
+//! where the report finds it helps every agent; the action history does help.
+//! The pieces are checked on their own (finite-difference gradients, exact Q* of
+//! a small chain, Fig. 2's history), so the gap is most likely in details the
+//! report leaves open (loss and penalty scaling, RMSProp's epsilon, input scaling).
+//!
 //! ```
 //! use agent::{preset, train, Checkpoint};
 //! use worldgen::WorldSpec;
@@ -74,8 +86,8 @@ pub use dqn::{argmax, td_loss, Agent, AgentEpisodeStats, Divergence, EpisodeEnd}
 pub use error::{CheckpointError, Error};
 pub use eval::{evaluate, EvalEpisode, Evaluation, Evaluator};
 pub use history::ActionHistory;
-pub use net::{param_count, QNetwork, Workspace};
-pub use optim::RmsProp;
+pub use net::{param_count, QNetwork, Workspace, WIDE};
+pub use optim::{RmsProp, TINY_GRAD};
 pub use presets::{preset, preset_names, PRESETS};
 pub use replay::{Batch, Replay, Transition};
 pub use runner::{train, EpisodeStats, EvalTarget, Event, TrainResult};

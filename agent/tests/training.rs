@@ -287,8 +287,8 @@ fn learns_the_exact_q_values_of_a_small_chain() {
 /// The report gives 0.91 +- 0.12 (IV-A). This implementation reaches about
 /// 0.48 +- 0.26 over seeds 0..10 (0.43 over these five), so the floor here is
 /// 0.35: well above an untrained network (0.00-0.27 on this set) but not the
-/// report's figure, which this implementation does not reproduce (see the crate
-/// documentation of `Config` and the project's notes for the measurements).
+/// report's figure, which this implementation does not reproduce (see "Against
+/// the report" in the crate documentation for the measurements).
 #[test]
 fn best_learns_the_static_world() {
     use rayon::prelude::*;
