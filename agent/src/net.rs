@@ -12,10 +12,13 @@
 //! operations on its own). The compiler vectorises the inner loop across outputs,
 //! so each output is still summed term by term in the same order, and the results
 //! are bit-identical at every SIMD level (SSE2, AVX2, AVX-512): the build baseline
-//! (`target-cpu`) changes only the speed. Terms with an exactly zero factor are
-//! skipped (most of a view is background, most of a one-hot row is zero, and the
-//! output gradient of a sample is zero but for the action taken); which terms are
-//! skipped depends only on the data and the layer's width, never on the SIMD level.
+//! (`target-cpu`) changes only the speed (checked: a 60-episode `best` run gives
+//! the same weights bit for bit built for x86-64, x86-64-v3 and x86-64-v4; one
+//! learning step of 65-64-4 takes about 34, 17 and 16 us). Terms with an exactly
+//! zero factor are skipped (most of a view is background, most of a one-hot row is
+//! zero, and the output gradient of a sample is zero but for the action taken);
+//! which terms are skipped depends only on the data and the layer's width, never
+//! on the SIMD level.
 //! Narrow layers (fewer than [`WIDE`] outputs, i.e. the Q-value layer) sum all
 //! their terms, eight samples at a time to keep several accumulators in flight.
 //!
