@@ -27,7 +27,7 @@ pub struct EpisodeStats {
     pub steps: u32,
     /// The episode reached the target.
     pub success: bool,
-    /// How it ended.
+    /// How it ended (`running` for the episode in which the run diverged).
     pub outcome: Outcome,
     /// Exploration probability used.
     pub epsilon: f32,
