@@ -282,20 +282,21 @@ fn learns_the_exact_q_values_of_a_small_chain() {
 
 /// Learning regression: `best` (Table IV with average:4 history, proportional
 /// replay 0.5, L2 1e-4) trained for the full 1000 episodes on the static world
-/// with seeds 0..5, scored on `standard` with epsilon 0.1.
+/// with seeds 0..8, scored on `standard` with epsilon 0.1.
 ///
 /// The report gives 0.91 +- 0.12 (IV-A). This implementation reaches about
-/// 0.48 +- 0.26 over seeds 0..10 (0.43 over these five), so the floor here is
-/// 0.35: well above an untrained network (0.00-0.27 on this set) but not the
-/// report's figure, which this implementation does not reproduce (see "Against
-/// the report" in the crate documentation for the measurements).
+/// 0.48 +- 0.26 over seeds 0..10 (0.42 over these eight), so the floor here is
+/// 0.3: above an untrained network (0.09 on average over five seeds, 0.27 at
+/// most) with room for the seed-to-seed spread (about 0.09 on a mean of eight),
+/// but not the report's figure, which this implementation does not reproduce (see
+/// "Against the report" in the crate documentation for the measurements).
 #[test]
 fn best_learns_the_static_world() {
     use rayon::prelude::*;
     let config = preset("best").unwrap();
     let worlds = [static_world()];
     let set = TestSet::standard();
-    let rates: Vec<f64> = (0..5u64)
+    let rates: Vec<f64> = (0..8u64)
         .into_par_iter()
         .map(|seed| {
             let r = train(&config, &worlds, seed, None, |_| {}).unwrap();
@@ -306,7 +307,7 @@ fn best_learns_the_static_world() {
         })
         .collect();
     let mean = rates.iter().sum::<f64>() / rates.len() as f64;
-    assert!(mean >= 0.35, "mean success {mean:.3} from {rates:?}");
+    assert!(mean >= 0.3, "mean success {mean:.3} from {rates:?}");
 }
 
 #[test]
