@@ -8,17 +8,8 @@ use crate::WorldParams;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-/// The sets stored in `datasets/`, in manifest order.
-pub const SETS: [&str; 8] = [
-    "standard",
-    "corner",
-    "above",
-    "below",
-    "one-corner",
-    "rotated",
-    "rotated-any-angle",
-    "multi-corner",
-];
+/// The sets stored in `datasets/`, in manifest order: every built-in set.
+pub const SETS: [&str; 8] = crate::testset::BUILTIN;
 
 /// Size of each stored generated set: 100 held-out worlds x 10 starts.
 pub const STORED_SIZE: GeneratedSize = GeneratedSize {
