@@ -64,7 +64,7 @@ fn view(c: &mut Criterion) {
         b.iter(|| {
             // alternate left and right so the agent stays on the map
             i = i.wrapping_add(1);
-            let a = if i % 2 == 0 {
+            let a = if i.is_multiple_of(2) {
                 Action::Left
             } else {
                 Action::Right

@@ -61,7 +61,7 @@ impl QNetwork {
             for _ in 0..fan_in * fan_out {
                 params.push((rng.random::<f32>() * 2.0 - 1.0) * limit);
             }
-            params.extend(std::iter::repeat(0.0).take(fan_out));
+            params.extend(std::iter::repeat_n(0.0, fan_out));
         }
         QNetwork {
             sizes: sizes.to_vec(),

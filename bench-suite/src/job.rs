@@ -168,7 +168,7 @@ pub fn run_job(arm: &Arm, seed: u64, on_episodes: &(dyn Fn(u64) + Sync)) -> Resu
     Ok(SeedResult {
         seed,
         diverged: result.is_diverged(),
-        diverged_at: result.is_diverged().then(|| result.episodes.len() as u32),
+        diverged_at: result.is_diverged().then_some(result.episodes.len() as u32),
         episodes: result.episodes.len() as u32,
         env_steps: result.env_steps,
         learn_steps: result.learn_steps,
@@ -181,13 +181,16 @@ pub fn run_job(arm: &Arm, seed: u64, on_episodes: &(dyn Fn(u64) + Sync)) -> Resu
     })
 }
 
+/// Builds a reference policy for one world.
+type MakePolicy = dyn Fn(&World) -> Box<dyn Policy>;
+
 /// Scores a scripted reference policy on every test set: no training, no
 /// exploration (the policy's own moves only), start `i` drawing from stream `i` of
 /// the seed.
 fn run_reference(arm: &Arm, r: Reference, seed: u64) -> Result<SeedResult> {
     let t0 = Instant::now();
     let view = arm.config.env.view;
-    let make: Box<dyn Fn(&World) -> Box<dyn Policy>> = match r {
+    let make: Box<MakePolicy> = match r {
         Reference::Random => Box::new(|_: &World| Box::new(RandomPolicy) as Box<dyn Policy>),
         Reference::Oracle => {
             Box::new(|w: &World| Box::new(OraclePolicy::new(w)) as Box<dyn Policy>)

@@ -176,7 +176,8 @@ impl Summary {
                 .collect();
             let success: Vec<f64> = scores.iter().map(|s| s.success).collect();
             let (m, sd) = mean_std(&success);
-            let (lo, hi) = stratified_bootstrap_ci(&[success.clone()], iqm, BOOTSTRAP_SEED);
+            let (lo, hi) =
+                stratified_bootstrap_ci(std::slice::from_ref(&success), iqm, BOOTSTRAP_SEED);
             let steps: Vec<f64> = scores.iter().filter_map(|s| s.steps_success).collect();
             let steps_all: Vec<f64> = scores.iter().map(|s| s.steps_all).collect();
             sets.insert(

@@ -118,10 +118,13 @@ mod tests {
     #[test]
     fn bootstrap_interval_brackets_the_statistic_and_is_deterministic() {
         let task: Vec<f64> = (0..20).map(|i| (i as f64 / 19.0).powi(2)).collect();
-        let (lo, hi) = stratified_bootstrap_ci(&[task.clone()], iqm, 7);
+        let (lo, hi) = stratified_bootstrap_ci(std::slice::from_ref(&task), iqm, 7);
         let point = iqm(&task);
         assert!(lo < point && point < hi, "{lo} {point} {hi}");
-        assert_eq!((lo, hi), stratified_bootstrap_ci(&[task.clone()], iqm, 7));
+        assert_eq!(
+            (lo, hi),
+            stratified_bootstrap_ci(std::slice::from_ref(&task), iqm, 7)
+        );
         // a constant sample has a zero-width interval
         let (lo, hi) = stratified_bootstrap_ci(&[vec![0.5; 10]], iqm, 1);
         assert!(close(lo, 0.5) && close(hi, 0.5));
