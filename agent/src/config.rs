@@ -95,6 +95,19 @@ pub enum LossKind {
     Huber,
 }
 
+/// How the L2 penalty is formed from the weights (II-D says "the scaled l2-norm of
+/// all weights in all layers").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum L2Form {
+    /// `l2 * sum(w^2)`: weight decay, as Keras' `l2(..)` regulariser (default).
+    #[default]
+    SquaredNorm,
+    /// `l2 * sqrt(sum(w^2))`: the norm itself, the report's words taken
+    /// literally; its gradient is `l2 * w / ||w||`, far weaker per weight.
+    Norm,
+}
+
 /// The loss: `mean over the batch of loss(td) + l2 * sum(w^2)`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -107,6 +120,8 @@ pub struct LossConfig {
     /// biases excluded (as Keras' `kernel_regularizer=l2(..)`), is added to the
     /// batch-mean loss; its gradient is `2 * l2 * w`. Default 1e-4; 0 = off.
     pub l2: f32,
+    /// Squared norm (default) or the norm itself; see [`L2Form`].
+    pub l2_form: L2Form,
 }
 
 impl Default for LossConfig {
@@ -115,6 +130,7 @@ impl Default for LossConfig {
             kind: LossKind::Mse,
             huber_delta: 1.0,
             l2: 1e-4,
+            l2_form: L2Form::SquaredNorm,
         }
     }
 }

@@ -1,7 +1,7 @@
 //! [`Agent`]: the DQN learner. It sees observations, rewards and its own actions,
 //! never the world: [`crate::train`] owns the loop between task and agent.
 
-use crate::config::{Config, LossKind, ReplayKind};
+use crate::config::{Config, L2Form, LossKind, ReplayKind};
 use crate::history::ActionHistory;
 use crate::net::{QNetwork, Workspace};
 use crate::optim::RmsProp;
@@ -384,20 +384,12 @@ impl Agent {
             &mut self.ws_online,
             &mut self.grads,
         );
-        let l2 = self.config.loss.l2;
-        if l2 > 0.0 {
-            let params = self.online.params();
-            for l in 0..self.online.layers() {
-                let off = self.online.layer_offset(l);
-                let n = self.online.sizes()[l] * self.online.sizes()[l + 1];
-                for (g, &w) in self.grads[off..off + n]
-                    .iter_mut()
-                    .zip(&params[off..off + n])
-                {
-                    *g += 2.0 * l2 * w;
-                }
-            }
-        }
+        add_l2_gradient(
+            &self.online,
+            &mut self.grads,
+            self.config.loss.l2,
+            self.config.loss.l2_form,
+        );
         self.optimizer.step(self.online.params_mut(), &self.grads);
         self.learn_steps += 1;
         if self.learn_steps % self.config.dqn.target_update as u64 == 0 {
@@ -424,6 +416,34 @@ fn max_abs(q: &[f32], bound: f32) -> Result<f32, f32> {
         m = m.max(v.abs());
     }
     Ok(m)
+}
+
+/// Adds the gradient of the L2 penalty over the weight matrices (biases excluded)
+/// to `grads`: `2 * l2 * w` for `l2 * sum(w^2)`, `l2 * w / ||w||` for
+/// `l2 * ||w||`.
+pub fn add_l2_gradient(net: &QNetwork, grads: &mut [f32], l2: f32, form: L2Form) {
+    if l2 <= 0.0 {
+        return;
+    }
+    let scale = match form {
+        L2Form::SquaredNorm => 2.0 * l2,
+        L2Form::Norm => {
+            let norm = net.weight_square_sum().sqrt() as f32;
+            if norm > 0.0 {
+                l2 / norm
+            } else {
+                0.0
+            }
+        }
+    };
+    let params = net.params();
+    for l in 0..net.layers() {
+        let off = net.layer_offset(l);
+        let n = net.sizes()[l] * net.sizes()[l + 1];
+        for (g, &w) in grads[off..off + n].iter_mut().zip(&params[off..off + n]) {
+            *g += scale * w;
+        }
+    }
 }
 
 /// Index of the largest value; the first on ties.
@@ -526,6 +546,31 @@ mod tests {
                 "param {k}: {num} vs {}",
                 gk
             );
+        }
+    }
+
+    #[test]
+    fn both_l2_forms_match_finite_differences_of_their_penalty() {
+        let net = QNetwork::new(&[6, 5, 4], &mut rng::stream(3, 2));
+        for form in [L2Form::SquaredNorm, L2Form::Norm] {
+            let penalty = |n: &QNetwork| -> f64 {
+                let s = n.weight_square_sum();
+                0.01 * if form == L2Form::Norm { s.sqrt() } else { s }
+            };
+            let mut g = vec![0.0f32; net.params().len()];
+            add_l2_gradient(&net, &mut g, 0.01, form);
+            for (k, &gk) in g.iter().enumerate() {
+                let h = 1e-3f32;
+                let mut up = net.clone();
+                up.params_mut()[k] += h;
+                let mut down = net.clone();
+                down.params_mut()[k] -= h;
+                let num = (penalty(&up) - penalty(&down)) / (2.0 * h as f64);
+                assert!(
+                    (num - gk as f64).abs() < 1e-4,
+                    "{form:?} param {k}: {num} vs {gk}"
+                );
+            }
         }
     }
 

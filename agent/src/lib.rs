@@ -79,10 +79,10 @@ mod runner;
 
 pub use checkpoint::Checkpoint;
 pub use config::{
-    Config, DqnConfig, EpsilonSchedule, History, LossConfig, LossKind, NetworkConfig, ReplayConfig,
-    ReplayKind, RmsPropConfig, Truncation,
+    Config, DqnConfig, EpsilonSchedule, History, L2Form, LossConfig, LossKind, NetworkConfig,
+    ReplayConfig, ReplayKind, RmsPropConfig, Truncation,
 };
-pub use dqn::{argmax, td_loss, Agent, AgentEpisodeStats, Divergence, EpisodeEnd};
+pub use dqn::{add_l2_gradient, argmax, td_loss, Agent, AgentEpisodeStats, Divergence, EpisodeEnd};
 pub use error::{CheckpointError, Error};
 pub use eval::{evaluate, EvalEpisode, Evaluation, Evaluator};
 pub use history::ActionHistory;

@@ -18,12 +18,15 @@
 //!   leaving the map or running out of steps).
 //! * `large`: `best` with two hidden layers of 128 ReLU ("more hidden layers and
 //!   neurons", IV-D).
+//! * `best-l2-norm`, `replay-l2-norm`: `best` and `replay-l2` with the penalty
+//!   taken as the norm `l2 * ||w||` rather than its square (the report's words
+//!   read literally; see [`crate::L2Form`]).
 
 use crate::config::{Config, History, ReplayKind};
 use crate::Error;
 
 /// Every preset name, in a fixed order.
-pub const PRESETS: [&str; 21] = [
+pub const PRESETS: [&str; 23] = [
     "best",
     "replay",
     "replay-l2",
@@ -45,6 +48,8 @@ pub const PRESETS: [&str; 21] = [
     "shaping-b",
     "shaping-c",
     "large",
+    "best-l2-norm",
+    "replay-l2-norm",
 ];
 
 /// All preset names accepted by [`preset`], in a fixed order.
@@ -86,6 +91,16 @@ pub fn preset(name: &str) -> Result<Config, Error> {
         "history-last-32" => history(History::Last(32)),
         "history-average-32" => history(History::Average(32)),
         "history-sum" => history(History::Sum),
+        "best-l2-norm" => {
+            let mut c = best;
+            c.loss.l2_form = crate::config::L2Form::Norm;
+            c
+        }
+        "replay-l2-norm" => {
+            let mut c = table1(true, false, true);
+            c.loss.l2_form = crate::config::L2Form::Norm;
+            c
+        }
         "double-dqn" => {
             let mut c = best;
             c.dqn.double_dqn = true;

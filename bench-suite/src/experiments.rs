@@ -18,7 +18,7 @@ use std::path::Path;
 use worldgen::Kind;
 
 /// The experiments, with a line each.
-pub const LIST: [(&str, &str); 7] = [
+pub const LIST: [(&str, &str); 8] = [
     ("table1", "{replay, prop. replay} x {no history, average:4} x {without, with L2} (Table I)"),
     ("table2", "action-history variants with prop. replay and L2 (Table II)"),
     ("table3", "share of agents reaching the target from both area 1 and area 2 (Table III)"),
@@ -26,6 +26,7 @@ pub const LIST: [(&str, &str); 7] = [
     ("portion", "proportional replay portion 0.25, 0.5, 0.75 (IV-B)"),
     ("randomized", "train and test on random one-corner, rotated and multi-corner worlds, held-out test seeds (IV-D)"),
     ("variants", "Double DQN, error clipping, larger network (static world) and reward shaping (a), (b), (c) (one-corner worlds) (IV-D, V-C)"),
+    ("l2-form", "the L2 penalty as the squared norm (weight decay) or as the norm itself (II-D read literally), with uniform and proportional replay"),
 ];
 
 /// What the report says about an arm.
@@ -252,6 +253,20 @@ fn defs(name: &str) -> Result<Vec<ArmDef>> {
             }
             v
         }
+        "l2-form" => vec![
+            arm("replay-l2", "replay, L2 1e-4 * sum(w^2)", Pm(0.63, 0.16))?,
+            arm("replay-l2-norm", "replay, L2 1e-4 * ||w||", Pm(0.63, 0.16))?,
+            arm(
+                "best",
+                "prop. replay + a.h., L2 1e-4 * sum(w^2)",
+                Pm(0.91, 0.12),
+            )?,
+            arm(
+                "best-l2-norm",
+                "prop. replay + a.h., L2 1e-4 * ||w||",
+                Pm(0.91, 0.12),
+            )?,
+        ],
         other => bail!(
             "unknown experiment '{other}'; use one of: {}",
             LIST.map(|(n, _)| n).join(", ")

@@ -59,7 +59,7 @@ enum Command {
     Merge(MergeArgs),
     /// Run a named sweep of the report and write its table beside the report's numbers.
     #[command(
-        after_help = "Experiments: table1, table2, table3, regularization, portion, randomized, variants\nExample:\n  bench-suite experiment table1 --out results/experiments"
+        after_help = "Experiments: table1, table2, table3, regularization, portion, randomized, variants, l2-form\nExample:\n  bench-suite experiment table1 --out results/experiments"
     )]
     Experiment(ExperimentArgs),
     /// List the agent presets and the experiments.
@@ -122,7 +122,7 @@ struct MergeArgs {
 
 #[derive(Args, Debug)]
 struct ExperimentArgs {
-    /// table1, table2, table3, regularization, portion, randomized, variants.
+    /// table1, table2, table3, regularization, portion, randomized, variants, l2-form.
     name: String,
     /// Root folder: one run folder per arm, shared between experiments so that an
     /// arm two experiments have in common is trained once (default `results/experiments`).
