@@ -85,12 +85,19 @@ pub const TRAIN_BLOCK: u32 = 10;
 /// (the last point of the curve),
 /// every test set of the arm is run once with the config's `eval_epsilon`, the
 /// evaluation seed being the run's seed, so every checkpoint sees the same draws.
-pub fn run_job(arm: &Arm, seed: u64, on_episodes: &(dyn Fn(u64) + Sync)) -> Result<SeedResult> {
+/// Besides the result it returns the checkpoints as (episode, bytes) when the arm
+/// saves them (every `checkpoint_every` episodes and the final network).
+pub fn run_job(
+    arm: &Arm,
+    seed: u64,
+    on_episodes: &(dyn Fn(u64) + Sync),
+) -> Result<(SeedResult, Vec<(u32, Vec<u8>)>)> {
     if let Some(r) = arm.reference {
         let result = run_reference(arm, r, seed);
         on_episodes(u64::from(arm.config.episodes));
-        return result;
+        return Ok((result?, Vec::new()));
     }
+    let mut saved = Vec::new();
     let t0 = Instant::now();
     let config = &arm.config;
     let worlds: Vec<World> = arm
@@ -116,6 +123,9 @@ pub fn run_job(arm: &Arm, seed: u64, on_episodes: &(dyn Fn(u64) + Sync)) -> Resu
             on_episodes(1);
         }
         Event::Checkpoint { checkpoint, .. } => {
+            if arm.save_checkpoints {
+                saved.push((checkpoint.episode, checkpoint.to_bytes()));
+            }
             match evaluate_all(
                 &mut evaluators,
                 &checkpoint.network,
@@ -165,7 +175,14 @@ pub fn run_job(arm: &Arm, seed: u64, on_episodes: &(dyn Fn(u64) + Sync)) -> Resu
         .fold(0.0f64, |m, &q| m.max(f64::from(q.abs())));
     let example = pick_example(arm, &finals);
     let train = train_curve(&result.episodes);
-    Ok(SeedResult {
+    if arm.save_checkpoints
+        && saved
+            .last()
+            .is_none_or(|(e, _)| *e != result.checkpoint.episode)
+    {
+        saved.push((result.checkpoint.episode, result.checkpoint.to_bytes()));
+    }
+    let r = SeedResult {
         seed,
         diverged: result.is_diverged(),
         diverged_at: result.is_diverged().then_some(result.episodes.len() as u32),
@@ -178,7 +195,8 @@ pub fn run_job(arm: &Arm, seed: u64, on_episodes: &(dyn Fn(u64) + Sync)) -> Resu
         curve,
         train,
         example,
-    })
+    };
+    Ok((r, saved))
 }
 
 /// Builds a reference policy for one world.

@@ -106,6 +106,10 @@ struct RunArgs {
     /// folder of the same config is resumed.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// Also write every checkpoint (each `checkpoint_every` episodes, and the final
+    /// network) to `DIR/checkpoints/SEED-EPISODE.ckpt` (about 18 kB each).
+    #[arg(long)]
+    checkpoints: bool,
     #[command(flatten)]
     common: Common,
 }
@@ -213,7 +217,8 @@ fn run_cmd(a: RunArgs) -> Result<()> {
     let out = a.out.unwrap_or_else(|| {
         PathBuf::from("results").join(format!("{label}-{}", output::utc_stamp()))
     });
-    let arm = sweep::Arm::new(label, config, train, sets, out)?;
+    let mut arm = sweep::Arm::new(label, config, train, sets, out)?;
+    arm.save_checkpoints = a.checkpoints;
     let threads = a.common.threads;
     let arms = [arm];
     let report = sweep::execute(&arms, &seeds, shard, threads, a.common.quiet)?;

@@ -9,7 +9,7 @@
 use crate::job::{run_job, LoadedSet};
 use crate::output;
 use crate::progress::Progress;
-use crate::results::{SeedResult, Summary};
+use crate::results::Summary;
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -284,6 +284,8 @@ pub struct Arm {
     pub dir: PathBuf,
     /// A scripted reference policy instead of a learned agent.
     pub reference: Option<Reference>,
+    /// Write every checkpoint (and the final network) to `checkpoints/`.
+    pub save_checkpoints: bool,
 }
 
 impl Arm {
@@ -307,6 +309,7 @@ impl Arm {
             sets: Arc::new(sets),
             dir,
             reference,
+            save_checkpoints: false,
         };
         let rc = arm.run_config();
         let cfg_path = arm.dir.join("config.json");
@@ -406,7 +409,16 @@ pub fn execute<'a>(
         todo.par_iter()
             .map(|&(a, seed)| {
                 let arm = &arms[a];
-                let result: SeedResult = run_job(arm, seed, &|n| progress.episodes(n))?;
+                let (result, checkpoints) = run_job(arm, seed, &|n| progress.episodes(n))?;
+                if arm.save_checkpoints && !checkpoints.is_empty() {
+                    let dir = arm.dir.join("checkpoints");
+                    std::fs::create_dir_all(&dir)
+                        .with_context(|| format!("cannot create {}", dir.display()))?;
+                    for (episode, bytes) in &checkpoints {
+                        output::write_file(&dir.join(format!("{seed}-{episode}.ckpt")), bytes)?;
+                    }
+                }
+                // the seed file last: its presence means the seed is complete
                 output::write_json(&arm.seed_path(seed), &result)?;
                 progress.run_done(&arm.label, seed, &result);
                 Ok(())

@@ -334,3 +334,39 @@ fn extra_test_sets_from_files_are_scored() {
     let s = json(&out.join("summary.json"));
     assert_eq!(s["sets"]["one-corner"]["starts"], 6);
 }
+
+#[test]
+fn checkpoints_are_written_on_request_and_load_back() {
+    let d = temp_dir("ckpt");
+    let out = d.join("r");
+    let o = bench(&[
+        "run",
+        "--seeds",
+        "0..1",
+        "--episodes",
+        "50",
+        "--quiet",
+        "--checkpoints",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::read(out.join("checkpoints/0-50.ckpt")).unwrap();
+    let c = agent::Checkpoint::from_bytes(&bytes).unwrap();
+    assert_eq!((c.seed, c.episode), (0, 50));
+    assert_eq!(c.config.episodes, 50);
+    // without the flag none are written
+    let out2 = d.join("r2");
+    let o = bench(&[
+        "run",
+        "--seeds",
+        "0..1",
+        "--episodes",
+        "20",
+        "--quiet",
+        "--out",
+        out2.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    assert!(!out2.join("checkpoints").exists());
+}
