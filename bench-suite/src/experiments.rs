@@ -254,16 +254,16 @@ fn defs(name: &str) -> Result<Vec<ArmDef>> {
             v
         }
         "l2-form" => vec![
-            arm("replay-l2", "replay, L2 1e-4 * sum(w^2)", Pm(0.63, 0.16))?,
-            arm("replay-l2-norm", "replay, L2 1e-4 * ||w||", Pm(0.63, 0.16))?,
+            arm("replay-l2", "replay, L2 1e-4 × sum(w²)", Pm(0.63, 0.16))?,
+            arm("replay-l2-norm", "replay, L2 1e-4 × ‖w‖", Pm(0.63, 0.16))?,
             arm(
                 "best",
-                "prop. replay + a.h., L2 1e-4 * sum(w^2)",
+                "prop. replay + a.h., L2 1e-4 × sum(w²)",
                 Pm(0.91, 0.12),
             )?,
             arm(
                 "best-l2-norm",
-                "prop. replay + a.h., L2 1e-4 * ||w||",
+                "prop. replay + a.h., L2 1e-4 × ‖w‖",
                 Pm(0.91, 0.12),
             )?,
         ],
