@@ -25,6 +25,8 @@
 //! build. The crate reads and writes no files.
 //!
 //! # Against the report
+//! The 20-seed tables of every experiment are in the repository's `RESULTS.md`;
+//! the first measurements, made while building this crate, were:
 //! Measured with this crate (release build, `standard` test set, epsilon 0.1,
 //! 1000 episodes on the static world, mean +- std over seeds): `best` 0.48 +- 0.26
 //! (10 seeds; the report: 0.91 +- 0.12). Over 6 seeds: `prop-ah` (no L2) 0.76,

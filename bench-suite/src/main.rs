@@ -95,8 +95,9 @@ struct RunArgs {
     /// Training world: static, one-corner, rotated, rotated-any-angle, multi-corner.
     #[arg(long, default_value = "static", value_name = "KIND")]
     world: String,
-    /// For random kinds: `fresh` (a new training world every episode) or N (the
-    /// training worlds of seeds 0..N).
+    /// For random kinds: `fresh` (a pool of as many new worlds as episodes, one
+    /// drawn per episode; no two seeds share a world) or N (the training worlds of
+    /// seeds 0..N, the same for every seed).
     #[arg(long, default_value = "fresh", value_name = "N|fresh")]
     train_worlds: String,
     /// Extra test set files (JSON from `worldgen testset`) to score on.

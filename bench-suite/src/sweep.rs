@@ -25,8 +25,11 @@ use worldgen::{Kind, WorldParams, WorldSpec};
 pub enum TrainWorlds {
     /// The static world of Fig. 1.
     Static,
-    /// A fresh world of `kind` every episode: episode `e` of the run with seed `s`
-    /// uses world seed `s * 2^32 + e` (all in the training range, below 2^63).
+    /// A pool of as many new worlds of `kind` as the run has episodes, world `i`
+    /// of the run with seed `s` having world seed `s * 2^32 + i` (all in the
+    /// training range, below 2^63), one drawn uniformly per episode by the runner:
+    /// about 63% of the episodes meet a world for the first time, and no two runs
+    /// share a world.
     Fresh {
         /// Kind of world.
         kind: Kind,
@@ -72,13 +75,13 @@ impl TrainWorlds {
         Ok(TrainWorlds::Fixed { kind, any_angle, n })
     }
 
-    /// A short description, e.g. `multi-corner (fresh world per episode)`.
+    /// A short description, e.g. `multi-corner (a pool of new worlds, one drawn per episode)`.
     pub fn describe(&self) -> String {
         match self {
             TrainWorlds::Static => "the static world".into(),
             TrainWorlds::Fresh { kind, any_angle } => {
                 format!(
-                    "{}{} (a fresh world per episode)",
+                    "{}{} (a pool of new worlds, one drawn per episode)",
                     kind,
                     if *any_angle { "-any-angle" } else { "" }
                 )
