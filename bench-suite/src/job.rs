@@ -74,6 +74,9 @@ impl LoadedSet {
     }
 }
 
+/// Checkpoints of a run as (episodes trained, bytes).
+pub type SavedCheckpoints = Vec<(u32, Vec<u8>)>;
+
 /// Episodes per block of [`TrainCurve`].
 pub const TRAIN_BLOCK: u32 = 10;
 
@@ -91,7 +94,7 @@ pub fn run_job(
     arm: &Arm,
     seed: u64,
     on_episodes: &(dyn Fn(u64) + Sync),
-) -> Result<(SeedResult, Vec<(u32, Vec<u8>)>)> {
+) -> Result<(SeedResult, SavedCheckpoints)> {
     if let Some(r) = arm.reference {
         let result = run_reference(arm, r, seed);
         on_episodes(u64::from(arm.config.episodes));
