@@ -225,20 +225,9 @@ fn run_reference(arm: &Arm, r: Reference, seed: u64) -> Result<SeedResult> {
     for s in arm.sets.iter() {
         let eps = score_policy(&s.set, &s.worlds, arm.config.env, seed, &*make)
             .with_context(|| format!("{} on {}", arm.label, s.set.name))?;
-        let ok: Vec<f64> = eps
-            .iter()
-            .filter(|e| e.success)
-            .map(|e| f64::from(e.steps))
-            .collect();
-        let k = eps.len().max(1) as f64;
         final_scores.insert(
             s.set.name.clone(),
-            SetScore {
-                success: ok.len() as f64 / k,
-                steps_success: (!ok.is_empty()).then(|| ok.iter().sum::<f64>() / ok.len() as f64),
-                steps_all: eps.iter().map(|e| f64::from(e.steps)).sum::<f64>() / k,
-                starts: eps.len(),
-            },
+            SetScore::from_episodes(eps.iter().map(|e| (e.success, e.steps))),
         );
         if example.is_none() || s.set.name == "corner" {
             if let Some((i, e)) = eps.iter().enumerate().find(|(_, e)| e.success) {
@@ -286,18 +275,7 @@ fn evaluate_all(
 }
 
 fn score(e: &Evaluation) -> SetScore {
-    let ok: Vec<f64> = e
-        .episodes
-        .iter()
-        .filter(|x| x.success)
-        .map(|x| f64::from(x.steps))
-        .collect();
-    SetScore {
-        success: e.success_rate,
-        steps_success: (!ok.is_empty()).then(|| ok.iter().sum::<f64>() / ok.len() as f64),
-        steps_all: e.mean_steps,
-        starts: e.episodes.len(),
-    }
+    SetScore::from_episodes(e.episodes.iter().map(|x| (x.success, x.steps)))
 }
 
 /// Fig. 5's episode: the first successful episode of the `corner` set (a path

@@ -26,6 +26,28 @@ pub struct SetScore {
     pub starts: usize,
 }
 
+impl SetScore {
+    /// The score of a set's episodes, each given as (reached the target, steps).
+    pub fn from_episodes(episodes: impl Iterator<Item = (bool, u32)>) -> SetScore {
+        let (mut n, mut ok, mut ok_steps, mut all_steps) = (0usize, 0usize, 0.0f64, 0.0f64);
+        for (success, steps) in episodes {
+            n += 1;
+            all_steps += f64::from(steps);
+            if success {
+                ok += 1;
+                ok_steps += f64::from(steps);
+            }
+        }
+        let k = n.max(1) as f64;
+        SetScore {
+            success: ok as f64 / k,
+            steps_success: (ok > 0).then(|| ok_steps / ok as f64),
+            steps_all: all_steps / k,
+            starts: n,
+        }
+    }
+}
+
 /// Evaluation at one checkpoint.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CurvePoint {
