@@ -27,6 +27,15 @@ pub struct Config {
     /// Action history appended to the network input (II-B); `"none"`, `"last:N"`,
     /// `"sum"` or `"average:N"` (default `"average:4"`).
     pub history: History,
+    /// A visit trace (our addition for aliasing, not in the report): a second
+    /// `view x view` input channel, after the history features, that is 1 at every
+    /// cell of the view the agent has stood on in this episode (the current cell
+    /// included) and 0 elsewhere. The agent computes it from its own moves (dead
+    /// reckoning; a move never fails, since leaving the map ends the episode), so
+    /// it needs no knowledge of the world. Default off.
+    pub visit_trace: bool,
+    /// How an episode picks its training world when `train` is given several.
+    pub world_order: WorldOrder,
     /// Exploration schedule during training.
     pub epsilon: EpsilonSchedule,
     /// Training episodes per run (default 1000).
@@ -58,6 +67,8 @@ impl Default for Config {
             dqn: DqnConfig::default(),
             replay: ReplayConfig::default(),
             history: History::Average(4),
+            visit_trace: false,
+            world_order: WorldOrder::Uniform,
             epsilon: EpsilonSchedule::default(),
             episodes: 1000,
             expansion_episodes: 250,
@@ -295,6 +306,19 @@ impl EpsilonSchedule {
     }
 }
 
+/// How [`crate::train`] picks each episode's world among several.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WorldOrder {
+    /// One drawn uniformly per episode from the start stream (default): a fixed
+    /// set of training worlds, as Procgen's `num_levels`.
+    #[default]
+    Uniform,
+    /// Episode `e` runs on world `e % len`: given as many worlds as episodes,
+    /// every episode meets a new world.
+    InOrder,
+}
+
 /// The action-history function phi of II-B. Its features follow the view in the
 /// network input; all are reset at the start of each episode (all zeros before the
 /// first action). One-hot vectors use the action order Up, Down, Left, Right.
@@ -394,9 +418,21 @@ impl Config {
         (self.env.view * self.env.view) as usize
     }
 
-    /// Number of network inputs: view pixels, then history features.
+    /// Length of the agent's memory part of the network input: the history
+    /// features, then (with [`Config::visit_trace`]) `view * view` trace cells.
+    pub fn memory_len(&self) -> usize {
+        self.history.features()
+            + if self.visit_trace {
+                self.observation_len()
+            } else {
+                0
+            }
+    }
+
+    /// Number of network inputs: view pixels, then history features, then the
+    /// visit trace (if on).
     pub fn input_len(&self) -> usize {
-        self.observation_len() + self.history.features()
+        self.observation_len() + self.memory_len()
     }
 
     /// The network's layer sizes: inputs, hidden widths, 4.

@@ -142,12 +142,12 @@ impl Agent {
             });
         }
         let obs_len = config.observation_len();
-        let hist_len = config.history.features();
+        let hist_len = config.memory_len();
         let b = config.dqn.batch_size;
         Ok(Agent {
             optimizer: RmsProp::new(&config.optimizer, network.params().len()),
             replay: Replay::new(&config.replay, obs_len, hist_len),
-            history: ActionHistory::new(config.history),
+            history: ActionHistory::for_config(config),
             eps_rng: rng::stream(seed, rng::EPSILON),
             action_rng: rng::stream(seed, rng::ACTION),
             batch_rng: rng::stream(seed, rng::MINIBATCH),

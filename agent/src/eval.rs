@@ -100,7 +100,7 @@ impl Evaluator {
         Ok(Evaluator {
             set: set.clone(),
             envs,
-            history: ActionHistory::new(config.history),
+            history: ActionHistory::for_config(config),
             sizes: config.layer_sizes(),
         })
     }

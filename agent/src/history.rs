@@ -1,29 +1,123 @@
-//! [`ActionHistory`]: the running state of a [`History`] function (II-B).
+//! [`ActionHistory`]: the agent's memory of its own moves in an episode: the
+//! running state of a [`History`] function (II-B) and, optionally, the visit
+//! trace ([`crate::Config::visit_trace`]).
 
-use crate::config::History;
+use crate::config::{Config, History};
 use worldgen::task::Action;
+
+/// Side of the square grid of visit stamps; positions are taken modulo this, so
+/// the trace is exact while an episode stays within a square of this side minus
+/// the view, i.e. on any world narrower and lower than 505 pixels (leaving the map
+/// ends an episode).
+const GRID: usize = 512;
+
+/// Where the agent has been, relative to its start, by dead reckoning.
+#[derive(Clone, Debug)]
+struct Trace {
+    /// View side, in cells.
+    view: usize,
+    /// Position relative to the start (x right, y down), in cells.
+    pos: (i32, i32),
+    /// `GRID x GRID` stamps: a cell was visited in this episode if its stamp is
+    /// `stamp`. Starting a new episode bumps `stamp` instead of clearing the grid.
+    stamps: Vec<u32>,
+    /// Stamp of the current episode (never 0, the value of an unvisited cell).
+    stamp: u32,
+}
+
+impl Trace {
+    fn new(view: usize) -> Trace {
+        Trace {
+            view,
+            pos: (0, 0),
+            stamps: vec![0; GRID * GRID],
+            stamp: 0,
+        }
+    }
+
+    fn cell(x: i32, y: i32) -> usize {
+        let m = GRID as i32 - 1;
+        (y & m) as usize * GRID + (x & m) as usize
+    }
+
+    fn reset(&mut self) {
+        if self.stamp == u32::MAX {
+            self.stamps.fill(0);
+            self.stamp = 0;
+        }
+        self.stamp += 1;
+        self.pos = (0, 0);
+        self.visit();
+    }
+
+    fn step(&mut self, action: Action) {
+        let d = action.delta();
+        self.pos = (self.pos.0 + d.x, self.pos.1 + d.y);
+        self.visit();
+    }
+
+    fn visit(&mut self) {
+        self.stamps[Trace::cell(self.pos.0, self.pos.1)] = self.stamp;
+    }
+
+    /// Writes the trace of the view around the current position, row-major with
+    /// `y` down like the view itself, into `out` (`view * view` values).
+    fn write(&self, out: &mut [f32]) {
+        let r = (self.view / 2) as i32;
+        let mut k = 0;
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let c = Trace::cell(self.pos.0 + dx, self.pos.1 + dy);
+                out[k] = if self.stamps[c] == self.stamp {
+                    1.0
+                } else {
+                    0.0
+                };
+                k += 1;
+            }
+        }
+    }
+}
 
 /// The features of one episode's past actions, updated one action at a time.
 ///
-/// Layout: rows of 4 values (Up, Down, Left, Right), row 0 first. All zeros after
-/// [`ActionHistory::reset`], i.e. before an episode's first action.
+/// Layout: the history function's rows of 4 values (Up, Down, Left, Right), row 0
+/// first, then, with a visit trace, `view * view` cells (1 = visited in this
+/// episode). The history part is all zeros after [`ActionHistory::reset`], i.e.
+/// before an episode's first action; the trace then marks the start cell only.
 #[derive(Clone, Debug)]
 pub struct ActionHistory {
     kind: History,
     features: Vec<f32>,
     counts: [u32; Action::COUNT],
     taken: u32,
+    trace: Option<Trace>,
 }
 
 impl ActionHistory {
-    /// An empty history of kind `kind`.
+    /// An empty history of kind `kind`, without a visit trace.
     pub fn new(kind: History) -> ActionHistory {
         ActionHistory {
             kind,
             features: vec![0.0; kind.features()],
             counts: [0; Action::COUNT],
             taken: 0,
+            trace: None,
         }
+    }
+
+    /// The memory a config asks for: its history function and, if
+    /// `config.visit_trace`, a trace of the view's size. Call
+    /// [`ActionHistory::reset`] before the first episode.
+    pub fn for_config(config: &Config) -> ActionHistory {
+        let mut h = ActionHistory::new(config.history);
+        if config.visit_trace {
+            let view = config.env.view as usize;
+            h.features.resize(config.memory_len(), 0.0);
+            h.trace = Some(Trace::new(view));
+            h.reset();
+        }
+        h
     }
 
     /// The history function.
@@ -36,12 +130,18 @@ impl ActionHistory {
         self.features.fill(0.0);
         self.counts = [0; Action::COUNT];
         self.taken = 0;
+        let n = self.kind.features();
+        if let Some(t) = &mut self.trace {
+            t.reset();
+            t.write(&mut self.features[n..]);
+        }
     }
 
     /// Records that `action` was taken.
     pub fn push(&mut self, action: Action) {
         let a = action.index();
-        let f = &mut self.features;
+        let n = self.kind.features();
+        let f = &mut self.features[..n];
         match self.kind {
             History::None => {}
             History::Last(n) => {
@@ -68,9 +168,13 @@ impl ActionHistory {
                 f[a] = 1.0;
             }
         }
+        if let Some(t) = &mut self.trace {
+            t.step(action);
+            t.write(&mut self.features[n..]);
+        }
     }
 
-    /// The current features (`kind().features()` values).
+    /// The current features (`Config::memory_len()` values: history, then trace).
     pub fn features(&self) -> &[f32] {
         &self.features
     }
@@ -195,5 +299,132 @@ mod tests {
             run(History::Average(1), &[Up, Down]),
             row(Down, 1.0).to_vec()
         );
+    }
+
+    fn traced(view: u32) -> ActionHistory {
+        let c = Config {
+            history: History::None,
+            visit_trace: true,
+            env: worldgen::task::EnvConfig {
+                view,
+                ..Default::default()
+            },
+            ..Config::default()
+        };
+        ActionHistory::for_config(&c)
+    }
+
+    /// The trace as rows of '#' (visited) and '.', top row first.
+    fn picture(h: &ActionHistory, view: usize) -> Vec<String> {
+        let t = &h.features()[h.kind().features()..];
+        t.chunks(view)
+            .map(|r| {
+                r.iter()
+                    .map(|&v| if v == 1.0 { '#' } else { '.' })
+                    .collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn visit_trace_marks_the_cells_walked_relative_to_the_agent() {
+        let mut h = traced(5);
+        assert_eq!(h.features().len(), 25);
+        assert_eq!(
+            picture(&h, 5),
+            [".....", ".....", "..#..", ".....", "....."]
+        );
+        // right, right, down: the start is now 2 left and 1 up of the agent
+        for a in [Right, Right, Down] {
+            h.push(a);
+        }
+        assert_eq!(
+            picture(&h, 5),
+            [".....", "###..", "..#..", ".....", "....."]
+        );
+        // going back up over a visited cell keeps one mark per cell
+        h.push(Up);
+        assert_eq!(
+            picture(&h, 5),
+            [".....", ".....", "###..", "..#..", "....."]
+        );
+        // cells that leave the view are remembered and come back
+        for a in [Right, Right, Right, Left, Left, Left] {
+            h.push(a);
+        }
+        assert_eq!(
+            picture(&h, 5),
+            [".....", ".....", "#####", "..#..", "....."]
+        );
+    }
+
+    #[test]
+    fn visit_trace_forgets_the_last_episode_on_reset() {
+        let mut h = traced(3);
+        for a in [Left, Up, Right] {
+            h.push(a);
+        }
+        h.reset();
+        assert_eq!(picture(&h, 3), ["...", ".#.", "..."]);
+        // the history part stays empty, and follows the trace in the features
+        let mut c = Config {
+            visit_trace: true,
+            ..Config::default()
+        };
+        c.history = History::Last(1);
+        let mut h = ActionHistory::for_config(&c);
+        assert_eq!(h.features().len(), 4 + 49);
+        h.push(Down);
+        assert_eq!(&h.features()[..4], &[0.0, 1.0, 0.0, 0.0]);
+        // the centre cell (3, 3) and the one above it (the start)
+        assert_eq!(h.features()[4 + 3 * 7 + 3], 1.0);
+        assert_eq!(h.features()[4 + 2 * 7 + 3], 1.0);
+        assert_eq!(h.features()[4..].iter().sum::<f32>(), 2.0);
+    }
+
+    #[test]
+    fn visit_trace_is_exact_across_the_stamp_grid_wrap() {
+        // 500 moves right (the step limit) wrap the 512-cell grid of stamps; the
+        // cells read (the view) never share a slot with a visited cell
+        let mut h = traced(3);
+        for _ in 0..500 {
+            h.push(Right);
+        }
+        assert_eq!(picture(&h, 3), ["...", "##.", "..."]);
+        h.push(Down);
+        assert_eq!(picture(&h, 3), ["##.", ".#.", "..."]);
+    }
+
+    #[test]
+    fn visit_trace_equals_the_positions_the_environment_visited() {
+        use rand::Rng;
+        use std::collections::BTreeSet;
+        use worldgen::task::{Env, EnvConfig};
+        let world = worldgen::WorldSpec::static_world().generate();
+        let mut env = Env::new(&world, EnvConfig::default()).unwrap();
+        let mut h = traced(7);
+        let mut rng = crate::rng::stream(9, 0);
+        for episode in 0..20 {
+            let start = glam::IVec2::new(20 + episode, 40);
+            env.reset(start).unwrap();
+            h.reset();
+            let mut seen = BTreeSet::from([(start.x, start.y)]);
+            loop {
+                let a = Action::from_index(rng.random_range(0..4));
+                let s = env.step(a);
+                h.push(a);
+                let p = env.position();
+                seen.insert((p.x, p.y));
+                let t = h.features();
+                for (k, &v) in t.iter().enumerate() {
+                    let (dx, dy) = ((k % 7) as i32 - 3, (k / 7) as i32 - 3);
+                    let want = seen.contains(&(p.x + dx, p.y + dy));
+                    assert_eq!(v == 1.0, want, "episode {episode}, cell {k}");
+                }
+                if s.done() {
+                    break;
+                }
+            }
+        }
     }
 }

@@ -82,7 +82,7 @@ mod runner;
 pub use checkpoint::Checkpoint;
 pub use config::{
     Config, DqnConfig, EpsilonSchedule, History, L2Form, LossConfig, LossKind, NetworkConfig,
-    ReplayConfig, ReplayKind, RmsPropConfig, Truncation,
+    ReplayConfig, ReplayKind, RmsPropConfig, Truncation, WorldOrder,
 };
 pub use dqn::{add_l2_gradient, argmax, td_loss, Agent, AgentEpisodeStats, Divergence, EpisodeEnd};
 pub use error::{CheckpointError, Error};

@@ -21,12 +21,14 @@
 //! * `best-l2-norm`, `replay-l2-norm`: `best` and `replay-l2` with the penalty
 //!   taken as the norm `l2 * ||w||` rather than its square (the report's words
 //!   read literally; see [`crate::L2Form`]).
+//! * Memory against aliasing (beyond the report): `visit-trace`, `best` plus the
+//!   visit trace channel of [`crate::Config::visit_trace`].
 
 use crate::config::{Config, History, ReplayKind};
 use crate::Error;
 
 /// Every preset name, in a fixed order.
-pub const PRESETS: [&str; 23] = [
+pub const PRESETS: [&str; 24] = [
     "best",
     "replay",
     "replay-l2",
@@ -50,6 +52,7 @@ pub const PRESETS: [&str; 23] = [
     "large",
     "best-l2-norm",
     "replay-l2-norm",
+    "visit-trace",
 ];
 
 /// All preset names accepted by [`preset`], in a fixed order.
@@ -101,6 +104,10 @@ pub fn preset(name: &str) -> Result<Config, Error> {
             c.loss.l2_form = crate::config::L2Form::Norm;
             c
         }
+        "visit-trace" => Config {
+            visit_trace: true,
+            ..best
+        },
         "double-dqn" => {
             let mut c = best;
             c.dqn.double_dqn = true;
@@ -173,6 +180,8 @@ mod tests {
             preset("large").unwrap().layer_sizes(),
             vec![65, 128, 128, 4]
         );
+        // view, average:4, trace
+        assert_eq!(preset("visit-trace").unwrap().input_len(), 49 + 16 + 49);
     }
 
     #[test]

@@ -6,7 +6,7 @@ use crate::checkpoint::Checkpoint;
 use crate::dqn::{Agent, Divergence, EpisodeEnd};
 use crate::eval::{Evaluation, Evaluator};
 use crate::rng;
-use crate::{Config, Error};
+use crate::{Config, Error, WorldOrder};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use worldgen::task::{Env, Outcome, StartSampler};
@@ -91,8 +91,8 @@ impl TrainResult {
 
 /// Trains a fresh agent for `config` on `worlds` with one seed.
 ///
-/// Each episode draws a world (uniformly, only when there are several) and then a
-/// start by the start rule with expansive sampling over
+/// Each episode takes a world by `config.world_order` (drawn uniformly, only when
+/// there are several, or the next in order) and then draws a start by the start rule with expansive sampling over
 /// `config.expansion_episodes` (counted in run episodes, the same schedule for
 /// every world), both from the start stream of `seed` (see [`crate::rng`]). The
 /// callback gets every [`Event`]; the agent writes no files. Divergence stops the
@@ -136,10 +136,10 @@ where
         network: agent.network().clone(),
     };
     for e in 0..config.episodes {
-        let wi = if worlds.len() > 1 {
-            start_rng.random_range(0..worlds.len())
-        } else {
-            0
+        let wi = match config.world_order {
+            _ if worlds.len() == 1 => 0,
+            WorldOrder::Uniform => start_rng.random_range(0..worlds.len()),
+            WorldOrder::InOrder => e as usize % worlds.len(),
         };
         let start = samplers[wi].sample(e, &mut start_rng);
         let env = &mut envs[wi];

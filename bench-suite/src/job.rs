@@ -2,14 +2,14 @@
 //! sets at checkpoints and at the end, and return a [`SeedResult`].
 
 use crate::results::{CurvePoint, Example, SeedResult, SetScore, TrainCurve};
-use crate::sweep::{Arm, Reference};
+use crate::sweep::{Arm, Reference, TrainWorlds};
 use agent::{Evaluation, Evaluator, Event};
 use anyhow::{bail, Context, Result};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
 use worldgen::policy::{score_policy, FollowPolicy, OraclePolicy, Policy, RandomPolicy};
-use worldgen::testset::{TestSet, WorldSource};
+use worldgen::testset::{StartFilter, TestSet, WorldSource};
 use worldgen::World;
 
 /// A test set with its worlds in memory.
@@ -72,6 +72,42 @@ impl LoadedSet {
             sha256,
         })
     }
+}
+
+/// Name of the score of a run on its own training worlds.
+pub const TRAIN_WORLDS: &str = "train-worlds";
+
+/// Most worlds and most starts in all of a [`train_world_set`].
+pub const TRAIN_SET_WORLDS: usize = 100;
+/// See [`TRAIN_SET_WORLDS`].
+pub const TRAIN_SET_STARTS: usize = 1000;
+
+/// Training worlds as a test set, built like the held-out sets: the first (up to)
+/// 100 of `worlds`, each with up to `1000 / worlds` starts (at least 10) whose
+/// route passes a corner, drawn as [`TestSet::from_worlds`] does. So one training
+/// world gives up to 1000 starts and 100 or more give 10 each. A run scores the
+/// first 100 of a fixed set of training worlds, or the last 100 fresh ones it met.
+pub fn train_world_set(worlds: &[World]) -> Result<LoadedSet> {
+    let n = worlds.len().min(TRAIN_SET_WORLDS);
+    let per_world = (TRAIN_SET_STARTS / n.max(1)).max(10);
+    let ws: Vec<(WorldSource, World)> = worlds[..n]
+        .iter()
+        .enumerate()
+        .map(|(i, w)| (WorldSource::File(format!("training world {i}")), w.clone()))
+        .collect();
+    let set = TestSet::from_worlds(
+        TRAIN_WORLDS,
+        "the run's own training worlds",
+        ws,
+        StartFilter::Corner,
+        Some(per_world),
+    )?;
+    let sha256 = worldgen::sha256_hex(set.to_json().as_bytes());
+    Ok(LoadedSet {
+        set,
+        worlds: worlds[..n].to_vec(),
+        sha256,
+    })
 }
 
 /// Checkpoints of a run as (episodes trained, bytes).
@@ -156,8 +192,23 @@ pub fn run_job(
         config.eval_epsilon,
         seed,
     )?;
-    let final_scores: BTreeMap<String, SetScore> =
+    let mut final_scores: BTreeMap<String, SetScore> =
         finals.iter().map(|e| (e.set.clone(), score(e))).collect();
+    if arm.score_train_worlds && arm.train != TrainWorlds::Static {
+        // the first worlds of a fixed set; the last (most recently met) of fresh ones
+        let k = worlds.len().min(TRAIN_SET_WORLDS);
+        let pick = match arm.train {
+            TrainWorlds::Fresh { .. } => &worlds[worlds.len() - k..],
+            _ => &worlds[..k],
+        };
+        let set = train_world_set(pick)?;
+        let e = Evaluator::new(&set.set, &set.worlds, config)?.run(
+            &result.checkpoint.network,
+            config.eval_epsilon,
+            seed,
+        )?;
+        final_scores.insert(TRAIN_WORLDS.into(), score(&e));
+    }
     let trained = result.episodes.len() as u32;
     if curve
         .last()

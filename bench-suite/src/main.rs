@@ -12,6 +12,7 @@
 //! A thin binary: `main` maps errors to exit codes, `run` does the work.
 
 mod experiments;
+mod generalization;
 mod job;
 mod output;
 mod plots;
@@ -127,8 +128,21 @@ struct MergeArgs {
 
 #[derive(Args, Debug)]
 struct ExperimentArgs {
-    /// table1, table2, table3, regularization, portion, randomized, variants, l2-form.
+    /// table1, table2, table3, regularization, portion, randomized, variants,
+    /// l2-form, or generalization (with --kind).
     name: String,
+    /// generalization only: the kind of world, one-corner, rotated,
+    /// rotated-any-angle or multi-corner.
+    #[arg(long, value_name = "KIND")]
+    kind: Option<String>,
+    /// generalization only: with --kind rotated, turn by any angle (the same as
+    /// --kind rotated-any-angle).
+    #[arg(long)]
+    any_angle: bool,
+    /// generalization only: the presets to train, comma-separated (default
+    /// best,visit-trace).
+    #[arg(long, value_name = "A,B,..", value_delimiter = ',')]
+    variants: Vec<String>,
     /// Root folder: one run folder per arm, shared between experiments so that an
     /// arm two experiments have in common is trained once (default `results/experiments`).
     #[arg(long, default_value = "results/experiments", value_name = "DIR")]
@@ -174,7 +188,7 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Run(a) => run_cmd(a),
         Command::Merge(a) => output::merge(&a.dirs, &a.out),
-        Command::Experiment(a) => experiments::run(&a.name, &a.out, &a.common),
+        Command::Experiment(a) => experiment_cmd(a),
         Command::List => {
             println!("agents (presets; or pass a JSON config file):");
             for p in agent::preset_names() {
@@ -190,9 +204,47 @@ fn run(cli: Cli) -> Result<()> {
             for (name, what) in experiments::LIST {
                 println!("  {name:<15} {what}");
             }
+            println!(
+                "  {:<15} held-out and training-world success against 1, 10, 100, 1000 and fresh training worlds (--kind KIND [--variants A,B])",
+                "generalization"
+            );
             Ok(())
         }
     }
+}
+
+fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
+    if a.name != "generalization" {
+        if a.kind.is_some() || a.any_angle || !a.variants.is_empty() {
+            bail!(
+                "--kind, --any-angle and --variants belong to the generalization experiment only"
+            );
+        }
+        return experiments::run(&a.name, &a.out, &a.common);
+    }
+    let Some(kind) = a.kind else {
+        bail!(
+            "generalization needs --kind: one-corner, rotated, rotated-any-angle or multi-corner"
+        );
+    };
+    const KINDS: [&str; 4] = ["one-corner", "rotated", "rotated-any-angle", "multi-corner"];
+    if !KINDS.contains(&kind.as_str()) {
+        bail!(
+            "--kind '{kind}' is not a kind with random worlds; use one of: {}",
+            KINDS.join(", ")
+        );
+    }
+    let world = match (a.any_angle, kind.as_str()) {
+        (false, _) => kind,
+        (true, "rotated") => "rotated-any-angle".to_string(),
+        (true, other) => bail!("--any-angle applies to --kind rotated only, not '{other}'"),
+    };
+    let variants = if a.variants.is_empty() {
+        generalization::DEFAULT_VARIANTS.map(String::from).to_vec()
+    } else {
+        a.variants
+    };
+    generalization::run(&world, &variants, &a.out, &a.common)
 }
 
 fn run_cmd(a: RunArgs) -> Result<()> {

@@ -25,11 +25,13 @@ use worldgen::{Kind, WorldParams, WorldSpec};
 pub enum TrainWorlds {
     /// The static world of Fig. 1.
     Static,
-    /// A pool of as many new worlds of `kind` as the run has episodes, world `i`
-    /// of the run with seed `s` having world seed `s * 2^32 + i` (all in the
-    /// training range, below 2^63), one drawn uniformly per episode by the runner:
-    /// about 63% of the episodes meet a world for the first time, and no two runs
-    /// share a world.
+    /// A new world of `kind` every episode: episode `i` of the run with seed `s`
+    /// plays world seed `s * 2^32 + i` (all in the training range, below 2^63;
+    /// the arm sets the config's `world_order` to `in-order`), so no episode
+    /// meets a world twice and no two runs share a world. (Until 2026-12-12 this
+    /// drew uniformly from that pool, so about 63% of episodes met a new world;
+    /// the `randomized` and `variants` results of `runs/2026-12-12` were made so,
+    /// as their `config.json` records.)
     Fresh {
         /// Kind of world.
         kind: Kind,
@@ -81,7 +83,7 @@ impl TrainWorlds {
             TrainWorlds::Static => "the static world".into(),
             TrainWorlds::Fresh { kind, any_angle } => {
                 format!(
-                    "{}{} (a pool of new worlds, one drawn per episode)",
+                    "{}{} (a new world every episode)",
                     kind,
                     if *any_angle { "-any-angle" } else { "" }
                 )
@@ -289,6 +291,10 @@ pub struct Arm {
     pub reference: Option<Reference>,
     /// Write every checkpoint (and the final network) to `checkpoints/`.
     pub save_checkpoints: bool,
+    /// Also score the final network on the run's own training worlds, as the
+    /// test set `train-worlds` (see [`crate::job::train_world_set`]); for random
+    /// kinds only.
+    pub score_train_worlds: bool,
 }
 
 impl Arm {
@@ -301,6 +307,10 @@ impl Arm {
         sets: Vec<LoadedSet>,
         dir: PathBuf,
     ) -> Result<Arm> {
+        let mut config = config;
+        if matches!(train, TrainWorlds::Fresh { .. }) {
+            config.world_order = agent::WorldOrder::InOrder;
+        }
         config
             .validate()
             .with_context(|| format!("agent {label}"))?;
@@ -313,6 +323,7 @@ impl Arm {
             dir,
             reference,
             save_checkpoints: false,
+            score_train_worlds: false,
         };
         let rc = arm.run_config();
         let cfg_path = arm.dir.join("config.json");

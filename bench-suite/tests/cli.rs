@@ -370,3 +370,128 @@ fn checkpoints_are_written_on_request_and_load_back() {
     assert!(o.status.success());
     assert!(!out2.join("checkpoints").exists());
 }
+
+#[test]
+fn generalization_refuses_bad_arguments_before_writing_anything() {
+    let d = temp_dir("gen-bad");
+    let out = d.join("never");
+    let o = out.to_str().unwrap();
+    let g = |extra: &[&str]| {
+        let mut v = vec!["experiment", "generalization", "--out", o];
+        v.extend_from_slice(extra);
+        v.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let refused = |extra: &[&str], needle: &str| {
+        let args = g(extra);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        check_refused(&args, needle, Some(&out));
+    };
+    refused(&[], "needs --kind");
+    refused(&["--kind", "static"], "--kind 'static'");
+    refused(&["--kind", "maze"], "--kind 'maze'");
+    refused(&["--kind", "one-corner", "--any-angle"], "--any-angle");
+    refused(
+        &["--kind", "one-corner", "--variants", "best,bogus"],
+        "bogus",
+    );
+    refused(&["--kind", "one-corner", "--variants", "oracle"], "presets");
+    refused(&["--kind", "one-corner", "--episodes", "0"], "--episodes");
+    check_refused(
+        &["experiment", "table1", "--kind", "one-corner", "--out", o],
+        "generalization experiment only",
+        Some(&out),
+    );
+}
+
+#[test]
+fn generalization_scores_every_point_on_held_out_and_training_worlds() {
+    let d = temp_dir("gen");
+    let o = d.to_str().unwrap();
+    let args = [
+        "experiment",
+        "generalization",
+        "--kind",
+        "one-corner",
+        "--variants",
+        "best",
+        "--seeds",
+        "0..1",
+        "--episodes",
+        "3",
+        "--quiet",
+        "--out",
+        o,
+    ];
+    let r = bench(&args);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let base = d.join("generalization-one-corner");
+    for f in [
+        "generalization.md",
+        "generalization.png",
+        "generalization.json",
+    ] {
+        assert!(base.join(f).is_file(), "{f} missing");
+    }
+    let rows = json(&base.join("generalization.json"));
+    let rows = rows.as_array().unwrap();
+    let names: Vec<String> = rows
+        .iter()
+        .map(|r| {
+            format!(
+                "{}/{}",
+                r["variant"].as_str().unwrap(),
+                r["train_worlds"].as_str().unwrap()
+            )
+        })
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "best/1",
+            "best/10",
+            "best/100",
+            "best/1000",
+            "best/fresh",
+            "random/-",
+            "oracle/-",
+            "follow/-"
+        ]
+    );
+    for r in &rows[..5] {
+        let h = r["heldout"]["success_mean"].as_f64().unwrap();
+        let t = r["train"]["success_mean"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&h) && (0.0..=1.0).contains(&t), "{r}");
+        // the held-out set: 100 worlds x up to 10 starts
+        let starts = r["heldout"]["starts"].as_u64().unwrap();
+        assert!(starts > 900 && starts <= 1000, "{starts}");
+    }
+    // up to 1000 starts from the first 100 training worlds: 1 world gives more
+    // than 10 starts, 10 give up to 100 each, 100 or more give 10 each
+    let train_starts = |i: usize| rows[i]["train"]["starts"].as_u64().unwrap();
+    assert!(train_starts(0) > 10, "{}", train_starts(0));
+    for i in 1..4 {
+        assert!(
+            train_starts(i) <= 1000 && train_starts(i) > 900,
+            "{i}: {}",
+            train_starts(i)
+        );
+    }
+    // fresh: the 3 worlds of its 3 episodes
+    assert!(train_starts(4) > 30 && train_starts(4) <= 1000);
+    // the reference policies have no training worlds; oracle and follow solve all
+    for r in &rows[5..] {
+        assert!(r["train"].is_null());
+    }
+    assert_eq!(rows[6]["heldout"]["success_mean"].as_f64(), Some(1.0));
+    assert_eq!(rows[7]["heldout"]["success_mean"].as_f64(), Some(1.0));
+    // fresh training worlds are met in order, one per episode
+    let c = json(&base.join("best/fresh/config.json"));
+    assert_eq!(c["config"]["world_order"], "in-order");
+    let c = json(&base.join("best/n-10/config.json"));
+    assert_eq!(c["config"]["world_order"], "uniform");
+    // a second call resumes every finished run
+    let again = bench(&args);
+    assert!(again.status.success());
+    let text = String::from_utf8_lossy(&again.stdout);
+    assert!(text.contains("0 runs trained now"), "{text}");
+}

@@ -1,0 +1,281 @@
+//! The generalization experiment (issue #5), after Procgen's protocol: train on
+//! N worlds of a kind (N in 1, 10, 100, 1000, and a new world every episode), all
+//! from the training seed range, and score the final network on the held-out set
+//! of the kind (100 worlds x 10 starts from the test range, every start's route
+//! passing a corner) and on its own training worlds (the generalization gap).
+//!
+//! Every (variant, N) point is an arm with its own run folder under
+//! `ROOT/generalization-KIND/VARIANT/n-N` (or `.../fresh`), so an interrupted
+//! experiment resumes where it stopped and a point can be inspected like any
+//! `bench-suite run`. The reference policies `random`, `oracle` and `follow` are
+//! scored on the same held-out set.
+
+use crate::job::TRAIN_WORLDS;
+use crate::output::{write_file, write_json};
+use crate::results::{iqm_ci, pm, SetSummary, Summary};
+use crate::sweep::{self, Arm, TrainWorlds};
+use crate::{plots, Common};
+use anyhow::{bail, Context, Result};
+use serde::Serialize;
+use std::path::Path;
+
+/// The training-world counts of the curve; `None` is a new world every episode.
+pub const POINTS: [Option<u32>; 5] = [Some(1), Some(10), Some(100), Some(1000), None];
+
+/// The variants trained when `--variants` is not given.
+pub const DEFAULT_VARIANTS: [&str; 2] = ["best", "visit-trace"];
+
+/// What the report says about random worlds of a kind (IV-D), as text.
+fn report_figure(world: &str) -> &'static str {
+    match world {
+        "one-corner" => "about 0.35 (one-corner worlds)",
+        "multi-corner" => "about 0.20",
+        "rotated" | "rotated-any-angle" => "about 0.35 on one-corner worlds",
+        _ => "-",
+    }
+}
+
+/// One row of the experiment's table and JSON.
+#[derive(Clone, Debug, Serialize)]
+struct Row {
+    /// Preset or reference policy.
+    variant: String,
+    /// Training worlds: the count, or `fresh`.
+    train_worlds: String,
+    /// Seeds summarised.
+    seeds: usize,
+    /// Seeds that diverged.
+    diverged: usize,
+    /// The held-out set's summary.
+    heldout: Option<SetSummary>,
+    /// The summary on the run's own training worlds.
+    train: Option<SetSummary>,
+    /// Run time of all seeds together, seconds.
+    run_time_s: f64,
+}
+
+/// Runs the experiment for `world` (a kind, or `rotated-any-angle`) with the
+/// presets `variants`.
+pub fn run(world: &str, variants: &[String], root: &Path, common: &Common) -> Result<()> {
+    if variants.is_empty() {
+        bail!("--variants needs at least one preset");
+    }
+    let probe = TrainWorlds::parse(world, "1")?;
+    if probe == TrainWorlds::Static {
+        bail!("--kind static has one world; use one-corner, rotated, rotated-any-angle or multi-corner");
+    }
+    let seeds = sweep::parse_seeds(&common.seeds)?;
+    let shard = common
+        .shard
+        .as_deref()
+        .map(sweep::parse_shard)
+        .transpose()?;
+    let heldout = probe
+        .heldout_set()
+        .expect("a random kind has a held-out set");
+    let base = root.join(format!("generalization-{world}"));
+    // every argument is checked before the first run folder is made
+    let mut configs = Vec::new();
+    for v in variants {
+        if sweep::Reference::parse(v).is_some() {
+            bail!("--variants takes presets; the reference policies are always scored");
+        }
+        let mut config = agent::preset(v).with_context(|| "--variants")?;
+        if let Some(e) = common.episodes {
+            if e == 0 {
+                bail!("--episodes must be at least 1");
+            }
+            config.episodes = e;
+        }
+        config.validate().with_context(|| format!("agent {v}"))?;
+        configs.push(config);
+    }
+    let mut arms = Vec::new();
+    let mut labels = Vec::new();
+    for (v, config) in variants.iter().zip(&configs) {
+        for p in POINTS {
+            let (tw, folder) = match p {
+                Some(n) => (n.to_string(), format!("n-{n}")),
+                None => ("fresh".to_string(), "fresh".to_string()),
+            };
+            let train = TrainWorlds::parse(world, &tw)?;
+            let sets = sweep::default_sets(&train)?;
+            let mut arm = Arm::new(
+                v.clone(),
+                config.clone(),
+                train,
+                sets,
+                base.join(v).join(folder),
+            )?;
+            arm.score_train_worlds = true;
+            arms.push(arm);
+            labels.push((v.clone(), tw));
+        }
+    }
+    for r in ["random", "oracle", "follow"] {
+        let train = TrainWorlds::parse(world, "1")?;
+        let sets = sweep::default_sets(&train)?;
+        arms.push(Arm::new(
+            r.into(),
+            agent::Config::default(),
+            train,
+            sets,
+            base.join(r),
+        )?);
+        labels.push((r.to_string(), "-".to_string()));
+    }
+    let report = sweep::execute(&arms, &seeds, shard, common.threads, common.quiet)?;
+    let threads = common.threads.unwrap_or_else(rayon::current_num_threads);
+    let rows: Vec<Row> = report
+        .arms
+        .iter()
+        .zip(&labels)
+        .map(|((_, s), (v, tw))| row(v, tw, s, &heldout))
+        .collect();
+    let episodes = common.episodes.unwrap_or(agent::Config::default().episodes);
+    let mut md = format!(
+        "### generalization: {world}\n\nTrained on N {world} training worlds (seeds 0..N; `fresh`: a new world every episode) for {episodes} episodes, scored with epsilon 0.1 on the held-out set `{heldout}` (100 worlds from the test seed range x up to 10 starts whose route passes a corner) and on the run's training worlds (`train`: up to 100 of them, up to 1000 starts in all, same start rule). The report's figure for random worlds: {}.\n\n",
+        report_figure(world)
+    );
+    md += &table(&rows);
+    md += &format!(
+        "\nSeeds {}; {} runs trained now in {:.0} s elapsed on {threads} threads ({} already done and reused); run time summed over all runs: {:.0} s.\n",
+        common.seeds,
+        report.ran,
+        report.elapsed_s,
+        report.skipped,
+        rows.iter().map(|r| r.run_time_s).sum::<f64>()
+    );
+    write_file(&base.join("generalization.md"), md.as_bytes())?;
+    write_json(&base.join("generalization.json"), &rows)?;
+    let png = plot(world, episodes, variants, &rows)?;
+    write_file(&base.join("generalization.png"), &png)?;
+    print!("{md}");
+    println!("figure: {}", base.join("generalization.png").display());
+    Ok(())
+}
+
+fn row(variant: &str, train_worlds: &str, s: &Summary, heldout: &str) -> Row {
+    Row {
+        variant: variant.into(),
+        train_worlds: train_worlds.into(),
+        seeds: s.seeds.len(),
+        diverged: s.diverged.len(),
+        heldout: s.sets.get(heldout).cloned(),
+        train: s.sets.get(TRAIN_WORLDS).cloned(),
+        run_time_s: s.wall_s,
+    }
+}
+
+fn table(rows: &[Row]) -> String {
+    let oracle = rows
+        .iter()
+        .find(|r| r.variant == "oracle")
+        .and_then(|r| r.heldout.as_ref())
+        .map(|h| h.steps_all_mean);
+    let mut s = String::from(
+        "| agent | training worlds | train: mean ± std | held-out: mean ± std | held-out: IQM [95% CI] | gap (train - held-out) | held-out steps (successes) | steps / oracle | run time, s (all seeds) | diverged |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let f = |v: Option<f64>, d: usize| v.map_or("-".to_string(), |v| format!("{v:.d$}"));
+    for r in rows {
+        let h = r.heldout.as_ref();
+        let t = r.train.as_ref();
+        let steps = h.and_then(|h| h.steps_mean);
+        s += &format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.0} | {}/{} |\n",
+            r.variant,
+            r.train_worlds,
+            t.map_or("-".into(), |t| pm(t.success_mean, t.success_std)),
+            h.map_or("-".into(), |h| pm(h.success_mean, h.success_std)),
+            h.map_or("-".into(), |h| iqm_ci(
+                h.success_iqm,
+                h.success_iqm_lo,
+                h.success_iqm_hi
+            )),
+            f(t.zip(h).map(|(t, h)| t.success_mean - h.success_mean), 2),
+            f(steps, 1),
+            f(steps.zip(oracle).map(|(s, o)| s / o), 2),
+            r.run_time_s,
+            r.diverged,
+            r.seeds,
+        );
+    }
+    s
+}
+
+/// Held-out IQM (with its 95% band) and train-world IQM against the number of
+/// training worlds, one pair of lines per variant; `fresh` is drawn at
+/// x = episodes (the number of distinct worlds it met).
+fn plot(world: &str, episodes: u32, variants: &[String], rows: &[Row]) -> Result<Vec<u8>> {
+    let x = |tw: &str| -> f64 {
+        if tw == "fresh" {
+            f64::from(episodes)
+        } else {
+            tw.parse().unwrap_or(f64::NAN)
+        }
+    };
+    let x_max = f64::from(episodes).max(1000.0);
+    let mut series = Vec::new();
+    for v in variants {
+        let mine: Vec<&Row> = rows.iter().filter(|r| &r.variant == v).collect();
+        let fixed: Vec<&Row> = mine
+            .iter()
+            .copied()
+            .filter(|r| r.train_worlds != "fresh")
+            .collect();
+        let held = |r: &Row| r.heldout.as_ref().map_or(f64::NAN, |h| h.success_iqm);
+        let train = |r: &Row| r.train.as_ref().map_or(f64::NAN, |h| h.success_iqm);
+        series.push(plots::Series {
+            label: format!("{v}: held-out"),
+            points: fixed
+                .iter()
+                .map(|r| (x(&r.train_worlds), held(r)))
+                .collect(),
+            band: Some(
+                fixed
+                    .iter()
+                    .map(|r| {
+                        let h = r.heldout.as_ref();
+                        (
+                            x(&r.train_worlds),
+                            h.map_or(f64::NAN, |h| h.success_iqm_lo),
+                            h.map_or(f64::NAN, |h| h.success_iqm_hi),
+                        )
+                    })
+                    .collect(),
+            ),
+        });
+        series.push(plots::Series {
+            label: format!("{v}: training worlds"),
+            points: fixed
+                .iter()
+                .map(|r| (x(&r.train_worlds), train(r)))
+                .collect(),
+            band: None,
+        });
+        if let Some(r) = mine.iter().find(|r| r.train_worlds == "fresh") {
+            series.push(plots::Series {
+                label: format!("{v}: fresh world every episode, held-out"),
+                points: vec![(x("fresh"), held(r))],
+                band: None,
+            });
+        }
+    }
+    for r in rows.iter().filter(|r| r.train_worlds == "-") {
+        if let Some(h) = &r.heldout {
+            series.push(plots::Series {
+                label: format!("{} (reference policy)", r.variant),
+                points: vec![(1.0, h.success_iqm), (x_max, h.success_iqm)],
+                band: None,
+            });
+        }
+    }
+    plots::multi_line(
+        &format!("generalization on {world}: IQM success over seeds"),
+        "training worlds (log scale)",
+        "success (IQM; band: 95% CI)",
+        &series,
+        true,
+        Some((0.0, 1.0)),
+    )
+}
