@@ -1,28 +1,33 @@
 //! [`Checkpoint`]: a network with its config, seed and episode, as bytes.
 //!
-//! Format (version 1, all integers little-endian):
+//! Format (version 2, all integers little-endian):
 //!
 //! | bytes | content |
 //! | --- | --- |
 //! | 8 | magic `PSDQNCK\0` |
-//! | 4 | format version (1) |
+//! | 4 | format version (2) |
 //! | 8 | total length in bytes, checksum included |
 //! | 4 | episodes completed |
 //! | 8 | run seed |
 //! | 4 + n | config as JSON: length n, then UTF-8 bytes |
-//! | 4 + 4k | layer sizes: count k, then each |
+//! | 4 + 4k | MLP layer sizes ([`QNetwork::sizes`]): count k, then each |
+//! | 4 + 4 + 8c | conv front-end: view side (0 without), layer count c, then filters and kernel of each layer |
 //! | 4 + 4m | parameters: count m, then each f32 (layout of [`QNetwork::params`]) |
 //! | 8 | FNV-1a 64 checksum of all bytes before it |
+//!
+//! Version 1, written before the front-end existed, is the same without the
+//! front-end row; it is still read (as a network without front-end).
 //!
 //! A checkpoint holds what evaluation needs; it does not hold the optimiser state
 //! or the replay, so training cannot resume from it bit for bit.
 
 use crate::error::CheckpointError;
-use crate::net::{param_count, QNetwork};
+use crate::net::{param_count, FrontEnd, QNetwork};
 use crate::Config;
+use crate::ConvLayer;
 
 const MAGIC: &[u8; 8] = b"PSDQNCK\0";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 /// Magic, version and length.
 const HEADER: usize = 8 + 4 + 8;
 
@@ -66,6 +71,13 @@ impl Checkpoint {
         for &s in sizes {
             out.extend_from_slice(&(s as u32).to_le_bytes());
         }
+        let front = self.network.front_end();
+        out.extend_from_slice(&(front.view() as u32).to_le_bytes());
+        out.extend_from_slice(&(front.layers().len() as u32).to_le_bytes());
+        for c in front.layers() {
+            out.extend_from_slice(&(c.filters as u32).to_le_bytes());
+            out.extend_from_slice(&(c.kernel as u32).to_le_bytes());
+        }
         out.extend_from_slice(&(params.len() as u32).to_le_bytes());
         for &p in params {
             out.extend_from_slice(&p.to_le_bytes());
@@ -97,7 +109,7 @@ impl Checkpoint {
             });
         }
         let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
-        if version != VERSION {
+        if version != VERSION && version != 1 {
             return Err(CheckpointError::Version(version));
         }
         let total = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
@@ -140,8 +152,26 @@ impl Checkpoint {
                 found: sizes,
             });
         }
+        let mut front = FrontEnd::none();
+        if version >= 2 {
+            front.view = r.u32()? as usize;
+            let c = r.u32()? as usize;
+            for _ in 0..c {
+                let filters = r.u32()? as usize;
+                let kernel = r.u32()? as usize;
+                front.layers.push(ConvLayer { filters, kernel });
+            }
+        }
+        // the config's front-end is valid, so an equal one is too
+        let expected_front = config.front_end();
+        if front != expected_front {
+            return Err(CheckpointError::FrontEnd {
+                expected: expected_front,
+                found: front,
+            });
+        }
         let m = r.u32()? as usize;
-        if m != param_count(&sizes) {
+        if m != front.param_count() + param_count(&sizes) {
             return Err(CheckpointError::Shape {
                 expected,
                 found: sizes,
@@ -158,9 +188,11 @@ impl Checkpoint {
             ));
         }
         let network =
-            QNetwork::from_parts(sizes.clone(), params).map_err(|_| CheckpointError::Shape {
-                expected: expected.clone(),
-                found: sizes,
+            QNetwork::from_parts_with_front_end(front, sizes.clone(), params).map_err(|_| {
+                CheckpointError::Shape {
+                    expected: expected.clone(),
+                    found: sizes,
+                }
             })?;
         Ok(Checkpoint {
             config,

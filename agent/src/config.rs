@@ -4,6 +4,7 @@
 //! report's best agent (average:4 action history, proportional replay 0.5, L2
 //! 1e-4). JSON input refuses unknown fields and fills missing ones with defaults.
 
+use crate::net::FrontEnd;
 use crate::Error;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -69,19 +70,52 @@ impl Default for Config {
     }
 }
 
-/// The multilayer perceptron: inputs -> hidden layers (ReLU) -> 4 linear outputs.
+/// The Q-network: an optional convolutional front-end over the view, then the
+/// multilayer perceptron: inputs -> hidden layers (ReLU) -> 4 linear outputs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct NetworkConfig {
     /// Widths of the hidden layers, in neurons, input side first (default `[64]`,
     /// as II-A). Every width must be at least 1; an empty list is a linear model.
     pub hidden: Vec<usize>,
+    /// Convolutional layers over the `view x view` view, input side first (V-D
+    /// (1)); their flattened output replaces the view in the MLP's input, the
+    /// history features follow it. Each layer has stride 1, "valid" padding (no
+    /// padding: the side shrinks by `kernel - 1` pixels) and ReLU. Default empty
+    /// (no front-end; the view goes straight to the MLP, and the field is left
+    /// out of the JSON). Every kernel must fit its layer's input.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub conv: Vec<ConvLayer>,
 }
 
 impl Default for NetworkConfig {
     fn default() -> Self {
-        NetworkConfig { hidden: vec![64] }
+        NetworkConfig {
+            hidden: vec![64],
+            conv: Vec::new(),
+        }
     }
+}
+
+/// One convolutional layer of [`NetworkConfig::conv`]: `filters` square kernels
+/// over all input channels, stride 1, valid padding, ReLU.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConvLayer {
+    /// Number of filters, i.e. output channels (at least 1).
+    pub filters: usize,
+    /// Side of each square kernel, in pixels of the layer's input (at least 1, at
+    /// most the side of the input: the view's for the first layer).
+    pub kernel: usize,
+}
+
+impl ConvLayer {
+    /// The default front-end layer of the `conv` preset: 8 filters of 3x3 pixels
+    /// (a 7x7 view gives 5x5x8 = 200 features).
+    pub const DEFAULT: ConvLayer = ConvLayer {
+        filters: 8,
+        kernel: 3,
+    };
 }
 
 /// The per-sample loss on the TD error.
@@ -399,9 +433,19 @@ impl Config {
         self.observation_len() + self.history.features()
     }
 
-    /// The network's layer sizes: inputs, hidden widths, 4.
+    /// The network's convolutional front-end ([`FrontEnd::none`] when
+    /// `network.conv` is empty). Panics on layers that do not fit the view (see
+    /// [`Config::validate`]).
+    pub fn front_end(&self) -> FrontEnd {
+        FrontEnd::new(self.env.view as usize, &self.network.conv).expect("a validated config")
+    }
+
+    /// The network's MLP layer sizes (as [`crate::QNetwork::sizes`]): its inputs
+    /// (the network inputs without a front-end, else the front-end's features
+    /// followed by the history features), hidden widths, 4.
     pub fn layer_sizes(&self) -> Vec<usize> {
-        let mut s = vec![self.input_len()];
+        let front = self.front_end();
+        let mut s = vec![self.input_len() - front.input_len() + front.features()];
         s.extend_from_slice(&self.network.hidden);
         s.push(Action::COUNT);
         s
@@ -414,6 +458,8 @@ impl Config {
         if self.network.hidden.contains(&0) {
             return err("network.hidden: every layer needs at least 1 neuron");
         }
+        FrontEnd::check(self.env.view as usize, &self.network.conv)
+            .map_err(|m| Error::Config(format!("network.conv: {m}")))?;
         if !(self.loss.huber_delta > 0.0 && self.loss.huber_delta.is_finite()) {
             return err("loss.huber_delta must be positive");
         }

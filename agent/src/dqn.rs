@@ -125,7 +125,11 @@ impl Agent {
     pub fn new(config: &Config, seed: u64) -> Result<Agent, Error> {
         config.validate()?;
         let sizes = config.layer_sizes();
-        let online = QNetwork::new(&sizes, &mut rng::stream(seed, rng::INIT));
+        let online = QNetwork::with_front_end(
+            &config.front_end(),
+            &sizes,
+            &mut rng::stream(seed, rng::INIT),
+        );
         Agent::with_network(config, seed, online)
     }
 
@@ -139,6 +143,12 @@ impl Agent {
             return Err(Error::ShapeMismatch {
                 expected: sizes,
                 found: network.sizes().to_vec(),
+            });
+        }
+        if *network.front_end() != config.front_end() {
+            return Err(Error::FrontEndMismatch {
+                expected: config.front_end(),
+                found: network.front_end().clone(),
             });
         }
         let obs_len = config.observation_len();
@@ -418,8 +428,9 @@ fn max_abs(q: &[f32], bound: f32) -> Result<f32, f32> {
     Ok(m)
 }
 
-/// Adds the gradient of the L2 penalty over the weight matrices (biases excluded)
-/// to `grads`: `2 * l2 * w` for `l2 * sum(w^2)`, `l2 * w / ||w||` for
+/// Adds the gradient of the L2 penalty over the weights of every layer (conv
+/// kernels and MLP matrices, [`QNetwork::weight_ranges`]; biases excluded) to
+/// `grads`: `2 * l2 * w` for `l2 * sum(w^2)`, `l2 * w / ||w||` for
 /// `l2 * ||w||`.
 pub fn add_l2_gradient(net: &QNetwork, grads: &mut [f32], l2: f32, form: L2Form) {
     if l2 <= 0.0 {
@@ -437,10 +448,9 @@ pub fn add_l2_gradient(net: &QNetwork, grads: &mut [f32], l2: f32, form: L2Form)
         }
     };
     let params = net.params();
-    for l in 0..net.layers() {
-        let off = net.layer_offset(l);
-        let n = net.sizes()[l] * net.sizes()[l + 1];
-        for (g, &w) in grads[off..off + n].iter_mut().zip(&params[off..off + n]) {
+    // conv kernels, then the MLP's matrices
+    for r in net.weight_ranges() {
+        for (g, &w) in grads[r.clone()].iter_mut().zip(&params[r]) {
             *g += scale * w;
         }
     }

@@ -56,6 +56,15 @@ pub enum Error {
         /// Sizes found.
         found: Vec<usize>,
     },
+    /// A network's convolutional front-end does not fit the config's
+    /// `network.conv` and view.
+    #[error("network front-end {found:?} does not match the config's {expected:?}")]
+    FrontEndMismatch {
+        /// The front-end the config implies.
+        expected: crate::FrontEnd,
+        /// The network's.
+        found: crate::FrontEnd,
+    },
     /// A Q-value or the loss became non-finite or exceeded the divergence bound.
     #[error("training diverged: {0}")]
     Diverged(crate::Divergence),
@@ -75,7 +84,7 @@ pub enum CheckpointError {
     #[error("not a checkpoint (bad magic)")]
     BadMagic,
     /// The format version is not one this build reads.
-    #[error("checkpoint format version {0} is not supported (this build reads version 1)")]
+    #[error("checkpoint format version {0} is not supported (this build reads versions 1 and 2)")]
     Version(u32),
     /// The bytes end before the checkpoint does.
     #[error("checkpoint truncated: {got} bytes, at least {need} needed")]
@@ -101,5 +110,14 @@ pub enum CheckpointError {
         expected: Vec<usize>,
         /// Sizes stored.
         found: Vec<usize>,
+    },
+    /// The stored convolutional front-end (view and layers) does not match the
+    /// embedded config's.
+    #[error("checkpoint front-end {found:?} does not match its config's {expected:?}")]
+    FrontEnd {
+        /// The front-end the config implies.
+        expected: crate::FrontEnd,
+        /// The front-end stored.
+        found: crate::FrontEnd,
     },
 }

@@ -3,7 +3,7 @@
 
 use crate::dqn::argmax;
 use crate::history::ActionHistory;
-use crate::net::{QNetwork, Workspace};
+use crate::net::{FrontEnd, QNetwork, Workspace};
 use crate::rng;
 use crate::{Config, Error};
 use rand::Rng;
@@ -61,6 +61,7 @@ pub struct Evaluator {
     envs: Vec<Env>,
     history: ActionHistory,
     sizes: Vec<usize>,
+    front: FrontEnd,
 }
 
 impl Evaluator {
@@ -102,6 +103,7 @@ impl Evaluator {
             envs,
             history: ActionHistory::new(config.history),
             sizes: config.layer_sizes(),
+            front: config.front_end(),
         })
     }
 
@@ -119,6 +121,12 @@ impl Evaluator {
             return Err(Error::ShapeMismatch {
                 expected: self.sizes.clone(),
                 found: network.sizes().to_vec(),
+            });
+        }
+        if *network.front_end() != self.front {
+            return Err(Error::FrontEndMismatch {
+                expected: self.front.clone(),
+                found: network.front_end().clone(),
             });
         }
         let mut ws = Workspace::new(network.sizes(), 1);

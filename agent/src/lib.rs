@@ -81,14 +81,14 @@ mod runner;
 
 pub use checkpoint::Checkpoint;
 pub use config::{
-    Config, DqnConfig, EpsilonSchedule, History, L2Form, LossConfig, LossKind, NetworkConfig,
-    ReplayConfig, ReplayKind, RmsPropConfig, Truncation,
+    Config, ConvLayer, DqnConfig, EpsilonSchedule, History, L2Form, LossConfig, LossKind,
+    NetworkConfig, ReplayConfig, ReplayKind, RmsPropConfig, Truncation,
 };
 pub use dqn::{add_l2_gradient, argmax, td_loss, Agent, AgentEpisodeStats, Divergence, EpisodeEnd};
 pub use error::{CheckpointError, Error};
 pub use eval::{evaluate, EvalEpisode, Evaluation, Evaluator};
 pub use history::ActionHistory;
-pub use net::{param_count, QNetwork, Workspace, WIDE};
+pub use net::{param_count, FrontEnd, QNetwork, Workspace, WIDE};
 pub use optim::{RmsProp, TINY_GRAD};
 pub use presets::{preset, preset_names, PRESETS};
 pub use replay::{Batch, Replay, Transition};

@@ -30,14 +30,150 @@
 //! given rng, and zero biases: the Keras defaults the report's code most likely
 //! used.
 
+use crate::config::ConvLayer;
 use crate::Error;
 use rand::Rng;
+use std::ops::Range;
 
-/// A fully connected ReLU network with flat parameters.
+/// A fully connected ReLU network with flat parameters, optionally behind a
+/// convolutional [`FrontEnd`] over the view.
 #[derive(Clone, Debug, PartialEq)]
 pub struct QNetwork {
+    front: FrontEnd,
     sizes: Vec<usize>,
     params: Vec<f32>,
+}
+
+/// The optional convolutional front-end of a [`QNetwork`]: conv layers (stride 1,
+/// "valid" padding, ReLU) over the first `view * view` inputs (the view,
+/// row-major, y down), whose flattened output replaces the view in the MLP's
+/// input. Activations are stored position-major, channels last: value
+/// `(y * side + x) * channels + c`. The empty front-end (no layers) is none at all.
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub struct FrontEnd {
+    pub(crate) view: usize,
+    pub(crate) layers: Vec<ConvLayer>,
+}
+
+/// One conv layer's shape within a front-end.
+#[derive(Clone, Copy, Debug)]
+struct Geom {
+    /// Side of the input, in pixels.
+    side_in: usize,
+    /// Input channels.
+    c_in: usize,
+    /// Kernel side.
+    k: usize,
+    /// Filters (output channels).
+    f: usize,
+    /// Side of the output: `side_in - k + 1`.
+    side_out: usize,
+    /// Offset of the layer's weights in the flat parameters.
+    off: usize,
+}
+
+impl Geom {
+    fn in_len(&self) -> usize {
+        self.side_in * self.side_in * self.c_in
+    }
+    fn out_len(&self) -> usize {
+        self.side_out * self.side_out * self.f
+    }
+    fn weights(&self) -> usize {
+        self.k * self.k * self.c_in * self.f
+    }
+}
+
+impl FrontEnd {
+    /// No front-end: the network is a plain MLP over all its inputs.
+    pub fn none() -> FrontEnd {
+        FrontEnd::default()
+    }
+
+    /// Checks that `layers` fit a `view x view` input: every filter count and
+    /// kernel at least 1, every kernel at most its input's side.
+    pub fn check(view: usize, layers: &[ConvLayer]) -> Result<(), String> {
+        let mut side = view;
+        for (i, c) in layers.iter().enumerate() {
+            if c.filters == 0 {
+                return Err(format!("layer {i}: filters must be at least 1"));
+            }
+            if c.kernel == 0 || c.kernel > side {
+                return Err(format!(
+                    "layer {i}: kernel {} must be in 1..={side} (its input is {side}x{side})",
+                    c.kernel
+                ));
+            }
+            side = side - c.kernel + 1;
+        }
+        Ok(())
+    }
+
+    /// The front-end of `layers` over a `view x view` input (see
+    /// [`FrontEnd::check`]); empty `layers` give [`FrontEnd::none`].
+    pub fn new(view: usize, layers: &[ConvLayer]) -> Result<FrontEnd, Error> {
+        FrontEnd::check(view, layers).map_err(|m| Error::Config(format!("network.conv: {m}")))?;
+        if layers.is_empty() {
+            return Ok(FrontEnd::none());
+        }
+        Ok(FrontEnd {
+            view,
+            layers: layers.to_vec(),
+        })
+    }
+
+    /// True without conv layers.
+    pub fn is_empty(&self) -> bool {
+        self.layers.is_empty()
+    }
+
+    /// Side of the view it reads, in pixels (0 when empty).
+    pub fn view(&self) -> usize {
+        self.view
+    }
+
+    /// The conv layers, input side first.
+    pub fn layers(&self) -> &[ConvLayer] {
+        &self.layers
+    }
+
+    /// Network inputs it reads: `view * view` (0 when empty).
+    pub fn input_len(&self) -> usize {
+        if self.is_empty() {
+            0
+        } else {
+            self.view * self.view
+        }
+    }
+
+    /// Features it gives the MLP: `side * side * filters` of its last layer (0
+    /// when empty).
+    pub fn features(&self) -> usize {
+        self.geometry().last().map_or(0, |g| g.out_len())
+    }
+
+    /// Number of its parameters (weights and biases of every conv layer).
+    pub fn param_count(&self) -> usize {
+        self.geometry().map(|g| g.weights() + g.f).sum()
+    }
+
+    fn geometry(&self) -> impl Iterator<Item = Geom> + '_ {
+        let (mut side, mut c_in, mut off) = (self.view, 1, 0);
+        self.layers.iter().map(move |c| {
+            let g = Geom {
+                side_in: side,
+                c_in,
+                k: c.kernel,
+                f: c.filters,
+                side_out: side - c.kernel + 1,
+                off,
+            };
+            side = g.side_out;
+            c_in = g.f;
+            off += g.weights() + g.f;
+            g
+        })
+    }
 }
 
 /// Number of parameters of a network with layer sizes `sizes`.
@@ -50,11 +186,35 @@ impl QNetwork {
     /// uniform weights from `rng` and zero biases. Panics on fewer than two sizes
     /// or a zero size.
     pub fn new<R: Rng + ?Sized>(sizes: &[usize], rng: &mut R) -> QNetwork {
+        QNetwork::with_front_end(&FrontEnd::none(), sizes, rng)
+    }
+
+    /// A network with the conv front-end `front` and MLP layer sizes `sizes`
+    /// (MLP inputs, hidden..., outputs; the MLP inputs are the front-end's
+    /// features, then the inputs after the view). Glorot uniform weights are drawn
+    /// from `rng` for the conv layers first (`fan_in = k * k * in_channels`,
+    /// `fan_out = k * k * filters`), then for the MLP; all biases are zero. With an
+    /// empty front-end this is [`QNetwork::new`], bit for bit. Panics on fewer
+    /// than two sizes, a zero size or MLP inputs fewer than the front-end's
+    /// features.
+    pub fn with_front_end<R: Rng + ?Sized>(
+        front: &FrontEnd,
+        sizes: &[usize],
+        rng: &mut R,
+    ) -> QNetwork {
         assert!(
-            sizes.len() >= 2 && !sizes.contains(&0),
+            sizes.len() >= 2 && !sizes.contains(&0) && sizes[0] >= front.features(),
             "bad sizes {sizes:?}"
         );
-        let mut params = Vec::with_capacity(param_count(sizes));
+        let mut params = Vec::with_capacity(front.param_count() + param_count(sizes));
+        for g in front.geometry() {
+            let (fan_in, fan_out) = (g.k * g.k * g.c_in, g.k * g.k * g.f);
+            let limit = (6.0 / (fan_in + fan_out) as f64).sqrt() as f32;
+            for _ in 0..g.weights() {
+                params.push((rng.random::<f32>() * 2.0 - 1.0) * limit);
+            }
+            params.extend(std::iter::repeat_n(0.0, g.f));
+        }
         for p in sizes.windows(2) {
             let (fan_in, fan_out) = (p[0], p[1]);
             let limit = (6.0 / (fan_in + fan_out) as f64).sqrt() as f32;
@@ -64,6 +224,7 @@ impl QNetwork {
             params.extend(std::iter::repeat_n(0.0, fan_out));
         }
         QNetwork {
+            front: front.clone(),
             sizes: sizes.to_vec(),
             params,
         }
@@ -71,23 +232,49 @@ impl QNetwork {
 
     /// A network from layer sizes and flat parameters (layout in the module doc).
     pub fn from_parts(sizes: Vec<usize>, params: Vec<f32>) -> Result<QNetwork, Error> {
-        if sizes.len() < 2 || sizes.contains(&0) || param_count(&sizes) != params.len() {
+        QNetwork::from_parts_with_front_end(FrontEnd::none(), sizes, params)
+    }
+
+    /// A network from its front-end, MLP layer sizes and flat parameters (layout
+    /// in the module doc).
+    pub fn from_parts_with_front_end(
+        front: FrontEnd,
+        sizes: Vec<usize>,
+        params: Vec<f32>,
+    ) -> Result<QNetwork, Error> {
+        if sizes.len() < 2
+            || sizes.contains(&0)
+            || sizes[0] < front.features()
+            || front.param_count() + param_count(&sizes) != params.len()
+        {
             return Err(Error::ShapeMismatch {
                 expected: sizes.clone(),
                 found: vec![params.len()],
             });
         }
-        Ok(QNetwork { sizes, params })
+        Ok(QNetwork {
+            front,
+            sizes,
+            params,
+        })
     }
 
-    /// Layer sizes: inputs, hidden widths, outputs.
+    /// The MLP's layer sizes: its inputs (the network inputs without a
+    /// front-end; else the front-end's features, then the inputs after the view),
+    /// hidden widths, outputs.
     pub fn sizes(&self) -> &[usize] {
         &self.sizes
     }
 
-    /// Number of inputs.
+    /// The convolutional front-end ([`FrontEnd::none`] for a plain MLP).
+    pub fn front_end(&self) -> &FrontEnd {
+        &self.front
+    }
+
+    /// Number of inputs: the view the front-end reads (if any), then the inputs
+    /// passed straight to the MLP.
     pub fn input_len(&self) -> usize {
-        self.sizes[0]
+        self.sizes[0] - self.front.features() + self.front.input_len()
     }
 
     /// Number of outputs.
@@ -108,18 +295,32 @@ impl QNetwork {
     /// Copies the parameters of `other` (same sizes) into this network.
     pub fn copy_from(&mut self, other: &QNetwork) {
         assert_eq!(self.sizes, other.sizes);
+        assert_eq!(self.front, other.front);
         self.params.copy_from_slice(&other.params);
     }
 
-    /// Number of layers (weight matrices).
+    /// Number of MLP layers (weight matrices), front-end excluded.
     pub fn layers(&self) -> usize {
         self.sizes.len() - 1
     }
 
-    /// Offset of layer `l`'s weights in [`QNetwork::params`]; its biases follow
-    /// the `sizes[l] * sizes[l + 1]` weights.
+    /// Offset of MLP layer `l`'s weights in [`QNetwork::params`] (after the
+    /// front-end's parameters); its biases follow the `sizes[l] * sizes[l + 1]`
+    /// weights.
     pub fn layer_offset(&self, l: usize) -> usize {
-        param_count(&self.sizes[..=l])
+        self.front.param_count() + param_count(&self.sizes[..=l])
+    }
+
+    /// The ranges of [`QNetwork::params`] that hold weights (biases excluded):
+    /// each conv layer's kernels, then each MLP layer's matrix. The L2 penalty
+    /// covers exactly these.
+    pub fn weight_ranges(&self) -> Vec<Range<usize>> {
+        let conv = self.front.geometry().map(|g| g.off..g.off + g.weights());
+        let mlp = (0..self.layers()).map(|l| {
+            let off = self.layer_offset(l);
+            off..off + self.sizes[l] * self.sizes[l + 1]
+        });
+        conv.chain(mlp).collect()
     }
 
     fn layer(&self, l: usize) -> (&[f32], &[f32]) {
@@ -131,8 +332,9 @@ impl QNetwork {
 
     /// Sum of the squared weights (biases excluded), the L2 penalty's base.
     pub fn weight_square_sum(&self) -> f64 {
-        (0..self.layers())
-            .flat_map(|l| self.layer(l).0.iter())
+        self.weight_ranges()
+            .into_iter()
+            .flat_map(|r| self.params[r].iter())
             .map(|&w| w as f64 * w as f64)
             .sum()
     }
@@ -154,10 +356,28 @@ impl QNetwork {
     /// summed over `i` in ascending order, vectorised across outputs, and the
     /// choice depends on the layer's width only, so a batch row equals the
     /// single-input result bit for bit.
+    ///
+    /// With a front-end, the conv layers run first, sample by sample: each
+    /// output position starts from the biases and adds, for the kernel's rows
+    /// `dy`, columns `dx` and input channels in ascending order, the non-zero input
+    /// times that kernel row (vectorised across filters); their output and the
+    /// inputs after the view form the MLP's input.
     pub fn forward<'w>(&self, input: &[f32], batch: usize, ws: &'w mut Workspace) -> &'w [f32] {
-        let layers = self.layers();
-        assert_eq!(input.len(), batch * self.sizes[0]);
+        assert_eq!(input.len(), batch * self.input_len());
         ws.fit(&self.sizes, batch);
+        if self.front.is_empty() {
+            self.mlp_forward(input, batch, ws);
+        } else {
+            self.front_forward(input, batch, ws);
+            let x = std::mem::take(&mut ws.mlp_in);
+            self.mlp_forward(&x[..batch * self.sizes[0]], batch, ws);
+            ws.mlp_in = x;
+        }
+        &ws.acts[self.layers() - 1][..batch * self.output_len()]
+    }
+
+    fn mlp_forward(&self, input: &[f32], batch: usize, ws: &mut Workspace) {
+        let layers = self.layers();
         for l in 0..layers {
             let (nin, nout) = (self.sizes[l], self.sizes[l + 1]);
             let (w, b) = self.layer(l);
@@ -188,7 +408,39 @@ impl QNetwork {
                 }
             }
         }
-        &ws.acts[layers - 1][..batch * self.output_len()]
+    }
+
+    /// The conv layers' weights and biases.
+    fn conv_layer(&self, g: &Geom) -> (&[f32], &[f32]) {
+        let (w, rest) = self.params[g.off..].split_at(g.weights());
+        (w, &rest[..g.f])
+    }
+
+    /// Runs the front-end on the view part of `input` and writes the MLP's input
+    /// (features, then the inputs after the view) into `ws.mlp_in`.
+    fn front_forward(&self, input: &[f32], batch: usize, ws: &mut Workspace) {
+        let (in_len, view_len) = (self.input_len(), self.front.input_len());
+        let (feat, mlp_len) = (self.front.features(), self.sizes[0]);
+        ws.fit_front(&self.front, batch, mlp_len);
+        for (li, g) in self.front.geometry().enumerate() {
+            let (w, b) = self.conv_layer(&g);
+            let (prev, cur) = ws.conv_acts.split_at_mut(li);
+            for s in 0..batch {
+                let xs = if li == 0 {
+                    &input[s * in_len..s * in_len + view_len]
+                } else {
+                    &prev[li - 1][s * g.in_len()..(s + 1) * g.in_len()]
+                };
+                let os = &mut cur[0][s * g.out_len()..(s + 1) * g.out_len()];
+                conv_sample(&g, w, b, xs, os, &mut ws.terms);
+            }
+        }
+        let last = &ws.conv_acts[self.front.layers.len() - 1];
+        for s in 0..batch {
+            let row = &mut ws.mlp_in[s * mlp_len..(s + 1) * mlp_len];
+            row[..feat].copy_from_slice(&last[s * feat..(s + 1) * feat]);
+            row[feat..].copy_from_slice(&input[s * in_len + view_len..(s + 1) * in_len]);
+        }
     }
 
     /// Backward pass after [`QNetwork::forward`] of the same `input` and `batch`:
@@ -197,6 +449,10 @@ impl QNetwork {
     /// `grads` (same layout as [`QNetwork::params`]). Every sum over the batch runs
     /// in sample order, skipping terms with a zero factor: for the first layer the
     /// zero inputs, for the others the zero output gradients.
+    ///
+    /// With a front-end, the gradient with respect to its features follows the
+    /// MLP's first layer; each conv layer then sums its kernel gradients over
+    /// samples and positions in ascending order, skipping zero inputs.
     pub fn backward(
         &self,
         input: &[f32],
@@ -205,10 +461,28 @@ impl QNetwork {
         ws: &mut Workspace,
         grads: &mut [f32],
     ) {
-        let layers = self.layers();
         assert_eq!(grads.len(), self.params.len());
         assert_eq!(d_out.len(), batch * self.output_len());
-        assert_eq!(input.len(), batch * self.sizes[0]);
+        assert_eq!(input.len(), batch * self.input_len());
+        if self.front.is_empty() {
+            self.mlp_backward(input, batch, d_out, ws, grads);
+        } else {
+            let x = std::mem::take(&mut ws.mlp_in);
+            self.mlp_backward(&x[..batch * self.sizes[0]], batch, d_out, ws, grads);
+            ws.mlp_in = x;
+            self.front_backward(input, batch, ws, grads);
+        }
+    }
+
+    fn mlp_backward(
+        &self,
+        input: &[f32],
+        batch: usize,
+        d_out: &[f32],
+        ws: &mut Workspace,
+        grads: &mut [f32],
+    ) {
+        let layers = self.layers();
         ws.deltas[layers - 1][..d_out.len()].copy_from_slice(d_out);
         for l in (0..layers).rev() {
             let (nin, nout) = (self.sizes[l], self.sizes[l + 1]);
@@ -276,11 +550,162 @@ impl QNetwork {
                     let ds = &dy[s * nout..(s + 1) * nout];
                     let terms = nzd.row(s).iter().map(|&j| (j as usize, ds[j as usize]));
                     accumulate(dxs, None, terms, wt, nin);
-                    for (d, &h) in dxs.iter_mut().zip(a) {
-                        if h.is_nan() || h <= 0.0 {
-                            *d = 0.0;
+                    relu_mask(dxs, a);
+                }
+            }
+        }
+    }
+
+    /// Backward through the front-end after [`QNetwork::mlp_backward`] (whose
+    /// first layer's output gradient is still in `ws.deltas[0]`).
+    fn front_backward(&self, input: &[f32], batch: usize, ws: &mut Workspace, grads: &mut [f32]) {
+        let (nin, nout) = (self.sizes[0], self.sizes[1]);
+        let (in_len, view_len, feat) = (
+            self.input_len(),
+            self.front.input_len(),
+            self.front.features(),
+        );
+        let nl = self.front.layers.len();
+        // d features[b] = sum_j dy[b][j] * W0^T[j] over the first `feat` MLP
+        // inputs, then the ReLU mask
+        let dy = &ws.deltas[0][..batch * nout];
+        let nzd = &mut ws.nz_delta;
+        nzd.build(dy, nout, batch);
+        let (w0, _) = self.layer(0);
+        let wt = &mut ws.wt;
+        wt.clear();
+        wt.resize(nin * nout, 0.0);
+        transpose(w0, nin, nout, wt);
+        let df = &mut ws.conv_deltas[nl - 1][..batch * feat];
+        let act = &ws.conv_acts[nl - 1][..batch * feat];
+        for (s, (dfs, a)) in df
+            .chunks_exact_mut(feat)
+            .zip(act.chunks_exact(feat))
+            .enumerate()
+        {
+            let ds = &dy[s * nout..(s + 1) * nout];
+            let terms = nzd.row(s).iter().map(|&j| (j as usize, ds[j as usize]));
+            accumulate(dfs, None, terms, wt, nin);
+            relu_mask(dfs, a);
+        }
+        let geoms: Vec<Geom> = self.front.geometry().collect();
+        for (li, g) in geoms.iter().enumerate().rev() {
+            let (gw, rest) = grads[g.off..].split_at_mut(g.weights());
+            let gb = &mut rest[..g.f];
+            let (lower, upper) = ws.conv_deltas.split_at_mut(li);
+            let dpre = &upper[0][..batch * g.out_len()];
+            let positions = batch * g.side_out * g.side_out;
+            // db[f] = sum over samples and positions of dpre
+            accumulate(gb, None, (0..positions).map(|p| (p, 1.0)), dpre, g.f);
+            gw.fill(0.0);
+            let (w, _) = self.conv_layer(g);
+            if li > 0 {
+                lower[li - 1][..batch * g.in_len()].fill(0.0);
+            }
+            for s in 0..batch {
+                let xs = if li == 0 {
+                    &input[s * in_len..s * in_len + view_len]
+                } else {
+                    &ws.conv_acts[li - 1][s * g.in_len()..(s + 1) * g.in_len()]
+                };
+                let ds_all = &dpre[s * g.out_len()..(s + 1) * g.out_len()];
+                for y in 0..g.side_out {
+                    for x in 0..g.side_out {
+                        let d = &ds_all[(y * g.side_out + x) * g.f..][..g.f];
+                        if d.iter().all(|&v| v == 0.0) {
+                            continue;
+                        }
+                        // dW[row] += x[pixel][c] * d, over the non-zero inputs
+                        for dy in 0..g.k {
+                            for dx in 0..g.k {
+                                let px = ((y + dy) * g.side_in + x + dx) * g.c_in;
+                                let row0 = (dy * g.k + dx) * g.c_in;
+                                for c in 0..g.c_in {
+                                    let v = xs[px + c];
+                                    if v != 0.0 {
+                                        let r = (row0 + c) * g.f;
+                                        axpy(&mut gw[r..r + g.f], v, d);
+                                    }
+                                }
+                            }
+                        }
+                        if li > 0 {
+                            // dx[pixel][c] += W[row] . d (summed over filters in order)
+                            let dxs = &mut lower[li - 1][s * g.in_len()..(s + 1) * g.in_len()];
+                            for dy in 0..g.k {
+                                for dx in 0..g.k {
+                                    let px = ((y + dy) * g.side_in + x + dx) * g.c_in;
+                                    let row0 = (dy * g.k + dx) * g.c_in;
+                                    for c in 0..g.c_in {
+                                        let r = (row0 + c) * g.f;
+                                        dxs[px + c] += dot(&w[r..r + g.f], d);
+                                    }
+                                }
+                            }
                         }
                     }
+                }
+            }
+            if li > 0 {
+                let n = batch * g.in_len();
+                relu_mask(&mut lower[li - 1][..n], &ws.conv_acts[li - 1][..n]);
+            }
+        }
+    }
+}
+
+/// Zeroes the gradients `d` where the ReLU output `a` is not positive (or NaN).
+fn relu_mask(d: &mut [f32], a: &[f32]) {
+    for (d, &h) in d.iter_mut().zip(a) {
+        if h.is_nan() || h <= 0.0 {
+            *d = 0.0;
+        }
+    }
+}
+
+/// `sum_k a[k] * b[k]` in ascending `k`.
+#[inline]
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let mut s = 0.0f32;
+    for (&x, &y) in a.iter().zip(b) {
+        s += x * y;
+    }
+    s
+}
+
+/// One sample through one conv layer: for each output position (row-major),
+/// `out[pos] = relu(bias + sum over (dy, dx, c) ascending of x[y + dy][x + dx][c]
+/// * W[(dy * k + dx) * c_in + c])`, skipping zero inputs; `terms` is scratch.
+fn conv_sample(
+    g: &Geom,
+    w: &[f32],
+    b: &[f32],
+    xs: &[f32],
+    out: &mut [f32],
+    terms: &mut Vec<(u32, f32)>,
+) {
+    for y in 0..g.side_out {
+        for x in 0..g.side_out {
+            terms.clear();
+            for dy in 0..g.k {
+                for dx in 0..g.k {
+                    let px = ((y + dy) * g.side_in + x + dx) * g.c_in;
+                    let row0 = (dy * g.k + dx) * g.c_in;
+                    for c in 0..g.c_in {
+                        let v = xs[px + c];
+                        if v != 0.0 {
+                            terms.push(((row0 + c) as u32, v));
+                        }
+                    }
+                }
+            }
+            let o = &mut out[(y * g.side_out + x) * g.f..][..g.f];
+            let t = terms.iter().map(|&(r, v)| (r as usize, v));
+            accumulate(o, Some(b), t, w, g.f);
+            for v in o.iter_mut() {
+                // NaN stays NaN, as in the MLP
+                if *v < 0.0 {
+                    *v = 0.0;
                 }
             }
         }
@@ -361,6 +786,10 @@ pub struct Workspace {
     wp: Vec<f32>,
     wt: Vec<f32>,
     gt: Vec<f32>,
+    mlp_in: Vec<f32>,
+    conv_acts: Vec<Vec<f32>>,
+    conv_deltas: Vec<Vec<f32>>,
+    terms: Vec<(u32, f32)>,
 }
 
 impl Workspace {
@@ -384,6 +813,25 @@ impl Workspace {
                 self.acts[l].resize(n, 0.0);
                 self.deltas[l].resize(n, 0.0);
             }
+        }
+    }
+
+    /// Grows the front-end's buffers (allocating only on the first use).
+    fn fit_front(&mut self, front: &FrontEnd, batch: usize, mlp_len: usize) {
+        let nl = front.layers.len();
+        if self.conv_acts.len() != nl {
+            self.conv_acts = vec![Vec::new(); nl];
+            self.conv_deltas = vec![Vec::new(); nl];
+        }
+        for (l, g) in front.geometry().enumerate() {
+            let n = batch * g.out_len();
+            if self.conv_acts[l].len() < n {
+                self.conv_acts[l].resize(n, 0.0);
+                self.conv_deltas[l].resize(n, 0.0);
+            }
+        }
+        if self.mlp_in.len() < batch * mlp_len {
+            self.mlp_in.resize(batch * mlp_len, 0.0);
         }
     }
 }

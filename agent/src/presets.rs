@@ -21,12 +21,16 @@
 //! * `best-l2-norm`, `replay-l2-norm`: `best` and `replay-l2` with the penalty
 //!   taken as the norm `l2 * ||w||` rather than its square (the report's words
 //!   read literally; see [`crate::L2Form`]).
+//! * `conv`: `best` with a convolutional front-end over the view (V-D (1)): one
+//!   layer of 8 filters 3x3, stride 1, valid padding, ReLU ([`ConvLayer::DEFAULT`]);
+//!   its 5x5x8 = 200 features and the 16 history features feed the 64-neuron
+//!   hidden layer.
 
-use crate::config::{Config, History, ReplayKind};
+use crate::config::{Config, ConvLayer, History, ReplayKind};
 use crate::Error;
 
 /// Every preset name, in a fixed order.
-pub const PRESETS: [&str; 23] = [
+pub const PRESETS: [&str; 24] = [
     "best",
     "replay",
     "replay-l2",
@@ -50,6 +54,7 @@ pub const PRESETS: [&str; 23] = [
     "large",
     "best-l2-norm",
     "replay-l2-norm",
+    "conv",
 ];
 
 /// All preset names accepted by [`preset`], in a fixed order.
@@ -132,6 +137,11 @@ pub fn preset(name: &str) -> Result<Config, Error> {
             c.network.hidden = vec![128, 128];
             c
         }
+        "conv" => {
+            let mut c = best;
+            c.network.conv = vec![ConvLayer::DEFAULT];
+            c
+        }
         _ => {
             return Err(Error::UnknownPreset {
                 name: name.to_string(),
@@ -173,6 +183,16 @@ mod tests {
             preset("large").unwrap().layer_sizes(),
             vec![65, 128, 128, 4]
         );
+        let c = preset("conv").unwrap();
+        assert_eq!(c.input_len(), 65);
+        assert_eq!(c.layer_sizes(), vec![200 + 16, 64, 4]);
+        assert_eq!(c.front_end().features(), 200);
+        let mut b = c.clone();
+        b.network.conv.clear();
+        assert_eq!(b, preset("best").unwrap());
+        // today's JSON has no conv field; the conv preset's does
+        assert!(!preset("best").unwrap().to_json().contains("conv"));
+        assert!(c.to_json().contains("\"conv\""));
     }
 
     #[test]
