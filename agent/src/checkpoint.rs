@@ -264,6 +264,101 @@ mod tests {
         assert_eq!(bits(&d.network), bits(&c.network));
     }
 
+    fn conv_sample() -> Checkpoint {
+        let config = preset("conv").unwrap();
+        let network = QNetwork::with_front_end(
+            &config.front_end(),
+            &config.layer_sizes(),
+            &mut crate::rng::stream(1, 2),
+        );
+        Checkpoint {
+            config,
+            seed: 43,
+            episode: 100,
+            network,
+        }
+    }
+
+    #[test]
+    fn a_conv_network_round_trips_exactly() {
+        let c = conv_sample();
+        assert!(!c.network.front_end().is_empty());
+        let b = c.to_bytes();
+        let d = Checkpoint::from_bytes(&b).unwrap();
+        assert_eq!(d, c);
+        assert_eq!(d.network.front_end(), c.network.front_end());
+        assert_eq!(d.to_bytes(), b);
+        for n in 0..b.len() {
+            assert!(matches!(
+                Checkpoint::from_bytes(&b[..n]).unwrap_err(),
+                CheckpointError::Truncated { .. }
+            ));
+        }
+    }
+
+    #[test]
+    fn a_front_end_that_does_not_fit_its_config_is_an_error() {
+        // same MLP sizes (200 features + 16), other front-end
+        let mut c = conv_sample();
+        let other = FrontEnd::new(
+            7,
+            &[
+                ConvLayer {
+                    filters: 2,
+                    kernel: 1,
+                },
+                ConvLayer::DEFAULT,
+            ],
+        )
+        .unwrap();
+        c.network = QNetwork::with_front_end(
+            &other,
+            &c.config.layer_sizes(),
+            &mut crate::rng::stream(1, 2),
+        );
+        let e = Checkpoint::from_bytes(&c.to_bytes()).unwrap_err();
+        assert_eq!(
+            e,
+            CheckpointError::FrontEnd {
+                expected: c.config.front_end(),
+                found: other
+            }
+        );
+        // a conv network under a config without front-end: the sizes differ
+        let mut c = conv_sample();
+        c.config.network.conv.clear();
+        let e = Checkpoint::from_bytes(&c.to_bytes()).unwrap_err();
+        assert!(matches!(e, CheckpointError::Shape { .. }), "{e:?}");
+    }
+
+    #[test]
+    fn version_1_checkpoints_are_still_read() {
+        // version 1 is version 2 without the front-end row (8 zero bytes for a
+        // network without front-end)
+        let c = sample();
+        let b = c.to_bytes();
+        let k = c.network.sizes().len();
+        let config_len = u32::from_le_bytes(b[HEADER + 12..HEADER + 16].try_into().unwrap());
+        let at = HEADER + 16 + config_len as usize + 4 + 4 * k;
+        assert_eq!(&b[at..at + 8], &[0; 8]);
+        let mut v1 = [&b[..at], &b[at + 8..b.len() - 8]].concat();
+        v1[8..12].copy_from_slice(&1u32.to_le_bytes());
+        let total = (v1.len() + 8) as u64;
+        v1[12..20].copy_from_slice(&total.to_le_bytes());
+        let sum = fnv1a(&v1);
+        v1.extend_from_slice(&sum.to_le_bytes());
+        assert_eq!(Checkpoint::from_bytes(&v1).unwrap(), c);
+        assert_eq!(
+            Checkpoint::from_bytes(&{
+                let mut x = v1.clone();
+                x[8] = 3;
+                x
+            })
+            .unwrap_err(),
+            CheckpointError::Version(3)
+        );
+    }
+
     #[test]
     fn every_truncation_is_an_error() {
         let b = sample().to_bytes();

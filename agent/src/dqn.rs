@@ -561,14 +561,49 @@ mod tests {
 
     #[test]
     fn both_l2_forms_match_finite_differences_of_their_penalty() {
-        let net = QNetwork::new(&[6, 5, 4], &mut rng::stream(3, 2));
+        let plain = QNetwork::new(&[6, 5, 4], &mut rng::stream(3, 2));
+        let front = crate::FrontEnd::new(
+            4,
+            &[
+                crate::ConvLayer {
+                    filters: 2,
+                    kernel: 2,
+                },
+                crate::ConvLayer {
+                    filters: 3,
+                    kernel: 2,
+                },
+            ],
+        )
+        .unwrap();
+        let mut conv = QNetwork::with_front_end(&front, &[12 + 2, 5, 4], &mut rng::stream(3, 2));
+        // non-zero biases: the penalty must leave them alone
+        for v in conv.params_mut().iter_mut() {
+            if *v == 0.0 {
+                *v = 0.3;
+            }
+        }
+        for net in [plain, conv] {
+            both_l2_forms_on(&net);
+        }
+    }
+
+    fn both_l2_forms_on(net: &QNetwork) {
+        let weights: Vec<usize> = net.weight_ranges().into_iter().flatten().collect();
+        for form in [L2Form::SquaredNorm, L2Form::Norm] {
+            let mut g = vec![0.0f32; net.params().len()];
+            add_l2_gradient(net, &mut g, 0.01, form);
+            for (k, &gk) in g.iter().enumerate() {
+                assert_eq!(gk != 0.0, weights.contains(&k), "{form:?} param {k}");
+            }
+        }
         for form in [L2Form::SquaredNorm, L2Form::Norm] {
             let penalty = |n: &QNetwork| -> f64 {
                 let s = n.weight_square_sum();
                 0.01 * if form == L2Form::Norm { s.sqrt() } else { s }
             };
             let mut g = vec![0.0f32; net.params().len()];
-            add_l2_gradient(&net, &mut g, 0.01, form);
+            add_l2_gradient(net, &mut g, 0.01, form);
             for (k, &gk) in g.iter().enumerate() {
                 let h = 1e-3f32;
                 let mut up = net.clone();

@@ -997,9 +997,38 @@ mod tests {
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
-    /// f64 reference forward pass of the same network.
+    /// f64 reference forward pass of the same network, front-end included
+    /// (written directly from the definitions, without skipping zeros).
     fn forward_f64(net: &QNetwork, p: &[f64], x: &[f64]) -> Vec<f64> {
+        let front = net.front_end();
         let mut a = x.to_vec();
+        if !front.is_empty() {
+            let view_len = front.input_len();
+            let mut h = x[..view_len].to_vec();
+            for g in front.geometry() {
+                let mut o = vec![0.0; g.out_len()];
+                for y in 0..g.side_out {
+                    for xo in 0..g.side_out {
+                        for f in 0..g.f {
+                            let mut v = p[g.off + g.weights() + f];
+                            for dy in 0..g.k {
+                                for dx in 0..g.k {
+                                    for c in 0..g.c_in {
+                                        let inp = h[((y + dy) * g.side_in + xo + dx) * g.c_in + c];
+                                        let w = p[g.off + ((dy * g.k + dx) * g.c_in + c) * g.f + f];
+                                        v += inp * w;
+                                    }
+                                }
+                            }
+                            o[(y * g.side_out + xo) * g.f + f] = v.max(0.0);
+                        }
+                    }
+                }
+                h = o;
+            }
+            h.extend_from_slice(&x[view_len..]);
+            a = h;
+        }
         let s = net.sizes();
         for l in 0..net.layers() {
             let off = net.layer_offset(l);
@@ -1051,6 +1080,98 @@ mod tests {
     /// Finite-difference check of `backward` in f64: for L = sum G[b][k] Q[b][k]
     /// with random G, dL/dp from `backward` (f32) against central differences of
     /// the f64 reference.
+    /// Finite-difference check of `backward` as [`backward_matches_finite_differences`]
+    /// for the network `net` (biases perturbed so that every parameter matters);
+    /// returns the gradient.
+    fn check_gradient(mut net: QNetwork, seed: u64) -> Vec<f32> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        for v in net.params_mut().iter_mut() {
+            *v += 0.05 * (rng.random::<f32>() - 0.5);
+        }
+        let (batch, n_in) = (3, net.input_len());
+        let x = random_input(&mut rng, batch * n_in);
+        let g: Vec<f32> = (0..batch * 4).map(|_| rng.random::<f32>() - 0.5).collect();
+        let mut ws = Workspace::new(net.sizes(), batch);
+        net.forward(&x, batch, &mut ws);
+        let mut grads = vec![0.0; net.params().len()];
+        net.backward(&x, batch, &g, &mut ws, &mut grads);
+        let p: Vec<f64> = net.params().iter().map(|&v| v as f64).collect();
+        let loss = |p: &[f64]| -> f64 {
+            let mut s = 0.0;
+            for b in 0..batch {
+                let xs: Vec<f64> = x[b * n_in..(b + 1) * n_in]
+                    .iter()
+                    .map(|&v| v as f64)
+                    .collect();
+                let q = forward_f64(&net, p, &xs);
+                for k in 0..4 {
+                    s += g[b * 4 + k] as f64 * q[k];
+                }
+            }
+            s
+        };
+        let h = 1e-6;
+        for i in 0..p.len() {
+            let mut pp = p.clone();
+            pp[i] += h;
+            let up = loss(&pp);
+            pp[i] -= 2.0 * h;
+            let down = loss(&pp);
+            let numeric = (up - down) / (2.0 * h);
+            let err = (numeric - grads[i] as f64).abs() / (1e-3 + numeric.abs());
+            assert!(
+                err < 1e-3,
+                "{:?} {:?} param {i}: numeric {numeric}, backward {}",
+                net.front_end(),
+                net.sizes(),
+                grads[i]
+            );
+        }
+        grads
+    }
+
+    fn conv(filters: usize, kernel: usize) -> ConvLayer {
+        ConvLayer { filters, kernel }
+    }
+
+    #[test]
+    fn backward_through_the_front_end_matches_finite_differences() {
+        // (view, conv layers, MLP hidden widths, inputs after the view)
+        let cases = [
+            (5, vec![conv(3, 3)], vec![6], 4),
+            (7, vec![conv(4, 3), conv(3, 2)], vec![5], 3),
+            (5, vec![conv(2, 2)], vec![], 0), // narrow first MLP layer
+            (7, vec![conv(8, 3)], vec![9, 6], 16),
+        ];
+        for (i, (view, layers, hidden, extra)) in cases.into_iter().enumerate() {
+            let front = FrontEnd::new(view, &layers).unwrap();
+            let mut sizes = vec![front.features() + extra];
+            sizes.extend(hidden);
+            sizes.push(4);
+            let mut rng = ChaCha8Rng::seed_from_u64(20 + i as u64);
+            let net = QNetwork::with_front_end(&front, &sizes, &mut rng);
+            assert_eq!(net.input_len(), view * view + extra);
+            let grads = check_gradient(net.clone(), 30 + i as u64);
+            // every parameter group has a non-zero gradient: each conv layer's
+            // weights and biases, each MLP layer's weights and biases
+            let mut groups = Vec::new();
+            for g in front.geometry() {
+                groups.push(g.off..g.off + g.weights());
+                groups.push(g.off + g.weights()..g.off + g.weights() + g.f);
+            }
+            for l in 0..net.layers() {
+                let off = net.layer_offset(l);
+                let n = net.sizes()[l] * net.sizes()[l + 1];
+                groups.push(off..off + n);
+                groups.push(off + n..off + n + net.sizes()[l + 1]);
+            }
+            assert_eq!(groups.last().unwrap().end, net.params().len());
+            for r in groups {
+                assert!(grads[r.clone()].iter().any(|&g| g != 0.0), "case {i} {r:?}");
+            }
+        }
+    }
+
     #[test]
     fn backward_matches_finite_differences() {
         for sizes in [vec![7, 5, 4], vec![9, 6, 5, 4], vec![70, 40, 4]] {
@@ -1137,5 +1258,129 @@ mod tests {
                     .map(f32::to_bits)
             );
         }
+    }
+
+    #[test]
+    fn conv_forward_by_hand() {
+        // a 3x3 view, one layer of 2 filters 2x2 (2x2x2 = 8 features), 1 input
+        // after the view, a linear MLP 9 -> 4
+        let front = FrontEnd::new(3, &[conv(2, 2)]).unwrap();
+        assert_eq!((front.features(), front.param_count()), (8, 2 * 2 * 2 + 2));
+        let mut p = Vec::new();
+        // kernel rows (dy, dx) = (0,0), (0,1), (1,0), (1,1); each [filter 0, filter 1]
+        p.extend([1.0, -1.0, 2.0, 0.0, 3.0, 0.0, 4.0, 0.0]);
+        p.extend([0.5, 0.25]); // conv biases
+        for i in 0..9 {
+            p.extend([1.0, i as f32, 0.0, 0.0]); // Q0 sums, Q1 weighs by index
+        }
+        p.extend([0.0, 0.0, 0.0, 1.0]);
+        let net = QNetwork::from_parts_with_front_end(front, vec![9, 4], p).unwrap();
+        assert_eq!(net.input_len(), 10);
+        #[rustfmt::skip]
+        let x = [
+            1.0, 0.0, 0.5,
+            0.0, 1.0, 0.0,
+            0.5, 0.0, 1.0,
+            2.0,
+        ];
+        // filter 0: 5.5, 4.5, 4.0, 5.5; filter 1: relu(0.25 - top-left) = 0, 0.25, 0.25, 0;
+        // features (position-major) 5.5 0 4.5 0.25 4 0.25 5.5 0, then 2
+        let mut ws = Workspace::default();
+        let q = net.forward(&x, 1, &mut ws).to_vec();
+        assert_eq!(q, vec![22.0, 76.0, 0.0, 1.0]);
+        let mut one = [0.0; 4];
+        net.q_values(&x, &mut ws, &mut one);
+        assert_eq!(one, [22.0, 76.0, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn an_empty_front_end_is_the_plain_network_bit_for_bit() {
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for sizes in [vec![65, 64, 4], vec![9, 6, 5, 4], vec![65, 4]] {
+            let plain = QNetwork::new(&sizes, &mut ChaCha8Rng::seed_from_u64(8));
+            let mut rng = ChaCha8Rng::seed_from_u64(8);
+            let empty = QNetwork::with_front_end(&FrontEnd::new(7, &[]).unwrap(), &sizes, &mut rng);
+            assert_eq!(empty, plain);
+            assert_eq!(empty.front_end(), &FrontEnd::none());
+            assert_eq!(empty.weight_ranges().len(), sizes.len() - 1);
+            let mut rng = ChaCha8Rng::seed_from_u64(9);
+            let x = random_input(&mut rng, 5 * sizes[0]);
+            let g: Vec<f32> = (0..5 * 4).map(|_| rng.random::<f32>() - 0.5).collect();
+            let mut out = Vec::new();
+            for net in [&plain, &empty] {
+                let mut ws = Workspace::new(net.sizes(), 5);
+                let q = net.forward(&x, 5, &mut ws).to_vec();
+                let mut grads = vec![0.0; net.params().len()];
+                net.backward(&x, 5, &g, &mut ws, &mut grads);
+                out.push((bits(&q), bits(&grads)));
+            }
+            assert_eq!(out[0], out[1]);
+        }
+    }
+
+    #[test]
+    fn conv_init_is_glorot_first_and_batches_equal_single_inputs() {
+        let front = FrontEnd::new(7, &[ConvLayer::DEFAULT]).unwrap();
+        let net =
+            QNetwork::with_front_end(&front, &[216, 64, 4], &mut ChaCha8Rng::seed_from_u64(3));
+        assert_eq!(front.param_count(), 9 * 8 + 8);
+        assert_eq!(net.params().len(), 80 + 216 * 64 + 64 + 64 * 4 + 4);
+        assert_eq!(net.layer_offset(0), 80);
+        let limit = (6.0f32 / (9.0 + 72.0)).sqrt();
+        let w = &net.params()[..72];
+        assert!(w.iter().all(|w| w.abs() <= limit));
+        assert!(w.iter().any(|w| w.abs() > 0.9 * limit));
+        assert!(net.params()[72..80].iter().all(|&b| b == 0.0));
+        // the MLP draws after the conv layer
+        let mlp = QNetwork::new(&[216, 64, 4], &mut ChaCha8Rng::seed_from_u64(3));
+        assert_ne!(&net.params()[80..80 + 100], &mlp.params()[..100]);
+        assert_eq!(
+            net.weight_ranges(),
+            vec![
+                0..72,
+                80..80 + 216 * 64,
+                80 + 216 * 64 + 64..80 + 216 * 64 + 64 + 256
+            ]
+        );
+        // a batch row equals the single input bit for bit (views of 0, 0.5, 1)
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        let x: Vec<f32> = (0..5 * 65)
+            .map(|i| {
+                if i % 65 < 49 {
+                    rng.random_range(0..3) as f32 * 0.5
+                } else {
+                    rng.random::<f32>()
+                }
+            })
+            .collect();
+        let mut ws = Workspace::new(net.sizes(), 5);
+        let all = net.forward(&x, 5, &mut ws).to_vec();
+        let mut one = [0.0; 4];
+        for b in 0..5 {
+            net.q_values(&x[b * 65..(b + 1) * 65], &mut ws, &mut one);
+            assert_eq!(
+                one.map(f32::to_bits).to_vec(),
+                all[b * 4..b * 4 + 4]
+                    .iter()
+                    .map(|v| v.to_bits())
+                    .collect::<Vec<_>>()
+            );
+        }
+    }
+
+    #[test]
+    fn front_ends_that_do_not_fit_the_view_are_refused() {
+        assert!(FrontEnd::new(7, &[conv(8, 7)]).is_ok());
+        assert!(FrontEnd::new(7, &[conv(8, 8)]).is_err());
+        assert!(FrontEnd::new(7, &[conv(8, 0)]).is_err());
+        assert!(FrontEnd::new(7, &[conv(0, 3)]).is_err());
+        assert!(FrontEnd::new(7, &[conv(4, 5), conv(2, 3)]).is_ok());
+        assert!(FrontEnd::new(7, &[conv(4, 5), conv(2, 4)]).is_err());
+        assert_eq!(
+            FrontEnd::new(7, &[conv(4, 5), conv(2, 3)])
+                .unwrap()
+                .features(),
+            2
+        );
     }
 }

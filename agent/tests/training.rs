@@ -53,6 +53,67 @@ fn same_seed_gives_bit_identical_weights_at_any_thread_count() {
     assert_ne!(e.episodes, a.episodes);
 }
 
+/// A short `conv` run (convolutional front-end) is as deterministic as `best`.
+#[test]
+fn conv_runs_are_bit_identical_for_a_seed_and_differ_across_seeds() {
+    let mut config = short(30);
+    config.network.conv = preset("conv").unwrap().network.conv;
+    let a = run(&config, 11);
+    let b = run(&config, 11);
+    assert!(a.learn_steps > 1000, "{}", a.learn_steps);
+    assert!(!a.is_diverged());
+    assert_eq!(a.checkpoint.network.sizes(), &[216, 64, 4]);
+    assert_eq!(a.checkpoint.network.front_end(), &config.front_end());
+    assert_eq!(bits(&a.checkpoint.network), bits(&b.checkpoint.network));
+    assert_eq!(a.episodes, b.episodes);
+    let c = run(&config, 12);
+    assert_ne!(bits(&c.checkpoint.network), bits(&a.checkpoint.network));
+    assert_ne!(c.episodes, a.episodes);
+    // the conv layer learned: its weights moved from their initial values
+    let init = agent::Agent::new(&config, 11).unwrap().network().clone();
+    assert_ne!(bits(&init)[..72], bits(&a.checkpoint.network)[..72]);
+}
+
+fn fnv(bits: impl Iterator<Item = u32>) -> u64 {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for b in bits {
+        for byte in b.to_le_bytes() {
+            h ^= byte as u64;
+            h = h.wrapping_mul(0x100000001b3);
+        }
+    }
+    h
+}
+
+/// Networks without a front-end are what they were before it existed: the
+/// fingerprints below (FNV-1a over the f32 bits) were printed by the same code
+/// built from commit 9d8fd99, the last one without the front-end.
+#[test]
+fn plain_networks_are_bit_identical_to_those_before_the_front_end() {
+    use rand::Rng;
+    let net = QNetwork::new(&[65, 64, 4], &mut agent::rng::stream(5, 1));
+    let mut r = agent::rng::stream(6, 1);
+    let x: Vec<f32> = (0..8 * 65)
+        .map(|i| if i % 3 == 0 { 0.0 } else { r.random::<f32>() })
+        .collect();
+    let g: Vec<f32> = (0..8 * 4).map(|_| r.random::<f32>() - 0.5).collect();
+    let mut ws = agent::Workspace::new(net.sizes(), 8);
+    let q = net.forward(&x, 8, &mut ws).to_vec();
+    let mut grads = vec![0.0; net.params().len()];
+    net.backward(&x, 8, &g, &mut ws, &mut grads);
+    assert_eq!(
+        fnv(net.params().iter().map(|v| v.to_bits())),
+        0x6f6331534d636108
+    );
+    assert_eq!(fnv(q.iter().map(|v| v.to_bits())), 0xc9b69ef38b8005c2);
+    assert_eq!(fnv(grads.iter().map(|v| v.to_bits())), 0xa6c913eb5a36ca83);
+    let r = run(&short(30), 11);
+    assert_eq!(
+        fnv(bits(&r.checkpoint.network).into_iter()),
+        0x2461c0ab6224fa0
+    );
+}
+
 #[test]
 fn callbacks_get_every_episode_and_checkpoints_with_evaluations() {
     let mut config = short(20);
@@ -147,6 +208,31 @@ fn evaluation_records_paths_and_q_values() {
     other_config.network.hidden = vec![8];
     let e = evaluate(&r.checkpoint.network, &other_config, &set, &worlds, 0.1, 3).unwrap_err();
     assert!(matches!(e, Error::ShapeMismatch { .. }), "{e}");
+    // so are a conv network under a plain config and a plain one under a conv
+    // config (other MLP sizes), and another front-end with the same MLP sizes
+    let conv_config = preset("conv").unwrap();
+    let conv_net = agent::Agent::new(&conv_config, 1)
+        .unwrap()
+        .network()
+        .clone();
+    let e = evaluate(&conv_net, &config, &set, &worlds, 0.1, 3).unwrap_err();
+    assert!(matches!(e, Error::ShapeMismatch { .. }), "{e}");
+    let e = evaluate(&r.checkpoint.network, &conv_config, &set, &worlds, 0.1, 3).unwrap_err();
+    assert!(matches!(e, Error::ShapeMismatch { .. }), "{e}");
+    let mut two = conv_config.clone();
+    two.network.conv.insert(
+        0,
+        agent::ConvLayer {
+            filters: 2,
+            kernel: 1,
+        },
+    );
+    assert_eq!(two.layer_sizes(), conv_config.layer_sizes());
+    let e = evaluate(&conv_net, &two, &set, &worlds, 0.1, 3).unwrap_err();
+    assert!(matches!(e, Error::FrontEndMismatch { .. }), "{e}");
+    let e = agent::Agent::with_network(&two, 1, conv_net.clone()).unwrap_err();
+    assert!(matches!(e, Error::FrontEndMismatch { .. }), "{e}");
+    assert!(evaluate(&conv_net, &conv_config, &set, &worlds, 0.1, 3).is_ok());
 }
 
 #[test]
