@@ -12,8 +12,10 @@
 //!   blew up).
 //! * [`Agent`]: sees only observations, rewards and its own actions. It builds the
 //!   network input from the view and an [`ActionHistory`], acts epsilon-greedily
-//!   with its [`QNetwork`], stores transitions in a [`Replay`] (uniform or
-//!   proportional) and learns with [`RmsProp`] against a target network.
+//!   with its [`QNetwork`] (an MLP, optionally behind a convolutional
+//!   [`FrontEnd`] over the view: `network.conv`, preset `conv`), stores
+//!   transitions in a [`Replay`] (uniform or proportional) and learns with
+//!   [`RmsProp`] against a target network.
 //! * [`Checkpoint`]: network, config, seed and episode as bytes
 //!   ([`Checkpoint::to_bytes`], [`Checkpoint::from_bytes`]).
 //! * [`evaluate`] / [`Evaluator`]: runs a [`worldgen::TestSet`] without learning

@@ -1,8 +1,29 @@
-//! [`QNetwork`]: the multilayer perceptron of II-A with hand-written f32 kernels.
+//! [`QNetwork`]: the multilayer perceptron of II-A with hand-written f32 kernels,
+//! optionally behind a convolutional [`FrontEnd`] (V-D (1)).
 //!
 //! Layers are fully connected; hidden layers use ReLU, the 4 outputs (one Q-value
 //! per action, in [`worldgen::task::Action`] order) are linear, so one forward pass
 //! values all actions.
+//!
+//! # Convolutional front-end
+//! With `network.conv` set ([`crate::NetworkConfig::conv`]), the first
+//! `view * view` inputs (the view, row-major, y down) go through conv layers
+//! first: each of `filters` square `kernel x kernel` kernels over all input
+//! channels, stride 1, "valid" padding (a layer's output side is its input side
+//! minus `kernel - 1`), ReLU. The last layer's output, flattened position-major
+//! with channels last (`(y * side + x) * filters + f`), is followed by the
+//! remaining inputs (the history features) to form the MLP's input; the `conv`
+//! preset's one layer of 8 filters 3x3 turns the 7x7 view into 5x5x8 = 200
+//! features, so the MLP is 216-64-4 ([`QNetwork::sizes`] are the MLP's sizes,
+//! [`QNetwork::input_len`] the network's). The conv kernels follow the same
+//! discipline as the MLP's: each output position starts from the biases and
+//! adds every input under the kernel times its kernel row in a fixed order
+//! (kernel row, column, input channel), vectorised across filters (all terms:
+//! a kernel is small, and skipping its zeros would cost a hard-to-predict branch
+//! per term); the backward pass sums over samples and positions in ascending
+//! order, skipping positions whose output gradient is all zero. Without a front-end the
+//! network is exactly the plain MLP (same parameters, same results bit for bit,
+//! same code path).
 //!
 //! # Kernels and bit-identical results
 //! Every matrix product is written as a sequence of `axpy` updates: the outer loop
@@ -23,12 +44,18 @@
 //! their terms, eight samples at a time to keep several accumulators in flight.
 //!
 //! # Parameters
-//! All parameters live in one flat `Vec<f32>`: for each layer, its weight matrix
-//! (`inputs x outputs`, input-major: row `i` holds the weights from input `i`),
-//! then its biases. Initialisation is Glorot (Xavier) uniform, `U(-l, l)` with
-//! `l = sqrt(6 / (fan_in + fan_out))`, drawn layer by layer in that order from the
-//! given rng, and zero biases: the Keras defaults the report's code most likely
-//! used.
+//! All parameters live in one flat `Vec<f32>`: first the front-end's conv layers
+//! (if any), input side first, each its kernels (`k * k * in_channels` rows of
+//! `filters` values; row `(dy * k + dx) * in_channels + c` holds the weights of
+//! kernel offset `(dy, dx)` and input channel `c` for every filter), then its
+//! `filters` biases; then, for each MLP layer, its weight matrix (`inputs x
+//! outputs`, input-major: row `i` holds the weights from input `i`), then its
+//! biases. Initialisation is Glorot (Xavier) uniform, `U(-l, l)` with
+//! `l = sqrt(6 / (fan_in + fan_out))` (for a conv layer `fan_in = k * k *
+//! in_channels`, `fan_out = k * k * filters`), drawn layer by layer in that order
+//! from the given rng, conv layers before the MLP, and zero biases: the Keras
+//! defaults the report's code most likely used. The L2 penalty covers every
+//! weight, conv kernels included, and no bias ([`QNetwork::weight_ranges`]).
 
 use crate::config::ConvLayer;
 use crate::Error;
@@ -359,8 +386,8 @@ impl QNetwork {
     ///
     /// With a front-end, the conv layers run first, sample by sample: each
     /// output position starts from the biases and adds, for the kernel's rows
-    /// `dy`, columns `dx` and input channels in ascending order, the non-zero input
-    /// times that kernel row (vectorised across filters); their output and the
+    /// `dy`, columns `dx` and input channels in ascending order, the input times
+    /// that kernel row (vectorised across filters); their output and the
     /// inputs after the view form the MLP's input.
     pub fn forward<'w>(&self, input: &[f32], batch: usize, ws: &'w mut Workspace) -> &'w [f32] {
         assert_eq!(input.len(), batch * self.input_len());
@@ -424,6 +451,7 @@ impl QNetwork {
         ws.fit_front(&self.front, batch, mlp_len);
         for (li, g) in self.front.geometry().enumerate() {
             let (w, b) = self.conv_layer(&g);
+            kernel_offsets(&g, &mut ws.offs);
             let (prev, cur) = ws.conv_acts.split_at_mut(li);
             for s in 0..batch {
                 let xs = if li == 0 {
@@ -432,7 +460,7 @@ impl QNetwork {
                     &prev[li - 1][s * g.in_len()..(s + 1) * g.in_len()]
                 };
                 let os = &mut cur[0][s * g.out_len()..(s + 1) * g.out_len()];
-                conv_sample(&g, w, b, xs, os, &mut ws.terms);
+                conv_sample(&g, w, b, xs, os, &ws.offs);
             }
         }
         let last = &ws.conv_acts[self.front.layers.len() - 1];
@@ -452,7 +480,8 @@ impl QNetwork {
     ///
     /// With a front-end, the gradient with respect to its features follows the
     /// MLP's first layer; each conv layer then sums its kernel gradients over
-    /// samples and positions in ascending order, skipping zero inputs.
+    /// samples and positions in ascending order, skipping positions whose output
+    /// gradient is all zero.
     pub fn backward(
         &self,
         input: &[f32],
@@ -602,6 +631,8 @@ impl QNetwork {
             if li > 0 {
                 lower[li - 1][..batch * g.in_len()].fill(0.0);
             }
+            kernel_offsets(g, &mut ws.offs);
+            let offs = &ws.offs;
             for s in 0..batch {
                 let xs = if li == 0 {
                     &input[s * in_len..s * in_len + view_len]
@@ -615,32 +646,14 @@ impl QNetwork {
                         if d.iter().all(|&v| v == 0.0) {
                             continue;
                         }
-                        // dW[row] += x[pixel][c] * d, over the non-zero inputs
-                        for dy in 0..g.k {
-                            for dx in 0..g.k {
-                                let px = ((y + dy) * g.side_in + x + dx) * g.c_in;
-                                let row0 = (dy * g.k + dx) * g.c_in;
-                                for c in 0..g.c_in {
-                                    let v = xs[px + c];
-                                    if v != 0.0 {
-                                        let r = (row0 + c) * g.f;
-                                        axpy(&mut gw[r..r + g.f], v, d);
-                                    }
-                                }
-                            }
-                        }
+                        let p0 = (y * g.side_in + x) * g.c_in;
+                        // dW[r] += x[p0 + offs[r]] * d for every kernel row r
+                        conv_grad(gw, &xs[p0..], d, offs);
                         if li > 0 {
-                            // dx[pixel][c] += W[row] . d (summed over filters in order)
+                            // dx[p0 + offs[r]] += W[r] . d (summed over filters in order)
                             let dxs = &mut lower[li - 1][s * g.in_len()..(s + 1) * g.in_len()];
-                            for dy in 0..g.k {
-                                for dx in 0..g.k {
-                                    let px = ((y + dy) * g.side_in + x + dx) * g.c_in;
-                                    let row0 = (dy * g.k + dx) * g.c_in;
-                                    for c in 0..g.c_in {
-                                        let r = (row0 + c) * g.f;
-                                        dxs[px + c] += dot(&w[r..r + g.f], d);
-                                    }
-                                }
+                            for (r, &o) in offs.iter().enumerate() {
+                                dxs[p0 + o] += dot(&w[r * g.f..(r + 1) * g.f], d);
                             }
                         }
                     }
@@ -673,41 +686,104 @@ fn dot(a: &[f32], b: &[f32]) -> f32 {
     s
 }
 
+/// The offset of each kernel row's input from the input of its position's
+/// top-left pixel: row `(dy * k + dx) * c_in + c` reads `(dy * side_in + dx) *
+/// c_in + c` further on.
+fn kernel_offsets(g: &Geom, offs: &mut Vec<usize>) {
+    offs.clear();
+    for dy in 0..g.k {
+        for dx in 0..g.k {
+            for c in 0..g.c_in {
+                offs.push((dy * g.side_in + dx) * g.c_in + c);
+            }
+        }
+    }
+}
+
 /// One sample through one conv layer: for each output position (row-major),
 /// `out[pos] = relu(bias + sum over (dy, dx, c) ascending of x[y + dy][x + dx][c]
-/// * W[(dy * k + dx) * c_in + c])`, skipping zero inputs; `terms` is scratch.
-fn conv_sample(
+/// * W[(dy * k + dx) * c_in + c])`, all terms (a kernel is small, and skipping its
+/// zero inputs would cost a hard-to-predict branch per term); `offs` from
+/// [`kernel_offsets`]. Common filter counts use a register-sized accumulator;
+/// every variant sums in the same order, so they agree bit for bit.
+fn conv_sample(g: &Geom, w: &[f32], b: &[f32], xs: &[f32], out: &mut [f32], offs: &[usize]) {
+    match g.f {
+        4 => conv_sample_n::<4>(g, w, b, xs, out, offs),
+        8 => conv_sample_n::<8>(g, w, b, xs, out, offs),
+        16 => conv_sample_n::<16>(g, w, b, xs, out, offs),
+        32 => conv_sample_n::<32>(g, w, b, xs, out, offs),
+        _ => {
+            for y in 0..g.side_out {
+                for x in 0..g.side_out {
+                    let xp = &xs[(y * g.side_in + x) * g.c_in..];
+                    let terms = offs.iter().enumerate().map(|(r, &o)| (r, xp[o]));
+                    let o = &mut out[(y * g.side_out + x) * g.f..][..g.f];
+                    accumulate(o, Some(b), terms, w, g.f);
+                    for v in o.iter_mut() {
+                        // a select, not a conditional store; NaN stays NaN
+                        *v = if *v < 0.0 { 0.0 } else { *v };
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// [`conv_sample`] for `F` filters.
+fn conv_sample_n<const F: usize>(
     g: &Geom,
     w: &[f32],
     b: &[f32],
     xs: &[f32],
     out: &mut [f32],
-    terms: &mut Vec<(u32, f32)>,
+    offs: &[usize],
 ) {
+    let bias: [f32; F] = b.try_into().expect("F biases");
+    let w = &w[..offs.len() * F];
     for y in 0..g.side_out {
         for x in 0..g.side_out {
-            terms.clear();
-            for dy in 0..g.k {
-                for dx in 0..g.k {
-                    let px = ((y + dy) * g.side_in + x + dx) * g.c_in;
-                    let row0 = (dy * g.k + dx) * g.c_in;
-                    for c in 0..g.c_in {
-                        let v = xs[px + c];
-                        if v != 0.0 {
-                            terms.push(((row0 + c) as u32, v));
-                        }
-                    }
+            let xp = &xs[(y * g.side_in + x) * g.c_in..];
+            let mut acc = bias;
+            for (&o, row) in offs.iter().zip(w.chunks_exact(F)) {
+                let v = xp[o];
+                let row: &[f32; F] = row.try_into().expect("kernel row");
+                for j in 0..F {
+                    acc[j] += v * row[j];
                 }
             }
-            let o = &mut out[(y * g.side_out + x) * g.f..][..g.f];
-            let t = terms.iter().map(|&(r, v)| (r as usize, v));
-            accumulate(o, Some(b), t, w, g.f);
-            for v in o.iter_mut() {
-                // NaN stays NaN, as in the MLP
-                if *v < 0.0 {
-                    *v = 0.0;
-                }
+            for a in acc.iter_mut() {
+                // a select, not a conditional store; NaN stays NaN, as in the MLP
+                *a = if *a < 0.0 { 0.0 } else { *a };
             }
+            out[(y * g.side_out + x) * F..][..F].copy_from_slice(&acc);
+        }
+    }
+}
+
+/// `gw[r] += xp[offs[r]] * d` for every kernel row `r` (rows of `d.len()`
+/// filters): one position's share of a conv layer's kernel gradient.
+fn conv_grad(gw: &mut [f32], xp: &[f32], d: &[f32], offs: &[usize]) {
+    match d.len() {
+        4 => conv_grad_n::<4>(gw, xp, d, offs),
+        8 => conv_grad_n::<8>(gw, xp, d, offs),
+        16 => conv_grad_n::<16>(gw, xp, d, offs),
+        32 => conv_grad_n::<32>(gw, xp, d, offs),
+        f => {
+            for (&o, row) in offs.iter().zip(gw.chunks_exact_mut(f)) {
+                axpy(row, xp[o], d);
+            }
+        }
+    }
+}
+
+/// [`conv_grad`] for `F` filters.
+fn conv_grad_n<const F: usize>(gw: &mut [f32], xp: &[f32], d: &[f32], offs: &[usize]) {
+    let d: &[f32; F] = d.try_into().expect("F filters");
+    for (&o, row) in offs.iter().zip(gw.chunks_exact_mut(F)) {
+        let v = xp[o];
+        let row: &mut [f32; F] = row.try_into().expect("kernel row");
+        for j in 0..F {
+            row[j] += v * d[j];
         }
     }
 }
@@ -789,7 +865,7 @@ pub struct Workspace {
     mlp_in: Vec<f32>,
     conv_acts: Vec<Vec<f32>>,
     conv_deltas: Vec<Vec<f32>>,
-    terms: Vec<(u32, f32)>,
+    offs: Vec<usize>,
 }
 
 impl Workspace {
