@@ -1,5 +1,5 @@
-//! Benchmarks of the agent crate: environment steps, one learning step, and one
-//! whole training run. Each checks its own result so that a fast wrong answer
+//! Benchmarks of the agent crate: environment steps, one learning step (of `best`
+//! and of `conv`, with its convolutional front-end), and one whole training run. Each checks its own result so that a fast wrong answer
 //! fails.
 //!
 //! Run with `cargo bench -p pathsearch-benches --bench agent`.
@@ -54,10 +54,11 @@ fn env_step(c: &mut Criterion) {
     g.finish();
 }
 
-/// An agent of `best` after a few training episodes on the static world, so that
-/// its replay holds rewarding and other transitions and its weights are trained.
-fn trained_agent() -> Agent {
-    let config = preset("best").unwrap();
+/// An agent of preset `name` after a few training episodes on the static world,
+/// so that its replay holds rewarding and other transitions and its weights are
+/// trained.
+fn trained_agent(name: &str) -> Agent {
+    let config = preset(name).unwrap();
     let world = WorldSpec::static_world().generate();
     let mut env = Env::new(&world, config.env).unwrap();
     let sampler = StartSampler::new(&world, 7, config.expansion_episodes).unwrap();
@@ -88,7 +89,7 @@ fn trained_agent() -> Agent {
 }
 
 fn learn_step(c: &mut Criterion) {
-    let mut agent = trained_agent();
+    let mut agent = trained_agent("best");
     assert_eq!(agent.network().sizes(), &[65, 64, 4]);
     let mut g = c.benchmark_group("agent/learn-step");
     g.throughput(Throughput::Elements(1));
@@ -96,6 +97,25 @@ fn learn_step(c: &mut Criterion) {
         b.iter(|| {
             let loss = agent.learn().unwrap().expect("the replay is not empty");
             assert!(loss.is_finite() && loss >= 0.0, "{loss}");
+            black_box(loss)
+        })
+    });
+    // `conv`: one conv layer of 8 filters 3x3 over the 7x7 view (5x5x8 = 200
+    // features) and the 16 history features into 64 hidden neurons; batch 32,
+    // RMSProp, as `best`
+    let mut agent = trained_agent("conv");
+    assert_eq!(agent.network().sizes(), &[200 + 16, 64, 4]);
+    assert_eq!(agent.network().front_end().param_count(), 80);
+    assert_eq!(agent.config().dqn.batch_size, 32);
+    let kernels = |a: &Agent| a.network().params()[..72].to_vec();
+    g.bench_function("conv8x3-200-64-4", |b| {
+        b.iter(|| {
+            let before = kernels(&agent);
+            let loss = agent.learn().unwrap().expect("the replay is not empty");
+            assert!(loss.is_finite() && loss >= 0.0, "{loss}");
+            // the step reaches the conv kernels, and they stay finite
+            let after = kernels(&agent);
+            assert!(after != before && after.iter().all(|w| w.is_finite()));
             black_box(loss)
         })
     });
