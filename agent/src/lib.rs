@@ -39,6 +39,10 @@
 //! The pieces are checked on their own (finite-difference gradients, exact Q* of
 //! a small chain, Fig. 2's history), so the gap is most likely in details the
 //! report leaves open (loss and penalty scaling, RMSProp's epsilon, input scaling).
+//! The `conv` preset (V-D (1): `best` with one conv layer of 8 filters 3x3 in
+//! front of the MLP), seeds 0..4: 0.697, 0.545, 0.727, 0.212 (mean 0.545)
+//! against `best`'s 0.758, 0.455, 0.212, 0.515 (mean 0.485) for the same seeds;
+//! too few seeds to call it better.
 //!
 //! ```
 //! use agent::{preset, train, Checkpoint};

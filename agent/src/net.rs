@@ -23,7 +23,10 @@
 //! per term); the backward pass sums over samples and positions in ascending
 //! order, skipping positions whose output gradient is all zero. Without a front-end the
 //! network is exactly the plain MLP (same parameters, same results bit for bit,
-//! same code path).
+//! same code path). The front-end costs time mostly in the MLP behind it: its
+//! 216 inputs are mostly non-zero where the plain network's 65 are mostly zero,
+//! so one learning step of `conv` (batch 32) took about 170 us against 28 us for
+//! `best` in the same bench run (`agent/learn-step/*`, shared machine).
 //!
 //! # Kernels and bit-identical results
 //! Every matrix product is written as a sequence of `axpy` updates: the outer loop
@@ -701,8 +704,8 @@ fn kernel_offsets(g: &Geom, offs: &mut Vec<usize>) {
 }
 
 /// One sample through one conv layer: for each output position (row-major),
-/// `out[pos] = relu(bias + sum over (dy, dx, c) ascending of x[y + dy][x + dx][c]
-/// * W[(dy * k + dx) * c_in + c])`, all terms (a kernel is small, and skipping its
+/// `out[pos] = relu(bias + sum over (dy, dx, c) ascending of
+/// x[y + dy][x + dx][c] * W[(dy * k + dx) * c_in + c])`, all terms (a kernel is small, and skipping its
 /// zero inputs would cost a hard-to-predict branch per term); `offs` from
 /// [`kernel_offsets`]. Common filter counts use a register-sized accumulator;
 /// every variant sums in the same order, so they agree bit for bit.
