@@ -442,7 +442,8 @@ impl Config {
 
     /// The network's MLP layer sizes (as [`crate::QNetwork::sizes`]): its inputs
     /// (the network inputs without a front-end, else the front-end's features
-    /// followed by the history features), hidden widths, 4.
+    /// followed by the history features), hidden widths, 4. Panics, as
+    /// [`Config::front_end`], on conv layers that do not fit the view.
     pub fn layer_sizes(&self) -> Vec<usize> {
         let front = self.front_end();
         let mut s = vec![self.input_len() - front.input_len() + front.features()];
@@ -527,5 +528,56 @@ impl Config {
             return err("divergence_q must be positive");
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn conv_layers_are_read_checked_and_left_out_when_empty() {
+        let c =
+            Config::from_json(r#"{"network": {"conv": [{"filters": 8, "kernel": 3}]}}"#).unwrap();
+        assert_eq!(c.network.conv, vec![ConvLayer::DEFAULT]);
+        assert_eq!(c.network.hidden, vec![64]);
+        assert_eq!(c.layer_sizes(), vec![200 + 16, 64, 4]);
+        assert_eq!(Config::from_json(&c.to_json()).unwrap(), c);
+        // the default has no conv field in its JSON, and reads back without it
+        assert!(!Config::default().to_json().contains("conv"));
+        assert_eq!(
+            Config::from_json(r#"{"network": {"hidden": [64]}}"#).unwrap(),
+            Config::default()
+        );
+        // a kernel larger than its input, zero filters, unknown fields
+        for bad in [
+            r#"{"network": {"conv": [{"filters": 8, "kernel": 8}]}}"#,
+            r#"{"network": {"conv": [{"filters": 8, "kernel": 5}, {"filters": 4, "kernel": 4}]}}"#,
+            r#"{"network": {"conv": [{"filters": 0, "kernel": 3}]}}"#,
+            r#"{"network": {"conv": [{"filters": 8, "kernel": 0}]}}"#,
+        ] {
+            let e = Config::from_json(bad).unwrap_err();
+            assert!(
+                matches!(&e, Error::Config(m) if m.contains("network.conv")),
+                "{bad}: {e}"
+            );
+        }
+        for bad in [
+            r#"{"network": {"conv": [{"filters": 8, "kernel": 3, "stride": 2}]}}"#,
+            r#"{"network": {"conv": [{"filters": 8}]}}"#,
+        ] {
+            assert!(matches!(
+                Config::from_json(bad).unwrap_err(),
+                Error::ConfigJson(_)
+            ));
+        }
+        // a smaller view must still fit the kernel
+        let mut c = Config::default();
+        c.network.conv = vec![ConvLayer::DEFAULT];
+        c.env.view = 3;
+        assert!(c.validate().is_ok());
+        assert_eq!(c.layer_sizes()[0], 8 + 16);
+        c.env.view = 1;
+        assert!(c.validate().is_err());
     }
 }
