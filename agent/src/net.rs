@@ -206,7 +206,8 @@ impl FrontEnd {
     }
 }
 
-/// Number of parameters of a network with layer sizes `sizes`.
+/// Number of parameters of an MLP with layer sizes `sizes` (a front-end adds
+/// [`FrontEnd::param_count`]).
 pub fn param_count(sizes: &[usize]) -> usize {
     sizes.windows(2).map(|p| p[0] * p[1] + p[1]).sum()
 }
