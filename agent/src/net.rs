@@ -25,8 +25,9 @@
 //! network is exactly the plain MLP (same parameters, same results bit for bit,
 //! same code path). The front-end costs time mostly in the MLP behind it: its
 //! 216 inputs are mostly non-zero where the plain network's 65 are mostly zero,
-//! so one learning step of `conv` (batch 32) took about 170 us against 28 us for
-//! `best` in the same bench run (`agent/learn-step/*`, shared machine).
+//! so one learning step of `conv` (batch 32) took 170 to 290 us against 26 to
+//! 28 us for `best` (`agent/learn-step/*` on a shared 2-core machine, load
+//! average up to 6, so the spread is mostly the machine's).
 //!
 //! # Kernels and bit-identical results
 //! Every matrix product is written as a sequence of `axpy` updates: the outer loop
