@@ -1,28 +1,33 @@
 //! [`Checkpoint`]: a network with its config, seed and episode, as bytes.
 //!
-//! Format (version 1, all integers little-endian):
+//! Format (version 2, all integers little-endian):
 //!
 //! | bytes | content |
 //! | --- | --- |
 //! | 8 | magic `PSDQNCK\0` |
-//! | 4 | format version (1) |
+//! | 4 | format version (2) |
 //! | 8 | total length in bytes, checksum included |
 //! | 4 | episodes completed |
 //! | 8 | run seed |
 //! | 4 + n | config as JSON: length n, then UTF-8 bytes |
-//! | 4 + 4k | layer sizes: count k, then each |
+//! | 4 + 4k | MLP layer sizes ([`QNetwork::sizes`]): count k, then each |
+//! | 4 + 4 + 8c | conv front-end: view side (0 without), layer count c, then filters and kernel of each layer |
 //! | 4 + 4m | parameters: count m, then each f32 (layout of [`QNetwork::params`]) |
 //! | 8 | FNV-1a 64 checksum of all bytes before it |
+//!
+//! Version 1, written before the front-end existed, is the same without the
+//! front-end row; it is still read (as a network without front-end).
 //!
 //! A checkpoint holds what evaluation needs; it does not hold the optimiser state
 //! or the replay, so training cannot resume from it bit for bit.
 
 use crate::error::CheckpointError;
-use crate::net::{param_count, QNetwork};
+use crate::net::{param_count, FrontEnd, QNetwork};
 use crate::Config;
+use crate::ConvLayer;
 
 const MAGIC: &[u8; 8] = b"PSDQNCK\0";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 /// Magic, version and length.
 const HEADER: usize = 8 + 4 + 8;
 
@@ -66,6 +71,13 @@ impl Checkpoint {
         for &s in sizes {
             out.extend_from_slice(&(s as u32).to_le_bytes());
         }
+        let front = self.network.front_end();
+        out.extend_from_slice(&(front.view() as u32).to_le_bytes());
+        out.extend_from_slice(&(front.layers().len() as u32).to_le_bytes());
+        for c in front.layers() {
+            out.extend_from_slice(&(c.filters as u32).to_le_bytes());
+            out.extend_from_slice(&(c.kernel as u32).to_le_bytes());
+        }
         out.extend_from_slice(&(params.len() as u32).to_le_bytes());
         for &p in params {
             out.extend_from_slice(&p.to_le_bytes());
@@ -97,7 +109,7 @@ impl Checkpoint {
             });
         }
         let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
-        if version != VERSION {
+        if version != VERSION && version != 1 {
             return Err(CheckpointError::Version(version));
         }
         let total = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
@@ -140,8 +152,26 @@ impl Checkpoint {
                 found: sizes,
             });
         }
+        let mut front = FrontEnd::none();
+        if version >= 2 {
+            front.view = r.u32()? as usize;
+            let c = r.u32()? as usize;
+            for _ in 0..c {
+                let filters = r.u32()? as usize;
+                let kernel = r.u32()? as usize;
+                front.layers.push(ConvLayer { filters, kernel });
+            }
+        }
+        // the config's front-end is valid, so an equal one is too
+        let expected_front = config.front_end();
+        if front != expected_front {
+            return Err(CheckpointError::FrontEnd {
+                expected: expected_front,
+                found: front,
+            });
+        }
         let m = r.u32()? as usize;
-        if m != param_count(&sizes) {
+        if m != front.param_count() + param_count(&sizes) {
             return Err(CheckpointError::Shape {
                 expected,
                 found: sizes,
@@ -158,9 +188,11 @@ impl Checkpoint {
             ));
         }
         let network =
-            QNetwork::from_parts(sizes.clone(), params).map_err(|_| CheckpointError::Shape {
-                expected: expected.clone(),
-                found: sizes,
+            QNetwork::from_parts_with_front_end(front, sizes.clone(), params).map_err(|_| {
+                CheckpointError::Shape {
+                    expected: expected.clone(),
+                    found: sizes,
+                }
             })?;
         Ok(Checkpoint {
             config,
@@ -230,6 +262,101 @@ mod tests {
         assert_eq!(d.to_bytes(), b);
         let bits = |n: &QNetwork| n.params().iter().map(|p| p.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&d.network), bits(&c.network));
+    }
+
+    fn conv_sample() -> Checkpoint {
+        let config = preset("conv").unwrap();
+        let network = QNetwork::with_front_end(
+            &config.front_end(),
+            &config.layer_sizes(),
+            &mut crate::rng::stream(1, 2),
+        );
+        Checkpoint {
+            config,
+            seed: 43,
+            episode: 100,
+            network,
+        }
+    }
+
+    #[test]
+    fn a_conv_network_round_trips_exactly() {
+        let c = conv_sample();
+        assert!(!c.network.front_end().is_empty());
+        let b = c.to_bytes();
+        let d = Checkpoint::from_bytes(&b).unwrap();
+        assert_eq!(d, c);
+        assert_eq!(d.network.front_end(), c.network.front_end());
+        assert_eq!(d.to_bytes(), b);
+        for n in 0..b.len() {
+            assert!(matches!(
+                Checkpoint::from_bytes(&b[..n]).unwrap_err(),
+                CheckpointError::Truncated { .. }
+            ));
+        }
+    }
+
+    #[test]
+    fn a_front_end_that_does_not_fit_its_config_is_an_error() {
+        // same MLP sizes (200 features + 16), other front-end
+        let mut c = conv_sample();
+        let other = FrontEnd::new(
+            7,
+            &[
+                ConvLayer {
+                    filters: 2,
+                    kernel: 1,
+                },
+                ConvLayer::DEFAULT,
+            ],
+        )
+        .unwrap();
+        c.network = QNetwork::with_front_end(
+            &other,
+            &c.config.layer_sizes(),
+            &mut crate::rng::stream(1, 2),
+        );
+        let e = Checkpoint::from_bytes(&c.to_bytes()).unwrap_err();
+        assert_eq!(
+            e,
+            CheckpointError::FrontEnd {
+                expected: c.config.front_end(),
+                found: other
+            }
+        );
+        // a conv network under a config without front-end: the sizes differ
+        let mut c = conv_sample();
+        c.config.network.conv.clear();
+        let e = Checkpoint::from_bytes(&c.to_bytes()).unwrap_err();
+        assert!(matches!(e, CheckpointError::Shape { .. }), "{e:?}");
+    }
+
+    #[test]
+    fn version_1_checkpoints_are_still_read() {
+        // version 1 is version 2 without the front-end row (8 zero bytes for a
+        // network without front-end)
+        let c = sample();
+        let b = c.to_bytes();
+        let k = c.network.sizes().len();
+        let config_len = u32::from_le_bytes(b[HEADER + 12..HEADER + 16].try_into().unwrap());
+        let at = HEADER + 16 + config_len as usize + 4 + 4 * k;
+        assert_eq!(&b[at..at + 8], &[0; 8]);
+        let mut v1 = [&b[..at], &b[at + 8..b.len() - 8]].concat();
+        v1[8..12].copy_from_slice(&1u32.to_le_bytes());
+        let total = (v1.len() + 8) as u64;
+        v1[12..20].copy_from_slice(&total.to_le_bytes());
+        let sum = fnv1a(&v1);
+        v1.extend_from_slice(&sum.to_le_bytes());
+        assert_eq!(Checkpoint::from_bytes(&v1).unwrap(), c);
+        assert_eq!(
+            Checkpoint::from_bytes(&{
+                let mut x = v1.clone();
+                x[8] = 3;
+                x
+            })
+            .unwrap_err(),
+            CheckpointError::Version(3)
+        );
     }
 
     #[test]

@@ -125,7 +125,11 @@ impl Agent {
     pub fn new(config: &Config, seed: u64) -> Result<Agent, Error> {
         config.validate()?;
         let sizes = config.layer_sizes();
-        let online = QNetwork::new(&sizes, &mut rng::stream(seed, rng::INIT));
+        let online = QNetwork::with_front_end(
+            &config.front_end(),
+            &sizes,
+            &mut rng::stream(seed, rng::INIT),
+        );
         Agent::with_network(config, seed, online)
     }
 
@@ -139,6 +143,12 @@ impl Agent {
             return Err(Error::ShapeMismatch {
                 expected: sizes,
                 found: network.sizes().to_vec(),
+            });
+        }
+        if *network.front_end() != config.front_end() {
+            return Err(Error::FrontEndMismatch {
+                expected: config.front_end(),
+                found: network.front_end().clone(),
             });
         }
         let obs_len = config.observation_len();
@@ -418,8 +428,9 @@ fn max_abs(q: &[f32], bound: f32) -> Result<f32, f32> {
     Ok(m)
 }
 
-/// Adds the gradient of the L2 penalty over the weight matrices (biases excluded)
-/// to `grads`: `2 * l2 * w` for `l2 * sum(w^2)`, `l2 * w / ||w||` for
+/// Adds the gradient of the L2 penalty over the weights of every layer (conv
+/// kernels and MLP matrices, [`QNetwork::weight_ranges`]; biases excluded) to
+/// `grads`: `2 * l2 * w` for `l2 * sum(w^2)`, `l2 * w / ||w||` for
 /// `l2 * ||w||`.
 pub fn add_l2_gradient(net: &QNetwork, grads: &mut [f32], l2: f32, form: L2Form) {
     if l2 <= 0.0 {
@@ -437,10 +448,9 @@ pub fn add_l2_gradient(net: &QNetwork, grads: &mut [f32], l2: f32, form: L2Form)
         }
     };
     let params = net.params();
-    for l in 0..net.layers() {
-        let off = net.layer_offset(l);
-        let n = net.sizes()[l] * net.sizes()[l + 1];
-        for (g, &w) in grads[off..off + n].iter_mut().zip(&params[off..off + n]) {
+    // conv kernels, then the MLP's matrices
+    for r in net.weight_ranges() {
+        for (g, &w) in grads[r.clone()].iter_mut().zip(&params[r]) {
             *g += scale * w;
         }
     }
@@ -551,14 +561,49 @@ mod tests {
 
     #[test]
     fn both_l2_forms_match_finite_differences_of_their_penalty() {
-        let net = QNetwork::new(&[6, 5, 4], &mut rng::stream(3, 2));
+        let plain = QNetwork::new(&[6, 5, 4], &mut rng::stream(3, 2));
+        let front = crate::FrontEnd::new(
+            4,
+            &[
+                crate::ConvLayer {
+                    filters: 2,
+                    kernel: 2,
+                },
+                crate::ConvLayer {
+                    filters: 3,
+                    kernel: 2,
+                },
+            ],
+        )
+        .unwrap();
+        let mut conv = QNetwork::with_front_end(&front, &[12 + 2, 5, 4], &mut rng::stream(3, 2));
+        // non-zero biases: the penalty must leave them alone
+        for v in conv.params_mut().iter_mut() {
+            if *v == 0.0 {
+                *v = 0.3;
+            }
+        }
+        for net in [plain, conv] {
+            both_l2_forms_on(&net);
+        }
+    }
+
+    fn both_l2_forms_on(net: &QNetwork) {
+        let weights: Vec<usize> = net.weight_ranges().into_iter().flatten().collect();
+        for form in [L2Form::SquaredNorm, L2Form::Norm] {
+            let mut g = vec![0.0f32; net.params().len()];
+            add_l2_gradient(net, &mut g, 0.01, form);
+            for (k, &gk) in g.iter().enumerate() {
+                assert_eq!(gk != 0.0, weights.contains(&k), "{form:?} param {k}");
+            }
+        }
         for form in [L2Form::SquaredNorm, L2Form::Norm] {
             let penalty = |n: &QNetwork| -> f64 {
                 let s = n.weight_square_sum();
                 0.01 * if form == L2Form::Norm { s.sqrt() } else { s }
             };
             let mut g = vec![0.0f32; net.params().len()];
-            add_l2_gradient(&net, &mut g, 0.01, form);
+            add_l2_gradient(net, &mut g, 0.01, form);
             for (k, &gk) in g.iter().enumerate() {
                 let h = 1e-3f32;
                 let mut up = net.clone();

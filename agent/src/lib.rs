@@ -12,8 +12,10 @@
 //!   blew up).
 //! * [`Agent`]: sees only observations, rewards and its own actions. It builds the
 //!   network input from the view and an [`ActionHistory`], acts epsilon-greedily
-//!   with its [`QNetwork`], stores transitions in a [`Replay`] (uniform or
-//!   proportional) and learns with [`RmsProp`] against a target network.
+//!   with its [`QNetwork`] (an MLP, optionally behind a convolutional
+//!   [`FrontEnd`] over the view: `network.conv`, preset `conv`), stores
+//!   transitions in a [`Replay`] (uniform or proportional) and learns with
+//!   [`RmsProp`] against a target network.
 //! * [`Checkpoint`]: network, config, seed and episode as bytes
 //!   ([`Checkpoint::to_bytes`], [`Checkpoint::from_bytes`]).
 //! * [`evaluate`] / [`Evaluator`]: runs a [`worldgen::TestSet`] without learning
@@ -37,6 +39,10 @@
 //! The pieces are checked on their own (finite-difference gradients, exact Q* of
 //! a small chain, Fig. 2's history), so the gap is most likely in details the
 //! report leaves open (loss and penalty scaling, RMSProp's epsilon, input scaling).
+//! The `conv` preset (V-D (1): `best` with one conv layer of 8 filters 3x3 in
+//! front of the MLP), seeds 0..4: 0.697, 0.545, 0.727, 0.212 (mean 0.545)
+//! against `best`'s 0.758, 0.455, 0.212, 0.515 (mean 0.485) for the same seeds;
+//! too few seeds to call it better.
 //!
 //! ```
 //! use agent::{preset, train, Checkpoint};
@@ -81,14 +87,14 @@ mod runner;
 
 pub use checkpoint::Checkpoint;
 pub use config::{
-    Config, DqnConfig, EpsilonSchedule, History, L2Form, LossConfig, LossKind, NetworkConfig,
-    ReplayConfig, ReplayKind, RmsPropConfig, Truncation, WorldOrder,
+    Config, ConvLayer, DqnConfig, EpsilonSchedule, History, L2Form, LossConfig, LossKind,
+    NetworkConfig, ReplayConfig, ReplayKind, RmsPropConfig, Truncation, WorldOrder,
 };
 pub use dqn::{add_l2_gradient, argmax, td_loss, Agent, AgentEpisodeStats, Divergence, EpisodeEnd};
 pub use error::{CheckpointError, Error};
 pub use eval::{evaluate, EvalEpisode, Evaluation, Evaluator};
 pub use history::ActionHistory;
-pub use net::{param_count, QNetwork, Workspace, WIDE};
+pub use net::{param_count, FrontEnd, QNetwork, Workspace, WIDE};
 pub use optim::{RmsProp, TINY_GRAD};
 pub use presets::{preset, preset_names, PRESETS};
 pub use replay::{Batch, Replay, Transition};

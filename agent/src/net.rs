@@ -1,8 +1,33 @@
-//! [`QNetwork`]: the multilayer perceptron of II-A with hand-written f32 kernels.
+//! [`QNetwork`]: the multilayer perceptron of II-A with hand-written f32 kernels,
+//! optionally behind a convolutional [`FrontEnd`] (V-D (1)).
 //!
 //! Layers are fully connected; hidden layers use ReLU, the 4 outputs (one Q-value
 //! per action, in [`worldgen::task::Action`] order) are linear, so one forward pass
 //! values all actions.
+//!
+//! # Convolutional front-end
+//! With `network.conv` set ([`crate::NetworkConfig::conv`]), the first
+//! `view * view` inputs (the view, row-major, y down) go through conv layers
+//! first: each of `filters` square `kernel x kernel` kernels over all input
+//! channels, stride 1, "valid" padding (a layer's output side is its input side
+//! minus `kernel - 1`), ReLU. The last layer's output, flattened position-major
+//! with channels last (`(y * side + x) * filters + f`), is followed by the
+//! remaining inputs (the history features) to form the MLP's input; the `conv`
+//! preset's one layer of 8 filters 3x3 turns the 7x7 view into 5x5x8 = 200
+//! features, so the MLP is 216-64-4 ([`QNetwork::sizes`] are the MLP's sizes,
+//! [`QNetwork::input_len`] the network's). The conv kernels follow the same
+//! discipline as the MLP's: each output position starts from the biases and
+//! adds every input under the kernel times its kernel row in a fixed order
+//! (kernel row, column, input channel), vectorised across filters (all terms:
+//! a kernel is small, and skipping its zeros would cost a hard-to-predict branch
+//! per term); the backward pass sums over samples and positions in ascending
+//! order, skipping positions whose output gradient is all zero. Without a front-end the
+//! network is exactly the plain MLP (same parameters, same results bit for bit,
+//! same code path). The front-end costs time mostly in the MLP behind it: its
+//! 216 inputs are mostly non-zero where the plain network's 65 are mostly zero,
+//! so one learning step of `conv` (batch 32) took 170 to 290 us against 26 to
+//! 28 us for `best` (`agent/learn-step/*` on a shared 2-core machine, load
+//! average up to 6, so the spread is mostly the machine's).
 //!
 //! # Kernels and bit-identical results
 //! Every matrix product is written as a sequence of `axpy` updates: the outer loop
@@ -23,24 +48,167 @@
 //! their terms, eight samples at a time to keep several accumulators in flight.
 //!
 //! # Parameters
-//! All parameters live in one flat `Vec<f32>`: for each layer, its weight matrix
-//! (`inputs x outputs`, input-major: row `i` holds the weights from input `i`),
-//! then its biases. Initialisation is Glorot (Xavier) uniform, `U(-l, l)` with
-//! `l = sqrt(6 / (fan_in + fan_out))`, drawn layer by layer in that order from the
-//! given rng, and zero biases: the Keras defaults the report's code most likely
-//! used.
+//! All parameters live in one flat `Vec<f32>`: first the front-end's conv layers
+//! (if any), input side first, each its kernels (`k * k * in_channels` rows of
+//! `filters` values; row `(dy * k + dx) * in_channels + c` holds the weights of
+//! kernel offset `(dy, dx)` and input channel `c` for every filter), then its
+//! `filters` biases; then, for each MLP layer, its weight matrix (`inputs x
+//! outputs`, input-major: row `i` holds the weights from input `i`), then its
+//! biases. Initialisation is Glorot (Xavier) uniform, `U(-l, l)` with
+//! `l = sqrt(6 / (fan_in + fan_out))` (for a conv layer `fan_in = k * k *
+//! in_channels`, `fan_out = k * k * filters`), drawn layer by layer in that order
+//! from the given rng, conv layers before the MLP, and zero biases: the Keras
+//! defaults the report's code most likely used. The L2 penalty covers every
+//! weight, conv kernels included, and no bias ([`QNetwork::weight_ranges`]).
 
+use crate::config::ConvLayer;
 use crate::Error;
 use rand::Rng;
+use std::ops::Range;
 
-/// A fully connected ReLU network with flat parameters.
+/// A fully connected ReLU network with flat parameters, optionally behind a
+/// convolutional [`FrontEnd`] over the view.
 #[derive(Clone, Debug, PartialEq)]
 pub struct QNetwork {
+    front: FrontEnd,
     sizes: Vec<usize>,
     params: Vec<f32>,
 }
 
-/// Number of parameters of a network with layer sizes `sizes`.
+/// The optional convolutional front-end of a [`QNetwork`]: conv layers (stride 1,
+/// "valid" padding, ReLU) over the first `view * view` inputs (the view,
+/// row-major, y down), whose flattened output replaces the view in the MLP's
+/// input. Activations are stored position-major, channels last: value
+/// `(y * side + x) * channels + c`. The empty front-end (no layers) is none at all.
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub struct FrontEnd {
+    pub(crate) view: usize,
+    pub(crate) layers: Vec<ConvLayer>,
+}
+
+/// One conv layer's shape within a front-end.
+#[derive(Clone, Copy, Debug)]
+struct Geom {
+    /// Side of the input, in pixels.
+    side_in: usize,
+    /// Input channels.
+    c_in: usize,
+    /// Kernel side.
+    k: usize,
+    /// Filters (output channels).
+    f: usize,
+    /// Side of the output: `side_in - k + 1`.
+    side_out: usize,
+    /// Offset of the layer's weights in the flat parameters.
+    off: usize,
+}
+
+impl Geom {
+    fn in_len(&self) -> usize {
+        self.side_in * self.side_in * self.c_in
+    }
+    fn out_len(&self) -> usize {
+        self.side_out * self.side_out * self.f
+    }
+    fn weights(&self) -> usize {
+        self.k * self.k * self.c_in * self.f
+    }
+}
+
+impl FrontEnd {
+    /// No front-end: the network is a plain MLP over all its inputs.
+    pub fn none() -> FrontEnd {
+        FrontEnd::default()
+    }
+
+    /// Checks that `layers` fit a `view x view` input: every filter count and
+    /// kernel at least 1, every kernel at most its input's side.
+    pub fn check(view: usize, layers: &[ConvLayer]) -> Result<(), String> {
+        let mut side = view;
+        for (i, c) in layers.iter().enumerate() {
+            if c.filters == 0 {
+                return Err(format!("layer {i}: filters must be at least 1"));
+            }
+            if c.kernel == 0 || c.kernel > side {
+                return Err(format!(
+                    "layer {i}: kernel {} must be in 1..={side} (its input is {side}x{side})",
+                    c.kernel
+                ));
+            }
+            side = side - c.kernel + 1;
+        }
+        Ok(())
+    }
+
+    /// The front-end of `layers` over a `view x view` input (see
+    /// [`FrontEnd::check`]); empty `layers` give [`FrontEnd::none`].
+    pub fn new(view: usize, layers: &[ConvLayer]) -> Result<FrontEnd, Error> {
+        FrontEnd::check(view, layers).map_err(|m| Error::Config(format!("network.conv: {m}")))?;
+        if layers.is_empty() {
+            return Ok(FrontEnd::none());
+        }
+        Ok(FrontEnd {
+            view,
+            layers: layers.to_vec(),
+        })
+    }
+
+    /// True without conv layers.
+    pub fn is_empty(&self) -> bool {
+        self.layers.is_empty()
+    }
+
+    /// Side of the view it reads, in pixels (0 when empty).
+    pub fn view(&self) -> usize {
+        self.view
+    }
+
+    /// The conv layers, input side first.
+    pub fn layers(&self) -> &[ConvLayer] {
+        &self.layers
+    }
+
+    /// Network inputs it reads: `view * view` (0 when empty).
+    pub fn input_len(&self) -> usize {
+        if self.is_empty() {
+            0
+        } else {
+            self.view * self.view
+        }
+    }
+
+    /// Features it gives the MLP: `side * side * filters` of its last layer (0
+    /// when empty).
+    pub fn features(&self) -> usize {
+        self.geometry().last().map_or(0, |g| g.out_len())
+    }
+
+    /// Number of its parameters (weights and biases of every conv layer).
+    pub fn param_count(&self) -> usize {
+        self.geometry().map(|g| g.weights() + g.f).sum()
+    }
+
+    fn geometry(&self) -> impl Iterator<Item = Geom> + '_ {
+        let (mut side, mut c_in, mut off) = (self.view, 1, 0);
+        self.layers.iter().map(move |c| {
+            let g = Geom {
+                side_in: side,
+                c_in,
+                k: c.kernel,
+                f: c.filters,
+                side_out: side - c.kernel + 1,
+                off,
+            };
+            side = g.side_out;
+            c_in = g.f;
+            off += g.weights() + g.f;
+            g
+        })
+    }
+}
+
+/// Number of parameters of an MLP with layer sizes `sizes` (a front-end adds
+/// [`FrontEnd::param_count`]).
 pub fn param_count(sizes: &[usize]) -> usize {
     sizes.windows(2).map(|p| p[0] * p[1] + p[1]).sum()
 }
@@ -50,11 +218,35 @@ impl QNetwork {
     /// uniform weights from `rng` and zero biases. Panics on fewer than two sizes
     /// or a zero size.
     pub fn new<R: Rng + ?Sized>(sizes: &[usize], rng: &mut R) -> QNetwork {
+        QNetwork::with_front_end(&FrontEnd::none(), sizes, rng)
+    }
+
+    /// A network with the conv front-end `front` and MLP layer sizes `sizes`
+    /// (MLP inputs, hidden..., outputs; the MLP inputs are the front-end's
+    /// features, then the inputs after the view). Glorot uniform weights are drawn
+    /// from `rng` for the conv layers first (`fan_in = k * k * in_channels`,
+    /// `fan_out = k * k * filters`), then for the MLP; all biases are zero. With an
+    /// empty front-end this is [`QNetwork::new`], bit for bit. Panics on fewer
+    /// than two sizes, a zero size or MLP inputs fewer than the front-end's
+    /// features.
+    pub fn with_front_end<R: Rng + ?Sized>(
+        front: &FrontEnd,
+        sizes: &[usize],
+        rng: &mut R,
+    ) -> QNetwork {
         assert!(
-            sizes.len() >= 2 && !sizes.contains(&0),
+            sizes.len() >= 2 && !sizes.contains(&0) && sizes[0] >= front.features(),
             "bad sizes {sizes:?}"
         );
-        let mut params = Vec::with_capacity(param_count(sizes));
+        let mut params = Vec::with_capacity(front.param_count() + param_count(sizes));
+        for g in front.geometry() {
+            let (fan_in, fan_out) = (g.k * g.k * g.c_in, g.k * g.k * g.f);
+            let limit = (6.0 / (fan_in + fan_out) as f64).sqrt() as f32;
+            for _ in 0..g.weights() {
+                params.push((rng.random::<f32>() * 2.0 - 1.0) * limit);
+            }
+            params.extend(std::iter::repeat_n(0.0, g.f));
+        }
         for p in sizes.windows(2) {
             let (fan_in, fan_out) = (p[0], p[1]);
             let limit = (6.0 / (fan_in + fan_out) as f64).sqrt() as f32;
@@ -64,6 +256,7 @@ impl QNetwork {
             params.extend(std::iter::repeat_n(0.0, fan_out));
         }
         QNetwork {
+            front: front.clone(),
             sizes: sizes.to_vec(),
             params,
         }
@@ -71,23 +264,49 @@ impl QNetwork {
 
     /// A network from layer sizes and flat parameters (layout in the module doc).
     pub fn from_parts(sizes: Vec<usize>, params: Vec<f32>) -> Result<QNetwork, Error> {
-        if sizes.len() < 2 || sizes.contains(&0) || param_count(&sizes) != params.len() {
+        QNetwork::from_parts_with_front_end(FrontEnd::none(), sizes, params)
+    }
+
+    /// A network from its front-end, MLP layer sizes and flat parameters (layout
+    /// in the module doc).
+    pub fn from_parts_with_front_end(
+        front: FrontEnd,
+        sizes: Vec<usize>,
+        params: Vec<f32>,
+    ) -> Result<QNetwork, Error> {
+        if sizes.len() < 2
+            || sizes.contains(&0)
+            || sizes[0] < front.features()
+            || front.param_count() + param_count(&sizes) != params.len()
+        {
             return Err(Error::ShapeMismatch {
                 expected: sizes.clone(),
                 found: vec![params.len()],
             });
         }
-        Ok(QNetwork { sizes, params })
+        Ok(QNetwork {
+            front,
+            sizes,
+            params,
+        })
     }
 
-    /// Layer sizes: inputs, hidden widths, outputs.
+    /// The MLP's layer sizes: its inputs (the network inputs without a
+    /// front-end; else the front-end's features, then the inputs after the view),
+    /// hidden widths, outputs.
     pub fn sizes(&self) -> &[usize] {
         &self.sizes
     }
 
-    /// Number of inputs.
+    /// The convolutional front-end ([`FrontEnd::none`] for a plain MLP).
+    pub fn front_end(&self) -> &FrontEnd {
+        &self.front
+    }
+
+    /// Number of inputs: the view the front-end reads (if any), then the inputs
+    /// passed straight to the MLP.
     pub fn input_len(&self) -> usize {
-        self.sizes[0]
+        self.sizes[0] - self.front.features() + self.front.input_len()
     }
 
     /// Number of outputs.
@@ -108,18 +327,32 @@ impl QNetwork {
     /// Copies the parameters of `other` (same sizes) into this network.
     pub fn copy_from(&mut self, other: &QNetwork) {
         assert_eq!(self.sizes, other.sizes);
+        assert_eq!(self.front, other.front);
         self.params.copy_from_slice(&other.params);
     }
 
-    /// Number of layers (weight matrices).
+    /// Number of MLP layers (weight matrices), front-end excluded.
     pub fn layers(&self) -> usize {
         self.sizes.len() - 1
     }
 
-    /// Offset of layer `l`'s weights in [`QNetwork::params`]; its biases follow
-    /// the `sizes[l] * sizes[l + 1]` weights.
+    /// Offset of MLP layer `l`'s weights in [`QNetwork::params`] (after the
+    /// front-end's parameters); its biases follow the `sizes[l] * sizes[l + 1]`
+    /// weights.
     pub fn layer_offset(&self, l: usize) -> usize {
-        param_count(&self.sizes[..=l])
+        self.front.param_count() + param_count(&self.sizes[..=l])
+    }
+
+    /// The ranges of [`QNetwork::params`] that hold weights (biases excluded):
+    /// each conv layer's kernels, then each MLP layer's matrix. The L2 penalty
+    /// covers exactly these.
+    pub fn weight_ranges(&self) -> Vec<Range<usize>> {
+        let conv = self.front.geometry().map(|g| g.off..g.off + g.weights());
+        let mlp = (0..self.layers()).map(|l| {
+            let off = self.layer_offset(l);
+            off..off + self.sizes[l] * self.sizes[l + 1]
+        });
+        conv.chain(mlp).collect()
     }
 
     fn layer(&self, l: usize) -> (&[f32], &[f32]) {
@@ -131,8 +364,9 @@ impl QNetwork {
 
     /// Sum of the squared weights (biases excluded), the L2 penalty's base.
     pub fn weight_square_sum(&self) -> f64 {
-        (0..self.layers())
-            .flat_map(|l| self.layer(l).0.iter())
+        self.weight_ranges()
+            .into_iter()
+            .flat_map(|r| self.params[r].iter())
             .map(|&w| w as f64 * w as f64)
             .sum()
     }
@@ -154,10 +388,28 @@ impl QNetwork {
     /// summed over `i` in ascending order, vectorised across outputs, and the
     /// choice depends on the layer's width only, so a batch row equals the
     /// single-input result bit for bit.
+    ///
+    /// With a front-end, the conv layers run first, sample by sample: each
+    /// output position starts from the biases and adds, for the kernel's rows
+    /// `dy`, columns `dx` and input channels in ascending order, the input times
+    /// that kernel row (vectorised across filters); their output and the
+    /// inputs after the view form the MLP's input.
     pub fn forward<'w>(&self, input: &[f32], batch: usize, ws: &'w mut Workspace) -> &'w [f32] {
-        let layers = self.layers();
-        assert_eq!(input.len(), batch * self.sizes[0]);
+        assert_eq!(input.len(), batch * self.input_len());
         ws.fit(&self.sizes, batch);
+        if self.front.is_empty() {
+            self.mlp_forward(input, batch, ws);
+        } else {
+            self.front_forward(input, batch, ws);
+            let x = std::mem::take(&mut ws.mlp_in);
+            self.mlp_forward(&x[..batch * self.sizes[0]], batch, ws);
+            ws.mlp_in = x;
+        }
+        &ws.acts[self.layers() - 1][..batch * self.output_len()]
+    }
+
+    fn mlp_forward(&self, input: &[f32], batch: usize, ws: &mut Workspace) {
+        let layers = self.layers();
         for l in 0..layers {
             let (nin, nout) = (self.sizes[l], self.sizes[l + 1]);
             let (w, b) = self.layer(l);
@@ -188,7 +440,40 @@ impl QNetwork {
                 }
             }
         }
-        &ws.acts[layers - 1][..batch * self.output_len()]
+    }
+
+    /// The conv layers' weights and biases.
+    fn conv_layer(&self, g: &Geom) -> (&[f32], &[f32]) {
+        let (w, rest) = self.params[g.off..].split_at(g.weights());
+        (w, &rest[..g.f])
+    }
+
+    /// Runs the front-end on the view part of `input` and writes the MLP's input
+    /// (features, then the inputs after the view) into `ws.mlp_in`.
+    fn front_forward(&self, input: &[f32], batch: usize, ws: &mut Workspace) {
+        let (in_len, view_len) = (self.input_len(), self.front.input_len());
+        let (feat, mlp_len) = (self.front.features(), self.sizes[0]);
+        ws.fit_front(&self.front, batch, mlp_len);
+        for (li, g) in self.front.geometry().enumerate() {
+            let (w, b) = self.conv_layer(&g);
+            kernel_offsets(&g, &mut ws.offs);
+            let (prev, cur) = ws.conv_acts.split_at_mut(li);
+            for s in 0..batch {
+                let xs = if li == 0 {
+                    &input[s * in_len..s * in_len + view_len]
+                } else {
+                    &prev[li - 1][s * g.in_len()..(s + 1) * g.in_len()]
+                };
+                let os = &mut cur[0][s * g.out_len()..(s + 1) * g.out_len()];
+                conv_sample(&g, w, b, xs, os, &ws.offs);
+            }
+        }
+        let last = &ws.conv_acts[self.front.layers.len() - 1];
+        for s in 0..batch {
+            let row = &mut ws.mlp_in[s * mlp_len..(s + 1) * mlp_len];
+            row[..feat].copy_from_slice(&last[s * feat..(s + 1) * feat]);
+            row[feat..].copy_from_slice(&input[s * in_len + view_len..(s + 1) * in_len]);
+        }
     }
 
     /// Backward pass after [`QNetwork::forward`] of the same `input` and `batch`:
@@ -197,6 +482,11 @@ impl QNetwork {
     /// `grads` (same layout as [`QNetwork::params`]). Every sum over the batch runs
     /// in sample order, skipping terms with a zero factor: for the first layer the
     /// zero inputs, for the others the zero output gradients.
+    ///
+    /// With a front-end, the gradient with respect to its features follows the
+    /// MLP's first layer; each conv layer then sums its kernel gradients over
+    /// samples and positions in ascending order, skipping positions whose output
+    /// gradient is all zero.
     pub fn backward(
         &self,
         input: &[f32],
@@ -205,10 +495,28 @@ impl QNetwork {
         ws: &mut Workspace,
         grads: &mut [f32],
     ) {
-        let layers = self.layers();
         assert_eq!(grads.len(), self.params.len());
         assert_eq!(d_out.len(), batch * self.output_len());
-        assert_eq!(input.len(), batch * self.sizes[0]);
+        assert_eq!(input.len(), batch * self.input_len());
+        if self.front.is_empty() {
+            self.mlp_backward(input, batch, d_out, ws, grads);
+        } else {
+            let x = std::mem::take(&mut ws.mlp_in);
+            self.mlp_backward(&x[..batch * self.sizes[0]], batch, d_out, ws, grads);
+            ws.mlp_in = x;
+            self.front_backward(input, batch, ws, grads);
+        }
+    }
+
+    fn mlp_backward(
+        &self,
+        input: &[f32],
+        batch: usize,
+        d_out: &[f32],
+        ws: &mut Workspace,
+        grads: &mut [f32],
+    ) {
+        let layers = self.layers();
         ws.deltas[layers - 1][..d_out.len()].copy_from_slice(d_out);
         for l in (0..layers).rev() {
             let (nin, nout) = (self.sizes[l], self.sizes[l + 1]);
@@ -276,13 +584,211 @@ impl QNetwork {
                     let ds = &dy[s * nout..(s + 1) * nout];
                     let terms = nzd.row(s).iter().map(|&j| (j as usize, ds[j as usize]));
                     accumulate(dxs, None, terms, wt, nin);
-                    for (d, &h) in dxs.iter_mut().zip(a) {
-                        if h.is_nan() || h <= 0.0 {
-                            *d = 0.0;
+                    relu_mask(dxs, a);
+                }
+            }
+        }
+    }
+
+    /// Backward through the front-end after [`QNetwork::mlp_backward`] (whose
+    /// first layer's output gradient is still in `ws.deltas[0]`).
+    fn front_backward(&self, input: &[f32], batch: usize, ws: &mut Workspace, grads: &mut [f32]) {
+        let (nin, nout) = (self.sizes[0], self.sizes[1]);
+        let (in_len, view_len, feat) = (
+            self.input_len(),
+            self.front.input_len(),
+            self.front.features(),
+        );
+        let nl = self.front.layers.len();
+        // d features[b] = sum_j dy[b][j] * W0^T[j] over the first `feat` MLP
+        // inputs, then the ReLU mask
+        let dy = &ws.deltas[0][..batch * nout];
+        let nzd = &mut ws.nz_delta;
+        nzd.build(dy, nout, batch);
+        let (w0, _) = self.layer(0);
+        let wt = &mut ws.wt;
+        wt.clear();
+        wt.resize(nin * nout, 0.0);
+        transpose(w0, nin, nout, wt);
+        let df = &mut ws.conv_deltas[nl - 1][..batch * feat];
+        let act = &ws.conv_acts[nl - 1][..batch * feat];
+        for (s, (dfs, a)) in df
+            .chunks_exact_mut(feat)
+            .zip(act.chunks_exact(feat))
+            .enumerate()
+        {
+            let ds = &dy[s * nout..(s + 1) * nout];
+            let terms = nzd.row(s).iter().map(|&j| (j as usize, ds[j as usize]));
+            accumulate(dfs, None, terms, wt, nin);
+            relu_mask(dfs, a);
+        }
+        let geoms: Vec<Geom> = self.front.geometry().collect();
+        for (li, g) in geoms.iter().enumerate().rev() {
+            let (gw, rest) = grads[g.off..].split_at_mut(g.weights());
+            let gb = &mut rest[..g.f];
+            let (lower, upper) = ws.conv_deltas.split_at_mut(li);
+            let dpre = &upper[0][..batch * g.out_len()];
+            let positions = batch * g.side_out * g.side_out;
+            // db[f] = sum over samples and positions of dpre
+            accumulate(gb, None, (0..positions).map(|p| (p, 1.0)), dpre, g.f);
+            gw.fill(0.0);
+            let (w, _) = self.conv_layer(g);
+            if li > 0 {
+                lower[li - 1][..batch * g.in_len()].fill(0.0);
+            }
+            kernel_offsets(g, &mut ws.offs);
+            let offs = &ws.offs;
+            for s in 0..batch {
+                let xs = if li == 0 {
+                    &input[s * in_len..s * in_len + view_len]
+                } else {
+                    &ws.conv_acts[li - 1][s * g.in_len()..(s + 1) * g.in_len()]
+                };
+                let ds_all = &dpre[s * g.out_len()..(s + 1) * g.out_len()];
+                for y in 0..g.side_out {
+                    for x in 0..g.side_out {
+                        let d = &ds_all[(y * g.side_out + x) * g.f..][..g.f];
+                        if d.iter().all(|&v| v == 0.0) {
+                            continue;
+                        }
+                        let p0 = (y * g.side_in + x) * g.c_in;
+                        // dW[r] += x[p0 + offs[r]] * d for every kernel row r
+                        conv_grad(gw, &xs[p0..], d, offs);
+                        if li > 0 {
+                            // dx[p0 + offs[r]] += W[r] . d (summed over filters in order)
+                            let dxs = &mut lower[li - 1][s * g.in_len()..(s + 1) * g.in_len()];
+                            for (r, &o) in offs.iter().enumerate() {
+                                dxs[p0 + o] += dot(&w[r * g.f..(r + 1) * g.f], d);
+                            }
                         }
                     }
                 }
             }
+            if li > 0 {
+                let n = batch * g.in_len();
+                relu_mask(&mut lower[li - 1][..n], &ws.conv_acts[li - 1][..n]);
+            }
+        }
+    }
+}
+
+/// Zeroes the gradients `d` where the ReLU output `a` is not positive (or NaN).
+fn relu_mask(d: &mut [f32], a: &[f32]) {
+    for (d, &h) in d.iter_mut().zip(a) {
+        if h.is_nan() || h <= 0.0 {
+            *d = 0.0;
+        }
+    }
+}
+
+/// `sum_k a[k] * b[k]` in ascending `k`.
+#[inline]
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let mut s = 0.0f32;
+    for (&x, &y) in a.iter().zip(b) {
+        s += x * y;
+    }
+    s
+}
+
+/// The offset of each kernel row's input from the input of its position's
+/// top-left pixel: row `(dy * k + dx) * c_in + c` reads `(dy * side_in + dx) *
+/// c_in + c` further on.
+fn kernel_offsets(g: &Geom, offs: &mut Vec<usize>) {
+    offs.clear();
+    for dy in 0..g.k {
+        for dx in 0..g.k {
+            for c in 0..g.c_in {
+                offs.push((dy * g.side_in + dx) * g.c_in + c);
+            }
+        }
+    }
+}
+
+/// One sample through one conv layer: for each output position (row-major),
+/// `out[pos] = relu(bias + sum over (dy, dx, c) ascending of
+/// x[y + dy][x + dx][c] * W[(dy * k + dx) * c_in + c])`, all terms (a kernel is small, and skipping its
+/// zero inputs would cost a hard-to-predict branch per term); `offs` from
+/// [`kernel_offsets`]. Common filter counts use a register-sized accumulator;
+/// every variant sums in the same order, so they agree bit for bit.
+fn conv_sample(g: &Geom, w: &[f32], b: &[f32], xs: &[f32], out: &mut [f32], offs: &[usize]) {
+    match g.f {
+        4 => conv_sample_n::<4>(g, w, b, xs, out, offs),
+        8 => conv_sample_n::<8>(g, w, b, xs, out, offs),
+        16 => conv_sample_n::<16>(g, w, b, xs, out, offs),
+        32 => conv_sample_n::<32>(g, w, b, xs, out, offs),
+        _ => {
+            for y in 0..g.side_out {
+                for x in 0..g.side_out {
+                    let xp = &xs[(y * g.side_in + x) * g.c_in..];
+                    let terms = offs.iter().enumerate().map(|(r, &o)| (r, xp[o]));
+                    let o = &mut out[(y * g.side_out + x) * g.f..][..g.f];
+                    accumulate(o, Some(b), terms, w, g.f);
+                    for v in o.iter_mut() {
+                        // a select, not a conditional store; NaN stays NaN
+                        *v = if *v < 0.0 { 0.0 } else { *v };
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// [`conv_sample`] for `F` filters.
+fn conv_sample_n<const F: usize>(
+    g: &Geom,
+    w: &[f32],
+    b: &[f32],
+    xs: &[f32],
+    out: &mut [f32],
+    offs: &[usize],
+) {
+    let bias: [f32; F] = b.try_into().expect("F biases");
+    let w = &w[..offs.len() * F];
+    for y in 0..g.side_out {
+        for x in 0..g.side_out {
+            let xp = &xs[(y * g.side_in + x) * g.c_in..];
+            let mut acc = bias;
+            for (&o, row) in offs.iter().zip(w.chunks_exact(F)) {
+                let v = xp[o];
+                let row: &[f32; F] = row.try_into().expect("kernel row");
+                for j in 0..F {
+                    acc[j] += v * row[j];
+                }
+            }
+            for a in acc.iter_mut() {
+                // a select, not a conditional store; NaN stays NaN, as in the MLP
+                *a = if *a < 0.0 { 0.0 } else { *a };
+            }
+            out[(y * g.side_out + x) * F..][..F].copy_from_slice(&acc);
+        }
+    }
+}
+
+/// `gw[r] += xp[offs[r]] * d` for every kernel row `r` (rows of `d.len()`
+/// filters): one position's share of a conv layer's kernel gradient.
+fn conv_grad(gw: &mut [f32], xp: &[f32], d: &[f32], offs: &[usize]) {
+    match d.len() {
+        4 => conv_grad_n::<4>(gw, xp, d, offs),
+        8 => conv_grad_n::<8>(gw, xp, d, offs),
+        16 => conv_grad_n::<16>(gw, xp, d, offs),
+        32 => conv_grad_n::<32>(gw, xp, d, offs),
+        f => {
+            for (&o, row) in offs.iter().zip(gw.chunks_exact_mut(f)) {
+                axpy(row, xp[o], d);
+            }
+        }
+    }
+}
+
+/// [`conv_grad`] for `F` filters.
+fn conv_grad_n<const F: usize>(gw: &mut [f32], xp: &[f32], d: &[f32], offs: &[usize]) {
+    let d: &[f32; F] = d.try_into().expect("F filters");
+    for (&o, row) in offs.iter().zip(gw.chunks_exact_mut(F)) {
+        let v = xp[o];
+        let row: &mut [f32; F] = row.try_into().expect("kernel row");
+        for j in 0..F {
+            row[j] += v * d[j];
         }
     }
 }
@@ -361,6 +867,10 @@ pub struct Workspace {
     wp: Vec<f32>,
     wt: Vec<f32>,
     gt: Vec<f32>,
+    mlp_in: Vec<f32>,
+    conv_acts: Vec<Vec<f32>>,
+    conv_deltas: Vec<Vec<f32>>,
+    offs: Vec<usize>,
 }
 
 impl Workspace {
@@ -384,6 +894,25 @@ impl Workspace {
                 self.acts[l].resize(n, 0.0);
                 self.deltas[l].resize(n, 0.0);
             }
+        }
+    }
+
+    /// Grows the front-end's buffers (allocating only on the first use).
+    fn fit_front(&mut self, front: &FrontEnd, batch: usize, mlp_len: usize) {
+        let nl = front.layers.len();
+        if self.conv_acts.len() != nl {
+            self.conv_acts = vec![Vec::new(); nl];
+            self.conv_deltas = vec![Vec::new(); nl];
+        }
+        for (l, g) in front.geometry().enumerate() {
+            let n = batch * g.out_len();
+            if self.conv_acts[l].len() < n {
+                self.conv_acts[l].resize(n, 0.0);
+                self.conv_deltas[l].resize(n, 0.0);
+            }
+        }
+        if self.mlp_in.len() < batch * mlp_len {
+            self.mlp_in.resize(batch * mlp_len, 0.0);
         }
     }
 }
@@ -549,9 +1078,38 @@ mod tests {
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
-    /// f64 reference forward pass of the same network.
+    /// f64 reference forward pass of the same network, front-end included
+    /// (written directly from the definitions, without skipping zeros).
     fn forward_f64(net: &QNetwork, p: &[f64], x: &[f64]) -> Vec<f64> {
+        let front = net.front_end();
         let mut a = x.to_vec();
+        if !front.is_empty() {
+            let view_len = front.input_len();
+            let mut h = x[..view_len].to_vec();
+            for g in front.geometry() {
+                let mut o = vec![0.0; g.out_len()];
+                for y in 0..g.side_out {
+                    for xo in 0..g.side_out {
+                        for f in 0..g.f {
+                            let mut v = p[g.off + g.weights() + f];
+                            for dy in 0..g.k {
+                                for dx in 0..g.k {
+                                    for c in 0..g.c_in {
+                                        let inp = h[((y + dy) * g.side_in + xo + dx) * g.c_in + c];
+                                        let w = p[g.off + ((dy * g.k + dx) * g.c_in + c) * g.f + f];
+                                        v += inp * w;
+                                    }
+                                }
+                            }
+                            o[(y * g.side_out + xo) * g.f + f] = v.max(0.0);
+                        }
+                    }
+                }
+                h = o;
+            }
+            h.extend_from_slice(&x[view_len..]);
+            a = h;
+        }
         let s = net.sizes();
         for l in 0..net.layers() {
             let off = net.layer_offset(l);
@@ -603,6 +1161,98 @@ mod tests {
     /// Finite-difference check of `backward` in f64: for L = sum G[b][k] Q[b][k]
     /// with random G, dL/dp from `backward` (f32) against central differences of
     /// the f64 reference.
+    /// Finite-difference check of `backward` as [`backward_matches_finite_differences`]
+    /// for the network `net` (biases perturbed so that every parameter matters);
+    /// returns the gradient.
+    fn check_gradient(mut net: QNetwork, seed: u64) -> Vec<f32> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        for v in net.params_mut().iter_mut() {
+            *v += 0.05 * (rng.random::<f32>() - 0.5);
+        }
+        let (batch, n_in) = (3, net.input_len());
+        let x = random_input(&mut rng, batch * n_in);
+        let g: Vec<f32> = (0..batch * 4).map(|_| rng.random::<f32>() - 0.5).collect();
+        let mut ws = Workspace::new(net.sizes(), batch);
+        net.forward(&x, batch, &mut ws);
+        let mut grads = vec![0.0; net.params().len()];
+        net.backward(&x, batch, &g, &mut ws, &mut grads);
+        let p: Vec<f64> = net.params().iter().map(|&v| v as f64).collect();
+        let loss = |p: &[f64]| -> f64 {
+            let mut s = 0.0;
+            for b in 0..batch {
+                let xs: Vec<f64> = x[b * n_in..(b + 1) * n_in]
+                    .iter()
+                    .map(|&v| v as f64)
+                    .collect();
+                let q = forward_f64(&net, p, &xs);
+                for k in 0..4 {
+                    s += g[b * 4 + k] as f64 * q[k];
+                }
+            }
+            s
+        };
+        let h = 1e-6;
+        for i in 0..p.len() {
+            let mut pp = p.clone();
+            pp[i] += h;
+            let up = loss(&pp);
+            pp[i] -= 2.0 * h;
+            let down = loss(&pp);
+            let numeric = (up - down) / (2.0 * h);
+            let err = (numeric - grads[i] as f64).abs() / (1e-3 + numeric.abs());
+            assert!(
+                err < 1e-3,
+                "{:?} {:?} param {i}: numeric {numeric}, backward {}",
+                net.front_end(),
+                net.sizes(),
+                grads[i]
+            );
+        }
+        grads
+    }
+
+    fn conv(filters: usize, kernel: usize) -> ConvLayer {
+        ConvLayer { filters, kernel }
+    }
+
+    #[test]
+    fn backward_through_the_front_end_matches_finite_differences() {
+        // (view, conv layers, MLP hidden widths, inputs after the view)
+        let cases = [
+            (5, vec![conv(3, 3)], vec![6], 4),
+            (7, vec![conv(4, 3), conv(3, 2)], vec![5], 3),
+            (5, vec![conv(2, 2)], vec![], 0), // narrow first MLP layer
+            (7, vec![conv(8, 3)], vec![9, 6], 16),
+        ];
+        for (i, (view, layers, hidden, extra)) in cases.into_iter().enumerate() {
+            let front = FrontEnd::new(view, &layers).unwrap();
+            let mut sizes = vec![front.features() + extra];
+            sizes.extend(hidden);
+            sizes.push(4);
+            let mut rng = ChaCha8Rng::seed_from_u64(20 + i as u64);
+            let net = QNetwork::with_front_end(&front, &sizes, &mut rng);
+            assert_eq!(net.input_len(), view * view + extra);
+            let grads = check_gradient(net.clone(), 30 + i as u64);
+            // every parameter group has a non-zero gradient: each conv layer's
+            // weights and biases, each MLP layer's weights and biases
+            let mut groups = Vec::new();
+            for g in front.geometry() {
+                groups.push(g.off..g.off + g.weights());
+                groups.push(g.off + g.weights()..g.off + g.weights() + g.f);
+            }
+            for l in 0..net.layers() {
+                let off = net.layer_offset(l);
+                let n = net.sizes()[l] * net.sizes()[l + 1];
+                groups.push(off..off + n);
+                groups.push(off + n..off + n + net.sizes()[l + 1]);
+            }
+            assert_eq!(groups.last().unwrap().end, net.params().len());
+            for r in groups {
+                assert!(grads[r.clone()].iter().any(|&g| g != 0.0), "case {i} {r:?}");
+            }
+        }
+    }
+
     #[test]
     fn backward_matches_finite_differences() {
         for sizes in [vec![7, 5, 4], vec![9, 6, 5, 4], vec![70, 40, 4]] {
@@ -689,5 +1339,129 @@ mod tests {
                     .map(f32::to_bits)
             );
         }
+    }
+
+    #[test]
+    fn conv_forward_by_hand() {
+        // a 3x3 view, one layer of 2 filters 2x2 (2x2x2 = 8 features), 1 input
+        // after the view, a linear MLP 9 -> 4
+        let front = FrontEnd::new(3, &[conv(2, 2)]).unwrap();
+        assert_eq!((front.features(), front.param_count()), (8, 2 * 2 * 2 + 2));
+        let mut p = Vec::new();
+        // kernel rows (dy, dx) = (0,0), (0,1), (1,0), (1,1); each [filter 0, filter 1]
+        p.extend([1.0, -1.0, 2.0, 0.0, 3.0, 0.0, 4.0, 0.0]);
+        p.extend([0.5, 0.25]); // conv biases
+        for i in 0..9 {
+            p.extend([1.0, i as f32, 0.0, 0.0]); // Q0 sums, Q1 weighs by index
+        }
+        p.extend([0.0, 0.0, 0.0, 1.0]);
+        let net = QNetwork::from_parts_with_front_end(front, vec![9, 4], p).unwrap();
+        assert_eq!(net.input_len(), 10);
+        #[rustfmt::skip]
+        let x = [
+            1.0, 0.0, 0.5,
+            0.0, 1.0, 0.0,
+            0.5, 0.0, 1.0,
+            2.0,
+        ];
+        // filter 0: 5.5, 4.5, 4.0, 5.5; filter 1: relu(0.25 - top-left) = 0, 0.25, 0.25, 0;
+        // features (position-major) 5.5 0 4.5 0.25 4 0.25 5.5 0, then 2
+        let mut ws = Workspace::default();
+        let q = net.forward(&x, 1, &mut ws).to_vec();
+        assert_eq!(q, vec![22.0, 76.0, 0.0, 1.0]);
+        let mut one = [0.0; 4];
+        net.q_values(&x, &mut ws, &mut one);
+        assert_eq!(one, [22.0, 76.0, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn an_empty_front_end_is_the_plain_network_bit_for_bit() {
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for sizes in [vec![65, 64, 4], vec![9, 6, 5, 4], vec![65, 4]] {
+            let plain = QNetwork::new(&sizes, &mut ChaCha8Rng::seed_from_u64(8));
+            let mut rng = ChaCha8Rng::seed_from_u64(8);
+            let empty = QNetwork::with_front_end(&FrontEnd::new(7, &[]).unwrap(), &sizes, &mut rng);
+            assert_eq!(empty, plain);
+            assert_eq!(empty.front_end(), &FrontEnd::none());
+            assert_eq!(empty.weight_ranges().len(), sizes.len() - 1);
+            let mut rng = ChaCha8Rng::seed_from_u64(9);
+            let x = random_input(&mut rng, 5 * sizes[0]);
+            let g: Vec<f32> = (0..5 * 4).map(|_| rng.random::<f32>() - 0.5).collect();
+            let mut out = Vec::new();
+            for net in [&plain, &empty] {
+                let mut ws = Workspace::new(net.sizes(), 5);
+                let q = net.forward(&x, 5, &mut ws).to_vec();
+                let mut grads = vec![0.0; net.params().len()];
+                net.backward(&x, 5, &g, &mut ws, &mut grads);
+                out.push((bits(&q), bits(&grads)));
+            }
+            assert_eq!(out[0], out[1]);
+        }
+    }
+
+    #[test]
+    fn conv_init_is_glorot_first_and_batches_equal_single_inputs() {
+        let front = FrontEnd::new(7, &[ConvLayer::DEFAULT]).unwrap();
+        let net =
+            QNetwork::with_front_end(&front, &[216, 64, 4], &mut ChaCha8Rng::seed_from_u64(3));
+        assert_eq!(front.param_count(), 9 * 8 + 8);
+        assert_eq!(net.params().len(), 80 + 216 * 64 + 64 + 64 * 4 + 4);
+        assert_eq!(net.layer_offset(0), 80);
+        let limit = (6.0f32 / (9.0 + 72.0)).sqrt();
+        let w = &net.params()[..72];
+        assert!(w.iter().all(|w| w.abs() <= limit));
+        assert!(w.iter().any(|w| w.abs() > 0.9 * limit));
+        assert!(net.params()[72..80].iter().all(|&b| b == 0.0));
+        // the MLP draws after the conv layer
+        let mlp = QNetwork::new(&[216, 64, 4], &mut ChaCha8Rng::seed_from_u64(3));
+        assert_ne!(&net.params()[80..80 + 100], &mlp.params()[..100]);
+        assert_eq!(
+            net.weight_ranges(),
+            vec![
+                0..72,
+                80..80 + 216 * 64,
+                80 + 216 * 64 + 64..80 + 216 * 64 + 64 + 256
+            ]
+        );
+        // a batch row equals the single input bit for bit (views of 0, 0.5, 1)
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        let x: Vec<f32> = (0..5 * 65)
+            .map(|i| {
+                if i % 65 < 49 {
+                    rng.random_range(0..3) as f32 * 0.5
+                } else {
+                    rng.random::<f32>()
+                }
+            })
+            .collect();
+        let mut ws = Workspace::new(net.sizes(), 5);
+        let all = net.forward(&x, 5, &mut ws).to_vec();
+        let mut one = [0.0; 4];
+        for b in 0..5 {
+            net.q_values(&x[b * 65..(b + 1) * 65], &mut ws, &mut one);
+            assert_eq!(
+                one.map(f32::to_bits).to_vec(),
+                all[b * 4..b * 4 + 4]
+                    .iter()
+                    .map(|v| v.to_bits())
+                    .collect::<Vec<_>>()
+            );
+        }
+    }
+
+    #[test]
+    fn front_ends_that_do_not_fit_the_view_are_refused() {
+        assert!(FrontEnd::new(7, &[conv(8, 7)]).is_ok());
+        assert!(FrontEnd::new(7, &[conv(8, 8)]).is_err());
+        assert!(FrontEnd::new(7, &[conv(8, 0)]).is_err());
+        assert!(FrontEnd::new(7, &[conv(0, 3)]).is_err());
+        assert!(FrontEnd::new(7, &[conv(4, 5), conv(2, 3)]).is_ok());
+        assert!(FrontEnd::new(7, &[conv(4, 5), conv(2, 4)]).is_err());
+        assert_eq!(
+            FrontEnd::new(7, &[conv(4, 5), conv(2, 3)])
+                .unwrap()
+                .features(),
+            2
+        );
     }
 }

@@ -23,12 +23,16 @@
 //!   read literally; see [`crate::L2Form`]).
 //! * Memory against aliasing (beyond the report): `visit-trace`, `best` plus the
 //!   visit trace channel of [`crate::Config::visit_trace`].
+//! * `conv`: `best` with a convolutional front-end over the view (V-D (1)): one
+//!   layer of 8 filters 3x3, stride 1, valid padding, ReLU ([`ConvLayer::DEFAULT`]);
+//!   its 5x5x8 = 200 features and the 16 history features feed the 64-neuron
+//!   hidden layer.
 
-use crate::config::{Config, History, ReplayKind};
+use crate::config::{Config, ConvLayer, History, ReplayKind};
 use crate::Error;
 
 /// Every preset name, in a fixed order.
-pub const PRESETS: [&str; 24] = [
+pub const PRESETS: [&str; 25] = [
     "best",
     "replay",
     "replay-l2",
@@ -53,6 +57,7 @@ pub const PRESETS: [&str; 24] = [
     "best-l2-norm",
     "replay-l2-norm",
     "visit-trace",
+    "conv",
 ];
 
 /// All preset names accepted by [`preset`], in a fixed order.
@@ -139,6 +144,11 @@ pub fn preset(name: &str) -> Result<Config, Error> {
             c.network.hidden = vec![128, 128];
             c
         }
+        "conv" => {
+            let mut c = best;
+            c.network.conv = vec![ConvLayer::DEFAULT];
+            c
+        }
         _ => {
             return Err(Error::UnknownPreset {
                 name: name.to_string(),
@@ -182,6 +192,16 @@ mod tests {
         );
         // view, average:4, trace
         assert_eq!(preset("visit-trace").unwrap().input_len(), 49 + 16 + 49);
+        let c = preset("conv").unwrap();
+        assert_eq!(c.input_len(), 65);
+        assert_eq!(c.layer_sizes(), vec![200 + 16, 64, 4]);
+        assert_eq!(c.front_end().features(), 200);
+        let mut b = c.clone();
+        b.network.conv.clear();
+        assert_eq!(b, preset("best").unwrap());
+        // today's JSON has no conv field; the conv preset's does
+        assert!(!preset("best").unwrap().to_json().contains("conv"));
+        assert!(c.to_json().contains("\"conv\""));
     }
 
     #[test]
