@@ -71,6 +71,7 @@ mod config;
 mod dqn;
 mod error;
 mod eval;
+mod gru;
 mod history;
 mod net;
 mod optim;
@@ -87,6 +88,7 @@ pub use config::{
 pub use dqn::{add_l2_gradient, argmax, td_loss, Agent, AgentEpisodeStats, Divergence, EpisodeEnd};
 pub use error::{CheckpointError, Error};
 pub use eval::{evaluate, EvalEpisode, Evaluation, Evaluator};
+pub use gru::{gru_param_count, GruNetwork, GruWorkspace};
 pub use history::ActionHistory;
 pub use net::{param_count, QNetwork, Workspace, WIDE};
 pub use optim::{RmsProp, TINY_GRAD};

@@ -1,0 +1,704 @@
+//! [`GruNetwork`]: the recurrent Q-network of [`crate::DrqnAgent`], one GRU layer
+//! followed by a linear layer to the 4 Q-values, with hand-written f32 kernels.
+//!
+//! # The cell
+//! For input `x` (the same input the MLP gets: view, then history features) and
+//! previous state `h` (`units` values, zero at an episode's start):
+//!
+//! ```text
+//! z  = sigmoid(x Wz + h Uz + bz)          update gate
+//! r  = sigmoid(x Wr + h Ur + br)          reset gate
+//! n  = tanh(x Wn + (r * h) Un + bn)       candidate
+//! h' = (1 - z) * n + z * h                new state
+//! Q  = h' V + c                           4 Q-values, in `Action` order
+//! ```
+//!
+//! (Cho et al.'s GRU, the reset gate applied before the recurrent product.)
+//! `sigmoid` and `tanh` use `libm`'s `expf` and `tanhf`, so they give the same
+//! bits on every platform.
+//!
+//! # Parameters
+//! One flat `Vec<f32>`, with `n` inputs, `H` units and `G = 3H` gate columns
+//! (each row holds the `z`, `r` and `n` columns, in that order):
+//!
+//! | group | shape | offset |
+//! | --- | --- | --- |
+//! | `W` input weights | `n x G`, row `i` from input `i` | `0` |
+//! | `U` recurrent weights | `H x G`, row `j` from `h[j]` (`z`, `r`) and `(r * h)[j]` (`n`) | `n G` |
+//! | `b` gate biases | `G` | `(n + H) G` |
+//! | `V` head weights | `H x 4`, row `j` from `h'[j]` | `(n + H + 1) G` |
+//! | `c` head biases | `4` | `(n + H + 1) G + 4H` |
+//!
+//! Initialisation: Glorot uniform `U(-l, l)`, `l = sqrt(6 / (fan_in + fan_out))`,
+//! for `W` (fan `n`, `G`), then `U` (fan `H`, `G`), then `V` (fan `H`, 4), drawn in
+//! that order from the given rng; zero biases.
+//!
+//! # Kernels and bit-identical results
+//! As in [`crate::QNetwork`]: every product is a sequence of `axpy` updates
+//! (`acc[k] += c * row[k]`, separate multiply and add, never `mul_add`) whose
+//! outer loop runs over the terms of a sum in a fixed order and whose inner loop
+//! runs over independent outputs, so vectorisation never changes a bit. Terms with
+//! an exactly zero factor are skipped (data-dependent only). Every sample of a
+//! batch runs through the same per-sample code, so one-step forward passes
+//! ([`GruNetwork::step`]) equal the rows of a batched sequence forward pass
+//! ([`GruNetwork::forward_seq`]) bit for bit. Gradient sums over a batch of
+//! sequences run over steps from last to first, samples in order within a step.
+
+use crate::Error;
+use rand::Rng;
+use worldgen::task::Action;
+
+const NA: usize = Action::COUNT;
+
+/// A GRU layer and a linear Q-value head with flat parameters (layout in the
+/// module doc).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GruNetwork {
+    /// `[inputs, units, 4]`.
+    sizes: Vec<usize>,
+    params: Vec<f32>,
+}
+
+/// Number of parameters of a [`GruNetwork`] with `inputs` inputs and `units` units.
+pub fn gru_param_count(inputs: usize, units: usize) -> usize {
+    (inputs + units + 1) * 3 * units + units * NA + NA
+}
+
+fn sigmoid(v: f32) -> f32 {
+    1.0 / (1.0 + libm::expf(-v))
+}
+
+#[inline]
+fn axpy(out: &mut [f32], c: f32, row: &[f32]) {
+    for (o, &r) in out.iter_mut().zip(row) {
+        *o += c * r;
+    }
+}
+
+impl GruNetwork {
+    /// A network for `inputs` inputs and `units` GRU units, Glorot uniform weights
+    /// from `rng`, zero biases. Panics on a zero size.
+    pub fn new<R: Rng + ?Sized>(inputs: usize, units: usize, rng: &mut R) -> GruNetwork {
+        assert!(inputs > 0 && units > 0, "bad sizes {inputs} {units}");
+        let g = 3 * units;
+        let mut params = Vec::with_capacity(gru_param_count(inputs, units));
+        let mut glorot = |params: &mut Vec<f32>, fan_in: usize, fan_out: usize| {
+            let limit = (6.0 / (fan_in + fan_out) as f64).sqrt() as f32;
+            for _ in 0..fan_in * fan_out {
+                params.push((rng.random::<f32>() * 2.0 - 1.0) * limit);
+            }
+        };
+        glorot(&mut params, inputs, g);
+        glorot(&mut params, units, g);
+        params.extend(std::iter::repeat_n(0.0, g));
+        glorot(&mut params, units, NA);
+        params.extend(std::iter::repeat_n(0.0, NA));
+        GruNetwork {
+            sizes: vec![inputs, units, NA],
+            params,
+        }
+    }
+
+    /// A network from its sizes (`[inputs, units, 4]`) and flat parameters.
+    pub fn from_parts(sizes: Vec<usize>, params: Vec<f32>) -> Result<GruNetwork, Error> {
+        let ok = sizes.len() == 3
+            && sizes[0] > 0
+            && sizes[1] > 0
+            && sizes[2] == NA
+            && gru_param_count(sizes[0], sizes[1]) == params.len();
+        if !ok {
+            return Err(Error::ShapeMismatch {
+                expected: sizes.clone(),
+                found: vec![params.len()],
+            });
+        }
+        Ok(GruNetwork { sizes, params })
+    }
+
+    /// `[inputs, units, 4]`.
+    pub fn sizes(&self) -> &[usize] {
+        &self.sizes
+    }
+
+    /// Number of inputs.
+    pub fn input_len(&self) -> usize {
+        self.sizes[0]
+    }
+
+    /// Size of the hidden state.
+    pub fn units(&self) -> usize {
+        self.sizes[1]
+    }
+
+    /// All parameters, flat (layout in the module doc).
+    pub fn params(&self) -> &[f32] {
+        &self.params
+    }
+
+    /// All parameters, mutable.
+    pub fn params_mut(&mut self) -> &mut [f32] {
+        &mut self.params
+    }
+
+    /// Copies the parameters of `other` (same sizes) into this network.
+    pub fn copy_from(&mut self, other: &GruNetwork) {
+        assert_eq!(self.sizes, other.sizes);
+        self.params.copy_from_slice(&other.params);
+    }
+
+    /// The ranges of the weight groups `W`, `U` and `V` in [`GruNetwork::params`]
+    /// (the biases are the rest), for the L2 penalty.
+    pub fn weight_ranges(&self) -> [std::ops::Range<usize>; 2] {
+        let (n, h) = (self.sizes[0], self.sizes[1]);
+        let g = 3 * h;
+        let v = (n + h + 1) * g;
+        [0..(n + h) * g, v..v + h * NA]
+    }
+
+    /// Sum of the squared weights (biases excluded), the L2 penalty's base.
+    pub fn weight_square_sum(&self) -> f64 {
+        self.weight_ranges()
+            .into_iter()
+            .flat_map(|r| self.params[r].iter())
+            .map(|&w| w as f64 * w as f64)
+            .sum()
+    }
+
+    /// Offsets of `W`, `U`, `b`, `V`, `c`.
+    fn offsets(&self) -> [usize; 5] {
+        let (n, h) = (self.sizes[0], self.sizes[1]);
+        let g = 3 * h;
+        let u = n * g;
+        let b = u + h * g;
+        let v = b + g;
+        let c = v + h * NA;
+        [0, u, b, v, c]
+    }
+
+    /// One step for acting: Q-values of `input` into `q` (4 values) with the state
+    /// `h` (`units()` values), which becomes the new state. Bit-identical to the
+    /// same step of [`GruNetwork::forward_seq`].
+    pub fn step(&self, input: &[f32], h: &mut [f32], q: &mut [f32], ws: &mut GruWorkspace) {
+        let out = self.forward_seq(input, 1, 1, Some(h), &[], ws);
+        q.copy_from_slice(out);
+        h.copy_from_slice(ws.state(1, 1, self.units()));
+    }
+
+    /// Forward pass over `batch` sequences of `steps` steps, inputs time-major
+    /// (`steps x batch x input_len()`: step `t` of sequence `b` at row
+    /// `t * batch + b`). The state starts at `h0` (`batch x units()`) or zero;
+    /// where `reset[t * batch + b]` is true (an empty `reset` means never), the
+    /// state entering step `t` of sequence `b` is zero instead (an episode starts
+    /// there). Returns the Q-values, time-major (`steps x batch x 4`); what
+    /// [`GruNetwork::backward_seq`] needs stays in `ws`.
+    pub fn forward_seq<'w>(
+        &self,
+        input: &[f32],
+        steps: usize,
+        batch: usize,
+        h0: Option<&[f32]>,
+        reset: &[bool],
+        ws: &'w mut GruWorkspace,
+    ) -> &'w [f32] {
+        let (n, hu) = (self.sizes[0], self.sizes[1]);
+        let g = 3 * hu;
+        assert_eq!(input.len(), steps * batch * n);
+        assert!(reset.is_empty() || reset.len() == steps * batch);
+        ws.fit(steps, batch, hu);
+        let bh = batch * hu;
+        match h0 {
+            Some(h0) => ws.h[..bh].copy_from_slice(&h0[..bh]),
+            None => ws.h[..bh].fill(0.0),
+        }
+        let [ow, ou, ob, ov, oc] = self.offsets();
+        let p = &self.params;
+        let (w, u, bias, v, c) = (
+            &p[ow..ou],
+            &p[ou..ob],
+            &p[ob..ov],
+            &p[ov..oc],
+            &p[oc..oc + NA],
+        );
+        for t in 0..steps {
+            for s in 0..batch {
+                let row = t * batch + s;
+                let x = &input[row * n..(row + 1) * n];
+                let cell = row * hu..(row + 1) * hu;
+                // the state entering the step
+                let hp = &mut ws.hp[cell.clone()];
+                if !reset.is_empty() && reset[row] {
+                    hp.fill(0.0);
+                } else {
+                    hp.copy_from_slice(&ws.h[cell.clone()]);
+                }
+                let pre = &mut ws.pre;
+                pre.copy_from_slice(bias);
+                for (i, &xi) in x.iter().enumerate() {
+                    if xi != 0.0 {
+                        axpy(pre, xi, &w[i * g..(i + 1) * g]);
+                    }
+                }
+                for (j, &hj) in hp.iter().enumerate() {
+                    if hj != 0.0 {
+                        axpy(&mut pre[..2 * hu], hj, &u[j * g..j * g + 2 * hu]);
+                    }
+                }
+                let z = &mut ws.z[cell.clone()];
+                let r = &mut ws.r[cell.clone()];
+                let rh = &mut ws.rh[cell.clone()];
+                for k in 0..hu {
+                    z[k] = sigmoid(pre[k]);
+                    r[k] = sigmoid(pre[hu + k]);
+                    rh[k] = r[k] * hp[k];
+                }
+                for (j, &rj) in rh.iter().enumerate() {
+                    if rj != 0.0 {
+                        axpy(&mut pre[2 * hu..], rj, &u[j * g + 2 * hu..(j + 1) * g]);
+                    }
+                }
+                let nn = &mut ws.n[cell.clone()];
+                let next = (row + batch) * hu;
+                let hn = &mut ws.h[next..next + hu];
+                for k in 0..hu {
+                    nn[k] = libm::tanhf(pre[2 * hu + k]);
+                    hn[k] = (1.0 - z[k]) * nn[k] + z[k] * hp[k];
+                }
+                let q = &mut ws.q[row * NA..(row + 1) * NA];
+                q.copy_from_slice(c);
+                for (j, &hj) in hn.iter().enumerate() {
+                    axpy(q, hj, &v[j * NA..(j + 1) * NA]);
+                }
+            }
+        }
+        &ws.q[..steps * batch * NA]
+    }
+
+    /// Backpropagation through time after [`GruNetwork::forward_seq`] of the same
+    /// `input`, `steps`, `batch` and `reset`: given `d_q` (`steps x batch x 4`, the
+    /// loss gradient with respect to every Q-value), writes the gradient with
+    /// respect to every parameter into `grads` (layout of
+    /// [`GruNetwork::params`]). Steps before `first` are constants: gradients run
+    /// back to step `first` and not into the state entering it (a burn-in).
+    #[allow(clippy::too_many_arguments)]
+    pub fn backward_seq(
+        &self,
+        input: &[f32],
+        steps: usize,
+        batch: usize,
+        reset: &[bool],
+        first: usize,
+        d_q: &[f32],
+        ws: &mut GruWorkspace,
+        grads: &mut [f32],
+    ) {
+        let (n, hu) = (self.sizes[0], self.sizes[1]);
+        let g = 3 * hu;
+        assert_eq!(grads.len(), self.params.len());
+        assert_eq!(d_q.len(), steps * batch * NA);
+        assert_eq!(input.len(), steps * batch * n);
+        assert!(reset.is_empty() || reset.len() == steps * batch);
+        let [_, ou, ob, ov, oc] = self.offsets();
+        grads.fill(0.0);
+        // transposes: UT (G x H), VT (4 x H)
+        let p = &self.params;
+        let (u, v) = (&p[ou..ob], &p[ov..oc]);
+        ws.ut.resize(g * hu, 0.0);
+        for j in 0..hu {
+            for k in 0..g {
+                ws.ut[k * hu + j] = u[j * g + k];
+            }
+        }
+        ws.vt.resize(NA * hu, 0.0);
+        for j in 0..hu {
+            for a in 0..NA {
+                ws.vt[a * hu + j] = v[j * NA + a];
+            }
+        }
+        ws.dvt.clear();
+        ws.dvt.resize(NA * hu, 0.0);
+        let bh = batch * hu;
+        ws.dh.clear();
+        ws.dh.resize(bh, 0.0);
+        ws.dpre.resize(g, 0.0);
+        ws.drh.resize(hu, 0.0);
+        ws.dhp.resize(hu, 0.0);
+        let (gw, rest) = grads.split_at_mut(ou);
+        let (gu, rest) = rest.split_at_mut(ob - ou);
+        let (gb, rest) = rest.split_at_mut(ov - ob);
+        let (_, gc) = rest.split_at_mut(oc - ov);
+        for t in (first..steps).rev() {
+            for s in 0..batch {
+                let row = t * batch + s;
+                let dq = &d_q[row * NA..(row + 1) * NA];
+                let dh = &mut ws.dh[s * hu..(s + 1) * hu];
+                if dq.iter().all(|&d| d == 0.0) && dh.iter().all(|&d| d == 0.0) {
+                    continue;
+                }
+                let hn = &ws.h[(row + batch) * hu..(row + batch + 1) * hu];
+                for a in 0..NA {
+                    if dq[a] != 0.0 {
+                        axpy(dh, dq[a], &ws.vt[a * hu..(a + 1) * hu]);
+                        axpy(&mut ws.dvt[a * hu..(a + 1) * hu], dq[a], hn);
+                        gc[a] += dq[a];
+                    }
+                }
+                let cell = row * hu..(row + 1) * hu;
+                let (hp, z, r, nn, rh) = (
+                    &ws.hp[cell.clone()],
+                    &ws.z[cell.clone()],
+                    &ws.r[cell.clone()],
+                    &ws.n[cell.clone()],
+                    &ws.rh[cell.clone()],
+                );
+                let dpre = &mut ws.dpre;
+                // dh into the candidate and the update gate; dh_prev direct part
+                let dhp = &mut ws.dhp;
+                for k in 0..hu {
+                    let d = dh[k];
+                    dpre[2 * hu + k] = d * (1.0 - z[k]) * (1.0 - nn[k] * nn[k]);
+                    dpre[k] = d * (hp[k] - nn[k]) * (z[k] * (1.0 - z[k]));
+                    dhp[k] = d * z[k];
+                }
+                // through (r * h) Un
+                let drh = &mut ws.drh;
+                drh.fill(0.0);
+                for k in 0..hu {
+                    let d = dpre[2 * hu + k];
+                    if d != 0.0 {
+                        axpy(drh, d, &ws.ut[(2 * hu + k) * hu..(2 * hu + k + 1) * hu]);
+                    }
+                }
+                for k in 0..hu {
+                    dpre[hu + k] = drh[k] * hp[k] * (r[k] * (1.0 - r[k]));
+                    dhp[k] += drh[k] * r[k];
+                }
+                // through h Uz and h Ur
+                for k in 0..2 * hu {
+                    let d = dpre[k];
+                    if d != 0.0 {
+                        axpy(dhp, d, &ws.ut[k * hu..(k + 1) * hu]);
+                    }
+                }
+                // parameter gradients
+                let x = &input[row * n..(row + 1) * n];
+                for (i, &xi) in x.iter().enumerate() {
+                    if xi != 0.0 {
+                        axpy(&mut gw[i * g..(i + 1) * g], xi, dpre);
+                    }
+                }
+                axpy(gb, 1.0, dpre);
+                for j in 0..hu {
+                    if hp[j] != 0.0 {
+                        axpy(&mut gu[j * g..j * g + 2 * hu], hp[j], &dpre[..2 * hu]);
+                    }
+                    if rh[j] != 0.0 {
+                        axpy(&mut gu[j * g + 2 * hu..(j + 1) * g], rh[j], &dpre[2 * hu..]);
+                    }
+                }
+                // the gradient for the state entering this step
+                if t == first || (!reset.is_empty() && reset[row]) {
+                    dh.fill(0.0);
+                } else {
+                    dh.copy_from_slice(dhp);
+                }
+            }
+        }
+        let gv = &mut grads[ov..oc];
+        for j in 0..hu {
+            for a in 0..NA {
+                gv[j * NA + a] = ws.dvt[a * hu + j];
+            }
+        }
+    }
+}
+
+/// Buffers of [`GruNetwork::forward_seq`] and [`GruNetwork::backward_seq`], reused
+/// across calls so that they do not allocate.
+#[derive(Clone, Debug, Default)]
+pub struct GruWorkspace {
+    /// States: `(steps + 1) x batch x units`, `h[0]` the initial one.
+    h: Vec<f32>,
+    /// The state entering each step (zero after a reset).
+    hp: Vec<f32>,
+    z: Vec<f32>,
+    r: Vec<f32>,
+    n: Vec<f32>,
+    rh: Vec<f32>,
+    q: Vec<f32>,
+    pre: Vec<f32>,
+    ut: Vec<f32>,
+    vt: Vec<f32>,
+    dvt: Vec<f32>,
+    dh: Vec<f32>,
+    dhp: Vec<f32>,
+    dpre: Vec<f32>,
+    drh: Vec<f32>,
+}
+
+impl GruWorkspace {
+    /// An empty workspace (buffers grow on first use).
+    pub fn new() -> GruWorkspace {
+        GruWorkspace::default()
+    }
+
+    fn fit(&mut self, steps: usize, batch: usize, units: usize) {
+        let cells = steps * batch * units;
+        for v in [
+            &mut self.hp,
+            &mut self.z,
+            &mut self.r,
+            &mut self.n,
+            &mut self.rh,
+        ] {
+            if v.len() < cells {
+                v.resize(cells, 0.0);
+            }
+        }
+        if self.h.len() < cells + batch * units {
+            self.h.resize(cells + batch * units, 0.0);
+        }
+        if self.q.len() < steps * batch * NA {
+            self.q.resize(steps * batch * NA, 0.0);
+        }
+        self.pre.resize(3 * units, 0.0);
+    }
+
+    /// The states after step `t - 1` of the last forward pass (`t` = 0: the
+    /// initial state), `batch x units` values.
+    pub fn state(&self, t: usize, batch: usize, units: usize) -> &[f32] {
+        &self.h[t * batch * units..(t + 1) * batch * units]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    /// f64 reference forward pass: Q-values time-major.
+    fn forward_f64(
+        net: &GruNetwork,
+        p: &[f64],
+        x: &[f32],
+        steps: usize,
+        batch: usize,
+        reset: &[bool],
+    ) -> Vec<f64> {
+        let (n, hu) = (net.input_len(), net.units());
+        let g = 3 * hu;
+        let [_, ou, ob, ov, oc] = net.offsets();
+        let sig = |v: f64| 1.0 / (1.0 + (-v).exp());
+        let mut h = vec![vec![0.0f64; hu]; batch];
+        let mut out = Vec::new();
+        for t in 0..steps {
+            for (s, hs) in h.iter_mut().enumerate() {
+                let row = t * batch + s;
+                if reset[row] {
+                    hs.fill(0.0);
+                }
+                let x = &x[row * n..(row + 1) * n];
+                let mut pre: Vec<f64> = p[ob..ov].to_vec();
+                for i in 0..n {
+                    for k in 0..g {
+                        pre[k] += x[i] as f64 * p[i * g + k];
+                    }
+                }
+                for j in 0..hu {
+                    for k in 0..2 * hu {
+                        pre[k] += hs[j] * p[ou + j * g + k];
+                    }
+                }
+                let z: Vec<f64> = (0..hu).map(|k| sig(pre[k])).collect();
+                let r: Vec<f64> = (0..hu).map(|k| sig(pre[hu + k])).collect();
+                for j in 0..hu {
+                    for k in 0..hu {
+                        pre[2 * hu + k] += r[j] * hs[j] * p[ou + j * g + 2 * hu + k];
+                    }
+                }
+                for k in 0..hu {
+                    let nk = pre[2 * hu + k].tanh();
+                    hs[k] = (1.0 - z[k]) * nk + z[k] * hs[k];
+                }
+                for a in 0..NA {
+                    let mut q = p[oc + a];
+                    for j in 0..hu {
+                        q += hs[j] * p[ov + j * NA + a];
+                    }
+                    out.push(q);
+                }
+            }
+        }
+        out
+    }
+
+    fn random_input(rng: &mut ChaCha8Rng, len: usize) -> Vec<f32> {
+        (0..len)
+            .map(|i| {
+                if i % 3 == 0 {
+                    0.0
+                } else {
+                    rng.random::<f32>() * 2.0 - 1.0
+                }
+            })
+            .collect()
+    }
+
+    fn perturbed(inputs: usize, units: usize, seed: u64) -> (GruNetwork, ChaCha8Rng) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut net = GruNetwork::new(inputs, units, &mut rng);
+        // non-zero biases so that every parameter matters
+        for v in net.params_mut().iter_mut() {
+            *v += 0.1 * (rng.random::<f32>() - 0.5);
+        }
+        (net, rng)
+    }
+
+    #[test]
+    fn init_is_glorot_with_zero_biases() {
+        let net = GruNetwork::new(65, 64, &mut ChaCha8Rng::seed_from_u64(3));
+        assert_eq!(net.params().len(), (65 + 64 + 1) * 192 + 64 * 4 + 4);
+        assert_eq!(net.params().len(), gru_param_count(65, 64));
+        let [_, ou, ob, ov, oc] = net.offsets();
+        let lw = (6.0f32 / (65.0 + 192.0)).sqrt();
+        assert!(net.params()[..ou].iter().all(|w| w.abs() <= lw));
+        assert!(net.params()[..ou].iter().any(|w| w.abs() > 0.9 * lw));
+        assert!(net.params()[ob..ov].iter().all(|&b| b == 0.0));
+        assert!(net.params()[oc..].iter().all(|&b| b == 0.0));
+        assert_eq!(
+            net,
+            GruNetwork::new(65, 64, &mut ChaCha8Rng::seed_from_u64(3))
+        );
+        let [w, v] = net.weight_ranges();
+        assert_eq!((w, v), (0..ob, ov..oc));
+    }
+
+    #[test]
+    fn forward_matches_an_f64_reference() {
+        let (net, mut rng) = perturbed(9, 6, 1);
+        let (steps, batch) = (5, 3);
+        let x = random_input(&mut rng, steps * batch * 9);
+        let mut reset = vec![false; steps * batch];
+        reset[2 * batch + 1] = true;
+        let mut ws = GruWorkspace::new();
+        let q = net
+            .forward_seq(&x, steps, batch, None, &reset, &mut ws)
+            .to_vec();
+        let p: Vec<f64> = net.params().iter().map(|&v| v as f64).collect();
+        let r = forward_f64(&net, &p, &x, steps, batch, &reset);
+        for (a, b) in q.iter().zip(&r) {
+            assert!((*a as f64 - b).abs() < 1e-5, "{a} vs {b}");
+        }
+    }
+
+    /// Finite differences (f64 reference, central, h = 1e-6) of
+    /// `L = sum_t,b,a G[t][b][a] Q[t][b][a]` against `backward_seq` for every
+    /// parameter of every group (W, U, b, V, c), over 6 steps with a reset in
+    /// the middle of one sequence.
+    #[test]
+    fn bptt_matches_finite_differences_for_every_parameter() {
+        let (net, mut rng) = perturbed(5, 4, 2);
+        let (steps, batch) = (6, 2);
+        let x = random_input(&mut rng, steps * batch * 5);
+        let mut reset = vec![false; steps * batch];
+        reset[3 * batch] = true;
+        let gq: Vec<f32> = (0..steps * batch * NA)
+            .map(|_| rng.random::<f32>() - 0.5)
+            .collect();
+        let mut ws = GruWorkspace::new();
+        net.forward_seq(&x, steps, batch, None, &reset, &mut ws);
+        let mut grads = vec![0.0; net.params().len()];
+        net.backward_seq(&x, steps, batch, &reset, 0, &gq, &mut ws, &mut grads);
+        let p: Vec<f64> = net.params().iter().map(|&v| v as f64).collect();
+        let loss = |p: &[f64]| -> f64 {
+            forward_f64(&net, p, &x, steps, batch, &reset)
+                .iter()
+                .zip(&gq)
+                .map(|(q, &g)| q * g as f64)
+                .sum()
+        };
+        let h = 1e-6;
+        let [_, ou, ob, ov, oc] = net.offsets();
+        let mut checked = [0usize; 5];
+        for i in 0..p.len() {
+            let mut pp = p.clone();
+            pp[i] += h;
+            let up = loss(&pp);
+            pp[i] -= 2.0 * h;
+            let down = loss(&pp);
+            let numeric = (up - down) / (2.0 * h);
+            let err = (numeric - grads[i] as f64).abs() / (1e-3 + numeric.abs());
+            assert!(
+                err < 1e-3,
+                "param {i}: numeric {numeric}, bptt {}",
+                grads[i]
+            );
+            checked[[ou, ob, ov, oc, usize::MAX]
+                .iter()
+                .position(|&o| i < o)
+                .unwrap()] += 1;
+        }
+        assert_eq!(checked, [5 * 12, 4 * 12, 12, 4 * 4, 4]);
+    }
+
+    #[test]
+    fn a_burn_in_is_a_constant_start_state() {
+        // gradients from step `first` on equal those of a run that starts at step
+        // `first` from the state the burn-in reached, bit for bit
+        let (net, mut rng) = perturbed(7, 5, 3);
+        let (steps, batch, first) = (7, 3, 3);
+        let x = random_input(&mut rng, steps * batch * 7);
+        let mut gq: Vec<f32> = (0..steps * batch * NA)
+            .map(|_| rng.random::<f32>() - 0.5)
+            .collect();
+        gq[..first * batch * NA].fill(0.0);
+        let mut ws = GruWorkspace::new();
+        net.forward_seq(&x, steps, batch, None, &[], &mut ws);
+        let h_first = ws.state(first, batch, 5).to_vec();
+        let mut g1 = vec![0.0; net.params().len()];
+        net.backward_seq(&x, steps, batch, &[], first, &gq, &mut ws, &mut g1);
+        let tail = &x[first * batch * 7..];
+        let mut ws2 = GruWorkspace::new();
+        net.forward_seq(tail, steps - first, batch, Some(&h_first), &[], &mut ws2);
+        let mut g2 = vec![0.0; net.params().len()];
+        let gq2 = &gq[first * batch * NA..];
+        net.backward_seq(tail, steps - first, batch, &[], 0, gq2, &mut ws2, &mut g2);
+        assert_eq!(
+            g1.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            g2.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
+        assert!(g1.iter().any(|&v| v != 0.0));
+    }
+
+    #[test]
+    fn one_step_forward_equals_the_batched_sequence_forward_bit_for_bit() {
+        let (net, mut rng) = perturbed(65, 64, 4);
+        let (steps, batch) = (9, 4);
+        let x = random_input(&mut rng, steps * batch * 65);
+        let mut reset = vec![false; steps * batch];
+        reset[5 * batch + 2] = true;
+        let mut ws = GruWorkspace::new();
+        let all = net
+            .forward_seq(&x, steps, batch, None, &reset, &mut ws)
+            .to_vec();
+        let mut one = GruWorkspace::new();
+        for s in 0..batch {
+            let mut h = vec![0.0f32; 64];
+            for t in 0..steps {
+                let row = t * batch + s;
+                if reset[row] {
+                    h.fill(0.0);
+                }
+                let mut q = [0.0f32; 4];
+                net.step(&x[row * 65..(row + 1) * 65], &mut h, &mut q, &mut one);
+                assert_eq!(
+                    q.map(f32::to_bits),
+                    <[f32; 4]>::try_from(&all[row * 4..row * 4 + 4])
+                        .unwrap()
+                        .map(f32::to_bits),
+                    "step {t} sequence {s}"
+                );
+            }
+        }
+    }
+}
