@@ -1,28 +1,33 @@
 //! [`Checkpoint`]: a network with its config, seed and episode, as bytes.
 //!
-//! Format (version 1, all integers little-endian):
+//! Format (version 2, all integers little-endian; version 1 had no network kind
+//! and is no longer read):
 //!
 //! | bytes | content |
 //! | --- | --- |
 //! | 8 | magic `PSDQNCK\0` |
-//! | 4 | format version (1) |
+//! | 4 | format version (2) |
 //! | 8 | total length in bytes, checksum included |
 //! | 4 | episodes completed |
 //! | 8 | run seed |
 //! | 4 + n | config as JSON: length n, then UTF-8 bytes |
-//! | 4 + 4k | layer sizes: count k, then each |
-//! | 4 + 4m | parameters: count m, then each f32 (layout of [`QNetwork::params`]) |
+//! | 4 | network kind: 0 = MLP ([`QNetwork`]), 1 = recurrent ([`GruNetwork`]) |
+//! | 4 + 4k | sizes: count k, then each (MLP: layer sizes; recurrent: inputs, units, 4) |
+//! | 4 + 4m | parameters: count m, then each f32 (layout of [`QNetwork::params`] or [`GruNetwork::params`]) |
 //! | 8 | FNV-1a 64 checksum of all bytes before it |
 //!
 //! A checkpoint holds what evaluation needs; it does not hold the optimiser state
 //! or the replay, so training cannot resume from it bit for bit.
 
 use crate::error::CheckpointError;
+use crate::gru::{gru_param_count, GruNetwork};
 use crate::net::{param_count, QNetwork};
-use crate::Config;
+use crate::{Config, Network};
 
 const MAGIC: &[u8; 8] = b"PSDQNCK\0";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
+const KIND_MLP: u32 = 0;
+const KIND_RECURRENT: u32 = 1;
 /// Magic, version and length.
 const HEADER: usize = 8 + 4 + 8;
 
@@ -36,7 +41,7 @@ pub struct Checkpoint {
     /// Training episodes completed when it was taken.
     pub episode: u32,
     /// The online network.
-    pub network: QNetwork,
+    pub network: Network,
 }
 
 fn fnv1a(bytes: &[u8]) -> u64 {
@@ -62,6 +67,11 @@ impl Checkpoint {
         out.extend_from_slice(&self.seed.to_le_bytes());
         out.extend_from_slice(&(config.len() as u32).to_le_bytes());
         out.extend_from_slice(&config);
+        let kind = match self.network {
+            Network::Mlp(_) => KIND_MLP,
+            Network::Recurrent(_) => KIND_RECURRENT,
+        };
+        out.extend_from_slice(&kind.to_le_bytes());
         out.extend_from_slice(&(sizes.len() as u32).to_le_bytes());
         for &s in sizes {
             out.extend_from_slice(&(s as u32).to_le_bytes());
@@ -128,12 +138,24 @@ impl Checkpoint {
         config
             .validate()
             .map_err(|e| CheckpointError::Config(e.to_string()))?;
+        let kind = r.u32()?;
+        let want_kind = if config.network.recurrent.is_some() {
+            KIND_RECURRENT
+        } else {
+            KIND_MLP
+        };
+        if kind != want_kind {
+            return Err(CheckpointError::Kind {
+                expected: want_kind,
+                found: kind,
+            });
+        }
         let k = r.u32()? as usize;
         let mut sizes = Vec::with_capacity(k.min(64));
         for _ in 0..k {
             sizes.push(r.u32()? as usize);
         }
-        let expected = config.layer_sizes();
+        let expected = config.network_sizes();
         if sizes != expected {
             return Err(CheckpointError::Shape {
                 expected,
@@ -141,7 +163,12 @@ impl Checkpoint {
             });
         }
         let m = r.u32()? as usize;
-        if m != param_count(&sizes) {
+        let count = if kind == KIND_RECURRENT {
+            gru_param_count(sizes[0], sizes[1])
+        } else {
+            param_count(&sizes)
+        };
+        if m != count {
             return Err(CheckpointError::Shape {
                 expected,
                 found: sizes,
@@ -157,11 +184,15 @@ impl Checkpoint {
                 (r.bytes.len() - r.at) as u64,
             ));
         }
-        let network =
-            QNetwork::from_parts(sizes.clone(), params).map_err(|_| CheckpointError::Shape {
-                expected: expected.clone(),
-                found: sizes,
-            })?;
+        let shape = |_| CheckpointError::Shape {
+            expected: expected.clone(),
+            found: sizes.clone(),
+        };
+        let network = if kind == KIND_RECURRENT {
+            Network::Recurrent(GruNetwork::from_parts(sizes.clone(), params).map_err(shape)?)
+        } else {
+            Network::Mlp(QNetwork::from_parts(sizes.clone(), params).map_err(shape)?)
+        };
         Ok(Checkpoint {
             config,
             seed,
@@ -217,24 +248,45 @@ mod tests {
             config,
             seed: 42,
             episode: 250,
-            network,
+            network: network.into(),
+        }
+    }
+
+    fn recurrent_sample() -> Checkpoint {
+        let config = preset("drqn").unwrap();
+        let network = GruNetwork::new(config.input_len(), 64, &mut crate::rng::stream(1, 2));
+        Checkpoint {
+            config,
+            seed: 43,
+            episode: 300,
+            network: network.into(),
         }
     }
 
     #[test]
     fn round_trip_is_exact() {
-        let c = sample();
-        let b = c.to_bytes();
-        let d = Checkpoint::from_bytes(&b).unwrap();
-        assert_eq!(d, c);
-        assert_eq!(d.to_bytes(), b);
-        let bits = |n: &QNetwork| n.params().iter().map(|p| p.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(&d.network), bits(&c.network));
+        for c in [sample(), recurrent_sample()] {
+            let b = c.to_bytes();
+            let d = Checkpoint::from_bytes(&b).unwrap();
+            assert_eq!(d, c);
+            assert_eq!(d.to_bytes(), b);
+            let bits = |n: &Network| n.params().iter().map(|p| p.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&d.network), bits(&c.network));
+        }
+        assert!(Checkpoint::from_bytes(&recurrent_sample().to_bytes())
+            .unwrap()
+            .network
+            .is_recurrent());
     }
 
     #[test]
     fn every_truncation_is_an_error() {
-        let b = sample().to_bytes();
+        for c in [sample(), recurrent_sample()] {
+            truncations_are_errors(c.to_bytes());
+        }
+    }
+
+    fn truncations_are_errors(b: Vec<u8>) {
         for n in 0..b.len() {
             let e = Checkpoint::from_bytes(&b[..n]).unwrap_err();
             assert!(
@@ -252,6 +304,12 @@ mod tests {
 
     #[test]
     fn corruption_is_an_error() {
+        let b = recurrent_sample().to_bytes();
+        for i in (0..b.len()).step_by(5) {
+            let mut c = b.clone();
+            c[i] ^= 0x10;
+            assert!(Checkpoint::from_bytes(&c).is_err(), "byte {i}");
+        }
         let b = sample().to_bytes();
         // flipping any byte is caught (magic, version, length or checksum)
         for i in (0..b.len()).step_by(7) {
@@ -287,7 +345,7 @@ mod tests {
     #[test]
     fn a_network_that_does_not_fit_its_config_is_an_error() {
         let mut c = sample();
-        c.network = QNetwork::new(&[65, 32, 4], &mut crate::rng::stream(1, 2));
+        c.network = QNetwork::new(&[65, 32, 4], &mut crate::rng::stream(1, 2)).into();
         let e = Checkpoint::from_bytes(&c.to_bytes()).unwrap_err();
         assert_eq!(
             e,
@@ -310,5 +368,44 @@ mod tests {
         c.config.history = crate::History::Last(2);
         let e = Checkpoint::from_bytes(&c.to_bytes()).unwrap_err();
         assert!(matches!(e, CheckpointError::Shape { .. }), "{e:?}");
+        // an MLP under a recurrent config, and the other way round
+        let mut c = recurrent_sample();
+        c.network = sample().network;
+        let e = Checkpoint::from_bytes(&c.to_bytes()).unwrap_err();
+        assert_eq!(
+            e,
+            CheckpointError::Kind {
+                expected: 1,
+                found: 0
+            }
+        );
+        let mut c = sample();
+        c.network = recurrent_sample().network;
+        let e = Checkpoint::from_bytes(&c.to_bytes()).unwrap_err();
+        assert_eq!(
+            e,
+            CheckpointError::Kind {
+                expected: 0,
+                found: 1
+            }
+        );
+        // a GRU of other units than its config's
+        let mut c = recurrent_sample();
+        c.network = GruNetwork::new(65, 32, &mut crate::rng::stream(1, 2)).into();
+        let e = Checkpoint::from_bytes(&c.to_bytes()).unwrap_err();
+        assert_eq!(
+            e,
+            CheckpointError::Shape {
+                expected: vec![65, 64, 4],
+                found: vec![65, 32, 4]
+            }
+        );
+        // a version 1 checkpoint is refused as such
+        let mut b = sample().to_bytes();
+        b[8..12].copy_from_slice(&1u32.to_le_bytes());
+        assert_eq!(
+            Checkpoint::from_bytes(&b).unwrap_err(),
+            CheckpointError::Version(1)
+        );
     }
 }

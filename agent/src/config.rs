@@ -69,18 +69,61 @@ impl Default for Config {
     }
 }
 
-/// The multilayer perceptron: inputs -> hidden layers (ReLU) -> 4 linear outputs.
+/// The Q-network: by default the multilayer perceptron (inputs -> hidden layers
+/// (ReLU) -> 4 linear outputs); with [`NetworkConfig::recurrent`] a GRU layer and a
+/// linear head instead (DRQN, [`crate::DrqnAgent`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct NetworkConfig {
     /// Widths of the hidden layers, in neurons, input side first (default `[64]`,
     /// as II-A). Every width must be at least 1; an empty list is a linear model.
+    /// Unused when `recurrent` is set.
     pub hidden: Vec<usize>,
+    /// `Some`: a recurrent Q-network (one GRU layer, then a linear layer to the 4
+    /// Q-values) trained on sequences from an episodic replay, in place of the
+    /// MLP. `None` (default, and when the field is missing from JSON; it is then
+    /// also left out of the JSON written): the MLP of `hidden`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub recurrent: Option<RecurrentConfig>,
 }
 
 impl Default for NetworkConfig {
     fn default() -> Self {
-        NetworkConfig { hidden: vec![64] }
+        NetworkConfig {
+            hidden: vec![64],
+            recurrent: None,
+        }
+    }
+}
+
+/// The recurrent Q-network and its sequence training (after Hausknecht & Stone's
+/// DRQN): the hidden state is carried through an episode while acting (zero at
+/// its start); a learning step replays windows of `burn_in + train_len`
+/// consecutive steps of stored episodes, the first `burn_in` only to warm up the
+/// hidden state from zero (no loss, no gradient), the last `train_len` with a TD
+/// loss each.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RecurrentConfig {
+    /// GRU hidden-state size, in units (default 64).
+    pub units: usize,
+    /// Steps of a replayed window before its training part that only warm up the
+    /// hidden state (default 8; 0 = start from the zero state). Steps before the
+    /// episode's start are not replayed: the state is zero there, as when acting.
+    pub burn_in: usize,
+    /// Steps of a replayed window with a TD loss, each from one stored transition
+    /// (default 16; at least 1). Steps past the episode's end are padding and
+    /// masked out of the loss.
+    pub train_len: usize,
+}
+
+impl Default for RecurrentConfig {
+    fn default() -> Self {
+        RecurrentConfig {
+            units: 64,
+            burn_in: 8,
+            train_len: 16,
+        }
     }
 }
 
@@ -399,7 +442,16 @@ impl Config {
         self.observation_len() + self.history.features()
     }
 
-    /// The network's layer sizes: inputs, hidden widths, 4.
+    /// The network's sizes: for the MLP its layer sizes (inputs, hidden widths,
+    /// 4), for the recurrent network inputs, GRU units, 4.
+    pub fn network_sizes(&self) -> Vec<usize> {
+        match &self.network.recurrent {
+            Some(r) => vec![self.input_len(), r.units, Action::COUNT],
+            None => self.layer_sizes(),
+        }
+    }
+
+    /// The MLP's layer sizes: inputs, hidden widths, 4.
     pub fn layer_sizes(&self) -> Vec<usize> {
         let mut s = vec![self.input_len()];
         s.extend_from_slice(&self.network.hidden);
@@ -413,6 +465,17 @@ impl Config {
         let unit = |v: f32| (0.0..=1.0).contains(&v);
         if self.network.hidden.contains(&0) {
             return err("network.hidden: every layer needs at least 1 neuron");
+        }
+        if let Some(r) = &self.network.recurrent {
+            if r.units == 0 || r.units > 4096 {
+                return err("network.recurrent.units must be in 1..=4096");
+            }
+            if r.train_len == 0 {
+                return err("network.recurrent.train_len must be at least 1");
+            }
+            if r.burn_in + r.train_len > 10_000 {
+                return err("network.recurrent: burn_in + train_len must be at most 10000");
+            }
         }
         if !(self.loss.huber_delta > 0.0 && self.loss.huber_delta.is_finite()) {
             return err("loss.huber_delta must be positive");

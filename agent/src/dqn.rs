@@ -407,7 +407,7 @@ impl Agent {
 }
 
 /// The largest |v| of `q`, or the first value that is NaN or beyond `bound`.
-fn max_abs(q: &[f32], bound: f32) -> Result<f32, f32> {
+pub(crate) fn max_abs(q: &[f32], bound: f32) -> Result<f32, f32> {
     let mut m = 0.0f32;
     for &v in q {
         if v.is_nan() || v.abs() > bound {
@@ -458,7 +458,7 @@ pub fn argmax(q: &[f32]) -> usize {
 }
 
 /// Encodes a view as replay levels (intensity * 2).
-fn encode(obs: &[f32], want: usize, out: &mut [u8]) -> Result<(), Error> {
+pub(crate) fn encode(obs: &[f32], want: usize, out: &mut [u8]) -> Result<(), Error> {
     if obs.len() != want {
         return Err(Error::ObservationLength {
             want,

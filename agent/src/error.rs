@@ -56,6 +56,14 @@ pub enum Error {
         /// Sizes found.
         found: Vec<usize>,
     },
+    /// A network is not of the kind (MLP or recurrent) the config describes.
+    #[error("network is {found}, the config describes {expected}")]
+    NetworkKind {
+        /// Kind the config implies: `mlp` or `recurrent`.
+        expected: &'static str,
+        /// Kind found.
+        found: &'static str,
+    },
     /// A Q-value or the loss became non-finite or exceeded the divergence bound.
     #[error("training diverged: {0}")]
     Diverged(crate::Divergence),
@@ -75,7 +83,7 @@ pub enum CheckpointError {
     #[error("not a checkpoint (bad magic)")]
     BadMagic,
     /// The format version is not one this build reads.
-    #[error("checkpoint format version {0} is not supported (this build reads version 1)")]
+    #[error("checkpoint format version {0} is not supported (this build reads version 2)")]
     Version(u32),
     /// The bytes end before the checkpoint does.
     #[error("checkpoint truncated: {got} bytes, at least {need} needed")]
@@ -94,6 +102,15 @@ pub enum CheckpointError {
     /// The embedded config is not valid JSON for [`crate::Config`] or fails validation.
     #[error("checkpoint config: {0}")]
     Config(String),
+    /// The stored network kind is unknown (`found` not 0 or 1) or not the one the
+    /// embedded config describes (0 = MLP, 1 = recurrent).
+    #[error("checkpoint network kind {found} does not match its config's kind {expected}")]
+    Kind {
+        /// Kind code the config implies.
+        expected: u32,
+        /// Kind code stored.
+        found: u32,
+    },
     /// The stored layer sizes or weight count do not match the embedded config.
     #[error("checkpoint network {found:?} does not match its config's layer sizes {expected:?}")]
     Shape {

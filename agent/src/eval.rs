@@ -1,9 +1,12 @@
 //! [`evaluate`]: scoring a network on a [`TestSet`] (III-C), with the data of
-//! Fig. 5 (path and Q-values along it).
+//! Fig. 5 (path and Q-values along it). A recurrent network's hidden state is
+//! carried through each test episode and zero at its start.
 
 use crate::dqn::argmax;
+use crate::gru::GruWorkspace;
 use crate::history::ActionHistory;
-use crate::net::{QNetwork, Workspace};
+use crate::net::Workspace;
+use crate::network::Network;
 use crate::rng;
 use crate::{Config, Error};
 use rand::Rng;
@@ -60,7 +63,7 @@ pub struct Evaluator {
     set: TestSet,
     envs: Vec<Env>,
     history: ActionHistory,
-    sizes: Vec<usize>,
+    config: Config,
 }
 
 impl Evaluator {
@@ -101,33 +104,27 @@ impl Evaluator {
             set: set.clone(),
             envs,
             history: ActionHistory::new(config.history),
-            sizes: config.layer_sizes(),
+            config: config.clone(),
         })
     }
 
     /// Runs every start once with `network`, exploring with probability `epsilon`
     /// (0 = greedy), without learning. Start `i` draws from stream
     /// [`rng::EVAL`]` + i` of `seed`, so each start's episode is independent of
-    /// the others.
-    pub fn run(
-        &mut self,
-        network: &QNetwork,
-        epsilon: f32,
-        seed: u64,
-    ) -> Result<Evaluation, Error> {
-        if network.sizes() != self.sizes {
-            return Err(Error::ShapeMismatch {
-                expected: self.sizes.clone(),
-                found: network.sizes().to_vec(),
-            });
-        }
+    /// the others. The network must be of the config's kind and sizes
+    /// ([`Network::check`]).
+    pub fn run(&mut self, network: &Network, epsilon: f32, seed: u64) -> Result<Evaluation, Error> {
+        network.check(&self.config)?;
         let mut ws = Workspace::new(network.sizes(), 1);
+        let mut gws = GruWorkspace::new();
+        let mut state = vec![0.0f32; network.sizes()[1]];
         let mut input = vec![0.0f32; network.input_len()];
         let mut episodes = Vec::with_capacity(self.set.starts.len());
         for (i, st) in self.set.starts.iter().enumerate() {
             let mut r = rng::stream(seed, rng::EVAL + i as u64);
             let env = &mut self.envs[st.world];
             self.history.reset();
+            state.fill(0.0);
             let obs = env.reset(st.point())?;
             let n = obs.len();
             input[..n].copy_from_slice(obs);
@@ -145,7 +142,10 @@ impl Evaluator {
             loop {
                 input[n..].copy_from_slice(self.history.features());
                 let mut q = [0.0f32; 4];
-                network.q_values(&input, &mut ws, &mut q);
+                match network {
+                    Network::Mlp(n) => n.q_values(&input, &mut ws, &mut q),
+                    Network::Recurrent(n) => n.step(&input, &mut state, &mut q, &mut gws),
+                }
                 let explore = r.random::<f32>() < epsilon;
                 let a = if explore {
                     r.random_range(0..Action::COUNT)
@@ -185,7 +185,7 @@ impl Evaluator {
 /// order of `set.worlds`, with exploration `epsilon` (use `config.eval_epsilon`
 /// for the report's 0.1, 0 for greedy) and evaluation seed `seed`.
 pub fn evaluate(
-    network: &QNetwork,
+    network: &Network,
     config: &Config,
     set: &TestSet,
     worlds: &[World],

@@ -69,11 +69,13 @@ pub const TINY: f32 = 1.0 / (1u64 << 40) as f32;
 mod checkpoint;
 mod config;
 mod dqn;
+mod drqn;
 mod error;
 mod eval;
 mod gru;
 mod history;
 mod net;
+mod network;
 mod optim;
 mod presets;
 mod replay;
@@ -83,14 +85,16 @@ mod runner;
 pub use checkpoint::Checkpoint;
 pub use config::{
     Config, DqnConfig, EpsilonSchedule, History, L2Form, LossConfig, LossKind, NetworkConfig,
-    ReplayConfig, ReplayKind, RmsPropConfig, Truncation,
+    RecurrentConfig, ReplayConfig, ReplayKind, RmsPropConfig, Truncation,
 };
 pub use dqn::{add_l2_gradient, argmax, td_loss, Agent, AgentEpisodeStats, Divergence, EpisodeEnd};
+pub use drqn::{add_l2_gradient_gru, DrqnAgent, EpisodeReplay};
 pub use error::{CheckpointError, Error};
 pub use eval::{evaluate, EvalEpisode, Evaluation, Evaluator};
 pub use gru::{gru_param_count, GruNetwork, GruWorkspace};
 pub use history::ActionHistory;
 pub use net::{param_count, QNetwork, Workspace, WIDE};
+pub use network::Network;
 pub use optim::{RmsProp, TINY_GRAD};
 pub use presets::{preset, preset_names, PRESETS};
 pub use replay::{Batch, Replay, Transition};

@@ -18,6 +18,13 @@
 //!   leaving the map or running out of steps).
 //! * `large`: `best` with two hidden layers of 128 ReLU ("more hidden layers and
 //!   neurons", IV-D).
+//! * `drqn`: `best` (average:4 history, proportional replay 0.5, L2 1e-4) with the
+//!   recurrent network (one GRU layer of 64 units, windows of 8 burn-in + 16
+//!   training steps; see [`crate::RecurrentConfig`] and [`crate::DrqnAgent`]), a
+//!   learning step every 4 environment steps (each replays 32 windows of 24 steps,
+//!   about 16 times the transitions of an MLP step of 32) and the target network
+//!   refreshed every 100 learning steps (400 environment steps, close to the
+//!   MLP's 250 at one learning step per environment step).
 //! * `best-l2-norm`, `replay-l2-norm`: `best` and `replay-l2` with the penalty
 //!   taken as the norm `l2 * ||w||` rather than its square (the report's words
 //!   read literally; see [`crate::L2Form`]).
@@ -26,7 +33,7 @@ use crate::config::{Config, History, ReplayKind};
 use crate::Error;
 
 /// Every preset name, in a fixed order.
-pub const PRESETS: [&str; 23] = [
+pub const PRESETS: [&str; 24] = [
     "best",
     "replay",
     "replay-l2",
@@ -50,6 +57,7 @@ pub const PRESETS: [&str; 23] = [
     "large",
     "best-l2-norm",
     "replay-l2-norm",
+    "drqn",
 ];
 
 /// All preset names accepted by [`preset`], in a fixed order.
@@ -125,6 +133,13 @@ pub fn preset(name: &str) -> Result<Config, Error> {
         "shaping-c" => {
             let mut c = best;
             c.env.shaping.failure = -1.0;
+            c
+        }
+        "drqn" => {
+            let mut c = best;
+            c.network.recurrent = Some(crate::config::RecurrentConfig::default());
+            c.dqn.learn_every = 4;
+            c.dqn.target_update = 100;
             c
         }
         "large" => {

@@ -15,7 +15,8 @@ pub const INIT: u64 = 2;
 pub const EPSILON: u64 = 3;
 /// Stream of the random action when exploring.
 pub const ACTION: u64 = 4;
-/// Stream of the minibatch composition.
+/// Stream of the minibatch composition (for [`crate::DrqnAgent`]: the stored
+/// transition each replayed window's training part starts at).
 pub const MINIBATCH: u64 = 5;
 /// Evaluation: start `i` of a test set draws from stream `EVAL + i` of the
 /// evaluation seed (both the epsilon draw and the random action).

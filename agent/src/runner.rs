@@ -1,15 +1,18 @@
 //! [`train`]: the runner that owns the loop between the task
 //! ([`worldgen::task::Env`] and [`worldgen::task::StartSampler`]) and the
-//! [`Agent`], as Dopamine's `Runner` does.
+//! learner ([`Agent`], or [`crate::DrqnAgent`] when the config's network is
+//! recurrent), as Dopamine's `Runner` does.
 
 use crate::checkpoint::Checkpoint;
-use crate::dqn::{Agent, Divergence, EpisodeEnd};
+use crate::dqn::{Agent, AgentEpisodeStats, Divergence, EpisodeEnd};
+use crate::drqn::DrqnAgent;
 use crate::eval::{Evaluation, Evaluator};
+use crate::network::Network;
 use crate::rng;
 use crate::{Config, Error};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
-use worldgen::task::{Env, Outcome, StartSampler};
+use worldgen::task::{Action, Env, Outcome, StartSampler};
 use worldgen::{TestSet, World};
 
 /// What happened in one training episode.
@@ -125,15 +128,15 @@ where
         Some(t) => Some(Evaluator::new(t.set, t.worlds, config)?),
         None => None,
     };
-    let mut agent = Agent::new(config, seed)?;
+    let mut agent = Learner::new(config, seed)?;
     let mut start_rng = rng::stream(seed, rng::START);
     let mut episodes = Vec::with_capacity(config.episodes as usize);
     let mut diverged = None;
-    let checkpoint = |agent: &Agent, episode: u32| Checkpoint {
+    let checkpoint = |agent: &Learner, episode: u32| Checkpoint {
         config: config.clone(),
         seed,
         episode,
-        network: agent.network().clone(),
+        network: agent.network(),
     };
     for e in 0..config.episodes {
         let wi = if worlds.len() > 1 {
@@ -195,9 +198,74 @@ where
     })
 }
 
+/// The learner of a run: the MLP agent or the recurrent one, by the config.
+enum Learner {
+    Mlp(Box<Agent>),
+    Recurrent(Box<DrqnAgent>),
+}
+
+impl Learner {
+    fn new(config: &Config, seed: u64) -> Result<Learner, Error> {
+        Ok(if config.network.recurrent.is_some() {
+            Learner::Recurrent(Box::new(DrqnAgent::new(config, seed)?))
+        } else {
+            Learner::Mlp(Box::new(Agent::new(config, seed)?))
+        })
+    }
+
+    fn network(&self) -> Network {
+        match self {
+            Learner::Mlp(a) => Network::Mlp(a.network().clone()),
+            Learner::Recurrent(a) => Network::Recurrent(a.network().clone()),
+        }
+    }
+
+    fn begin_episode(&mut self, obs: &[f32], epsilon: f32) -> Result<Action, Error> {
+        match self {
+            Learner::Mlp(a) => a.begin_episode(obs, epsilon),
+            Learner::Recurrent(a) => a.begin_episode(obs, epsilon),
+        }
+    }
+
+    fn step(&mut self, reward: f32, obs: &[f32]) -> Result<Action, Error> {
+        match self {
+            Learner::Mlp(a) => a.step(reward, obs),
+            Learner::Recurrent(a) => a.step(reward, obs),
+        }
+    }
+
+    fn end_episode(&mut self, reward: f32, obs: &[f32], end: EpisodeEnd) -> Result<(), Error> {
+        match self {
+            Learner::Mlp(a) => a.end_episode(reward, obs, end),
+            Learner::Recurrent(a) => a.end_episode(reward, obs, end),
+        }
+    }
+
+    fn take_episode_stats(&mut self) -> AgentEpisodeStats {
+        match self {
+            Learner::Mlp(a) => a.take_episode_stats(),
+            Learner::Recurrent(a) => a.take_episode_stats(),
+        }
+    }
+
+    fn env_steps(&self) -> u64 {
+        match self {
+            Learner::Mlp(a) => a.env_steps(),
+            Learner::Recurrent(a) => a.env_steps(),
+        }
+    }
+
+    fn learn_steps(&self) -> u64 {
+        match self {
+            Learner::Mlp(a) => a.learn_steps(),
+            Learner::Recurrent(a) => a.learn_steps(),
+        }
+    }
+}
+
 /// One training episode from `start`; the rewards are added to `ret`.
 fn run_episode(
-    agent: &mut Agent,
+    agent: &mut Learner,
     env: &mut Env,
     start: glam::IVec2,
     epsilon: f32,

@@ -1,7 +1,7 @@
 //! End-to-end tests of training: determinism, divergence, evaluation, several
 //! worlds, and the learning regression on the static world.
 
-use agent::{evaluate, preset, train, Config, Error, EvalTarget, Event, QNetwork, TrainResult};
+use agent::{evaluate, preset, train, Config, Error, EvalTarget, Event, Network, TrainResult};
 use worldgen::task::Outcome;
 use worldgen::{Kind, TestSet, World, WorldParams, WorldSpec};
 
@@ -20,7 +20,7 @@ fn short(episodes: u32) -> Config {
     c
 }
 
-fn bits(n: &QNetwork) -> Vec<u32> {
+fn bits(n: &Network) -> Vec<u32> {
     n.params().iter().map(|p| p.to_bits()).collect()
 }
 

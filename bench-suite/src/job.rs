@@ -264,7 +264,7 @@ fn run_reference(arm: &Arm, r: Reference, seed: u64) -> Result<SeedResult> {
 
 fn evaluate_all(
     evaluators: &mut [Evaluator],
-    network: &agent::QNetwork,
+    network: &agent::Network,
     epsilon: f32,
     seed: u64,
 ) -> Result<Vec<Evaluation>> {

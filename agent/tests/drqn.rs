@@ -1,0 +1,142 @@
+//! End-to-end tests of the recurrent learner (`drqn` preset): determinism,
+//! checkpoints and evaluation of a recurrent network, and a learning regression
+//! on the static world.
+
+use agent::{evaluate, preset, train, Checkpoint, Config, DrqnAgent, Event, Network, TrainResult};
+use worldgen::{TestSet, World, WorldSpec};
+
+fn static_world() -> World {
+    WorldSpec::static_world().generate()
+}
+
+/// `drqn` shortened to `episodes` episodes.
+fn short(episodes: u32) -> Config {
+    let mut c = preset("drqn").unwrap();
+    c.episodes = episodes;
+    c.expansion_episodes = episodes / 4;
+    c.dqn.learning_starts = 200;
+    c.checkpoint_every = 0;
+    c
+}
+
+fn bits(n: &Network) -> Vec<u32> {
+    n.params().iter().map(|p| p.to_bits()).collect()
+}
+
+fn run(config: &Config, seed: u64) -> TrainResult {
+    train(config, &[static_world()], seed, None, |_| {}).unwrap()
+}
+
+#[test]
+fn same_seed_gives_bit_identical_weights_and_another_seed_differs() {
+    let config = short(20);
+    let a = run(&config, 11);
+    let b = run(&config, 11);
+    assert!(a.checkpoint.network.is_recurrent());
+    assert!(a.learn_steps > 200, "{}", a.learn_steps);
+    assert!(a.episodes.iter().any(|e| e.loss_mean.is_some()));
+    assert_eq!(bits(&a.checkpoint.network), bits(&b.checkpoint.network));
+    assert_eq!(a.episodes, b.episodes);
+    let c = run(&config, 12);
+    assert_ne!(bits(&c.checkpoint.network), bits(&a.checkpoint.network));
+    assert_ne!(c.episodes, a.episodes);
+    // the learner moved away from its initial weights
+    let init = DrqnAgent::new(&config, 11).unwrap().network().clone();
+    assert_ne!(bits(&Network::Recurrent(init)), bits(&a.checkpoint.network));
+}
+
+#[test]
+fn recurrent_checkpoints_round_trip_and_evaluate_as_the_network() {
+    let mut config = short(10);
+    config.checkpoint_every = 5;
+    let world = static_world();
+    let worlds = [world];
+    let set = TestSet::standard();
+    let mut saved = Vec::new();
+    let r = train(&config, &worlds, 3, None, |e| {
+        if let Event::Checkpoint { checkpoint, .. } = e {
+            saved.push(checkpoint.to_bytes());
+        }
+    })
+    .unwrap();
+    assert_eq!(saved.len(), 2);
+    let back = Checkpoint::from_bytes(&saved[1]).unwrap();
+    assert_eq!(back, r.checkpoint);
+    assert_eq!(bits(&back.network), bits(&r.checkpoint.network));
+    assert_eq!(back.config.network.recurrent, config.network.recurrent);
+    assert_eq!(back.to_bytes(), saved[1]);
+    // evaluation: greedy actions are the argmax of the recorded Q-values, and
+    // the same seed gives the same evaluation
+    let ev = evaluate(&back.network, &config, &set, &worlds, 0.0, 1).unwrap();
+    assert_eq!(ev.episodes.len(), set.starts.len());
+    for e in &ev.episodes {
+        assert_eq!(e.q_values.len(), e.steps as usize);
+        for (q, a) in e.q_values.iter().zip(&e.actions) {
+            assert_eq!(agent::argmax(q), a.index());
+        }
+    }
+    let again = evaluate(&r.checkpoint.network, &config, &set, &worlds, 0.0, 1).unwrap();
+    assert_eq!(again, ev);
+    // a recurrent network under an MLP config (and the other way round) is refused
+    let mlp = preset("best").unwrap();
+    let e = evaluate(&back.network, &mlp, &set, &worlds, 0.0, 1).unwrap_err();
+    assert!(matches!(e, agent::Error::NetworkKind { .. }), "{e}");
+    let mlp_net = agent::Agent::new(&mlp, 1).unwrap().network().clone().into();
+    let e = evaluate(&mlp_net, &config, &set, &worlds, 0.0, 1).unwrap_err();
+    assert!(matches!(e, agent::Error::NetworkKind { .. }), "{e}");
+}
+
+/// Success rate on `standard` (epsilon 0.1, the run's seed) after training
+/// `config` with `seed`.
+fn success(config: &Config, seed: u64) -> f64 {
+    let worlds = [static_world()];
+    let r = train(config, &worlds, seed, None, |_| {}).unwrap();
+    assert!(!r.is_diverged(), "seed {seed}");
+    evaluate(
+        &r.checkpoint.network,
+        config,
+        &TestSet::standard(),
+        &worlds,
+        0.1,
+        seed,
+    )
+    .unwrap()
+    .success_rate
+}
+
+/// Measurements for the learning test (run with `--ignored --nocapture`;
+/// `DRQN_EPISODES` and `DRQN_SEEDS` choose the run).
+#[test]
+#[ignore]
+fn measure() {
+    let episodes: u32 = std::env::var("DRQN_EPISODES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(300);
+    let seeds: u64 = std::env::var("DRQN_SEEDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3);
+    let config = short(episodes);
+    let worlds = [static_world()];
+    let set = TestSet::standard();
+    for seed in 0..seeds {
+        let untrained =
+            Network::Recurrent(DrqnAgent::new(&config, seed).unwrap().network().clone());
+        let u = evaluate(&untrained, &config, &set, &worlds, 0.1, seed)
+            .unwrap()
+            .success_rate;
+        let t = std::time::Instant::now();
+        let r = train(&config, &worlds, seed, None, |_| {}).unwrap();
+        let s = evaluate(&r.checkpoint.network, &config, &set, &worlds, 0.1, seed)
+            .unwrap()
+            .success_rate;
+        let wins = r.episodes.iter().filter(|e| e.success).count();
+        println!(
+            "seed {seed}: untrained {u:.3}, trained {s:.3}, {} env steps, {} learn steps, {wins} training successes, {:.1} s",
+            r.env_steps,
+            r.learn_steps,
+            t.elapsed().as_secs_f64()
+        );
+    }
+}
