@@ -4,7 +4,7 @@
 //!
 //! Run with `cargo bench -p pathsearch-benches --bench agent`.
 
-use agent::{preset, train, Agent, EpisodeEnd};
+use agent::{preset, train, Agent, DrqnAgent, EpisodeEnd};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -102,6 +102,62 @@ fn learn_step(c: &mut Criterion) {
     g.finish();
 }
 
+/// A `drqn` learner after a few training episodes on the static world (replay
+/// with rewarding and other episodes, trained weights).
+fn trained_drqn() -> DrqnAgent {
+    let config = preset("drqn").unwrap();
+    let world = WorldSpec::static_world().generate();
+    let mut env = Env::new(&world, config.env).unwrap();
+    let sampler = StartSampler::new(&world, 7, config.expansion_episodes).unwrap();
+    let mut agent = DrqnAgent::new(&config, 3).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for e in 0..60 {
+        let obs = env.reset(sampler.sample(e, &mut rng)).unwrap();
+        let mut a = agent
+            .begin_episode(obs, config.epsilon.at(e, config.episodes))
+            .unwrap();
+        loop {
+            let s = env.step(a);
+            if s.done() {
+                let end = EpisodeEnd {
+                    terminated: s.terminated,
+                    truncated: s.truncated,
+                    reached_target: s.outcome == Outcome::Target,
+                };
+                agent.end_episode(s.reward, env.observation(), end).unwrap();
+                break;
+            }
+            a = agent.step(s.reward, env.observation()).unwrap();
+        }
+    }
+    let (rewarding, other) = agent.replay().lens();
+    assert!(rewarding > 0 && other > 0, "{rewarding} {other}");
+    assert!(agent.learn_steps() > 0);
+    agent
+}
+
+/// One DRQN learning step: 32 windows of 8 burn-in + 16 training steps through a
+/// GRU of 64 units (target net over 25 steps, online over 24, BPTT over 16).
+fn learn_step_drqn(c: &mut Criterion) {
+    let mut agent = trained_drqn();
+    assert_eq!(agent.network().sizes(), &[65, 64, 4]);
+    let r = agent.config().network.recurrent.clone().unwrap();
+    assert_eq!((r.burn_in, r.train_len), (8, 16));
+    assert_eq!(agent.config().dqn.batch_size, 32);
+    let mut g = c.benchmark_group("agent/learn-step");
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("drqn-gru64", |b| {
+        b.iter(|| {
+            let before = agent.network().params()[0];
+            let loss = agent.learn().unwrap().expect("the replay is not empty");
+            assert!(loss.is_finite() && loss >= 0.0, "{loss}");
+            black_box(before);
+            black_box(loss)
+        })
+    });
+    g.finish();
+}
+
 fn train_best(c: &mut Criterion) {
     let config = preset("best").unwrap();
     let worlds = [WorldSpec::static_world().generate()];
@@ -123,5 +179,5 @@ fn train_best(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, env_step, learn_step, train_best);
+criterion_group!(benches, env_step, learn_step, learn_step_drqn, train_best);
 criterion_main!(benches);

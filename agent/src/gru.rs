@@ -14,8 +14,9 @@
 //! ```
 //!
 //! (Cho et al.'s GRU, the reset gate applied before the recurrent product.)
-//! `sigmoid` and `tanh` use `libm`'s `expf` and `tanhf`, so they give the same
-//! bits on every platform.
+//! `sigmoid` and `tanh` are built on an `exp` of plain f32 arithmetic (within
+//! about 2 ulp; `libm`'s `expf` and `tanhf`, one scalar call each, made a learning
+//! step about 3 times slower), so they give the same bits on every platform.
 //!
 //! # Parameters
 //! One flat `Vec<f32>`, with `n` inputs, `H` units and `G = 3H` gate columns
@@ -64,8 +65,44 @@ pub fn gru_param_count(inputs: usize, units: usize) -> usize {
     (inputs + units + 1) * 3 * units + units * NA + NA
 }
 
+/// `e^x` for `x` clamped to [-87, 87] (NaN stays NaN), within about 2 ulp:
+/// Cody-Waite reduction `x = k ln 2 + r`, `|r| <= ln 2 / 2`, a degree-6 Taylor
+/// polynomial of `e^r` and `2^k` from the exponent bits. Plain f32 arithmetic
+/// (no `mul_add`, rounding by the `1.5 * 2^23` trick), so the compiler can
+/// vectorise it and every SIMD level gives the same bits.
+#[inline(always)]
+fn exp(x: f32) -> f32 {
+    const SHIFT: f32 = 12_582_912.0; // 1.5 * 2^23
+    let x = if x < -87.0 {
+        -87.0
+    } else if x > 87.0 {
+        87.0
+    } else {
+        x
+    };
+    let k = (x * std::f32::consts::LOG2_E + SHIFT) - SHIFT;
+    let r = (x - k * 0.693_359_4) - k * -2.121_944_4e-4;
+    let p = 1.0 / 720.0;
+    let p = p * r + 1.0 / 120.0;
+    let p = p * r + 1.0 / 24.0;
+    let p = p * r + 1.0 / 6.0;
+    let p = p * r + 0.5;
+    let p = p * r + 1.0;
+    let p = p * r + 1.0;
+    let scale = f32::from_bits((((k as i32) + 127) as u32) << 23);
+    p * scale
+}
+
+/// `1 / (1 + e^-v)`; in [1.6e-38, 1] (never subnormal).
+#[inline(always)]
 fn sigmoid(v: f32) -> f32 {
-    1.0 / (1.0 + libm::expf(-v))
+    1.0 / (1.0 + exp(-v))
+}
+
+/// `tanh(v) = 1 - 2 / (e^(2v) + 1)`, absolute error below about 1e-7.
+#[inline(always)]
+fn tanh(v: f32) -> f32 {
+    1.0 - 2.0 / (exp(2.0 * v) + 1.0)
 }
 
 #[inline]
@@ -73,6 +110,150 @@ fn axpy(out: &mut [f32], c: f32, row: &[f32]) {
     for (o, &r) in out.iter_mut().zip(row) {
         *o += c * r;
     }
+}
+
+/// `out[k] += sum over terms (t, c) of c * mat[t * stride + k]`, the terms in
+/// the order given: the same sums as one [`axpy`] per term, bit for bit, but the
+/// outputs are held in registers, block by block, across the terms.
+#[inline]
+fn accumulate<I>(out: &mut [f32], terms: I, mat: &[f32], stride: usize)
+where
+    I: Iterator<Item = (usize, f32)> + Clone,
+{
+    let n = out.len();
+    let mut j = 0;
+    while j + 64 <= n {
+        block::<64, I>(out, terms.clone(), mat, stride, j);
+        j += 64;
+    }
+    while j + 16 <= n {
+        block::<16, I>(out, terms.clone(), mat, stride, j);
+        j += 16;
+    }
+    while j + 4 <= n {
+        block::<4, I>(out, terms.clone(), mat, stride, j);
+        j += 4;
+    }
+    while j < n {
+        block::<1, I>(out, terms.clone(), mat, stride, j);
+        j += 1;
+    }
+}
+
+#[inline(always)]
+fn block<const N: usize, I>(out: &mut [f32], terms: I, mat: &[f32], stride: usize, j: usize)
+where
+    I: Iterator<Item = (usize, f32)>,
+{
+    let mut acc = [0.0f32; N];
+    acc.copy_from_slice(&out[j..j + N]);
+    for (t, c) in terms {
+        let row: &[f32; N] = mat[t * stride + j..t * stride + j + N]
+            .try_into()
+            .expect("block in range");
+        for k in 0..N {
+            acc[k] += c * row[k];
+        }
+    }
+    out[j..j + N].copy_from_slice(&acc);
+}
+
+/// For every sample `s` of the batch: `out[s * ostride + off + k] += sum over j
+/// of coef[s * cstride + j] * mat[j * mstride + k]` for `k < width`, over every
+/// `j < cstride` in ascending order (zeros included). Four samples share each
+/// pass over `mat`; each output gets the same operations in the same order
+/// whatever the batch, so a batch row equals the single-sample result bit for bit.
+#[allow(clippy::too_many_arguments)]
+fn dense_rows(
+    out: &mut [f32],
+    ostride: usize,
+    off: usize,
+    width: usize,
+    coef: &[f32],
+    cstride: usize,
+    mat: &[f32],
+    mstride: usize,
+) {
+    let batch = coef.len() / cstride;
+    let mut s0 = 0;
+    while s0 + 4 <= batch {
+        dense_group::<4>(out, ostride, off, width, coef, cstride, mat, mstride, s0);
+        s0 += 4;
+    }
+    while s0 < batch {
+        dense_group::<1>(out, ostride, off, width, coef, cstride, mat, mstride, s0);
+        s0 += 1;
+    }
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn dense_group<const S: usize>(
+    out: &mut [f32],
+    ostride: usize,
+    off: usize,
+    width: usize,
+    coef: &[f32],
+    cstride: usize,
+    mat: &[f32],
+    mstride: usize,
+    s0: usize,
+) {
+    let mut k0 = 0;
+    while k0 + 16 <= width {
+        dense_block::<S, 16>(out, ostride, off, coef, cstride, mat, mstride, s0, k0);
+        k0 += 16;
+    }
+    while k0 < width {
+        dense_block::<S, 1>(out, ostride, off, coef, cstride, mat, mstride, s0, k0);
+        k0 += 1;
+    }
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn dense_block<const S: usize, const N: usize>(
+    out: &mut [f32],
+    ostride: usize,
+    off: usize,
+    coef: &[f32],
+    cstride: usize,
+    mat: &[f32],
+    mstride: usize,
+    s0: usize,
+    k0: usize,
+) {
+    let mut acc = [[0.0f32; N]; S];
+    for (g, a) in acc.iter_mut().enumerate() {
+        let o = (s0 + g) * ostride + off + k0;
+        a.copy_from_slice(&out[o..o + N]);
+    }
+    for j in 0..cstride {
+        let row: &[f32; N] = mat[j * mstride + k0..j * mstride + k0 + N]
+            .try_into()
+            .expect("block in range");
+        for (g, a) in acc.iter_mut().enumerate() {
+            let c = coef[(s0 + g) * cstride + j];
+            for k in 0..N {
+                a[k] += c * row[k];
+            }
+        }
+    }
+    for (g, a) in acc.iter().enumerate() {
+        let o = (s0 + g) * ostride + off + k0;
+        out[o..o + N].copy_from_slice(a);
+    }
+}
+
+/// The non-zero values of `v` as `(index, value)` terms, in index order.
+fn nonzero(v: &[f32], out: &mut Vec<(usize, f32)>) {
+    out.clear();
+    out.extend(
+        v.iter()
+            .enumerate()
+            .filter(|(_, &c)| c != 0.0)
+            .map(|(i, &c)| (i, c)),
+    );
 }
 
 impl GruNetwork {
@@ -219,55 +400,61 @@ impl GruNetwork {
             &p[ov..oc],
             &p[oc..oc + NA],
         );
+        ws.pre.resize(batch * g, 0.0);
         for t in 0..steps {
+            let rows = t * batch..(t + 1) * batch;
+            // the state entering the step, and the input part of every gate
             for s in 0..batch {
                 let row = t * batch + s;
                 let x = &input[row * n..(row + 1) * n];
                 let cell = row * hu..(row + 1) * hu;
-                // the state entering the step
                 let hp = &mut ws.hp[cell.clone()];
                 if !reset.is_empty() && reset[row] {
                     hp.fill(0.0);
                 } else {
                     hp.copy_from_slice(&ws.h[cell.clone()]);
                 }
-                let pre = &mut ws.pre;
+                let pre = &mut ws.pre[s * g..(s + 1) * g];
                 pre.copy_from_slice(bias);
-                for (i, &xi) in x.iter().enumerate() {
-                    if xi != 0.0 {
-                        axpy(pre, xi, &w[i * g..(i + 1) * g]);
-                    }
-                }
-                for (j, &hj) in hp.iter().enumerate() {
-                    if hj != 0.0 {
-                        axpy(&mut pre[..2 * hu], hj, &u[j * g..j * g + 2 * hu]);
-                    }
-                }
-                let z = &mut ws.z[cell.clone()];
-                let r = &mut ws.r[cell.clone()];
-                let rh = &mut ws.rh[cell.clone()];
+                nonzero(x, &mut ws.terms);
+                accumulate(pre, ws.terms.iter().copied(), w, g);
+            }
+            // h Uz, h Ur: every term, several samples per pass over U
+            let hps = &ws.hp[rows.start * hu..rows.end * hu];
+            dense_rows(&mut ws.pre, g, 0, 2 * hu, hps, hu, u, g);
+            for s in 0..batch {
+                let cell = (t * batch + s) * hu..(t * batch + s + 1) * hu;
+                let pre = &ws.pre[s * g..(s + 1) * g];
+                let (z, r, rh, hp) = (
+                    &mut ws.z[cell.clone()],
+                    &mut ws.r[cell.clone()],
+                    &mut ws.rh[cell.clone()],
+                    &ws.hp[cell.clone()],
+                );
                 for k in 0..hu {
                     z[k] = sigmoid(pre[k]);
                     r[k] = sigmoid(pre[hu + k]);
                     rh[k] = r[k] * hp[k];
                 }
-                for (j, &rj) in rh.iter().enumerate() {
-                    if rj != 0.0 {
-                        axpy(&mut pre[2 * hu..], rj, &u[j * g + 2 * hu..(j + 1) * g]);
-                    }
-                }
+            }
+            // (r * h) Un
+            let rhs = &ws.rh[rows.start * hu..rows.end * hu];
+            dense_rows(&mut ws.pre, g, 2 * hu, hu, rhs, hu, &u[2 * hu..], g);
+            for s in 0..batch {
+                let row = t * batch + s;
+                let cell = row * hu..(row + 1) * hu;
+                let pre = &ws.pre[s * g..(s + 1) * g];
                 let nn = &mut ws.n[cell.clone()];
+                let (z, hp) = (&ws.z[cell.clone()], &ws.hp[cell.clone()]);
                 let next = (row + batch) * hu;
                 let hn = &mut ws.h[next..next + hu];
                 for k in 0..hu {
-                    nn[k] = libm::tanhf(pre[2 * hu + k]);
+                    nn[k] = tanh(pre[2 * hu + k]);
                     hn[k] = (1.0 - z[k]) * nn[k] + z[k] * hp[k];
                 }
                 let q = &mut ws.q[row * NA..(row + 1) * NA];
                 q.copy_from_slice(c);
-                for (j, &hj) in hn.iter().enumerate() {
-                    axpy(q, hj, &v[j * NA..(j + 1) * NA]);
-                }
+                accumulate(q, hn.iter().copied().enumerate(), v, NA);
             }
         }
         &ws.q[..steps * batch * NA]
@@ -319,13 +506,11 @@ impl GruNetwork {
         let bh = batch * hu;
         ws.dh.clear();
         ws.dh.resize(bh, 0.0);
-        ws.dpre.resize(g, 0.0);
         ws.drh.resize(hu, 0.0);
         ws.dhp.resize(hu, 0.0);
-        let (gw, rest) = grads.split_at_mut(ou);
-        let (gu, rest) = rest.split_at_mut(ob - ou);
-        let (gb, rest) = rest.split_at_mut(ov - ob);
-        let (_, gc) = rest.split_at_mut(oc - ov);
+        ws.dpre_all.resize(steps * batch * g, 0.0);
+        ws.order.clear();
+        let gc = &mut grads[oc..oc + NA];
         for t in (first..steps).rev() {
             for s in 0..batch {
                 let row = t * batch + s;
@@ -334,23 +519,22 @@ impl GruNetwork {
                 if dq.iter().all(|&d| d == 0.0) && dh.iter().all(|&d| d == 0.0) {
                     continue;
                 }
+                ws.order.push(row);
                 let hn = &ws.h[(row + batch) * hu..(row + batch + 1) * hu];
-                for a in 0..NA {
-                    if dq[a] != 0.0 {
-                        axpy(dh, dq[a], &ws.vt[a * hu..(a + 1) * hu]);
-                        axpy(&mut ws.dvt[a * hu..(a + 1) * hu], dq[a], hn);
-                        gc[a] += dq[a];
-                    }
+                nonzero(dq, &mut ws.terms);
+                accumulate(dh, ws.terms.iter().copied(), &ws.vt, hu);
+                for &(a, d) in &ws.terms {
+                    axpy(&mut ws.dvt[a * hu..(a + 1) * hu], d, hn);
+                    gc[a] += d;
                 }
                 let cell = row * hu..(row + 1) * hu;
-                let (hp, z, r, nn, rh) = (
+                let (hp, z, r, nn) = (
                     &ws.hp[cell.clone()],
                     &ws.z[cell.clone()],
                     &ws.r[cell.clone()],
                     &ws.n[cell.clone()],
-                    &ws.rh[cell.clone()],
                 );
-                let dpre = &mut ws.dpre;
+                let dpre = &mut ws.dpre_all[row * g..(row + 1) * g];
                 // dh into the candidate and the update gate; dh_prev direct part
                 let dhp = &mut ws.dhp;
                 for k in 0..hu {
@@ -362,39 +546,15 @@ impl GruNetwork {
                 // through (r * h) Un
                 let drh = &mut ws.drh;
                 drh.fill(0.0);
-                for k in 0..hu {
-                    let d = dpre[2 * hu + k];
-                    if d != 0.0 {
-                        axpy(drh, d, &ws.ut[(2 * hu + k) * hu..(2 * hu + k + 1) * hu]);
-                    }
-                }
+                nonzero(&dpre[2 * hu..], &mut ws.terms);
+                accumulate(drh, ws.terms.iter().copied(), &ws.ut[2 * hu * hu..], hu);
                 for k in 0..hu {
                     dpre[hu + k] = drh[k] * hp[k] * (r[k] * (1.0 - r[k]));
                     dhp[k] += drh[k] * r[k];
                 }
                 // through h Uz and h Ur
-                for k in 0..2 * hu {
-                    let d = dpre[k];
-                    if d != 0.0 {
-                        axpy(dhp, d, &ws.ut[k * hu..(k + 1) * hu]);
-                    }
-                }
-                // parameter gradients
-                let x = &input[row * n..(row + 1) * n];
-                for (i, &xi) in x.iter().enumerate() {
-                    if xi != 0.0 {
-                        axpy(&mut gw[i * g..(i + 1) * g], xi, dpre);
-                    }
-                }
-                axpy(gb, 1.0, dpre);
-                for j in 0..hu {
-                    if hp[j] != 0.0 {
-                        axpy(&mut gu[j * g..j * g + 2 * hu], hp[j], &dpre[..2 * hu]);
-                    }
-                    if rh[j] != 0.0 {
-                        axpy(&mut gu[j * g + 2 * hu..(j + 1) * g], rh[j], &dpre[2 * hu..]);
-                    }
-                }
+                nonzero(&dpre[..2 * hu], &mut ws.terms);
+                accumulate(dhp, ws.terms.iter().copied(), &ws.ut, hu);
                 // the gradient for the state entering this step
                 if t == first || (!reset.is_empty() && reset[row]) {
                     dh.fill(0.0);
@@ -402,6 +562,33 @@ impl GruNetwork {
                     dh.copy_from_slice(dhp);
                 }
             }
+        }
+        // parameter gradients: every row a sum over the steps (last first) and
+        // samples (in order) that ran, skipping zero factors
+        let (gw, rest) = grads.split_at_mut(ou);
+        let (gu, rest) = rest.split_at_mut(ob - ou);
+        let gb = &mut rest[..ov - ob];
+        let (order, dp) = (&ws.order, &ws.dpre_all);
+        for (i, gwi) in gw.chunks_exact_mut(g).enumerate() {
+            let terms = order.iter().filter_map(|&row| {
+                let c = input[row * n + i];
+                (c != 0.0).then_some((row, c))
+            });
+            accumulate(gwi, terms, dp, g);
+        }
+        accumulate(gb, order.iter().map(|&row| (row, 1.0)), dp, g);
+        for (j, guj) in gu.chunks_exact_mut(g).enumerate() {
+            let (zr, cand) = guj.split_at_mut(2 * hu);
+            let terms = order.iter().filter_map(|&row| {
+                let c = ws.hp[row * hu + j];
+                (c != 0.0).then_some((row, c))
+            });
+            accumulate(zr, terms, dp, g);
+            let terms = order.iter().filter_map(|&row| {
+                let c = ws.rh[row * hu + j];
+                (c != 0.0).then_some((row, c))
+            });
+            accumulate(cand, terms, &dp[2 * hu..], g);
         }
         let gv = &mut grads[ov..oc];
         for j in 0..hu {
@@ -431,8 +618,10 @@ pub struct GruWorkspace {
     dvt: Vec<f32>,
     dh: Vec<f32>,
     dhp: Vec<f32>,
-    dpre: Vec<f32>,
     drh: Vec<f32>,
+    dpre_all: Vec<f32>,
+    order: Vec<usize>,
+    terms: Vec<(usize, f32)>,
 }
 
 impl GruWorkspace {
@@ -460,7 +649,6 @@ impl GruWorkspace {
         if self.q.len() < steps * batch * NA {
             self.q.resize(steps * batch * NA, 0.0);
         }
-        self.pre.resize(3 * units, 0.0);
     }
 
     /// The states after step `t - 1` of the last forward pass (`t` = 0: the
@@ -552,6 +740,28 @@ mod tests {
             *v += 0.1 * (rng.random::<f32>() - 0.5);
         }
         (net, rng)
+    }
+
+    #[test]
+    fn exp_sigmoid_and_tanh_are_accurate() {
+        let mut x = -90.0f32;
+        while x < 90.0 {
+            let want = (x.clamp(-87.0, 87.0) as f64).exp();
+            let got = exp(x) as f64;
+            assert!(
+                (got - want).abs() <= 4e-7 * want,
+                "exp({x}) = {got}, want {want}"
+            );
+            let t = tanh(x) as f64 - (x as f64).tanh();
+            assert!(t.abs() < 3e-7, "tanh({x}) off by {t}");
+            let sg = sigmoid(x) as f64 - 1.0 / (1.0 + (-(x as f64)).exp());
+            assert!(sg.abs() < 2e-7, "sigmoid({x}) off by {sg}");
+            assert!(sigmoid(x) >= f32::MIN_POSITIVE);
+            x += 0.0137;
+        }
+        assert!(exp(f32::NAN).is_nan() && sigmoid(f32::NAN).is_nan() && tanh(f32::NAN).is_nan());
+        assert_eq!(exp(0.0), 1.0);
+        assert_eq!(tanh(0.0), 0.0);
     }
 
     #[test]
