@@ -38,11 +38,15 @@
 //! As in [`crate::QNetwork`]: every product is a sequence of `axpy` updates
 //! (`acc[k] += c * row[k]`, separate multiply and add, never `mul_add`) whose
 //! outer loop runs over the terms of a sum in a fixed order and whose inner loop
-//! runs over independent outputs, so vectorisation never changes a bit. Terms with
-//! an exactly zero factor are skipped (data-dependent only). Every sample of a
-//! batch runs through the same per-sample code, so one-step forward passes
-//! ([`GruNetwork::step`]) equal the rows of a batched sequence forward pass
-//! ([`GruNetwork::forward_seq`]) bit for bit. Gradient sums over a batch of
+//! runs over independent outputs, so vectorisation never changes a bit; sums are
+//! held in registers across their terms, output block by output block. The
+//! input product and the gradient sums skip terms with an exactly zero factor
+//! (data-dependent only); the two recurrent products of the forward pass take
+//! every term and run four samples per pass over `U` (so that `U`, 48 kB for 64
+//! units, is read once for four samples). Each output gets the same operations in
+//! the same order whatever the batch size or a sample's place in it, so one-step
+//! forward passes ([`GruNetwork::step`]) equal the rows of a batched sequence
+//! forward pass ([`GruNetwork::forward_seq`]) bit for bit. Gradient sums over a batch of
 //! sequences run over steps from last to first, samples in order within a step.
 
 use crate::Error;
@@ -73,13 +77,7 @@ pub fn gru_param_count(inputs: usize, units: usize) -> usize {
 #[inline(always)]
 fn exp(x: f32) -> f32 {
     const SHIFT: f32 = 12_582_912.0; // 1.5 * 2^23
-    let x = if x < -87.0 {
-        -87.0
-    } else if x > 87.0 {
-        87.0
-    } else {
-        x
-    };
+    let x = x.clamp(-87.0, 87.0); // NaN stays NaN
     let k = (x * std::f32::consts::LOG2_E + SHIFT) - SHIFT;
     let r = (x - k * 0.693_359_4) - k * -2.121_944_4e-4;
     let p = 1.0 / 720.0;

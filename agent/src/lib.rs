@@ -6,7 +6,8 @@
 //!   IV's values by default.
 //! * [`train`]: the runner. It owns the loop between the task
 //!   ([`worldgen::task::Env`] and [`worldgen::task::StartSampler`], one per
-//!   training world) and the [`Agent`], reports [`EpisodeStats`] and
+//!   training world) and the learner ([`Agent`], or [`DrqnAgent`] when
+//!   [`NetworkConfig::recurrent`] is set), reports [`EpisodeStats`] and
 //!   [`Checkpoint`]s (with an optional [`Evaluation`]) to a callback as
 //!   [`Event`]s, and returns a [`TrainResult`] (flagged `diverged` when Q-values
 //!   blew up).
@@ -14,6 +15,14 @@
 //!   network input from the view and an [`ActionHistory`], acts epsilon-greedily
 //!   with its [`QNetwork`], stores transitions in a [`Replay`] (uniform or
 //!   proportional) and learns with [`RmsProp`] against a target network.
+//! * [`DrqnAgent`]: the recurrent variant (after Hausknecht & Stone's DRQN, preset
+//!   `drqn`): a [`GruNetwork`] (one GRU layer, a linear Q head) whose hidden state
+//!   is carried through each episode, an [`EpisodeReplay`] of whole episodes
+//!   (proportional split kept), and learning steps on windows of burn-in +
+//!   training steps with backpropagation through time. Same protocol, streams,
+//!   loss, penalty, optimiser and divergence checks as [`Agent`].
+//! * [`Network`]: the trained network of either kind, [`Network::Mlp`] or
+//!   [`Network::Recurrent`], as checkpoints hold it and evaluation takes it.
 //! * [`Checkpoint`]: network, config, seed and episode as bytes
 //!   ([`Checkpoint::to_bytes`], [`Checkpoint::from_bytes`]).
 //! * [`evaluate`] / [`Evaluator`]: runs a [`worldgen::TestSet`] without learning

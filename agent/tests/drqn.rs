@@ -104,6 +104,25 @@ fn success(config: &Config, seed: u64) -> f64 {
     .success_rate
 }
 
+/// Learning regression: `drqn` trained for 300 episodes on the static world
+/// (epsilon annealed over 150, learning from step 200) with seeds 0 and 1 (run
+/// side by side), scored on `standard` with epsilon 0.1, must reach a mean
+/// success of 0.3. Measured (this build): seeds 0, 1, 2 reach 0.636, 0.212 and
+/// 0.212 (untrained networks of the same seeds: 0.182, 0.061 and 0.000), so the
+/// two seeds here give 0.42, clearly above an untrained network.
+#[test]
+fn drqn_learns_the_static_world() {
+    const THRESHOLD: f64 = 0.3;
+    use rayon::prelude::*;
+    let config = short(300);
+    let rates: Vec<f64> = [0u64, 1]
+        .into_par_iter()
+        .map(|seed| success(&config, seed))
+        .collect();
+    let mean = rates.iter().sum::<f64>() / rates.len() as f64;
+    assert!(mean >= THRESHOLD, "mean success {mean:.3} from {rates:?}");
+}
+
 /// Measurements for the learning test (run with `--ignored --nocapture`;
 /// `DRQN_EPISODES` and `DRQN_SEEDS` choose the run).
 #[test]

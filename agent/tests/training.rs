@@ -331,6 +331,15 @@ fn every_preset_trains_a_few_episodes() {
         assert_eq!(checkpoints, 2, "{name}");
         assert!(r.learn_steps > 0, "{name}");
         assert!(!r.is_diverged(), "{name}");
-        assert_eq!(r.checkpoint.network.sizes(), &c.layer_sizes()[..], "{name}");
+        assert_eq!(
+            r.checkpoint.network.sizes(),
+            &c.network_sizes()[..],
+            "{name}"
+        );
+        assert_eq!(
+            r.checkpoint.network.is_recurrent(),
+            name == "drqn",
+            "{name}"
+        );
     }
 }
