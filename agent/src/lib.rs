@@ -46,6 +46,11 @@
 //! The pieces are checked on their own (finite-difference gradients, exact Q* of
 //! a small chain, Fig. 2's history), so the gap is most likely in details the
 //! report leaves open (loss and penalty scaling, RMSProp's epsilon, input scaling).
+//! The recurrent `drqn` preset (not in the report, which names recurrent networks
+//! as future work in V-D), 300 episodes on the static world with learning from
+//! step 200: 0.64, 0.21 and 0.21 on `standard` for seeds 0, 1, 2 (untrained
+//! networks of the same seeds: 0.18, 0.06, 0.00); one learning step (32 windows
+//! of 8 + 16 steps) costs about 5 ms, some 300 times an MLP step.
 //!
 //! ```
 //! use agent::{preset, train, Checkpoint};

@@ -159,3 +159,33 @@ fn measure() {
         );
     }
 }
+
+#[test]
+fn divergence_stops_a_recurrent_run_and_the_config_is_checked() {
+    let mut config = short(30);
+    config.divergence_q = 1e-3;
+    let r = run(&config, 2);
+    let d = r.diverged.clone().expect("flagged as diverged");
+    assert!(d.value.abs() > 1e-3 || !d.value.is_finite());
+    assert!(r.episodes.len() < 30);
+    // the MLP's JSON is unchanged (no `recurrent` field) and a missing field is None
+    let best = preset("best").unwrap();
+    assert!(!best.to_json().contains("recurrent"));
+    assert_eq!(Config::from_json("{}").unwrap().network.recurrent, None);
+    let c = Config::from_json(r#"{"network": {"recurrent": {"units": 8}}}"#).unwrap();
+    let rc = c.network.recurrent.clone().unwrap();
+    assert_eq!((rc.units, rc.burn_in, rc.train_len), (8, 8, 16));
+    assert_eq!(c.network_sizes(), vec![65, 8, 4]);
+    for bad in [
+        r#"{"network": {"recurrent": {"units": 0}}}"#,
+        r#"{"network": {"recurrent": {"train_len": 0}}}"#,
+        r#"{"network": {"recurrent": {"unit": 8}}}"#,
+    ] {
+        assert!(Config::from_json(bad).is_err(), "{bad}");
+    }
+    // the MLP config refuses the recurrent learner
+    assert!(matches!(
+        DrqnAgent::new(&best, 0),
+        Err(agent::Error::Config(_))
+    ));
+}
