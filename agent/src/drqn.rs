@@ -10,7 +10,8 @@
 //!
 //! * Acting: a [`GruNetwork`] step per environment step, the hidden state carried
 //!   through the episode and zero at its start. The network runs on every step,
-//!   exploring or not, so that its state follows the whole episode.
+//!   exploring or not, so that its state follows the whole episode (and its
+//!   Q-values enter the divergence check and the |Q| statistic on every step).
 //! * Replay ([`EpisodeReplay`]): whole episodes, stored when they end (views as
 //!   `u8` levels as in [`crate::Replay`], history features, actions, rewards, the
 //!   last transition's terminal / truncation flags). `replay.capacity` counts

@@ -49,8 +49,10 @@
 //! The recurrent `drqn` preset (not in the report, which names recurrent networks
 //! as future work in V-D), 300 episodes on the static world with learning from
 //! step 200: 0.64, 0.21 and 0.21 on `standard` for seeds 0, 1, 2 (untrained
-//! networks of the same seeds: 0.18, 0.06, 0.00); one learning step (32 windows
-//! of 8 + 16 steps) costs about 5 ms, some 300 times an MLP step.
+//! networks of the same seeds: 0.18, 0.06, 0.00; 200 episodes give seed 0 only
+//! 0.21). One learning step (32 windows of 8 + 16 steps, criterion
+//! `agent/learn-step/drqn-gru64`) took 3.9 ms on a shared 2-core machine, over
+//! 200 times an MLP step, so a 300-episode run takes about a minute.
 //!
 //! ```
 //! use agent::{preset, train, Checkpoint};
