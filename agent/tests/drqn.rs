@@ -189,3 +189,21 @@ fn divergence_stops_a_recurrent_run_and_the_config_is_checked() {
         Err(agent::Error::Config(_))
     ));
 }
+
+/// Prints a fingerprint of a short `drqn` run's weights (FNV-1a of the
+/// checkpoint bytes), to compare builds for other SIMD levels (run with
+/// `--ignored --nocapture`).
+#[test]
+#[ignore]
+fn fingerprint() {
+    let r = run(&short(20), 11);
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in r.checkpoint.to_bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    println!(
+        "drqn fingerprint {h:016x} after {} learn steps",
+        r.learn_steps
+    );
+}
