@@ -1,33 +1,35 @@
 //! [`Checkpoint`]: a network with its config, seed and episode, as bytes.
 //!
-//! Format (version 2, all integers little-endian):
+//! Format (version 3, all integers little-endian). Version 1 had neither the
+//! network kind nor the front-end row and is still read, as an MLP without
+//! front-end; version 2 existed only on development branches and is refused.
 //!
 //! | bytes | content |
 //! | --- | --- |
 //! | 8 | magic `PSDQNCK\0` |
-//! | 4 | format version (2) |
+//! | 4 | format version (3) |
 //! | 8 | total length in bytes, checksum included |
 //! | 4 | episodes completed |
 //! | 8 | run seed |
 //! | 4 + n | config as JSON: length n, then UTF-8 bytes |
-//! | 4 + 4k | MLP layer sizes ([`QNetwork::sizes`]): count k, then each |
-//! | 4 + 4 + 8c | conv front-end: view side (0 without), layer count c, then filters and kernel of each layer |
-//! | 4 + 4m | parameters: count m, then each f32 (layout of [`QNetwork::params`]) |
+//! | 4 | network kind: 0 = MLP ([`QNetwork`]), 1 = recurrent ([`GruNetwork`]) |
+//! | 4 + 4k | sizes: count k, then each (MLP: layer sizes, [`QNetwork::sizes`]; recurrent: inputs, units, 4) |
+//! | 4 + 4 + 8c | conv front-end of an MLP: view side (0 without), layer count c, then filters and kernel of each layer (0, 0 for a recurrent network) |
+//! | 4 + 4m | parameters: count m, then each f32 (layout of [`QNetwork::params`] or [`GruNetwork::params`]) |
 //! | 8 | FNV-1a 64 checksum of all bytes before it |
-//!
-//! Version 1, written before the front-end existed, is the same without the
-//! front-end row; it is still read (as a network without front-end).
 //!
 //! A checkpoint holds what evaluation needs; it does not hold the optimiser state
 //! or the replay, so training cannot resume from it bit for bit.
 
 use crate::error::CheckpointError;
+use crate::gru::{gru_param_count, GruNetwork};
 use crate::net::{param_count, FrontEnd, QNetwork};
-use crate::Config;
-use crate::ConvLayer;
+use crate::{Config, ConvLayer, Network};
 
 const MAGIC: &[u8; 8] = b"PSDQNCK\0";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
+const KIND_MLP: u32 = 0;
+const KIND_RECURRENT: u32 = 1;
 /// Magic, version and length.
 const HEADER: usize = 8 + 4 + 8;
 
@@ -41,7 +43,7 @@ pub struct Checkpoint {
     /// Training episodes completed when it was taken.
     pub episode: u32,
     /// The online network.
-    pub network: QNetwork,
+    pub network: Network,
 }
 
 fn fnv1a(bytes: &[u8]) -> u64 {
@@ -67,14 +69,23 @@ impl Checkpoint {
         out.extend_from_slice(&self.seed.to_le_bytes());
         out.extend_from_slice(&(config.len() as u32).to_le_bytes());
         out.extend_from_slice(&config);
+        let kind = match self.network {
+            Network::Mlp(_) => KIND_MLP,
+            Network::Recurrent(_) => KIND_RECURRENT,
+        };
+        out.extend_from_slice(&kind.to_le_bytes());
         out.extend_from_slice(&(sizes.len() as u32).to_le_bytes());
         for &s in sizes {
             out.extend_from_slice(&(s as u32).to_le_bytes());
         }
-        let front = self.network.front_end();
-        out.extend_from_slice(&(front.view() as u32).to_le_bytes());
-        out.extend_from_slice(&(front.layers().len() as u32).to_le_bytes());
-        for c in front.layers() {
+        let none = FrontEnd::none();
+        let front = match &self.network {
+            Network::Mlp(n) => n.front_end(),
+            Network::Recurrent(_) => &none,
+        };
+        out.extend_from_slice(&(front.view as u32).to_le_bytes());
+        out.extend_from_slice(&(front.layers.len() as u32).to_le_bytes());
+        for c in &front.layers {
             out.extend_from_slice(&(c.filters as u32).to_le_bytes());
             out.extend_from_slice(&(c.kernel as u32).to_le_bytes());
         }
@@ -140,12 +151,24 @@ impl Checkpoint {
         config
             .validate()
             .map_err(|e| CheckpointError::Config(e.to_string()))?;
+        let kind = if version == 1 { KIND_MLP } else { r.u32()? };
+        let want_kind = if config.network.recurrent.is_some() {
+            KIND_RECURRENT
+        } else {
+            KIND_MLP
+        };
+        if kind != want_kind {
+            return Err(CheckpointError::Kind {
+                expected: want_kind,
+                found: kind,
+            });
+        }
         let k = r.u32()? as usize;
         let mut sizes = Vec::with_capacity(k.min(64));
         for _ in 0..k {
             sizes.push(r.u32()? as usize);
         }
-        let expected = config.layer_sizes();
+        let expected = config.network_sizes();
         if sizes != expected {
             return Err(CheckpointError::Shape {
                 expected,
@@ -153,7 +176,7 @@ impl Checkpoint {
             });
         }
         let mut front = FrontEnd::none();
-        if version >= 2 {
+        if version >= 3 {
             front.view = r.u32()? as usize;
             let c = r.u32()? as usize;
             for _ in 0..c {
@@ -163,7 +186,11 @@ impl Checkpoint {
             }
         }
         // the config's front-end is valid, so an equal one is too
-        let expected_front = config.front_end();
+        let expected_front = if kind == KIND_RECURRENT {
+            FrontEnd::none()
+        } else {
+            config.front_end()
+        };
         if front != expected_front {
             return Err(CheckpointError::FrontEnd {
                 expected: expected_front,
@@ -171,7 +198,12 @@ impl Checkpoint {
             });
         }
         let m = r.u32()? as usize;
-        if m != front.param_count() + param_count(&sizes) {
+        let count = if kind == KIND_RECURRENT {
+            gru_param_count(sizes[0], sizes[1])
+        } else {
+            front.param_count() + param_count(&sizes)
+        };
+        if m != count {
             return Err(CheckpointError::Shape {
                 expected,
                 found: sizes,
@@ -187,13 +219,17 @@ impl Checkpoint {
                 (r.bytes.len() - r.at) as u64,
             ));
         }
-        let network =
-            QNetwork::from_parts_with_front_end(front, sizes.clone(), params).map_err(|_| {
-                CheckpointError::Shape {
-                    expected: expected.clone(),
-                    found: sizes,
-                }
-            })?;
+        let shape = |_| CheckpointError::Shape {
+            expected: expected.clone(),
+            found: sizes.clone(),
+        };
+        let network = if kind == KIND_RECURRENT {
+            Network::Recurrent(GruNetwork::from_parts(sizes.clone(), params).map_err(shape)?)
+        } else {
+            Network::Mlp(
+                QNetwork::from_parts_with_front_end(front, sizes.clone(), params).map_err(shape)?,
+            )
+        };
         Ok(Checkpoint {
             config,
             seed,
@@ -249,19 +285,35 @@ mod tests {
             config,
             seed: 42,
             episode: 250,
-            network,
+            network: network.into(),
+        }
+    }
+
+    fn recurrent_sample() -> Checkpoint {
+        let config = preset("drqn").unwrap();
+        let network = GruNetwork::new(config.input_len(), 64, &mut crate::rng::stream(1, 2));
+        Checkpoint {
+            config,
+            seed: 43,
+            episode: 300,
+            network: network.into(),
         }
     }
 
     #[test]
     fn round_trip_is_exact() {
-        let c = sample();
-        let b = c.to_bytes();
-        let d = Checkpoint::from_bytes(&b).unwrap();
-        assert_eq!(d, c);
-        assert_eq!(d.to_bytes(), b);
-        let bits = |n: &QNetwork| n.params().iter().map(|p| p.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(&d.network), bits(&c.network));
+        for c in [sample(), recurrent_sample()] {
+            let b = c.to_bytes();
+            let d = Checkpoint::from_bytes(&b).unwrap();
+            assert_eq!(d, c);
+            assert_eq!(d.to_bytes(), b);
+            let bits = |n: &Network| n.params().iter().map(|p| p.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&d.network), bits(&c.network));
+        }
+        assert!(Checkpoint::from_bytes(&recurrent_sample().to_bytes())
+            .unwrap()
+            .network
+            .is_recurrent());
     }
 
     fn conv_sample() -> Checkpoint {
@@ -275,18 +327,22 @@ mod tests {
             config,
             seed: 43,
             episode: 100,
-            network,
+            network: network.into(),
         }
     }
 
     #[test]
     fn a_conv_network_round_trips_exactly() {
         let c = conv_sample();
-        assert!(!c.network.front_end().is_empty());
+        let front = |n: &Network| match n {
+            Network::Mlp(m) => m.front_end().clone(),
+            Network::Recurrent(_) => FrontEnd::none(),
+        };
+        assert!(!front(&c.network).is_empty());
         let b = c.to_bytes();
         let d = Checkpoint::from_bytes(&b).unwrap();
         assert_eq!(d, c);
-        assert_eq!(d.network.front_end(), c.network.front_end());
+        assert_eq!(front(&d.network), front(&c.network));
         assert_eq!(d.to_bytes(), b);
         for n in 0..b.len() {
             assert!(matches!(
@@ -315,7 +371,8 @@ mod tests {
             &other,
             &c.config.layer_sizes(),
             &mut crate::rng::stream(1, 2),
-        );
+        )
+        .into();
         let e = Checkpoint::from_bytes(&c.to_bytes()).unwrap_err();
         assert_eq!(
             e,
@@ -333,15 +390,17 @@ mod tests {
 
     #[test]
     fn version_1_checkpoints_are_still_read() {
-        // version 1 is version 2 without the front-end row (8 zero bytes for a
-        // network without front-end)
+        // version 1 is version 3 without the network kind (4 bytes, 0 = MLP) and
+        // without the front-end row (8 zero bytes for a network without front-end)
         let c = sample();
         let b = c.to_bytes();
         let k = c.network.sizes().len();
         let config_len = u32::from_le_bytes(b[HEADER + 12..HEADER + 16].try_into().unwrap());
-        let at = HEADER + 16 + config_len as usize + 4 + 4 * k;
+        let kind_at = HEADER + 16 + config_len as usize;
+        assert_eq!(&b[kind_at..kind_at + 4], &[0; 4]);
+        let at = kind_at + 4 + 4 + 4 * k;
         assert_eq!(&b[at..at + 8], &[0; 8]);
-        let mut v1 = [&b[..at], &b[at + 8..b.len() - 8]].concat();
+        let mut v1 = [&b[..kind_at], &b[kind_at + 4..at], &b[at + 8..b.len() - 8]].concat();
         v1[8..12].copy_from_slice(&1u32.to_le_bytes());
         let total = (v1.len() + 8) as u64;
         v1[12..20].copy_from_slice(&total.to_le_bytes());
@@ -351,17 +410,22 @@ mod tests {
         assert_eq!(
             Checkpoint::from_bytes(&{
                 let mut x = v1.clone();
-                x[8] = 3;
+                x[8] = 2;
                 x
             })
             .unwrap_err(),
-            CheckpointError::Version(3)
+            CheckpointError::Version(2)
         );
     }
 
     #[test]
     fn every_truncation_is_an_error() {
-        let b = sample().to_bytes();
+        for c in [sample(), recurrent_sample()] {
+            truncations_are_errors(c.to_bytes());
+        }
+    }
+
+    fn truncations_are_errors(b: Vec<u8>) {
         for n in 0..b.len() {
             let e = Checkpoint::from_bytes(&b[..n]).unwrap_err();
             assert!(
@@ -379,6 +443,12 @@ mod tests {
 
     #[test]
     fn corruption_is_an_error() {
+        let b = recurrent_sample().to_bytes();
+        for i in (0..b.len()).step_by(5) {
+            let mut c = b.clone();
+            c[i] ^= 0x10;
+            assert!(Checkpoint::from_bytes(&c).is_err(), "byte {i}");
+        }
         let b = sample().to_bytes();
         // flipping any byte is caught (magic, version, length or checksum)
         for i in (0..b.len()).step_by(7) {
@@ -414,7 +484,7 @@ mod tests {
     #[test]
     fn a_network_that_does_not_fit_its_config_is_an_error() {
         let mut c = sample();
-        c.network = QNetwork::new(&[65, 32, 4], &mut crate::rng::stream(1, 2));
+        c.network = QNetwork::new(&[65, 32, 4], &mut crate::rng::stream(1, 2)).into();
         let e = Checkpoint::from_bytes(&c.to_bytes()).unwrap_err();
         assert_eq!(
             e,
@@ -437,5 +507,44 @@ mod tests {
         c.config.history = crate::History::Last(2);
         let e = Checkpoint::from_bytes(&c.to_bytes()).unwrap_err();
         assert!(matches!(e, CheckpointError::Shape { .. }), "{e:?}");
+        // an MLP under a recurrent config, and the other way round
+        let mut c = recurrent_sample();
+        c.network = sample().network;
+        let e = Checkpoint::from_bytes(&c.to_bytes()).unwrap_err();
+        assert_eq!(
+            e,
+            CheckpointError::Kind {
+                expected: 1,
+                found: 0
+            }
+        );
+        let mut c = sample();
+        c.network = recurrent_sample().network;
+        let e = Checkpoint::from_bytes(&c.to_bytes()).unwrap_err();
+        assert_eq!(
+            e,
+            CheckpointError::Kind {
+                expected: 0,
+                found: 1
+            }
+        );
+        // a GRU of other units than its config's
+        let mut c = recurrent_sample();
+        c.network = GruNetwork::new(65, 32, &mut crate::rng::stream(1, 2)).into();
+        let e = Checkpoint::from_bytes(&c.to_bytes()).unwrap_err();
+        assert_eq!(
+            e,
+            CheckpointError::Shape {
+                expected: vec![65, 64, 4],
+                found: vec![65, 32, 4]
+            }
+        );
+        // version 2 (development branches only) is refused as such
+        let mut b = sample().to_bytes();
+        b[8..12].copy_from_slice(&2u32.to_le_bytes());
+        assert_eq!(
+            Checkpoint::from_bytes(&b).unwrap_err(),
+            CheckpointError::Version(2)
+        );
     }
 }

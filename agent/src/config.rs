@@ -81,13 +81,16 @@ impl Default for Config {
     }
 }
 
-/// The Q-network: an optional convolutional front-end over the view, then the
-/// multilayer perceptron: inputs -> hidden layers (ReLU) -> 4 linear outputs.
+/// The Q-network: by default the multilayer perceptron (inputs -> hidden layers
+/// (ReLU) -> 4 linear outputs), optionally behind a convolutional front-end over
+/// the view; with [`NetworkConfig::recurrent`] a GRU layer and a linear head
+/// instead (DRQN, [`crate::DrqnAgent`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct NetworkConfig {
     /// Widths of the hidden layers, in neurons, input side first (default `[64]`,
     /// as II-A). Every width must be at least 1; an empty list is a linear model.
+    /// Unused when `recurrent` is set.
     pub hidden: Vec<usize>,
     /// Convolutional layers over the `view x view` view, input side first (V-D
     /// (1)); their flattened output replaces the view in the MLP's input, the
@@ -97,6 +100,12 @@ pub struct NetworkConfig {
     /// out of the JSON). Every kernel must fit its layer's input.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub conv: Vec<ConvLayer>,
+    /// `Some`: a recurrent Q-network (one GRU layer, then a linear layer to the 4
+    /// Q-values) trained on sequences from an episodic replay, in place of the
+    /// MLP. `None` (default, and when the field is missing from JSON; it is then
+    /// also left out of the JSON written): the MLP of `hidden`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub recurrent: Option<RecurrentConfig>,
 }
 
 impl Default for NetworkConfig {
@@ -104,6 +113,38 @@ impl Default for NetworkConfig {
         NetworkConfig {
             hidden: vec![64],
             conv: Vec::new(),
+            recurrent: None,
+        }
+    }
+}
+
+/// The recurrent Q-network and its sequence training (after Hausknecht & Stone's
+/// DRQN): the hidden state is carried through an episode while acting (zero at
+/// its start); a learning step replays windows of `burn_in + train_len`
+/// consecutive steps of stored episodes, the first `burn_in` only to warm up the
+/// hidden state from zero (no loss, no gradient), the last `train_len` with a TD
+/// loss each.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RecurrentConfig {
+    /// GRU hidden-state size, in units (default 64).
+    pub units: usize,
+    /// Steps of a replayed window before its training part that only warm up the
+    /// hidden state (default 8; 0 = start from the zero state). Steps before the
+    /// episode's start are not replayed: the state is zero there, as when acting.
+    pub burn_in: usize,
+    /// Steps of a replayed window with a TD loss, each from one stored transition
+    /// (default 16; at least 1). Steps past the episode's end are padding and
+    /// masked out of the loss.
+    pub train_len: usize,
+}
+
+impl Default for RecurrentConfig {
+    fn default() -> Self {
+        RecurrentConfig {
+            units: 64,
+            burn_in: 8,
+            train_len: 16,
         }
     }
 }
@@ -476,10 +517,20 @@ impl Config {
         FrontEnd::new(self.env.view as usize, &self.network.conv).expect("a validated config")
     }
 
+    /// The network's sizes: for the MLP its layer sizes ([`Config::layer_sizes`]),
+    /// for the recurrent network inputs, GRU units, 4.
+    pub fn network_sizes(&self) -> Vec<usize> {
+        match &self.network.recurrent {
+            Some(r) => vec![self.input_len(), r.units, Action::COUNT],
+            None => self.layer_sizes(),
+        }
+    }
+
     /// The network's MLP layer sizes (as [`crate::QNetwork::sizes`]): its inputs
     /// (the network inputs without a front-end, else the front-end's features
     /// followed by the history features), hidden widths, 4. Panics, as
     /// [`Config::front_end`], on conv layers that do not fit the view.
+    /// (The recurrent network's sizes are [`Config::network_sizes`].)
     pub fn layer_sizes(&self) -> Vec<usize> {
         let front = self.front_end();
         let mut s = vec![self.input_len() - front.input_len() + front.features()];
@@ -497,6 +548,20 @@ impl Config {
         }
         FrontEnd::check(self.env.view as usize, &self.network.conv)
             .map_err(|m| Error::Config(format!("network.conv: {m}")))?;
+        if let Some(r) = &self.network.recurrent {
+            if r.units == 0 || r.units > 4096 {
+                return err("network.recurrent.units must be in 1..=4096");
+            }
+            if r.train_len == 0 {
+                return err("network.recurrent.train_len must be at least 1");
+            }
+            if r.burn_in + r.train_len > 10_000 {
+                return err("network.recurrent: burn_in + train_len must be at most 10000");
+            }
+        }
+        if self.network.recurrent.is_some() && !self.network.conv.is_empty() {
+            return err("network.conv and network.recurrent cannot be combined: the GRU takes the view directly");
+        }
         if !(self.loss.huber_delta > 0.0 && self.loss.huber_delta.is_finite()) {
             return err("loss.huber_delta must be positive");
         }

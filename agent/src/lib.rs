@@ -6,7 +6,8 @@
 //!   IV's values by default.
 //! * [`train`]: the runner. It owns the loop between the task
 //!   ([`worldgen::task::Env`] and [`worldgen::task::StartSampler`], one per
-//!   training world) and the [`Agent`], reports [`EpisodeStats`] and
+//!   training world) and the learner ([`Agent`], or [`DrqnAgent`] when
+//!   [`NetworkConfig::recurrent`] is set), reports [`EpisodeStats`] and
 //!   [`Checkpoint`]s (with an optional [`Evaluation`]) to a callback as
 //!   [`Event`]s, and returns a [`TrainResult`] (flagged `diverged` when Q-values
 //!   blew up).
@@ -16,6 +17,14 @@
 //!   [`FrontEnd`] over the view: `network.conv`, preset `conv`), stores
 //!   transitions in a [`Replay`] (uniform or proportional) and learns with
 //!   [`RmsProp`] against a target network.
+//! * [`DrqnAgent`]: the recurrent variant (after Hausknecht & Stone's DRQN, preset
+//!   `drqn`): a [`GruNetwork`] (one GRU layer, a linear Q head) whose hidden state
+//!   is carried through each episode, an [`EpisodeReplay`] of whole episodes
+//!   (proportional split kept), and learning steps on windows of burn-in +
+//!   training steps with backpropagation through time. Same protocol, streams,
+//!   loss, penalty, optimiser and divergence checks as [`Agent`].
+//! * [`Network`]: the trained network of either kind, [`Network::Mlp`] or
+//!   [`Network::Recurrent`], as checkpoints hold it and evaluation takes it.
 //! * [`Checkpoint`]: network, config, seed and episode as bytes
 //!   ([`Checkpoint::to_bytes`], [`Checkpoint::from_bytes`]).
 //! * [`evaluate`] / [`Evaluator`]: runs a [`worldgen::TestSet`] without learning
@@ -43,6 +52,14 @@
 //! front of the MLP), seeds 0..4: 0.697, 0.545, 0.727, 0.212 (mean 0.545)
 //! against `best`'s 0.758, 0.455, 0.212, 0.515 (mean 0.485) for the same seeds;
 //! too few seeds to call it better.
+//!
+//! The recurrent `drqn` preset (not in the report, which names recurrent networks
+//! as future work in V-D), 300 episodes on the static world with learning from
+//! step 200: 0.64, 0.21 and 0.21 on `standard` for seeds 0, 1, 2 (untrained
+//! networks of the same seeds: 0.18, 0.06, 0.00; 200 episodes give seed 0 only
+//! 0.21). One learning step (32 windows of 8 + 16 steps, criterion
+//! `agent/learn-step/drqn-gru64`) took 3.9 ms on a shared 2-core machine, over
+//! 200 times an MLP step, so a 300-episode run takes about a minute.
 //!
 //! ```
 //! use agent::{preset, train, Checkpoint};
@@ -75,10 +92,13 @@ pub const TINY: f32 = 1.0 / (1u64 << 40) as f32;
 mod checkpoint;
 mod config;
 mod dqn;
+mod drqn;
 mod error;
 mod eval;
+mod gru;
 mod history;
 mod net;
+mod network;
 mod optim;
 mod presets;
 mod replay;
@@ -88,13 +108,17 @@ mod runner;
 pub use checkpoint::Checkpoint;
 pub use config::{
     Config, ConvLayer, DqnConfig, EpsilonSchedule, History, L2Form, LossConfig, LossKind,
-    NetworkConfig, ReplayConfig, ReplayKind, RmsPropConfig, Truncation, WorldOrder,
+    NetworkConfig, RecurrentConfig, ReplayConfig, ReplayKind, RmsPropConfig, Truncation,
+    WorldOrder,
 };
 pub use dqn::{add_l2_gradient, argmax, td_loss, Agent, AgentEpisodeStats, Divergence, EpisodeEnd};
+pub use drqn::{add_l2_gradient_gru, DrqnAgent, EpisodeReplay};
 pub use error::{CheckpointError, Error};
 pub use eval::{evaluate, EvalEpisode, Evaluation, Evaluator};
+pub use gru::{gru_param_count, GruNetwork, GruWorkspace};
 pub use history::ActionHistory;
 pub use net::{param_count, FrontEnd, QNetwork, Workspace, WIDE};
+pub use network::Network;
 pub use optim::{RmsProp, TINY_GRAD};
 pub use presets::{preset, preset_names, PRESETS};
 pub use replay::{Batch, Replay, Transition};

@@ -1,7 +1,9 @@
 //! End-to-end tests of training: determinism, divergence, evaluation, several
 //! worlds, and the learning regression on the static world.
 
-use agent::{evaluate, preset, train, Config, Error, EvalTarget, Event, QNetwork, TrainResult};
+use agent::{
+    evaluate, preset, train, Config, Error, EvalTarget, Event, Network, QNetwork, TrainResult,
+};
 use worldgen::task::Outcome;
 use worldgen::{Kind, TestSet, World, WorldParams, WorldSpec};
 
@@ -20,8 +22,16 @@ fn short(episodes: u32) -> Config {
     c
 }
 
-fn bits(n: &QNetwork) -> Vec<u32> {
+fn bits(n: &Network) -> Vec<u32> {
     n.params().iter().map(|p| p.to_bits()).collect()
+}
+
+/// The MLP of a network (panics on a recurrent one).
+fn mlp(n: &Network) -> &QNetwork {
+    match n {
+        Network::Mlp(m) => m,
+        Network::Recurrent(_) => panic!("not an MLP"),
+    }
 }
 
 fn run(config: &Config, seed: u64) -> TrainResult {
@@ -63,7 +73,7 @@ fn conv_runs_are_bit_identical_for_a_seed_and_differ_across_seeds() {
     assert!(a.learn_steps > 1000, "{}", a.learn_steps);
     assert!(!a.is_diverged());
     assert_eq!(a.checkpoint.network.sizes(), &[216, 64, 4]);
-    assert_eq!(a.checkpoint.network.front_end(), &config.front_end());
+    assert_eq!(mlp(&a.checkpoint.network).front_end(), &config.front_end());
     assert_eq!(bits(&a.checkpoint.network), bits(&b.checkpoint.network));
     assert_eq!(a.episodes, b.episodes);
     let c = run(&config, 12);
@@ -71,7 +81,7 @@ fn conv_runs_are_bit_identical_for_a_seed_and_differ_across_seeds() {
     assert_ne!(c.episodes, a.episodes);
     // the conv layer learned: its weights moved from their initial values
     let init = agent::Agent::new(&config, 11).unwrap().network().clone();
-    assert_ne!(bits(&init)[..72], bits(&a.checkpoint.network)[..72]);
+    assert_ne!(bits(&init.into())[..72], bits(&a.checkpoint.network)[..72]);
 }
 
 fn fnv(bits: impl Iterator<Item = u32>) -> u64 {
@@ -211,10 +221,11 @@ fn evaluation_records_paths_and_q_values() {
     // so are a conv network under a plain config and a plain one under a conv
     // config (other MLP sizes), and another front-end with the same MLP sizes
     let conv_config = preset("conv").unwrap();
-    let conv_net = agent::Agent::new(&conv_config, 1)
+    let conv_net: Network = agent::Agent::new(&conv_config, 1)
         .unwrap()
         .network()
-        .clone();
+        .clone()
+        .into();
     let e = evaluate(&conv_net, &config, &set, &worlds, 0.1, 3).unwrap_err();
     assert!(matches!(e, Error::ShapeMismatch { .. }), "{e}");
     let e = evaluate(&r.checkpoint.network, &conv_config, &set, &worlds, 0.1, 3).unwrap_err();
@@ -230,7 +241,7 @@ fn evaluation_records_paths_and_q_values() {
     assert_eq!(two.layer_sizes(), conv_config.layer_sizes());
     let e = evaluate(&conv_net, &two, &set, &worlds, 0.1, 3).unwrap_err();
     assert!(matches!(e, Error::FrontEndMismatch { .. }), "{e}");
-    let e = agent::Agent::with_network(&two, 1, conv_net.clone()).unwrap_err();
+    let e = agent::Agent::with_network(&two, 1, mlp(&conv_net).clone()).unwrap_err();
     assert!(matches!(e, Error::FrontEndMismatch { .. }), "{e}");
     assert!(evaluate(&conv_net, &conv_config, &set, &worlds, 0.1, 3).is_ok());
 }
@@ -417,6 +428,15 @@ fn every_preset_trains_a_few_episodes() {
         assert_eq!(checkpoints, 2, "{name}");
         assert!(r.learn_steps > 0, "{name}");
         assert!(!r.is_diverged(), "{name}");
-        assert_eq!(r.checkpoint.network.sizes(), &c.layer_sizes()[..], "{name}");
+        assert_eq!(
+            r.checkpoint.network.sizes(),
+            &c.network_sizes()[..],
+            "{name}"
+        );
+        assert_eq!(
+            r.checkpoint.network.is_recurrent(),
+            name == "drqn",
+            "{name}"
+        );
     }
 }
