@@ -284,6 +284,13 @@ pub struct DqnConfig {
     pub double_dqn: bool,
     /// Handling of episodes cut by the step limit (default `terminal`, as the report).
     pub truncation: Truncation,
+    /// Multi-step returns (our addition; default 1, the report's one-step
+    /// targets): with n > 1 a stored transition carries
+    /// `r_t + gamma r_(t+1) + ... + gamma^(n-1) r_(t+n-1)` and bootstraps with
+    /// `gamma^n max Q(s_(t+n), .)`; the last n - 1 transitions of an episode
+    /// carry the rewards up to its end and do not bootstrap, so n > 1 requires
+    /// `truncation: terminal`. Used by the MLP agent; at most 64.
+    pub n_step: u32,
 }
 
 impl Default for DqnConfig {
@@ -296,6 +303,7 @@ impl Default for DqnConfig {
             target_update: 250,
             double_dqn: false,
             truncation: Truncation::Terminal,
+            n_step: 1,
         }
     }
 }
@@ -590,6 +598,15 @@ impl Config {
         }
         if d.target_update == 0 {
             return err("dqn.target_update must be at least 1");
+        }
+        if !(1..=64).contains(&d.n_step) {
+            return err("dqn.n_step must be in 1..=64");
+        }
+        if d.n_step > 1 && d.truncation == Truncation::Bootstrap {
+            return err("dqn.n_step > 1 needs dqn.truncation 'terminal'");
+        }
+        if d.n_step > 1 && self.network.recurrent.is_some() {
+            return err("dqn.n_step > 1 is not implemented for network.recurrent");
         }
         let r = &self.replay;
         let min_cap = if r.kind == ReplayKind::Proportional {

@@ -118,6 +118,85 @@ pub struct Agent {
     stats_loss: f64,
     stats_learn: u32,
     stats_q: Option<f32>,
+    /// The last transitions of the episode not yet in the replay (n-step returns).
+    pending: NStep,
+}
+
+/// The up to `n` most recent transitions of an episode whose n-step return is
+/// not complete yet, in a ring: views, histories, actions and rewards of `s_t`.
+#[derive(Clone, Debug)]
+struct NStep {
+    n: usize,
+    obs_len: usize,
+    hist_len: usize,
+    obs: Vec<u8>,
+    hist: Vec<f32>,
+    actions: Vec<u8>,
+    rewards: Vec<f32>,
+    /// Ring index of the oldest entry.
+    head: usize,
+    len: usize,
+}
+
+impl NStep {
+    fn new(n: usize, obs_len: usize, hist_len: usize) -> NStep {
+        NStep {
+            n,
+            obs_len,
+            hist_len,
+            obs: vec![0; n * obs_len],
+            hist: vec![0.0; n * hist_len],
+            actions: vec![0; n],
+            rewards: vec![0.0; n],
+            head: 0,
+            len: 0,
+        }
+    }
+
+    fn push(&mut self, obs: &[u8], hist: &[f32], action: u8, reward: f32) {
+        debug_assert!(self.len < self.n);
+        let i = (self.head + self.len) % self.n;
+        self.obs[i * self.obs_len..(i + 1) * self.obs_len].copy_from_slice(obs);
+        self.hist[i * self.hist_len..(i + 1) * self.hist_len].copy_from_slice(hist);
+        self.actions[i] = action;
+        self.rewards[i] = reward;
+        self.len += 1;
+    }
+
+    /// The discounted sum of the rewards from the oldest entry on, oldest first
+    /// (`r_t + gamma r_(t+1) + ...`, summed from the newest back, a fixed order).
+    fn oldest_return(&self, gamma: f32) -> f32 {
+        let mut g = 0.0f32;
+        for k in (0..self.len).rev() {
+            g = self.rewards[(self.head + k) % self.n] + gamma * g;
+        }
+        g
+    }
+
+    /// Moves the oldest entry into the replay with return `ret` and next state
+    /// (`next_obs`, `next_hist`) and the given end flags.
+    fn emit(
+        &mut self,
+        replay: &mut Replay,
+        ret: f32,
+        next: (&[u8], &[f32]),
+        terminated: bool,
+        truncated: bool,
+    ) {
+        let i = self.head;
+        replay.push(&Transition {
+            obs: &self.obs[i * self.obs_len..(i + 1) * self.obs_len],
+            hist: &self.hist[i * self.hist_len..(i + 1) * self.hist_len],
+            action: self.actions[i],
+            reward: ret,
+            next_obs: next.0,
+            next_hist: next.1,
+            terminated,
+            truncated,
+        });
+        self.head = (self.head + 1) % self.n;
+        self.len -= 1;
+    }
 }
 
 impl Agent {
@@ -181,6 +260,7 @@ impl Agent {
             stats_loss: 0.0,
             stats_learn: 0,
             stats_q: None,
+            pending: NStep::new(config.dqn.n_step as usize, obs_len, hist_len),
             target: network.clone(),
             online: network,
             config: config.clone(),
@@ -266,16 +346,38 @@ impl Agent {
             truncated: false,
             reached_target: false,
         });
-        self.replay.push(&Transition {
-            obs: &self.cur_obs,
-            hist: &self.cur_hist,
-            action: self.last_action as u8,
-            reward,
-            next_obs: &self.next_obs,
-            next_hist: self.history.features(),
-            terminated: end_.terminated,
-            truncated: end_.truncated,
-        });
+        if self.pending.n == 1 {
+            self.replay.push(&Transition {
+                obs: &self.cur_obs,
+                hist: &self.cur_hist,
+                action: self.last_action as u8,
+                reward,
+                next_obs: &self.next_obs,
+                next_hist: self.history.features(),
+                terminated: end_.terminated,
+                truncated: end_.truncated,
+            });
+        } else {
+            let gamma = self.config.dqn.gamma;
+            let p = &mut self.pending;
+            p.push(
+                &self.cur_obs,
+                &self.cur_hist,
+                self.last_action as u8,
+                reward,
+            );
+            let next = (&self.next_obs[..], self.history.features());
+            if end.is_some() {
+                // the episode ended: every pending transition's return stops here
+                while p.len > 0 {
+                    let g = p.oldest_return(gamma);
+                    p.emit(&mut self.replay, g, next, end_.terminated, end_.truncated);
+                }
+            } else if p.len == p.n {
+                let g = p.oldest_return(gamma);
+                p.emit(&mut self.replay, g, next, false, false);
+            }
+        }
         if let Some(e) = end {
             self.replay.end_episode(e.reached_target);
         }
@@ -334,7 +436,13 @@ impl Agent {
     /// on schedule.
     pub fn learn(&mut self) -> Result<Option<f32>, Error> {
         let d = &self.config.dqn;
-        let (b, gamma, double) = (d.batch_size, d.gamma, d.double_dqn);
+        let (b, double) = (d.batch_size, d.double_dqn);
+        // an n-step transition that bootstraps is exactly n steps long
+        let gamma = if d.n_step == 1 {
+            d.gamma
+        } else {
+            d.gamma.powi(d.n_step as i32)
+        };
         if !self
             .replay
             .sample(b, &mut self.batch_rng, &mut self.batch, d.truncation)
@@ -488,6 +596,90 @@ pub(crate) fn encode(obs: &[f32], want: usize, out: &mut [u8]) -> Result<(), Err
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The transitions an agent with `n_step` stores for one 5-step episode with
+    /// rewards 0, 0, 0, 0, 1 ending at the target, as (return, bootstraps, index
+    /// of the next state), sorted. State `t`'s view has one path pixel, at `t`.
+    fn stored(n_step: u32) -> Vec<(f32, bool, usize)> {
+        let mut c = Config {
+            history: crate::History::None,
+            ..Config::default()
+        };
+        c.replay.kind = ReplayKind::Uniform;
+        c.dqn.n_step = n_step;
+        c.dqn.gamma = 0.5;
+        c.dqn.learning_starts = 1_000_000;
+        let view = |t: usize| {
+            let mut v = vec![0.0f32; 49];
+            v[t] = 0.5;
+            v
+        };
+        let mut agent = Agent::new(&c, 1).unwrap();
+        agent.begin_episode(&view(0), 1.0).unwrap();
+        for t in 1..5 {
+            agent.step(0.0, &view(t)).unwrap();
+        }
+        let end = EpisodeEnd {
+            terminated: true,
+            truncated: false,
+            reached_target: true,
+        };
+        agent.end_episode(1.0, &view(5), end).unwrap();
+        assert_eq!(agent.replay().len(), 5);
+        let mut batch = Batch::default();
+        let mut r = rng::stream(1, 9);
+        assert!(agent
+            .replay
+            .sample(200, &mut r, &mut batch, crate::Truncation::Terminal));
+        let mut seen: Vec<(f32, bool, usize)> = (0..200)
+            .map(|i| {
+                let next = &batch.x_next[i * 49..(i + 1) * 49];
+                let t = next.iter().position(|&v| v == 0.5).unwrap();
+                (batch.rewards[i], batch.bootstrap[i], t)
+            })
+            .collect();
+        seen.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        seen.dedup();
+        seen
+    }
+
+    #[test]
+    fn n_step_transitions_carry_discounted_returns_and_bootstrap_n_steps_ahead() {
+        // one step: each transition its own reward, the last one terminal
+        assert_eq!(
+            stored(1),
+            [
+                (0.0, true, 1),
+                (0.0, true, 2),
+                (0.0, true, 3),
+                (0.0, true, 4),
+                (1.0, false, 5)
+            ]
+        );
+        // three steps, gamma 0.5: s0 and s1 bootstrap from s3 and s4; s2, s3 and
+        // s4 reach the end within 3 steps: 0.25, 0.5 and 1, no bootstrap
+        assert_eq!(
+            stored(3),
+            [
+                (0.0, true, 3),
+                (0.0, true, 4),
+                (0.25, false, 5),
+                (0.5, false, 5),
+                (1.0, false, 5)
+            ]
+        );
+        // more steps than the episode: every return runs to the end
+        assert_eq!(
+            stored(8),
+            [
+                (0.0625, false, 5),
+                (0.125, false, 5),
+                (0.25, false, 5),
+                (0.5, false, 5),
+                (1.0, false, 5)
+            ]
+        );
+    }
 
     #[test]
     fn td_loss_derivatives_match_finite_differences() {
