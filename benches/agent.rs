@@ -100,6 +100,17 @@ fn learn_step(c: &mut Criterion) {
             black_box(loss)
         })
     });
+    // `visit-trace`: the 49 trace cells follow the view and the 16 history
+    // features, 114 inputs; the trace of a stored state is part of its input
+    let mut agent = trained_agent("visit-trace");
+    assert_eq!(agent.network().sizes(), &[49 + 16 + 49, 64, 4]);
+    g.bench_function("trace-114-64-4", |b| {
+        b.iter(|| {
+            let loss = agent.learn().unwrap().expect("the replay is not empty");
+            assert!(loss.is_finite() && loss >= 0.0, "{loss}");
+            black_box(loss)
+        })
+    });
     // `conv`: one conv layer of 8 filters 3x3 over the 7x7 view (5x5x8 = 200
     // features) and the 16 history features into 64 hidden neurons; batch 32,
     // RMSProp, as `best`
