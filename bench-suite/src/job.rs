@@ -139,12 +139,7 @@ pub fn run_job(
     let mut saved = Vec::new();
     let t0 = Instant::now();
     let config = &arm.config;
-    let worlds: Vec<World> = arm
-        .train
-        .specs(seed, config.episodes)
-        .iter()
-        .map(|s| s.generate())
-        .collect();
+    let worlds: Vec<World> = arm.train.worlds(seed, config.episodes)?;
     let mut evaluators = arm
         .sets
         .iter()

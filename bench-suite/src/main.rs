@@ -93,7 +93,8 @@ struct RunArgs {
     /// `bench-suite list`) or a JSON config file.
     #[arg(long, default_value = "best", value_name = "NAME|FILE.json")]
     agent: String,
-    /// Training world: static, one-corner, rotated, rotated-any-angle, multi-corner.
+    /// Training world: static, one-corner, rotated, rotated-any-angle,
+    /// multi-corner, or a PNG file (scored only on the --testset files).
     #[arg(long, default_value = "static", value_name = "KIND")]
     world: String,
     /// For random kinds: `fresh` (a pool of as many new worlds as episodes, one
@@ -259,6 +260,9 @@ fn run_cmd(a: RunArgs) -> Result<()> {
     let mut sets = sweep::default_sets(&train)?;
     for f in &a.testset {
         sets.push(sweep::load_testset(f).with_context(|| format!("test set {}", f.display()))?);
+    }
+    if sets.is_empty() {
+        bail!("a world from a file has no built-in test set; pass --testset FILE.json (from `worldgen testset --from-dir DIR`)");
     }
     let seeds = sweep::parse_seeds(&a.common.seeds)?;
     let shard = a

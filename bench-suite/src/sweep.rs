@@ -48,11 +48,29 @@ pub enum TrainWorlds {
         /// Number of training worlds.
         n: u32,
     },
+    /// One world from a PNG file (`--world FILE.png`), for example the static
+    /// world with another geometry; it is read again, and checked against its
+    /// sha256, when each run starts. It has no built-in test set.
+    File {
+        /// The file, as an absolute path.
+        path: String,
+        /// sha256 of the world's pixels ([`worldgen::World::sha256`]).
+        sha256: String,
+    },
 }
 
 impl TrainWorlds {
     /// From `--world` and `--train-worlds`.
     pub fn parse(world: &str, train_worlds: &str) -> Result<TrainWorlds> {
+        if world.ends_with(".png") {
+            let path = std::fs::canonicalize(world)
+                .with_context(|| format!("--world {world}: cannot read it"))?;
+            let w = read_world(&path.to_string_lossy())?;
+            return Ok(TrainWorlds::File {
+                path: path.to_string_lossy().into_owned(),
+                sha256: w.sha256(),
+            });
+        }
         let (kind_name, any_angle) = match world.strip_suffix("-any-angle") {
             Some(k) => (k, true),
             None => (world, false),
@@ -95,10 +113,28 @@ impl TrainWorlds {
                     if *any_angle { "-any-angle" } else { "" }
                 )
             }
+            TrainWorlds::File { path, .. } => format!("the world of {path}"),
         }
     }
 
-    /// The specs of the training worlds of run `seed` (`episodes` of them for `Fresh`).
+    /// The training worlds of run `seed` (`episodes` of them for `Fresh`).
+    pub fn worlds(&self, seed: u64, episodes: u32) -> Result<Vec<worldgen::World>> {
+        if let TrainWorlds::File { path, sha256 } = self {
+            let w = read_world(path)?;
+            if &w.sha256() != sha256 {
+                bail!("the training world {path} changed since the run folder was made (sha256 differs); pass another --out");
+            }
+            return Ok(vec![w]);
+        }
+        Ok(self
+            .specs(seed, episodes)
+            .iter()
+            .map(|s| s.generate())
+            .collect())
+    }
+
+    /// The specs of the training worlds of run `seed` (`episodes` of them for
+    /// `Fresh`; none for a world from a file).
     pub fn specs(&self, seed: u64, episodes: u32) -> Vec<WorldSpec> {
         let params = |any_angle: bool| WorldParams {
             any_angle,
@@ -121,13 +157,14 @@ impl TrainWorlds {
             TrainWorlds::Fixed { kind, any_angle, n } => {
                 (0..n as u64).map(|s| spec(kind, any_angle, s)).collect()
             }
+            TrainWorlds::File { .. } => Vec::new(),
         }
     }
 
     /// Name of the built-in held-out test set of this kind.
     pub fn heldout_set(&self) -> Option<String> {
         match self {
-            TrainWorlds::Static => None,
+            TrainWorlds::Static | TrainWorlds::File { .. } => None,
             TrainWorlds::Fresh { kind, any_angle }
             | TrainWorlds::Fixed {
                 kind, any_angle, ..
@@ -140,10 +177,17 @@ impl TrainWorlds {
     }
 }
 
+/// Reads and validates a PNG world.
+fn read_world(path: &str) -> Result<worldgen::World> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {path}"))?;
+    worldgen::World::from_png(&bytes, None).with_context(|| path.to_string())
+}
+
 /// The test sets a run is scored on by default: the four static-world sets for
 /// the static world, the held-out set of the kind otherwise.
 pub fn default_sets(train: &TrainWorlds) -> Result<Vec<LoadedSet>> {
     let names: Vec<String> = match train.heldout_set() {
+        None if matches!(train, TrainWorlds::File { .. }) => Vec::new(),
         None => ["standard", "corner", "above", "below"]
             .map(String::from)
             .to_vec(),

@@ -495,3 +495,95 @@ fn generalization_scores_every_point_on_held_out_and_training_worlds() {
     let text = String::from_utf8_lossy(&again.stdout);
     assert!(text.contains("0 runs trained now"), "{text}");
 }
+
+#[test]
+fn a_world_from_a_png_file_trains_with_its_test_set_and_is_checked_on_resume() {
+    use worldgen::testset::{StartFilter, WorldSource};
+    let d = temp_dir("pngworld");
+    let world = worldgen::WorldSpec::new(worldgen::Kind::OneCorner, 5, &Default::default())
+        .unwrap()
+        .generate();
+    let png = d.join("mine.png");
+    std::fs::write(&png, world.to_png()).unwrap();
+    // the test set names a copy, so that only the training world changes below
+    let copy = d.join("copy.png");
+    std::fs::write(&copy, world.to_png()).unwrap();
+    let set = worldgen::TestSet::from_worlds(
+        "mine",
+        "starts on my world",
+        vec![(
+            WorldSource::File(copy.to_str().unwrap().into()),
+            world.clone(),
+        )],
+        StartFilter::Any,
+        Some(5),
+    )
+    .unwrap();
+    let set_file = d.join("mine.json");
+    std::fs::write(&set_file, set.to_json()).unwrap();
+    let out = d.join("r");
+    let (p, s, o) = (
+        png.to_str().unwrap(),
+        set_file.to_str().unwrap(),
+        out.to_str().unwrap(),
+    );
+    // without a test set there is nothing to score
+    check_refused(&["run", "--world", p, "--out", o], "--testset", Some(&out));
+    check_refused(
+        &[
+            "run",
+            "--world",
+            d.join("none.png").to_str().unwrap(),
+            "--testset",
+            s,
+            "--out",
+            o,
+        ],
+        "none.png",
+        Some(&out),
+    );
+    let args = [
+        "run",
+        "--world",
+        p,
+        "--testset",
+        s,
+        "--seeds",
+        "0..1",
+        "--episodes",
+        "5",
+        "--quiet",
+        "--out",
+        o,
+    ];
+    let r = bench(&args);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let summary = json(&out.join("summary.json"));
+    assert_eq!(summary["sets"]["mine"]["starts"], 5);
+    let c = json(&out.join("config.json"));
+    assert_eq!(c["train"]["file"]["sha256"], world.sha256().as_str());
+    // the training world's file changed under the run folder: its sha256 is in
+    // the folder's config, so the folder is refused
+    let other = worldgen::WorldSpec::new(worldgen::Kind::OneCorner, 6, &Default::default())
+        .unwrap()
+        .generate();
+    std::fs::write(&png, other.to_png()).unwrap();
+    let r = bench(&[
+        "run",
+        "--world",
+        p,
+        "--testset",
+        s,
+        "--seeds",
+        "1..2",
+        "--episodes",
+        "5",
+        "--quiet",
+        "--out",
+        o,
+    ]);
+    assert!(!r.status.success());
+    let e = stderr(&r);
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(e.contains("another config"), "{e}");
+}
