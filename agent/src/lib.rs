@@ -12,11 +12,14 @@
 //!   [`Event`]s, and returns a [`TrainResult`] (flagged `diverged` when Q-values
 //!   blew up).
 //! * [`Agent`]: sees only observations, rewards and its own actions. It builds the
-//!   network input from the view and an [`ActionHistory`], acts epsilon-greedily
+//!   network input from the view and an [`ActionHistory`] (the report's action
+//!   history and, with [`Config::visit_trace`], a channel of the cells in view it
+//!   has visited, by dead reckoning from its own moves), acts epsilon-greedily
 //!   with its [`QNetwork`] (an MLP, optionally behind a convolutional
 //!   [`FrontEnd`] over the view: `network.conv`, preset `conv`), stores
-//!   transitions in a [`Replay`] (uniform or proportional) and learns with
-//!   [`RmsProp`] against a target network.
+//!   transitions in a [`Replay`] (uniform or proportional; one-step or, with
+//!   `dqn.n_step`, n-step returns) and learns with [`RmsProp`] against a target
+//!   network.
 //! * [`DrqnAgent`]: the recurrent variant (after Hausknecht & Stone's DRQN, preset
 //!   `drqn`): a [`GruNetwork`] (one GRU layer, a linear Q head) whose hidden state
 //!   is carried through each episode, an [`EpisodeReplay`] of whole episodes
@@ -36,30 +39,13 @@
 //! build. The crate reads and writes no files.
 //!
 //! # Against the report
-//! The 20-seed tables of every experiment are in the repository's `RESULTS.md`;
-//! the first measurements, made while building this crate, were:
-//! Measured with this crate (release build, `standard` test set, epsilon 0.1,
-//! 1000 episodes on the static world, mean +- std over seeds): `best` 0.48 +- 0.26
-//! (10 seeds; the report: 0.91 +- 0.12). Over 6 seeds: `prop-ah` (no L2) 0.76,
-//! `best` with L2 5e-5 0.65, `best` with `eps_inside_sqrt` 0.62, `history-sum`
-//! 0.85, `replay` 0.52, `prop` 0.50, `replay-ah` 0.73, `replay-l2` 0.03. Here L2
-//! 1e-4 (as `l2 * sum(w^2)` with RMSProp) hurts, most of all with uniform replay,
-//! where the report finds it helps every agent; the action history does help.
-//! The pieces are checked on their own (finite-difference gradients, exact Q* of
-//! a small chain, Fig. 2's history), so the gap is most likely in details the
-//! report leaves open (loss and penalty scaling, RMSProp's epsilon, input scaling).
-//! The `conv` preset (V-D (1): `best` with one conv layer of 8 filters 3x3 in
-//! front of the MLP), seeds 0..4: 0.697, 0.545, 0.727, 0.212 (mean 0.545)
-//! against `best`'s 0.758, 0.455, 0.212, 0.515 (mean 0.485) for the same seeds;
-//! too few seeds to call it better.
-//!
-//! The recurrent `drqn` preset (not in the report, which names recurrent networks
-//! as future work in V-D), 300 episodes on the static world with learning from
-//! step 200: 0.64, 0.21 and 0.21 on `standard` for seeds 0, 1, 2 (untrained
-//! networks of the same seeds: 0.18, 0.06, 0.00; 200 episodes give seed 0 only
-//! 0.21). One learning step (32 windows of 8 + 16 steps, criterion
-//! `agent/learn-step/drqn-gru64`) took 3.9 ms on a shared 2-core machine, over
-//! 200 times an MLP step, so a 300-episode run takes about a minute.
+//! The 20-seed tables of every experiment, and the generalization experiment of
+//! the memory variants, are in the repository's `RESULTS.md`, beside the
+//! report's numbers. In short: `best` reaches 0.46 +- 0.24 on `standard` (the
+//! report: 0.91 +- 0.12); the pieces are checked on their own (finite-difference
+//! gradients of the MLP, the conv front-end and the GRU through time, exact Q* of
+//! a small chain, Fig. 2's history, the stored n-step returns), so the gap lies
+//! in details the report leaves open.
 //!
 //! ```
 //! use agent::{preset, train, Checkpoint};
