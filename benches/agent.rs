@@ -54,21 +54,46 @@ fn env_step(c: &mut Criterion) {
     g.finish();
 }
 
-/// An agent of preset `name` after a few training episodes on the static world,
-/// so that its replay holds rewarding and other transitions and its weights are
-/// trained.
-fn trained_agent(name: &str) -> Agent {
-    let config = preset(name).unwrap();
+/// The episode protocol both learners share, for [`warm_up`].
+trait Learner {
+    fn begin(&mut self, obs: &[f32], epsilon: f32) -> Action;
+    fn step(&mut self, reward: f32, obs: &[f32]) -> Action;
+    fn end(&mut self, reward: f32, obs: &[f32], end: EpisodeEnd);
+}
+
+impl Learner for Agent {
+    fn begin(&mut self, obs: &[f32], epsilon: f32) -> Action {
+        self.begin_episode(obs, epsilon).unwrap()
+    }
+    fn step(&mut self, reward: f32, obs: &[f32]) -> Action {
+        Agent::step(self, reward, obs).unwrap()
+    }
+    fn end(&mut self, reward: f32, obs: &[f32], end: EpisodeEnd) {
+        self.end_episode(reward, obs, end).unwrap()
+    }
+}
+
+impl Learner for DrqnAgent {
+    fn begin(&mut self, obs: &[f32], epsilon: f32) -> Action {
+        self.begin_episode(obs, epsilon).unwrap()
+    }
+    fn step(&mut self, reward: f32, obs: &[f32]) -> Action {
+        DrqnAgent::step(self, reward, obs).unwrap()
+    }
+    fn end(&mut self, reward: f32, obs: &[f32], end: EpisodeEnd) {
+        self.end_episode(reward, obs, end).unwrap()
+    }
+}
+
+/// Trains `agent` (built for `config`) for 60 episodes on the static world.
+fn warm_up<L: Learner>(agent: &mut L, config: &agent::Config) {
     let world = WorldSpec::static_world().generate();
     let mut env = Env::new(&world, config.env).unwrap();
     let sampler = StartSampler::new(&world, 7, config.expansion_episodes).unwrap();
-    let mut agent = Agent::new(&config, 3).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     for e in 0..60 {
         let obs = env.reset(sampler.sample(e, &mut rng)).unwrap();
-        let mut a = agent
-            .begin_episode(obs, config.epsilon.at(e, config.episodes))
-            .unwrap();
+        let mut a = agent.begin(obs, config.epsilon.at(e, config.episodes));
         loop {
             let s = env.step(a);
             if s.done() {
@@ -77,12 +102,21 @@ fn trained_agent(name: &str) -> Agent {
                     truncated: s.truncated,
                     reached_target: s.outcome == Outcome::Target,
                 };
-                agent.end_episode(s.reward, env.observation(), end).unwrap();
+                agent.end(s.reward, env.observation(), end);
                 break;
             }
-            a = agent.step(s.reward, env.observation()).unwrap();
+            a = agent.step(s.reward, env.observation());
         }
     }
+}
+
+/// An agent of preset `name` after a few training episodes on the static world,
+/// so that its replay holds rewarding and other transitions and its weights are
+/// trained.
+fn trained_agent(name: &str) -> Agent {
+    let config = preset(name).unwrap();
+    let mut agent = Agent::new(&config, 3).unwrap();
+    warm_up(&mut agent, &config);
     let (rewarding, other) = agent.replay().lens();
     assert!(rewarding > 0 && other > 0, "{rewarding} {other}");
     agent
@@ -137,30 +171,8 @@ fn learn_step(c: &mut Criterion) {
 /// with rewarding and other episodes, trained weights).
 fn trained_drqn() -> DrqnAgent {
     let config = preset("drqn").unwrap();
-    let world = WorldSpec::static_world().generate();
-    let mut env = Env::new(&world, config.env).unwrap();
-    let sampler = StartSampler::new(&world, 7, config.expansion_episodes).unwrap();
     let mut agent = DrqnAgent::new(&config, 3).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(3);
-    for e in 0..60 {
-        let obs = env.reset(sampler.sample(e, &mut rng)).unwrap();
-        let mut a = agent
-            .begin_episode(obs, config.epsilon.at(e, config.episodes))
-            .unwrap();
-        loop {
-            let s = env.step(a);
-            if s.done() {
-                let end = EpisodeEnd {
-                    terminated: s.terminated,
-                    truncated: s.truncated,
-                    reached_target: s.outcome == Outcome::Target,
-                };
-                agent.end_episode(s.reward, env.observation(), end).unwrap();
-                break;
-            }
-            a = agent.step(s.reward, env.observation()).unwrap();
-        }
-    }
+    warm_up(&mut agent, &config);
     let (rewarding, other) = agent.replay().lens();
     assert!(rewarding > 0 && other > 0, "{rewarding} {other}");
     assert!(agent.learn_steps() > 0);

@@ -115,11 +115,41 @@ pub struct Agent {
     grads: Vec<f32>,
     d_out: Vec<f32>,
     targets: Vec<f32>,
-    stats_loss: f64,
-    stats_learn: u32,
-    stats_q: Option<f32>,
+    stats: LearnStats,
     /// The last transitions of the episode not yet in the replay (n-step returns).
     pending: NStep,
+}
+
+/// What a learner gathers between two [`LearnStats::take`] calls.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct LearnStats {
+    loss: f64,
+    learn: u32,
+    q: Option<f32>,
+}
+
+impl LearnStats {
+    /// A learning step with TD loss `loss` was taken.
+    pub(crate) fn learned(&mut self, loss: f32) {
+        self.learn += 1;
+        self.loss += loss as f64;
+    }
+
+    /// The network produced a largest |Q| of `m`.
+    pub(crate) fn q(&mut self, m: f32) {
+        self.q = Some(self.q.map_or(m, |s| s.max(m)));
+    }
+
+    /// The statistics so far, then starts over.
+    pub(crate) fn take(&mut self) -> AgentEpisodeStats {
+        let s = AgentEpisodeStats {
+            learn_steps: self.learn,
+            loss_mean: (self.learn > 0).then(|| (self.loss / self.learn as f64) as f32),
+            max_abs_q: self.q,
+        };
+        *self = LearnStats::default();
+        s
+    }
 }
 
 /// The up to `n` most recent transitions of an episode whose n-step return is
@@ -257,9 +287,7 @@ impl Agent {
             grads: vec![0.0; network.params().len()],
             d_out: vec![0.0; b * Action::COUNT],
             targets: vec![0.0; b],
-            stats_loss: 0.0,
-            stats_learn: 0,
-            stats_q: None,
+            stats: LearnStats::default(),
             pending: NStep::new(config.dqn.n_step as usize, obs_len, hist_len),
             target: network.clone(),
             online: network,
@@ -324,16 +352,7 @@ impl Agent {
     /// Statistics of the learning since the last call (one episode when called
     /// after each episode), then resets them.
     pub fn take_episode_stats(&mut self) -> AgentEpisodeStats {
-        let s = AgentEpisodeStats {
-            learn_steps: self.stats_learn,
-            loss_mean: (self.stats_learn > 0)
-                .then(|| (self.stats_loss / self.stats_learn as f64) as f32),
-            max_abs_q: self.stats_q,
-        };
-        self.stats_loss = 0.0;
-        self.stats_learn = 0;
-        self.stats_q = None;
-        s
+        self.stats.take()
     }
 
     fn observe(&mut self, reward: f32, obs: &[f32], end: Option<EpisodeEnd>) -> Result<(), Error> {
@@ -422,7 +441,7 @@ impl Agent {
     fn check_q(&mut self, q: &[f32]) -> Result<(), Error> {
         match max_abs(q, self.config.divergence_q) {
             Ok(m) => {
-                self.stats_q = Some(self.stats_q.map_or(m, |s| s.max(m)));
+                self.stats.q(m);
                 Ok(())
             }
             Err(v) => Err(self.divergence(v, "q")),
@@ -491,7 +510,7 @@ impl Agent {
             self.d_out[s * na + a] = g * inv_b;
         }
         let loss = loss * inv_b;
-        self.stats_q = Some(self.stats_q.map_or(m, |s| s.max(m)));
+        self.stats.q(m);
         if !loss.is_finite() {
             return Err(self.divergence(loss, "loss"));
         }
@@ -513,8 +532,7 @@ impl Agent {
         if self.learn_steps % self.config.dqn.target_update as u64 == 0 {
             self.target.copy_from(&self.online);
         }
-        self.stats_learn += 1;
-        self.stats_loss += loss as f64;
+        self.stats.learned(loss);
         Ok(Some(loss))
     }
 

@@ -32,7 +32,9 @@
 //!   ones. The loss is the mean over the window steps that hold a transition.
 
 use crate::config::{Config, L2Form, ReplayKind, Truncation};
-use crate::dqn::{argmax, encode, max_abs, td_loss, AgentEpisodeStats, Divergence, EpisodeEnd};
+use crate::dqn::{
+    argmax, encode, max_abs, td_loss, AgentEpisodeStats, Divergence, EpisodeEnd, LearnStats,
+};
 use crate::gru::{GruNetwork, GruWorkspace};
 use crate::history::ActionHistory;
 use crate::optim::RmsProp;
@@ -223,9 +225,7 @@ pub struct DrqnAgent {
     grads: Vec<f32>,
     d_q: Vec<f32>,
     targets: Vec<f32>,
-    stats_loss: f64,
-    stats_learn: u32,
-    stats_q: Option<f32>,
+    stats: LearnStats,
 }
 
 impl DrqnAgent {
@@ -281,9 +281,7 @@ impl DrqnAgent {
             grads: vec![0.0; network.params().len()],
             d_q: Vec::new(),
             targets: Vec::new(),
-            stats_loss: 0.0,
-            stats_learn: 0,
-            stats_q: None,
+            stats: LearnStats::default(),
             target: network.clone(),
             online: network,
             config: config.clone(),
@@ -347,16 +345,7 @@ impl DrqnAgent {
 
     /// Statistics of the learning since the last call, then resets them.
     pub fn take_episode_stats(&mut self) -> AgentEpisodeStats {
-        let s = AgentEpisodeStats {
-            learn_steps: self.stats_learn,
-            loss_mean: (self.stats_learn > 0)
-                .then(|| (self.stats_loss / self.stats_learn as f64) as f32),
-            max_abs_q: self.stats_q,
-        };
-        self.stats_loss = 0.0;
-        self.stats_learn = 0;
-        self.stats_q = None;
-        s
+        self.stats.take()
     }
 
     fn observe(&mut self, reward: f32, obs: &[f32], end: Option<EpisodeEnd>) -> Result<(), Error> {
@@ -414,7 +403,7 @@ impl DrqnAgent {
     fn check_q(&mut self, q: &[f32]) -> Result<(), Error> {
         match max_abs(q, self.config.divergence_q) {
             Ok(m) => {
-                self.stats_q = Some(self.stats_q.map_or(m, |s| s.max(m)));
+                self.stats.q(m);
                 Ok(())
             }
             Err(v) => Err(self.divergence(v, "q")),
@@ -563,7 +552,7 @@ impl DrqnAgent {
             self.d_q[at] = g * inv;
         }
         let loss = loss * inv;
-        self.stats_q = Some(self.stats_q.map_or(m, |s| s.max(m)));
+        self.stats.q(m);
         if !loss.is_finite() {
             return Err(self.divergence(loss, "loss"));
         }
@@ -588,8 +577,7 @@ impl DrqnAgent {
         if self.learn_steps % self.config.dqn.target_update as u64 == 0 {
             self.target.copy_from(&self.online);
         }
-        self.stats_learn += 1;
-        self.stats_loss += loss as f64;
+        self.stats.learned(loss);
         Ok(Some(loss))
     }
 }
