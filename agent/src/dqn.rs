@@ -559,13 +559,32 @@ pub(crate) fn max_abs(q: &[f32], bound: f32) -> Result<f32, f32> {
 /// `grads`: `2 * l2 * w` for `l2 * sum(w^2)`, `l2 * w / ||w||` for
 /// `l2 * ||w||`.
 pub fn add_l2_gradient(net: &QNetwork, grads: &mut [f32], l2: f32, form: L2Form) {
+    // conv kernels, then the MLP's matrices
+    add_l2_over(net.params(), &net.weight_ranges(), grads, l2, form);
+}
+
+/// The L2 gradient of both network kinds: `2 * l2 * w` (squared norm) or
+/// `l2 * w / ||w||` (norm) for the weights in `ranges` of `params`; the norm is
+/// summed in f64 over the ranges in order, as the networks' `weight_square_sum`.
+pub(crate) fn add_l2_over(
+    params: &[f32],
+    ranges: &[std::ops::Range<usize>],
+    grads: &mut [f32],
+    l2: f32,
+    form: L2Form,
+) {
     if l2 <= 0.0 {
         return;
     }
     let scale = match form {
         L2Form::SquaredNorm => 2.0 * l2,
         L2Form::Norm => {
-            let norm = net.weight_square_sum().sqrt() as f32;
+            let square_sum: f64 = ranges
+                .iter()
+                .flat_map(|r| params[r.clone()].iter())
+                .map(|&w| w as f64 * w as f64)
+                .sum();
+            let norm = square_sum.sqrt() as f32;
             if norm > 0.0 {
                 l2 / norm
             } else {
@@ -573,10 +592,8 @@ pub fn add_l2_gradient(net: &QNetwork, grads: &mut [f32], l2: f32, form: L2Form)
             }
         }
     };
-    let params = net.params();
-    // conv kernels, then the MLP's matrices
-    for r in net.weight_ranges() {
-        for (g, &w) in grads[r.clone()].iter_mut().zip(&params[r]) {
+    for r in ranges {
+        for (g, &w) in grads[r.clone()].iter_mut().zip(&params[r.clone()]) {
             *g += scale * w;
         }
     }

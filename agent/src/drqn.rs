@@ -593,26 +593,7 @@ fn recurrent(config: &Config) -> Result<&crate::RecurrentConfig, Error> {
 /// Adds the L2 penalty's gradient over the GRU's weights (`W`, `U`, `V`; biases
 /// excluded) to `grads`, as [`crate::add_l2_gradient`] does for the MLP.
 pub fn add_l2_gradient_gru(net: &GruNetwork, grads: &mut [f32], l2: f32, form: L2Form) {
-    if l2 <= 0.0 {
-        return;
-    }
-    let scale = match form {
-        L2Form::SquaredNorm => 2.0 * l2,
-        L2Form::Norm => {
-            let norm = net.weight_square_sum().sqrt() as f32;
-            if norm > 0.0 {
-                l2 / norm
-            } else {
-                0.0
-            }
-        }
-    };
-    let params = net.params();
-    for r in net.weight_ranges() {
-        for (g, &w) in grads[r.clone()].iter_mut().zip(&params[r]) {
-            *g += scale * w;
-        }
-    }
+    crate::dqn::add_l2_over(net.params(), &net.weight_ranges(), grads, l2, form);
 }
 
 #[cfg(test)]
