@@ -1,7 +1,7 @@
 //! One job: train one agent config with one seed, evaluate it on the arm's test
 //! sets at checkpoints and at the end, and return a [`SeedResult`].
 
-use crate::results::{CurvePoint, Example, SeedResult, SetScore, TrainCurve};
+use crate::results::{CurvePoint, Example, SeedResult, SetScore, StartMap, TrainCurve};
 use crate::sweep::{Arm, Reference, TrainWorlds};
 use agent::{Evaluation, Evaluator, Event};
 use anyhow::{bail, Context, Result};
@@ -189,6 +189,17 @@ pub fn run_job(
     )?;
     let mut final_scores: BTreeMap<String, SetScore> =
         finals.iter().map(|e| (e.set.clone(), score(e))).collect();
+    let start_map = match every_start_set(&arm.train, &worlds)? {
+        Some(set) => {
+            let e = Evaluator::new(&set.set, &set.worlds, config)?.run(
+                &result.checkpoint.network,
+                config.eval_epsilon,
+                seed,
+            )?;
+            Some(start_map_of(&set.set, e.episodes.iter().map(|x| x.success)))
+        }
+        None => None,
+    };
     if arm.score_train_worlds && arm.train != TrainWorlds::Static {
         // the first worlds of a fixed set; the last (most recently met) of fresh ones
         let k = worlds.len().min(TRAIN_SET_WORLDS);
@@ -244,6 +255,7 @@ pub fn run_job(
         curve,
         train,
         example,
+        start_map,
     };
     Ok((r, saved))
 }
@@ -289,6 +301,20 @@ fn run_reference(arm: &Arm, r: Reference, seed: u64) -> Result<SeedResult> {
             }
         }
     }
+    let start_map = match &arm.train {
+        TrainWorlds::Static | TrainWorlds::File { .. } => {
+            let worlds = arm.train.worlds(seed, 1)?;
+            match every_start_set(&arm.train, &worlds)? {
+                Some(set) => {
+                    let eps = score_policy(&set.set, &set.worlds, arm.config.env, seed, &*make)
+                        .with_context(|| format!("{} on every start", arm.label))?;
+                    Some(start_map_of(&set.set, eps.iter().map(|e| e.success)))
+                }
+                None => None,
+            }
+        }
+        _ => None,
+    };
     Ok(SeedResult {
         seed,
         diverged: false,
@@ -305,7 +331,42 @@ fn run_reference(arm: &Arm, r: Reference, seed: u64) -> Result<SeedResult> {
         final_scores,
         train: TrainCurve::default(),
         example,
+        start_map,
     })
+}
+
+/// Every valid start of the one training world of a static or PNG-file arm (the
+/// start rule of III-B, row-major), or `None` for arms that train on many worlds.
+fn every_start_set(train: &TrainWorlds, worlds: &[World]) -> Result<Option<LoadedSet>> {
+    let source = match train {
+        TrainWorlds::Static => WorldSource::Spec(worldgen::WorldSpec::static_world()),
+        TrainWorlds::File { path, .. } => WorldSource::File(path.clone()),
+        _ => return Ok(None),
+    };
+    let world = worlds
+        .first()
+        .context("a single-world arm has its world")?
+        .clone();
+    let set = TestSet::from_worlds(
+        "every-start",
+        "every valid start of the training world",
+        vec![(source, world.clone())],
+        StartFilter::Any,
+        None,
+    )?;
+    Ok(Some(LoadedSet {
+        set,
+        worlds: vec![world],
+        sha256: String::new(),
+    }))
+}
+
+fn start_map_of(set: &TestSet, success: impl Iterator<Item = bool>) -> StartMap {
+    StartMap {
+        world: set.worlds[0].source.clone(),
+        starts: set.starts.iter().map(|s| [s.x, s.y]).collect(),
+        success: success.map(|ok| if ok { '1' } else { '0' }).collect(),
+    }
 }
 
 fn evaluate_all(

@@ -97,9 +97,10 @@ struct RunArgs {
     /// multi-corner, or a PNG file (scored only on the --testset files).
     #[arg(long, default_value = "static", value_name = "KIND")]
     world: String,
-    /// For random kinds: `fresh` (a pool of as many new worlds as episodes, one
-    /// drawn per episode; no two seeds share a world) or N (the training worlds of
-    /// seeds 0..N, the same for every seed).
+    /// For random kinds: `fresh` (a new world every episode, played in order; no
+    /// episode meets a world twice and no two seeds share a world) or N (the
+    /// training worlds of seeds 0..N, the same for every seed, one drawn per
+    /// episode).
     #[arg(long, default_value = "fresh", value_name = "N|fresh")]
     train_worlds: String,
     /// Extra test set files (JSON from `worldgen testset`) to score on.

@@ -146,6 +146,9 @@ pub fn finish_run(dir: &Path, label: &str) -> Result<Summary> {
         "\nTraining: {} environment steps, {:.1} s of run time in all (summed over seeds), mean final max |Q| {:.3}.\n\n",
         summary.env_steps, summary.wall_s, summary.final_max_q_mean
     );
+    if let Some(line) = every_start_line(&results) {
+        md += &line;
+    }
     md += "Success is the share of a test set's starts from which an agent reached the target (evaluation with the config's epsilon); mean ± std are over seeds (population std, as the report); IQM is the interquartile mean over seeds with a 95% stratified bootstrap interval (2000 resamples, as rliable); steps are the mean length of successful episodes (the report's statistic) and of all episodes.\n\n";
     for (file, caption) in &figures {
         md += &format!("![{caption}]({file})\n\n");
@@ -171,6 +174,65 @@ fn world_of(source: &WorldSource, dir: &Path) -> Option<World> {
             World::from_png(&std::fs::read(p).ok()?, None).ok()
         }
     }
+}
+
+/// `From every valid start ...: mean ± std over N seeds.` for runs on one world.
+fn every_start_line(results: &[SeedResult]) -> Option<String> {
+    let rates: Vec<f64> = results
+        .iter()
+        .filter_map(|r| r.start_map.as_ref())
+        .filter(|m| !m.success.is_empty())
+        .map(|m| m.success.bytes().filter(|&c| c == b'1').count() as f64 / m.success.len() as f64)
+        .collect();
+    let n = results
+        .iter()
+        .find_map(|r| r.start_map.as_ref())?
+        .starts
+        .len();
+    if rates.is_empty() {
+        return None;
+    }
+    let mean = rates.iter().sum::<f64>() / rates.len() as f64;
+    let var = rates.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / rates.len() as f64;
+    Some(format!(
+        "From every valid start of the training world ({n} starts; `start_map.png` shows where): success {} over {} seeds.\n\n",
+        crate::results::pm(mean, var.sqrt()),
+        rates.len()
+    ))
+}
+
+/// The per-start success rates over the seeds whose start maps agree (world and
+/// starts of the lowest seed's map): (world, starts, rates, number of seeds).
+fn start_rates(
+    results: &[SeedResult],
+    dir: &Path,
+) -> Option<(World, Vec<glam::IVec2>, Vec<f64>, usize)> {
+    let first = results.iter().find_map(|r| r.start_map.as_ref())?;
+    let maps: Vec<_> = results
+        .iter()
+        .filter_map(|r| r.start_map.as_ref())
+        .filter(|m| {
+            m.world == first.world
+                && m.starts == first.starts
+                && m.success.len() == first.starts.len()
+        })
+        .collect();
+    let world = world_of(&first.world, dir)?;
+    let mut rates = vec![0.0; first.starts.len()];
+    for m in &maps {
+        for (r, c) in rates.iter_mut().zip(m.success.bytes()) {
+            *r += f64::from(u8::from(c == b'1'));
+        }
+    }
+    for r in &mut rates {
+        *r /= maps.len() as f64;
+    }
+    let starts = first
+        .starts
+        .iter()
+        .map(|p| glam::IVec2::new(p[0], p[1]))
+        .collect();
+    Some((world, starts, rates, maps.len()))
 }
 
 fn draw_figures(
@@ -256,6 +318,20 @@ fn draw_figures(
                 ));
             }
         }
+    }
+    if let Some((world, starts, rates, n)) = start_rates(results, dir) {
+        let title = format!(
+            "{}: success from each of the {} starts, mean over {n} seed{}",
+            summary.agent,
+            starts.len(),
+            if n == 1 { "" } else { "s" }
+        );
+        let png = plots::start_map_figure(&world, &starts, &rates, &title, 8)?;
+        write_file(&dir.join("start_map.png"), &png)?;
+        figures.push((
+            "start_map.png".into(),
+            "success from every valid start of the training world".into(),
+        ));
     }
     Ok(figures)
 }

@@ -7,6 +7,8 @@
 //!   logarithmic x axis (configuration comparisons, generalization curves).
 //! * [`path_figure`]: Fig. 5a, a world with the agent's path over it, a green
 //!   start dot, a red end dot and dotted view windows.
+//! * [`start_map_figure`]: the world with every start coloured by its success
+//!   rate (red 0, yellow 0.5, green 1): where on the map an agent fails.
 //! * [`qvalue_figure`]: Fig. 5b, the four Q-values at each step (top) and the
 //!   same values sorted descending (bottom).
 //! * [`bar_chart`]: one horizontal [`Bar`] per configuration with an error bar
@@ -354,6 +356,132 @@ pub fn path_figure(
         }
         Ok(())
     })
+}
+
+/// Success from every start, over the world: each start cell filled with
+/// [`success_color`] of its rate (0 red, 0.5 yellow, 1 green), other
+/// background cells black, path cells gray (a gray centre also marks a path
+/// cell that is a start), target cells white. Cells are `scale` pixels wide;
+/// a title and a colour bar take a strip across the top.
+///
+/// Degenerate input: `scale == 0`, `starts` and `rates` of different lengths,
+/// no starts, a start off the map, or an image over 64 Mi pixels is an `Err`;
+/// a rate that is not finite leaves its cell unfilled.
+pub fn start_map_figure(
+    world: &worldgen::World,
+    starts: &[IVec2],
+    rates: &[f64],
+    title: &str,
+    scale: u32,
+) -> Result<Vec<u8>> {
+    ensure!(scale >= 1, "start_map_figure: scale must be at least 1");
+    ensure!(
+        starts.len() == rates.len(),
+        "start_map_figure: {} starts but {} rates",
+        starts.len(),
+        rates.len()
+    );
+    ensure!(!starts.is_empty(), "start_map_figure: no starts");
+    if let Some(p) = starts.iter().find(|&&p| !world.contains(p)) {
+        bail!("start_map_figure: start ({}, {}) is off the map", p.x, p.y);
+    }
+    const HEAD: u32 = 96;
+    let (ww, wh) = (world.width(), world.height());
+    let map_w = ww
+        .checked_mul(scale)
+        .context("start_map_figure: the map is too large")?;
+    let w = map_w.max(420);
+    let map_h = wh
+        .checked_mul(scale)
+        .context("start_map_figure: the map is too large")?;
+    let h = map_h
+        .checked_add(HEAD)
+        .context("start_map_figure: the map is too large")?;
+    pixel_bytes(w, h)?;
+    let s = scale as i32;
+    let x0 = (w - map_w) as i32 / 2;
+    let y0 = HEAD as i32;
+    let cell = |p: IVec2, inset: i32| {
+        [
+            (x0 + p.x * s + inset, y0 + p.y * s + inset),
+            (x0 + (p.x + 1) * s - inset, y0 + (p.y + 1) * s - inset),
+        ]
+    };
+    render(w, h, |root| {
+        let style = (FONT, LEGEND_FONT + 2)
+            .into_font()
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Center, VPos::Top));
+        root.draw(&Text::new(title.to_string(), (w as i32 / 2, 8), style))?;
+        // colour bar 0 .. 1
+        let (bx, bw, by) = (w as i32 / 2 - 150, 300, 40);
+        for i in 0..bw {
+            let c = success_color(f64::from(i) / f64::from(bw - 1));
+            root.draw(&Rectangle::new(
+                [(bx + i, by), (bx + i + 1, by + 16)],
+                c.filled(),
+            ))?;
+        }
+        root.draw(&Rectangle::new(
+            [(bx, by), (bx + bw, by + 16)],
+            BLACK.stroke_width(1),
+        ))?;
+        let label = (FONT, LABEL_FONT)
+            .into_font()
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Center, VPos::Top));
+        for (v, t) in [(0.0, "0"), (0.5, "0.5"), (1.0, "1")] {
+            let x = bx + (v * f64::from(bw)) as i32;
+            root.draw(&Text::new(t.to_string(), (x, by + 20), label.clone()))?;
+        }
+        root.draw(&Rectangle::new(
+            [(x0, y0), (x0 + map_w as i32, y0 + map_h as i32)],
+            RGBColor(0, 0, 0).filled(),
+        ))?;
+        for p in world.points() {
+            let c = world.get(p);
+            if c != worldgen::Cell::Background {
+                let l = c.level();
+                root.draw(&Rectangle::new(cell(p, 0), RGBColor(l, l, l).filled()))?;
+            }
+        }
+        for (&p, &r) in starts.iter().zip(rates) {
+            if !r.is_finite() {
+                continue;
+            }
+            root.draw(&Rectangle::new(cell(p, 0), success_color(r).filled()))?;
+            if world.get(p) == worldgen::Cell::Path && s >= 3 {
+                root.draw(&Rectangle::new(
+                    cell(p, s / 3),
+                    RGBColor(128, 128, 128).filled(),
+                ))?;
+            }
+        }
+        Ok(())
+    })
+}
+
+/// The colour of a success rate: red (0) through yellow (0.5) to green (1),
+/// clamped to [0, 1].
+pub fn success_color(rate: f64) -> RGBColor {
+    const STOPS: [(f64, [f64; 3]); 3] = [
+        (0.0, [215.0, 48.0, 39.0]),
+        (0.5, [254.0, 224.0, 139.0]),
+        (1.0, [26.0, 152.0, 80.0]),
+    ];
+    let r = if rate.is_finite() {
+        rate.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let (a, b) = if r <= 0.5 {
+        (STOPS[0], STOPS[1])
+    } else {
+        (STOPS[1], STOPS[2])
+    };
+    let t = (r - a.0) / (b.0 - a.0);
+    let mix = |i: usize| (a.1[i] + (b.1[i] - a.1[i]) * t).round() as u8;
+    RGBColor(mix(0), mix(1), mix(2))
 }
 
 /// Fig. 5b, 900 x 760, two panels from `split_evenly((2, 1))`. Top: the four
@@ -1543,6 +1671,61 @@ mod tests {
         path_figure(&world, &far, &far, 4, 3).unwrap();
         path_figure(&world, &far, &[IVec2::ZERO], u32::MAX, 3).unwrap();
         path_figure(&world, &[IVec2::new(3, 6)], &[], 5, 4).unwrap();
+    }
+
+    #[test]
+    fn start_map_colours_each_start_by_its_rate_over_the_world() {
+        let world = line_world();
+        let scale = 8;
+        let starts = [IVec2::new(3, 6), IVec2::new(5, 4), IVec2::new(9, 8)];
+        let png = start_map_figure(&world, &starts, &[1.0, 0.0, f64::NAN], "t", scale).unwrap();
+        let img = decode(&png);
+        // at least 420 wide; the map is centred under a 96-pixel header
+        assert_eq!(img.dimensions(), (420, 96 + 12 * scale));
+        let x0 = (420 - 20 * scale as i32) / 2;
+        let at = |p: IVec2, dx: i32, dy: i32| {
+            *img.get_pixel((x0 + p.x * 8 + dx) as u32, (96 + p.y * 8 + dy) as u32)
+        };
+        // a path start: green border, gray centre; an off-path start: red all over
+        assert!(near(&at(starts[0], 0, 0), success_color(1.0), 0));
+        assert!(near(&at(starts[0], 4, 4), RGBColor(128, 128, 128), 0));
+        assert!(near(&at(starts[1], 0, 0), success_color(0.0), 0));
+        assert!(near(&at(starts[1], 4, 4), success_color(0.0), 0));
+        // no rate: the cell stays background; other cells keep the world's levels
+        assert!(near(&at(starts[2], 4, 4), BLACK, 0));
+        assert!(near(
+            &at(IVec2::new(17, 6), 4, 4),
+            RGBColor(255, 255, 255),
+            0
+        ));
+        assert!(near(
+            &at(IVec2::new(12, 6), 4, 4),
+            RGBColor(128, 128, 128),
+            0
+        ));
+        assert!(near(&at(IVec2::new(1, 1), 4, 4), BLACK, 0));
+    }
+
+    #[test]
+    fn success_colour_runs_red_yellow_green() {
+        let check = |rate: f64, want: RGBColor| assert_eq!(success_color(rate), want, "{rate}");
+        check(0.0, RGBColor(215, 48, 39));
+        check(0.5, RGBColor(254, 224, 139));
+        check(1.0, RGBColor(26, 152, 80));
+        check(-3.0, RGBColor(215, 48, 39));
+        check(7.0, RGBColor(26, 152, 80));
+        check(0.25, RGBColor(235, 136, 89));
+    }
+
+    #[test]
+    fn start_map_degenerate_inputs() {
+        let world = line_world();
+        let p = [IVec2::new(3, 6)];
+        assert!(start_map_figure(&world, &p, &[0.5], "t", 0).is_err());
+        assert!(start_map_figure(&world, &p, &[0.5, 0.5], "t", 4).is_err());
+        assert!(start_map_figure(&world, &[], &[], "t", 4).is_err());
+        assert!(start_map_figure(&world, &[IVec2::new(20, 0)], &[0.5], "t", 4).is_err());
+        assert!(start_map_figure(&world, &p, &[0.5], "t", 1 << 20).is_err());
     }
 
     #[test]

@@ -116,6 +116,23 @@ pub struct SeedResult {
     pub train: TrainCurve,
     /// One evaluation episode for Fig. 5.
     pub example: Option<Example>,
+    /// Final success from every valid start of the training world, when training
+    /// used one world (the static world or a PNG file); drawn as `start_map.png`.
+    /// Absent in results written before 2026-12-13.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_map: Option<StartMap>,
+}
+
+/// The final network's outcome from every valid start of its one training world
+/// (evaluated as the test sets are: the config's `eval_epsilon`, the run's seed).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StartMap {
+    /// The world.
+    pub world: worldgen::testset::WorldSource,
+    /// Every valid start (the start rule of III-B), row-major.
+    pub starts: Vec<[i32; 2]>,
+    /// One character per start: `1` reached the target, `0` did not.
+    pub success: String,
 }
 
 /// Statistics of one test set over seeds.
@@ -345,6 +362,7 @@ mod tests {
             curve: vec![],
             train: TrainCurve::default(),
             example: None,
+            start_map: None,
         }
     }
 

@@ -95,7 +95,7 @@ impl TrainWorlds {
         Ok(TrainWorlds::Fixed { kind, any_angle, n })
     }
 
-    /// A short description, e.g. `multi-corner (a pool of new worlds, one drawn per episode)`.
+    /// A short description, e.g. `multi-corner (a new world every episode)`.
     pub fn describe(&self) -> String {
         match self {
             TrainWorlds::Static => "the static world".into(),

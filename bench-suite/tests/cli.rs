@@ -587,3 +587,72 @@ fn a_world_from_a_png_file_trains_with_its_test_set_and_is_checked_on_resume() {
     assert_eq!(e.lines().count(), 1, "{e}");
     assert!(e.contains("another config"), "{e}");
 }
+
+#[test]
+fn a_run_on_one_world_maps_success_from_every_valid_start() {
+    let d = temp_dir("startmap");
+    let out = d.join("r");
+    let o = bench(&[
+        "run",
+        "--agent",
+        "follow",
+        "--seeds",
+        "0..2",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let world = worldgen::WorldSpec::static_world().generate();
+    let valid = worldgen::valid_starts(&world, 7);
+    for seed in 0..2 {
+        let m = &json(&out.join(format!("seeds/{seed}.json")))["start_map"];
+        let starts: Vec<[i32; 2]> = serde_json::from_value(m["starts"].clone()).unwrap();
+        let mut want: Vec<[i32; 2]> = valid.iter().map(|p| [p.x, p.y]).collect();
+        want.sort_by_key(|p| (p[1], p[0]));
+        assert_eq!(starts, want, "every valid start, row-major");
+        // the path follower reaches the target from every start
+        assert_eq!(m["success"].as_str().unwrap(), "1".repeat(want.len()));
+    }
+    assert!(out.join("start_map.png").exists());
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let line = format!(
+        "({} starts; `start_map.png` shows where): success 1.00 ± 0.00 over 2 seeds",
+        valid.len()
+    );
+    assert!(report.contains(&line), "{report}");
+
+    // a learned agent gets one too; runs on many worlds have none
+    let o = bench(&[
+        "run",
+        "--agent",
+        "best",
+        "--seeds",
+        "0..1",
+        "--episodes",
+        "5",
+        "--out",
+        d.join("b").to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m = &json(&d.join("b/seeds/0.json"))["start_map"];
+    assert_eq!(m["success"].as_str().unwrap().len(), valid.len());
+    let o = bench(&[
+        "run",
+        "--agent",
+        "follow",
+        "--world",
+        "one-corner",
+        "--train-worlds",
+        "3",
+        "--seeds",
+        "0..1",
+        "--out",
+        d.join("m").to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(json(&d.join("m/seeds/0.json")).get("start_map").is_none());
+    assert!(!d.join("m/start_map.png").exists());
+}
