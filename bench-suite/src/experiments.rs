@@ -18,7 +18,7 @@ use std::path::Path;
 use worldgen::Kind;
 
 /// The experiments, with a line each.
-pub const LIST: [(&str, &str); 8] = [
+pub const LIST: [(&str, &str); 9] = [
     ("table1", "{replay, prop. replay} x {no history, average:4} x {without, with L2} (Table I)"),
     ("table2", "action-history variants with prop. replay and L2 (Table II)"),
     ("table3", "share of agents reaching the target from both area 1 and area 2 (Table III)"),
@@ -27,6 +27,7 @@ pub const LIST: [(&str, &str); 8] = [
     ("randomized", "train and test on random one-corner, rotated and multi-corner worlds, held-out test seeds (IV-D)"),
     ("variants", "Double DQN, error clipping, larger network (static world) and reward shaping (a), (b), (c) (one-corner worlds) (IV-D, V-C)"),
     ("l2-form", "the L2 penalty as the squared norm (weight decay) or as the norm itself (II-D read literally), with uniform and proportional replay"),
+    ("table3-batch-sum", "Table III with the L2 factor divided by the batch size: the balance of a TD loss summed over the minibatch (not II-A's mean) with 1e-4"),
 ];
 
 /// What the report says about an arm.
@@ -85,6 +86,16 @@ fn with_l2(l2: f32) -> Result<agent::Config> {
     let mut c = agent::preset("best")?;
     c.loss.l2 = l2;
     Ok(c)
+}
+
+/// Preset `label` with its L2 factor divided by the batch size: the same balance
+/// of TD gradient and penalty as a TD loss summed (not averaged, as II-A writes
+/// it) over the minibatch with the report's factor, up to RMSProp's epsilon.
+fn batch_sum(label: &str, row: &str, reference: Reference) -> Result<ArmDef> {
+    let mut a = arm(label, row, reference)?;
+    a.config.loss.l2 /= a.config.dqn.batch_size as f32;
+    a.label = format!("{label}-batch-sum");
+    Ok(a)
 }
 
 fn with_portion(p: f32) -> Result<agent::Config> {
@@ -147,6 +158,12 @@ fn defs(name: &str) -> Result<Vec<ArmDef>> {
             arm("replay-ah-l2", "replay + a.h.", Percent(60.0))?,
             arm("prop-l2", "prop. replay", Percent(35.0))?,
             arm("best", "prop. replay + a.h.", Percent(100.0))?,
+        ],
+        "table3-batch-sum" => vec![
+            batch_sum("replay-l2", "replay", Percent(20.0))?,
+            batch_sum("replay-ah-l2", "replay + a.h.", Percent(60.0))?,
+            batch_sum("prop-l2", "prop. replay", Percent(35.0))?,
+            batch_sum("best", "prop. replay + a.h.", Percent(100.0))?,
         ],
         "regularization" => {
             let mut v = Vec::new();
@@ -296,6 +313,11 @@ struct Row {
     below_mean: Option<f64>,
 }
 
+/// Table III and its variants: the share of agents reaching both areas is the value.
+fn is_table3(name: &str) -> bool {
+    name == "table3" || name.starts_with("table3-")
+}
+
 /// Success threshold on each of `above` and `below` for Table III's "learned to
 /// reach the target from area 1 and 2".
 pub const BOTH_AREAS_THRESHOLD: f64 = 0.5;
@@ -354,7 +376,7 @@ pub fn run(name: &str, root: &Path, common: &Common) -> Result<()> {
     let bars: Vec<plots::Bar> = rows
         .iter()
         .map(|r| {
-            let (value, reference) = if name == "table3" {
+            let (value, reference) = if is_table3(name) {
                 (r.both_areas.unwrap_or(0.0), r.reference.value())
             } else {
                 (r.success_mean, r.reference.value())
@@ -362,12 +384,12 @@ pub fn run(name: &str, root: &Path, common: &Common) -> Result<()> {
             plots::Bar {
                 label: r.row.clone(),
                 value,
-                lo: if name == "table3" {
+                lo: if is_table3(name) {
                     value
                 } else {
                     (r.success_mean - r.success_std).max(0.0)
                 },
-                hi: if name == "table3" {
+                hi: if is_table3(name) {
                     value
                 } else {
                     (r.success_mean + r.success_std).min(1.0)
@@ -376,7 +398,7 @@ pub fn run(name: &str, root: &Path, common: &Common) -> Result<()> {
             }
         })
         .collect();
-    let y = if name == "table3" {
+    let y = if is_table3(name) {
         "share of agents reaching the target from both areas"
     } else {
         "success (mean ± std over seeds)"
@@ -472,7 +494,7 @@ fn make_row(arm: &Arm, s: &Summary, d: &ArmDef) -> Result<Row> {
 
 fn table(name: &str, rows: &[Row]) -> String {
     let mut s = String::new();
-    if name == "table3" {
+    if is_table3(name) {
         s += &format!("| agent type | report | ours: agents with success >= {BOTH_AREAS_THRESHOLD} on both `above` and `below` | ours: mean success above / below | diverged |\n|---|---|---|---|---|\n");
         for r in rows {
             s += &format!(
@@ -538,5 +560,27 @@ mod tests {
         }
         assert_eq!(with_l2(1e-4).unwrap(), best);
         assert_eq!(with_portion(0.5).unwrap(), best);
+        // and so must every other folder that two experiments share
+        let mut seen: std::collections::BTreeMap<String, agent::Config> =
+            std::collections::BTreeMap::new();
+        for (name, _) in LIST {
+            for a in defs(name).unwrap() {
+                if let Some(c) = seen.get(&a.label) {
+                    assert_eq!(c, &a.config, "{name}: folder {} differs", a.label);
+                }
+                seen.insert(a.label.clone(), a.config.clone());
+            }
+        }
+    }
+
+    #[test]
+    fn batch_sum_arms_change_only_the_l2_factor() {
+        for a in defs("table3-batch-sum").unwrap() {
+            let base = a.label.strip_suffix("-batch-sum").unwrap();
+            let mut want = agent::preset(base).unwrap();
+            assert_eq!(want.loss.l2, 1e-4, "{base}");
+            want.loss.l2 = 1e-4 / 32.0;
+            assert_eq!(a.config, want, "{base}");
+        }
     }
 }

@@ -60,7 +60,7 @@ enum Command {
     Merge(MergeArgs),
     /// Run a named sweep of the report and write its table beside the report's numbers.
     #[command(
-        after_help = "Experiments: table1, table2, table3, regularization, portion, randomized, variants, l2-form\nExample:\n  bench-suite experiment table1 --out results/experiments"
+        after_help = "Experiments: table1, table2, table3, regularization, portion, randomized, variants, l2-form, table3-batch-sum, generalization (see `bench-suite list`)\nExample:\n  bench-suite experiment table1 --out results/experiments"
     )]
     Experiment(ExperimentArgs),
     /// List the agent presets and the experiments.
@@ -131,7 +131,7 @@ struct MergeArgs {
 #[derive(Args, Debug)]
 struct ExperimentArgs {
     /// table1, table2, table3, regularization, portion, randomized, variants,
-    /// l2-form, or generalization (with --kind).
+    /// l2-form, table3-batch-sum, or generalization (with --kind).
     name: String,
     /// generalization only: the kind of world, one-corner, rotated,
     /// rotated-any-angle or multi-corner.
