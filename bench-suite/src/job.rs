@@ -196,7 +196,11 @@ pub fn run_job(
                 config.eval_epsilon,
                 seed,
             )?;
-            Some(start_map_of(&set.set, e.episodes.iter().map(|x| x.success)))
+            Some(start_map_of(
+                &set.set,
+                &set.worlds[0],
+                e.episodes.iter().map(|x| x.success),
+            ))
         }
         None => None,
     };
@@ -308,7 +312,11 @@ fn run_reference(arm: &Arm, r: Reference, seed: u64) -> Result<SeedResult> {
                 Some(set) => {
                     let eps = score_policy(&set.set, &set.worlds, arm.config.env, seed, &*make)
                         .with_context(|| format!("{} on every start", arm.label))?;
-                    Some(start_map_of(&set.set, eps.iter().map(|e| e.success)))
+                    Some(start_map_of(
+                        &set.set,
+                        &set.worlds[0],
+                        eps.iter().map(|e| e.success),
+                    ))
                 }
                 None => None,
             }
@@ -361,12 +369,13 @@ fn every_start_set(train: &TrainWorlds, worlds: &[World]) -> Result<Option<Loade
     }))
 }
 
-fn start_map_of(set: &TestSet, success: impl Iterator<Item = bool>) -> StartMap {
-    StartMap {
-        world: set.worlds[0].source.clone(),
-        starts: set.starts.iter().map(|s| [s.x, s.y]).collect(),
-        success: success.map(|ok| if ok { '1' } else { '0' }).collect(),
-    }
+fn start_map_of(set: &TestSet, world: &World, success: impl Iterator<Item = bool>) -> StartMap {
+    StartMap::new(
+        set.worlds[0].source.clone(),
+        world.width(),
+        world.height(),
+        set.starts.iter().map(|s| s.point()).zip(success),
+    )
 }
 
 fn evaluate_all(

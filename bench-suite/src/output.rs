@@ -178,20 +178,17 @@ fn world_of(source: &WorldSource, dir: &Path) -> Option<World> {
 
 /// `From every valid start ...: mean ± std over N seeds.` for runs on one world.
 fn every_start_line(results: &[SeedResult]) -> Option<String> {
-    let rates: Vec<f64> = results
+    let maps: Vec<Vec<(glam::IVec2, bool)>> = results
         .iter()
         .filter_map(|r| r.start_map.as_ref())
-        .filter(|m| !m.success.is_empty())
-        .map(|m| m.success.bytes().filter(|&c| c == b'1').count() as f64 / m.success.len() as f64)
+        .map(|m| m.outcomes())
+        .filter(|o| !o.is_empty())
         .collect();
-    let n = results
+    let n = maps.first()?.len();
+    let rates: Vec<f64> = maps
         .iter()
-        .find_map(|r| r.start_map.as_ref())?
-        .starts
-        .len();
-    if rates.is_empty() {
-        return None;
-    }
+        .map(|o| o.iter().filter(|x| x.1).count() as f64 / o.len() as f64)
+        .collect();
     let mean = rates.iter().sum::<f64>() / rates.len() as f64;
     let var = rates.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / rates.len() as f64;
     Some(format!(
@@ -201,8 +198,8 @@ fn every_start_line(results: &[SeedResult]) -> Option<String> {
     ))
 }
 
-/// The per-start success rates over the seeds whose start maps agree (world and
-/// starts of the lowest seed's map): (world, starts, rates, number of seeds).
+/// The per-start success rates over the seeds whose start maps agree with the
+/// lowest seed's (same world, same starts): (world, starts, rates, seeds).
 fn start_rates(
     results: &[SeedResult],
     dir: &Path,
@@ -211,27 +208,22 @@ fn start_rates(
     let maps: Vec<_> = results
         .iter()
         .filter_map(|r| r.start_map.as_ref())
-        .filter(|m| {
-            m.world == first.world
-                && m.starts == first.starts
-                && m.success.len() == first.starts.len()
-        })
+        .filter(|m| m.same_starts(first))
         .collect();
     let world = world_of(&first.world, dir)?;
-    let mut rates = vec![0.0; first.starts.len()];
+    let starts: Vec<glam::IVec2> = first.outcomes().into_iter().map(|(p, _)| p).collect();
+    if starts.is_empty() {
+        return None;
+    }
+    let mut rates = vec![0.0; starts.len()];
     for m in &maps {
-        for (r, c) in rates.iter_mut().zip(m.success.bytes()) {
-            *r += f64::from(u8::from(c == b'1'));
+        for (r, (_, ok)) in rates.iter_mut().zip(m.outcomes()) {
+            *r += f64::from(u8::from(ok));
         }
     }
     for r in &mut rates {
         *r /= maps.len() as f64;
     }
-    let starts = first
-        .starts
-        .iter()
-        .map(|p| glam::IVec2::new(p[0], p[1]))
-        .collect();
     Some((world, starts, rates, maps.len()))
 }
 

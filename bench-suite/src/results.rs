@@ -124,15 +124,63 @@ pub struct SeedResult {
 }
 
 /// The final network's outcome from every valid start of its one training world
-/// (evaluated as the test sets are: the config's `eval_epsilon`, the run's seed).
+/// (evaluated as the test sets are: the config's `eval_epsilon`, the run's seed),
+/// as a picture of the map.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StartMap {
     /// The world.
     pub world: worldgen::testset::WorldSource,
-    /// Every valid start (the start rule of III-B), row-major.
-    pub starts: Vec<[i32; 2]>,
-    /// One character per start: `1` reached the target, `0` did not.
-    pub success: String,
+    /// One string per map row (top first), one character per cell: `1` a valid
+    /// start from which the agent reached the target, `0` one from which it did
+    /// not, `.` a cell that is not a valid start.
+    pub rows: Vec<String>,
+}
+
+impl StartMap {
+    /// The map of a `width` x `height` world from its starts and their outcomes.
+    /// Starts off the map are left out.
+    pub fn new(
+        world: worldgen::testset::WorldSource,
+        width: u32,
+        height: u32,
+        outcomes: impl IntoIterator<Item = (glam::IVec2, bool)>,
+    ) -> StartMap {
+        let (w, h) = (width as usize, height as usize);
+        let mut grid = vec![vec![b'.'; w]; h];
+        for (p, ok) in outcomes {
+            if (0..w as i32).contains(&p.x) && (0..h as i32).contains(&p.y) {
+                grid[p.y as usize][p.x as usize] = if ok { b'1' } else { b'0' };
+            }
+        }
+        StartMap {
+            world,
+            rows: grid
+                .into_iter()
+                .map(|r| String::from_utf8(r).expect("ASCII"))
+                .collect(),
+        }
+    }
+
+    /// Every start, row-major, with whether the agent reached the target from it.
+    pub fn outcomes(&self) -> Vec<(glam::IVec2, bool)> {
+        let mut v = Vec::new();
+        for (y, row) in self.rows.iter().enumerate() {
+            for (x, c) in row.bytes().enumerate() {
+                if c == b'0' || c == b'1' {
+                    v.push((glam::IVec2::new(x as i32, y as i32), c == b'1'));
+                }
+            }
+        }
+        v
+    }
+
+    /// True when `other` is of the same world with the same starts.
+    pub fn same_starts(&self, other: &StartMap) -> bool {
+        let starts = |m: &StartMap| -> Vec<glam::IVec2> {
+            m.outcomes().into_iter().map(|(p, _)| p).collect()
+        };
+        self.world == other.world && starts(self) == starts(other)
+    }
 }
 
 /// Statistics of one test set over seeds.
@@ -364,6 +412,41 @@ mod tests {
             example: None,
             start_map: None,
         }
+    }
+
+    #[test]
+    fn start_map_round_trips_its_outcomes_row_major() {
+        use glam::IVec2;
+        use worldgen::testset::WorldSource;
+        let world = WorldSource::File("w.png".into());
+        let given = [
+            (IVec2::new(2, 1), true),
+            (IVec2::new(0, 0), false),
+            (IVec2::new(3, 0), true),
+            (IVec2::new(9, 9), true), // off the 4 x 2 map: left out
+        ];
+        let m = StartMap::new(world.clone(), 4, 2, given);
+        assert_eq!(m.rows, ["0..1", "..1."]);
+        assert_eq!(
+            m.outcomes(),
+            [
+                (IVec2::new(0, 0), false),
+                (IVec2::new(3, 0), true),
+                (IVec2::new(2, 1), true)
+            ]
+        );
+        // the same starts with other outcomes agree; other starts or worlds do not
+        let flipped = StartMap::new(
+            world.clone(),
+            4,
+            2,
+            m.outcomes().into_iter().map(|(p, ok)| (p, !ok)),
+        );
+        assert!(m.same_starts(&flipped));
+        let fewer = StartMap::new(world, 4, 2, [(IVec2::new(0, 0), false)]);
+        assert!(!m.same_starts(&fewer));
+        let elsewhere = StartMap::new(WorldSource::File("v.png".into()), 4, 2, m.outcomes());
+        assert!(!m.same_starts(&elsewhere));
     }
 
     #[test]

@@ -607,12 +607,18 @@ fn a_run_on_one_world_maps_success_from_every_valid_start() {
     let valid = worldgen::valid_starts(&world, 7);
     for seed in 0..2 {
         let m = &json(&out.join(format!("seeds/{seed}.json")))["start_map"];
-        let starts: Vec<[i32; 2]> = serde_json::from_value(m["starts"].clone()).unwrap();
-        let mut want: Vec<[i32; 2]> = valid.iter().map(|p| [p.x, p.y]).collect();
-        want.sort_by_key(|p| (p[1], p[0]));
-        assert_eq!(starts, want, "every valid start, row-major");
-        // the path follower reaches the target from every start
-        assert_eq!(m["success"].as_str().unwrap(), "1".repeat(want.len()));
+        let rows: Vec<String> = serde_json::from_value(m["rows"].clone()).unwrap();
+        assert_eq!(rows.len(), 70);
+        // one character per cell: every valid start is marked, nothing else
+        for (y, row) in rows.iter().enumerate() {
+            assert_eq!(row.len(), 70);
+            for (x, c) in row.chars().enumerate() {
+                let p = glam::IVec2::new(x as i32, y as i32);
+                let want = if valid.contains(&p) { '1' } else { '.' };
+                // the path follower reaches the target from every start
+                assert_eq!(c, want, "({x}, {y})");
+            }
+        }
     }
     assert!(out.join("start_map.png").exists());
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
@@ -637,7 +643,10 @@ fn a_run_on_one_world_maps_success_from_every_valid_start() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let m = &json(&d.join("b/seeds/0.json"))["start_map"];
-    assert_eq!(m["success"].as_str().unwrap().len(), valid.len());
+    let marked: usize = (0..70)
+        .map(|y| m["rows"][y].as_str().unwrap().matches(['0', '1']).count())
+        .sum();
+    assert_eq!(marked, valid.len());
     let o = bench(&[
         "run",
         "--agent",
