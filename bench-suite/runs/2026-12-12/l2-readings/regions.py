@@ -32,11 +32,12 @@ for d in sys.argv[1:]:
         if not m:
             continue
         acc = {}
-        for (x, y), c in zip(m['starts'], m['success']):
+        cells = [(x, y, c) for y, row in enumerate(m['rows']) for x, c in enumerate(row) if c in '01']
+        for x, y, c in cells:
             a = acc.setdefault(region(x, y), [0, 0])
             a[0] += c == '1'
             a[1] += 1
-        tot = sum(c == '1' for c in m['success']) / len(m['success'])
+        tot = sum(c == '1' for _, _, c in cells) / len(cells)
         per_seed.append((tot, {k: v[0] / v[1] for k, v in acc.items()}))
     if not per_seed:
         continue
