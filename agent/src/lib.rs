@@ -45,7 +45,13 @@
 //! report: 0.91 +- 0.12); the pieces are checked on their own (finite-difference
 //! gradients of the MLP, the conv front-end and the GRU through time, exact Q* of
 //! a small chain, Fig. 2's history, the stored n-step returns), so the gap lies
-//! in details the report leaves open.
+//! in details the report leaves open. Two of them were measured: the strength
+//! of the L2 penalty against the TD loss (with the factor divided by the batch
+//! size, as a summed TD loss would have it, the report's Table III comes back:
+//! 15%, 55%, 30%, 75% against its 20%, 60%, 35%, 100%) and the static world's
+//! unpublished geometry (over 30 worlds that meet everything the report says of
+//! Fig. 1, `best` scores 0.36 to 0.87, 0.72 on average on the six with the
+//! shortest paths and 0.44 on the thirteen longest, among them ours).
 //!
 //! ```
 //! use agent::{preset, train, Checkpoint};

@@ -386,7 +386,9 @@ fn learns_the_exact_q_values_of_a_small_chain() {
 /// 0.3: above an untrained network (0.09 on average over five seeds, 0.27 at
 /// most) with room for the seed-to-seed spread (about 0.09 on a mean of eight),
 /// but not the report's figure, which this implementation does not reproduce (see
-/// "Against the report" in the crate documentation for the measurements).
+/// "Against the report" in the crate documentation for the measurements: the
+/// bar of 0.8 the task asks for depends on the report's unpublished world and on
+/// how its penalty was scaled, and is not met by Table IV's `best` here).
 #[test]
 fn best_learns_the_static_world() {
     use rayon::prelude::*;
