@@ -409,6 +409,64 @@ fn best_learns_the_static_world() {
     assert!(mean >= 0.3, "mean success {mean:.3} from {rates:?}");
 }
 
+/// Layout `w12` of `bench-suite/runs/2026-12-12/static-layouts` (drawn by its
+/// `make_layouts.py`): one of 30 worlds that meet everything the report says of
+/// Fig. 1, with a short path (71 cells): the vertical leg at x = 61 from row 4 to
+/// the corner at row 63, the target at rows 12..=14, the horizontal leg from
+/// x = 50 to the corner.
+fn short_path_world() -> World {
+    let mut w = World::blank(70, 70).unwrap();
+    for y in 4..=63 {
+        w.set(glam::IVec2::new(61, y), worldgen::Cell::Path);
+    }
+    for x in 50..=61 {
+        w.set(glam::IVec2::new(x, 63), worldgen::Cell::Path);
+    }
+    for y in 12..=14 {
+        w.set(glam::IVec2::new(61, y), worldgen::Cell::Target);
+    }
+    w
+}
+
+/// Learning regression at the report's level: on a world with a short path
+/// (above), Table IV's `best` with seeds 0..8 reaches 0.84 on average over a
+/// 33-start set drawn as `standard` (20 seeds: 0.83 +- 0.07; the report, on its
+/// own world: 0.91 +- 0.12). The floor, 0.75, is the report's figure less
+/// about one of its standard deviations. Our static world's longer path (91
+/// cells) keeps `best` near 0.46 there; RESULTS.md, "Static-world geometry".
+#[test]
+fn best_reaches_the_reports_level_on_a_short_path_world() {
+    use rayon::prelude::*;
+    use worldgen::testset::{StartFilter, WorldSource};
+    let config = preset("best").unwrap();
+    let world = short_path_world();
+    // the world of the stored run folders, pixel for pixel
+    assert_eq!(
+        world.sha256(),
+        "4a1aa673f8d47eb8c61a94d577f935903308f97a5e7ff6cf6217e91f8ec533d6"
+    );
+    let set = TestSet::from_worlds(
+        "w12",
+        "33 starts drawn as standard",
+        vec![(WorldSource::File("w12/layout-12.png".into()), world.clone())],
+        StartFilter::Any,
+        Some(33),
+    )
+    .unwrap();
+    let worlds = [world];
+    let rates: Vec<f64> = (0..8u64)
+        .into_par_iter()
+        .map(|seed| {
+            let r = train(&config, &worlds, seed, None, |_| {}).unwrap();
+            evaluate(&r.checkpoint.network, &config, &set, &worlds, 0.1, seed)
+                .unwrap()
+                .success_rate
+        })
+        .collect();
+    let mean = rates.iter().sum::<f64>() / rates.len() as f64;
+    assert!(mean >= 0.75, "mean success {mean:.3} from {rates:?}");
+}
+
 #[test]
 fn every_preset_trains_a_few_episodes() {
     for &name in agent::preset_names() {
