@@ -377,6 +377,27 @@ fn learns_the_exact_q_values_of_a_small_chain() {
     }
 }
 
+/// Trains `config` on `worlds` with seeds 0..8 in parallel and scores each final
+/// network on `set` with epsilon 0.1 (evaluation seed = run seed): (seed,
+/// diverged, success rate) per seed, in seed order.
+fn success_over_seeds_0_to_8(
+    config: &agent::Config,
+    worlds: &[World],
+    set: &TestSet,
+) -> Vec<(u64, bool, f64)> {
+    use rayon::prelude::*;
+    (0..8u64)
+        .into_par_iter()
+        .map(|seed| {
+            let r = train(config, worlds, seed, None, |_| {}).unwrap();
+            let rate = evaluate(&r.checkpoint.network, config, set, worlds, 0.1, seed)
+                .unwrap()
+                .success_rate;
+            (seed, r.is_diverged(), rate)
+        })
+        .collect()
+}
+
 /// Learning regression: `best` (Table IV with average:4 history, proportional
 /// replay 0.5, L2 1e-4) trained for the full 1000 episodes on the static world
 /// with seeds 0..8, scored on `standard` with epsilon 0.1.
@@ -391,20 +412,14 @@ fn learns_the_exact_q_values_of_a_small_chain() {
 /// how its penalty was scaled, and is not met by Table IV's `best` here).
 #[test]
 fn best_learns_the_static_world() {
-    use rayon::prelude::*;
     let config = preset("best").unwrap();
     let worlds = [static_world()];
     let set = TestSet::standard();
-    let rates: Vec<f64> = (0..8u64)
-        .into_par_iter()
-        .map(|seed| {
-            let r = train(&config, &worlds, seed, None, |_| {}).unwrap();
-            assert!(!r.is_diverged(), "seed {seed}");
-            evaluate(&r.checkpoint.network, &config, &set, &worlds, 0.1, seed)
-                .unwrap()
-                .success_rate
-        })
-        .collect();
+    let runs = success_over_seeds_0_to_8(&config, &worlds, &set);
+    for &(seed, diverged, _) in &runs {
+        assert!(!diverged, "seed {seed}");
+    }
+    let rates: Vec<f64> = runs.iter().map(|r| r.2).collect();
     let mean = rates.iter().sum::<f64>() / rates.len() as f64;
     assert!(mean >= 0.3, "mean success {mean:.3} from {rates:?}");
 }
@@ -436,7 +451,6 @@ fn short_path_world() -> World {
 /// cells) keeps `best` near 0.46 there; RESULTS.md, "Static-world geometry".
 #[test]
 fn best_reaches_the_reports_level_on_a_short_path_world() {
-    use rayon::prelude::*;
     use worldgen::testset::{StartFilter, WorldSource};
     let config = preset("best").unwrap();
     let world = short_path_world();
@@ -454,14 +468,9 @@ fn best_reaches_the_reports_level_on_a_short_path_world() {
     )
     .unwrap();
     let worlds = [world];
-    let rates: Vec<f64> = (0..8u64)
-        .into_par_iter()
-        .map(|seed| {
-            let r = train(&config, &worlds, seed, None, |_| {}).unwrap();
-            evaluate(&r.checkpoint.network, &config, &set, &worlds, 0.1, seed)
-                .unwrap()
-                .success_rate
-        })
+    let rates: Vec<f64> = success_over_seeds_0_to_8(&config, &worlds, &set)
+        .iter()
+        .map(|r| r.2)
         .collect();
     let mean = rates.iter().sum::<f64>() / rates.len() as f64;
     assert!(mean >= 0.75, "mean success {mean:.3} from {rates:?}");

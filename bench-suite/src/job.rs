@@ -189,7 +189,7 @@ pub fn run_job(
     )?;
     let mut final_scores: BTreeMap<String, SetScore> =
         finals.iter().map(|e| (e.set.clone(), score(e))).collect();
-    let start_map = match every_start_set(&arm.train, &worlds)? {
+    let start_map = match every_start_set(&arm.train, seed)? {
         Some(set) => {
             let e = Evaluator::new(&set.set, &set.worlds, config)?.run(
                 &result.checkpoint.network,
@@ -305,23 +305,17 @@ fn run_reference(arm: &Arm, r: Reference, seed: u64) -> Result<SeedResult> {
             }
         }
     }
-    let start_map = match &arm.train {
-        TrainWorlds::Static | TrainWorlds::File { .. } => {
-            let worlds = arm.train.worlds(seed, 1)?;
-            match every_start_set(&arm.train, &worlds)? {
-                Some(set) => {
-                    let eps = score_policy(&set.set, &set.worlds, arm.config.env, seed, &*make)
-                        .with_context(|| format!("{} on every start", arm.label))?;
-                    Some(start_map_of(
-                        &set.set,
-                        &set.worlds[0],
-                        eps.iter().map(|e| e.success),
-                    ))
-                }
-                None => None,
-            }
+    let start_map = match every_start_set(&arm.train, seed)? {
+        Some(set) => {
+            let eps = score_policy(&set.set, &set.worlds, arm.config.env, seed, &*make)
+                .with_context(|| format!("{} on every start", arm.label))?;
+            Some(start_map_of(
+                &set.set,
+                &set.worlds[0],
+                eps.iter().map(|e| e.success),
+            ))
         }
-        _ => None,
+        None => None,
     };
     Ok(SeedResult {
         seed,
@@ -345,26 +339,23 @@ fn run_reference(arm: &Arm, r: Reference, seed: u64) -> Result<SeedResult> {
 
 /// Every valid start of the one training world of a static or PNG-file arm (the
 /// start rule of III-B, row-major), or `None` for arms that train on many worlds.
-fn every_start_set(train: &TrainWorlds, worlds: &[World]) -> Result<Option<LoadedSet>> {
+fn every_start_set(train: &TrainWorlds, seed: u64) -> Result<Option<LoadedSet>> {
     let source = match train {
         TrainWorlds::Static => WorldSource::Spec(worldgen::WorldSpec::static_world()),
         TrainWorlds::File { path, .. } => WorldSource::File(path.clone()),
         _ => return Ok(None),
     };
-    let world = worlds
-        .first()
-        .context("a single-world arm has its world")?
-        .clone();
+    let worlds = train.worlds(seed, 1)?;
     let set = TestSet::from_worlds(
         "every-start",
         "every valid start of the training world",
-        vec![(source, world.clone())],
+        vec![(source, worlds[0].clone())],
         StartFilter::Any,
         None,
     )?;
     Ok(Some(LoadedSet {
         set,
-        worlds: vec![world],
+        worlds,
         sha256: String::new(),
     }))
 }

@@ -189,11 +189,10 @@ fn every_start_line(results: &[SeedResult]) -> Option<String> {
         .iter()
         .map(|o| o.iter().filter(|x| x.1).count() as f64 / o.len() as f64)
         .collect();
-    let mean = rates.iter().sum::<f64>() / rates.len() as f64;
-    let var = rates.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / rates.len() as f64;
+    let (mean, std) = crate::stats::mean_std(&rates);
     Some(format!(
         "From every valid start of the training world ({n} starts; `start_map.png` shows where): success {} over {} seeds.\n\n",
-        crate::results::pm(mean, var.sqrt()),
+        crate::results::pm(mean, std),
         rates.len()
     ))
 }

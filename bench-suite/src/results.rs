@@ -156,7 +156,7 @@ impl StartMap {
             world,
             rows: grid
                 .into_iter()
-                .map(|r| String::from_utf8(r).expect("ASCII"))
+                .map(|r| r.into_iter().map(char::from).collect())
                 .collect(),
         }
     }
