@@ -1,0 +1,119 @@
+#!/usr/bin/env bash
+# Peer benchmark: our `best` agent (Rust, 1 thread) against the PyTorch DQN of
+# torch_dqn.py (1 thread), environment steps per second side by side in one run.
+# Optional and not run in CI; see benches/peers/README.md.
+#
+# Usage: benches/peers/run.sh [--out FILE.json]
+# Environment:
+#   PEERS_VENV      venv to create or reuse (default benches/peers/.venv)
+#   PEERS_OUT       same as --out (the JSON of the figures; default: not written)
+#   PEER_EPISODES   episodes the peer runs (default 100: the first 100 of its
+#                   1000-episode schedule; it is far slower than ours)
+#   PEER_SEED       the peer's seed (default 0)
+#   OURS_SEEDS      seeds of our run (default 0..1: one run of 1000 episodes)
+#   PYTHON          interpreter that creates the venv (default python3)
+set -euo pipefail
+
+usage() { sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; }
+
+out="${PEERS_OUT:-}"
+while [[ $# -gt 0 ]]; do
+    case "$1" in
+        --out) [[ $# -ge 2 ]] || { echo "--out needs a file" >&2; exit 2; }; out="$2"; shift 2 ;;
+        --out=*) out="${1#--out=}"; shift ;;
+        -h|--help) usage; exit 0 ;;
+        *) echo "unknown argument: $1 (see --help)" >&2; exit 2 ;;
+    esac
+done
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$(cd "$here/../.." && pwd)"
+venv="${PEERS_VENV:-$here/.venv}"
+peer_episodes="${PEER_EPISODES:-100}"
+peer_seed="${PEER_SEED:-0}"
+ours_seeds="${OURS_SEEDS:-0..1}"
+python="${PYTHON:-python3}"
+
+tmp="$(mktemp -d "${TMPDIR:-/tmp}/peers.XXXXXX")"
+trap 'rm -rf "$tmp"' EXIT
+
+# 1. the venv with torch, numpy and pillow (reused when it already has them)
+if ! "$venv/bin/python" -c 'import torch, numpy, PIL' 2>/dev/null; then
+    echo "== creating venv $venv (pip install torch numpy pillow; torch is a large download)" >&2
+    "$python" -m venv "$venv"
+    "$venv/bin/python" -m pip install --quiet --upgrade pip
+    "$venv/bin/python" -m pip install --quiet torch numpy pillow
+fi
+py="$venv/bin/python"
+
+# 2. our release binaries
+echo "== cargo build --release -p bench-suite -p worldgen" >&2
+(cd "$root" && cargo build --quiet --release -p bench-suite -p worldgen)
+bin="$root/target/release"
+
+# 3. the static world, exactly as our runs use it
+"$bin/worldgen" --kind static -o "$tmp/static.png"
+
+# 4. ours: `best`, one thread (training, plus its evaluations: see README)
+echo "== ours: bench-suite run --agent best --seeds $ours_seeds --threads 1" >&2
+"$bin/bench-suite" run --agent best --seeds "$ours_seeds" --threads 1 --quiet --out "$tmp/ours" >/dev/null
+
+# 5. the peer
+echo "== peer: torch_dqn.py --episodes $peer_episodes --seed $peer_seed" >&2
+"$py" "$here/torch_dqn.py" --episodes "$peer_episodes" --seed "$peer_seed" \
+    --world "$tmp/static.png" --json "$tmp/peer.json" >/dev/null
+
+# 6. the table and the JSON
+model="$(lscpu 2>/dev/null | sed -n 's/^Model name:[[:space:]]*//p' | head -n 1)"
+cores="$(nproc)"
+load="$(cut -d ' ' -f 1-3 /proc/loadavg 2>/dev/null || echo unknown)"
+MODEL="$model" CORES="$cores" LOAD="$load" OUT="$out" \
+    "$py" - "$tmp/ours" "$tmp/peer.json" "$(cd "$root" && git rev-parse --short HEAD 2>/dev/null || echo unknown)" <<'EOF'
+import json, os, sys
+from pathlib import Path
+
+ours_dir, peer_file, commit = Path(sys.argv[1]), Path(sys.argv[2]), sys.argv[3]
+summary = json.loads((ours_dir / "summary.json").read_text())
+seeds = [json.loads(p.read_text()) for p in sorted((ours_dir / "seeds").glob("*.json"))]
+peer = json.loads(peer_file.read_text())
+ours = {
+    "tool": "pathsearch best (Rust)",
+    "episodes": sum(s["episodes"] for s in seeds),
+    "env_steps": summary["env_steps"],
+    "learn_steps": sum(s["learn_steps"] for s in seeds),
+    "wall_s": summary["wall_s"],
+    "steps_per_s": summary["env_steps"] / summary["wall_s"],
+    "standard_success_mean": summary["sets"]["standard"]["success_mean"],
+}
+ratio = ours["steps_per_s"] / peer["steps_per_s"]
+result = {
+    "ours": ours,
+    "peer": peer,
+    "ratio_steps_per_s": ratio,
+    "machine": {"cpu": os.environ["MODEL"], "nproc": int(os.environ["CORES"]),
+                "loadavg_at_end": os.environ["LOAD"]},
+    "commit": commit,
+    "note": "ours: wall_s includes the checkpoint and final evaluations (a lower bound on its training speed)",
+}
+rows = [
+    ("tool", "episodes", "env steps", "seconds", "env steps/s"),
+    (ours["tool"], str(ours["episodes"]), str(ours["env_steps"]), f"{ours['wall_s']:.1f}", f"{ours['steps_per_s']:,.0f}"),
+    (f"PyTorch peer (torch {peer['torch_version']})", str(peer["episodes"]), str(peer["env_steps"]),
+     f"{peer['wall_s']:.1f}", f"{peer['steps_per_s']:,.0f}"),
+]
+widths = [max(len(r[i]) for r in rows) for i in range(5)]
+for k, r in enumerate(rows):
+    print("  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths))))
+    if k == 0:
+        print("  ".join("-" * w for w in widths))
+print(f"\nratio ours/peer (env steps/s): {ratio:.1f}x   (goal: at least 100x)")
+print(f"machine: {result['machine']['cpu']}, nproc {result['machine']['nproc']}, "
+      f"load average {result['machine']['loadavg_at_end']}; both single-threaded; commit {commit}")
+print("ours' seconds include its checkpoint and final evaluations; the peer runs the first "
+      f"{peer['episodes']} episodes of its {peer['schedule_episodes']}-episode schedule, "
+      "so rates are compared, not whole runs")
+out = os.environ.get("OUT")
+if out:
+    Path(out).write_text(json.dumps(result, indent=2) + "\n")
+    print(f"wrote {out}")
+EOF
