@@ -34,6 +34,7 @@ peer_seed="${PEER_SEED:-0}"
 ours_seeds="${OURS_SEEDS:-0..1}"
 python="${PYTHON:-python3}"
 
+load_start="$(cut -d ' ' -f 1-3 /proc/loadavg 2>/dev/null || echo unknown)"
 tmp="$(mktemp -d "${TMPDIR:-/tmp}/peers.XXXXXX")"
 trap 'rm -rf "$tmp"' EXIT
 
@@ -67,7 +68,7 @@ echo "== peer: torch_dqn.py --episodes $peer_episodes --seed $peer_seed" >&2
 model="$(lscpu 2>/dev/null | sed -n 's/^Model name:[[:space:]]*//p' | head -n 1)"
 cores="$(nproc)"
 load="$(cut -d ' ' -f 1-3 /proc/loadavg 2>/dev/null || echo unknown)"
-MODEL="$model" CORES="$cores" LOAD="$load" OUT="$out" \
+MODEL="$model" CORES="$cores" LOAD_START="$load_start" LOAD="$load" OUT="$out" \
     "$py" - "$tmp/ours" "$tmp/peer.json" "$(cd "$root" && git rev-parse --short HEAD 2>/dev/null || echo unknown)" <<'EOF'
 import json, os, sys
 from pathlib import Path
@@ -91,7 +92,7 @@ result = {
     "peer": peer,
     "ratio_steps_per_s": ratio,
     "machine": {"cpu": os.environ["MODEL"], "nproc": int(os.environ["CORES"]),
-                "loadavg_at_end": os.environ["LOAD"]},
+                "loadavg_at_start": os.environ["LOAD_START"], "loadavg_at_end": os.environ["LOAD"]},
     "commit": commit,
     "note": "ours: wall_s includes the checkpoint and final evaluations (a lower bound on its training speed)",
 }
@@ -108,7 +109,8 @@ for k, r in enumerate(rows):
         print("  ".join("-" * w for w in widths))
 print(f"\nratio ours/peer (env steps/s): {ratio:.1f}x   (goal: at least 100x)")
 print(f"machine: {result['machine']['cpu']}, nproc {result['machine']['nproc']}, "
-      f"load average {result['machine']['loadavg_at_end']}; both single-threaded; commit {commit}")
+      f"load average {result['machine']['loadavg_at_start']} at start, "
+      f"{result['machine']['loadavg_at_end']} at end; both single-threaded; commit {commit}")
 print("ours' seconds include its checkpoint and final evaluations; the peer runs the first "
       f"{peer['episodes']} episodes of its {peer['schedule_episodes']}-episode schedule, "
       "so rates are compared, not whole runs")
