@@ -1,9 +1,18 @@
-//! Benchmarks of the agent crate: environment steps, one learning step (of `best`
-//! and of `conv`, with its convolutional front-end), and one whole training run. Each checks its own result so that a fast wrong answer
-//! fails.
+//! Benchmarks of the agent crate: the core's FMA peak, environment steps, one
+//! learning step (of `best`, `visit-trace`, `conv` and `drqn`) and one whole
+//! training run. Each checks its own result so that a fast wrong answer fails.
+//!
+//! `agent/peak/fma` and the MLP learning steps report their throughput in
+//! floating-point operations per second (criterion's "elem/s"): the learning
+//! steps count the dense work of the step ([`dense_learn_flops`]; the kernels
+//! skip zero terms, so they do less), so their figure divided by the peak's is
+//! the step's share of the core's peak. The kernel path is the fastest this
+//! machine supports (printed first); `PATHSEARCH_BENCH_KERNELS=portable` (or
+//! `avx2-fma`) runs every bench on another path.
 //!
 //! Run with `cargo bench -p pathsearch-benches --bench agent`.
 
+use agent::kernels::{self, KernelPath};
 use agent::{preset, train, Agent, DrqnAgent, EpisodeEnd};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rand::{RngCore, SeedableRng};
@@ -12,6 +21,54 @@ use std::hint::black_box;
 use std::time::Duration;
 use worldgen::task::{Action, Env, EnvConfig, Outcome, StartSampler};
 use worldgen::WorldSpec;
+
+/// Sets the kernel path from `PATHSEARCH_BENCH_KERNELS` (if set) and prints it.
+fn kernel_path() -> KernelPath {
+    if let Ok(name) = std::env::var("PATHSEARCH_BENCH_KERNELS") {
+        let path = KernelPath::from_name(&name).expect("PATHSEARCH_BENCH_KERNELS: a path name");
+        kernels::set_default_path(path).expect("a supported path");
+    }
+    let path = kernels::active_path();
+    eprintln!("kernel path: {path}");
+    path
+}
+
+/// Iterations of one `agent/peak/fma` call.
+const PEAK_ITERATIONS: u64 = 100_000;
+
+/// The core's fused multiply-add peak on the active kernel path: independent
+/// chains over full vectors, counted as 2 operations per lane.
+fn peak(c: &mut Criterion) {
+    kernel_path();
+    let step = 1.0 / (1u32 << 20) as f32;
+    let (_, flops) = kernels::peak_fma(1, 1.0, step);
+    let mut g = c.benchmark_group("agent/peak");
+    g.throughput(Throughput::Elements(flops * PEAK_ITERATIONS));
+    g.bench_function("fma", |b| {
+        b.iter(|| {
+            let (sum, n) = kernels::peak_fma(PEAK_ITERATIONS, black_box(1.0), black_box(step));
+            // every lane ends at exactly iterations * step
+            let lanes = n / (2 * PEAK_ITERATIONS);
+            assert_eq!(sum, (lanes * PEAK_ITERATIONS) as f64 * step as f64);
+            black_box(sum)
+        })
+    });
+    g.finish();
+}
+
+/// Floating-point operations of one dense learning step of an MLP of `sizes`
+/// on a batch of `batch`: two forward passes (online on the states, target on
+/// the next states) of `2 * batch * inputs * outputs` per layer, the weight
+/// gradient of every layer and the input gradient of every layer but the
+/// first, each as much again. (65-64-4, batch 32: 864,256.)
+fn dense_learn_flops(sizes: &[usize], batch: usize) -> u64 {
+    let layer: Vec<u64> = sizes
+        .windows(2)
+        .map(|p| 2 * (batch * p[0] * p[1]) as u64)
+        .collect();
+    let all: u64 = layer.iter().sum();
+    2 * all + all + layer[1..].iter().sum::<u64>()
+}
 
 /// Steps per iteration of the environment benchmark.
 const ENV_STEPS: u64 = 10_000;
@@ -123,10 +180,12 @@ fn trained_agent(name: &str) -> Agent {
 }
 
 fn learn_step(c: &mut Criterion) {
+    kernel_path();
     let mut agent = trained_agent("best");
     assert_eq!(agent.network().sizes(), &[65, 64, 4]);
+    assert_eq!(dense_learn_flops(&[65, 64, 4], 32), 864_256);
     let mut g = c.benchmark_group("agent/learn-step");
-    g.throughput(Throughput::Elements(1));
+    g.throughput(Throughput::Elements(dense_learn_flops(&[65, 64, 4], 32)));
     g.bench_function("65-64-4", |b| {
         b.iter(|| {
             let loss = agent.learn().unwrap().expect("the replay is not empty");
@@ -138,6 +197,7 @@ fn learn_step(c: &mut Criterion) {
     // features, 114 inputs; the trace of a stored state is part of its input
     let mut agent = trained_agent("visit-trace");
     assert_eq!(agent.network().sizes(), &[49 + 16 + 49, 64, 4]);
+    g.throughput(Throughput::Elements(dense_learn_flops(&[114, 64, 4], 32)));
     g.bench_function("trace-114-64-4", |b| {
         b.iter(|| {
             let loss = agent.learn().unwrap().expect("the replay is not empty");
@@ -152,14 +212,15 @@ fn learn_step(c: &mut Criterion) {
     assert_eq!(agent.network().sizes(), &[200 + 16, 64, 4]);
     assert_eq!(agent.network().front_end().param_count(), 80);
     assert_eq!(agent.config().dqn.batch_size, 32);
-    let kernels = |a: &Agent| a.network().params()[..72].to_vec();
+    let conv_kernels = |a: &Agent| a.network().params()[..72].to_vec();
+    g.throughput(Throughput::Elements(1));
     g.bench_function("conv8x3-200-64-4", |b| {
         b.iter(|| {
-            let before = kernels(&agent);
+            let before = conv_kernels(&agent);
             let loss = agent.learn().unwrap().expect("the replay is not empty");
             assert!(loss.is_finite() && loss >= 0.0, "{loss}");
             // the step reaches the conv kernels, and they stay finite
-            let after = kernels(&agent);
+            let after = conv_kernels(&agent);
             assert!(after != before && after.iter().all(|w| w.is_finite()));
             black_box(loss)
         })
@@ -222,5 +283,12 @@ fn train_best(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, env_step, learn_step, learn_step_drqn, train_best);
+criterion_group!(
+    benches,
+    peak,
+    env_step,
+    learn_step,
+    learn_step_drqn,
+    train_best
+);
 criterion_main!(benches);

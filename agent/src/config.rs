@@ -633,7 +633,7 @@ impl Config {
         if self.episodes == 0 {
             return err("episodes must be at least 1");
         }
-        if self.env.view % 2 == 0 {
+        if self.env.view.is_multiple_of(2) {
             return err("env.view must be odd");
         }
         if self.env.max_steps == 0 {

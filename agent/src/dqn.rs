@@ -402,7 +402,9 @@ impl Agent {
         }
         self.env_steps += 1;
         let d = &self.config.dqn;
-        if self.env_steps >= d.learning_starts && self.env_steps % d.learn_every as u64 == 0 {
+        if self.env_steps >= d.learning_starts
+            && self.env_steps.is_multiple_of(d.learn_every as u64)
+        {
             self.learn()?;
         }
         Ok(())
@@ -529,7 +531,10 @@ impl Agent {
         );
         self.optimizer.step(self.online.params_mut(), &self.grads);
         self.learn_steps += 1;
-        if self.learn_steps % self.config.dqn.target_update as u64 == 0 {
+        if self
+            .learn_steps
+            .is_multiple_of(self.config.dqn.target_update as u64)
+        {
             self.target.copy_from(&self.online);
         }
         self.stats.learned(loss);
@@ -557,7 +562,7 @@ pub(crate) fn max_abs(q: &[f32], bound: f32) -> Result<f32, f32> {
 /// Adds the gradient of the L2 penalty over the weights of every layer (conv
 /// kernels and MLP matrices, [`QNetwork::weight_ranges`]; biases excluded) to
 /// `grads`: `2 * l2 * w` for `l2 * sum(w^2)`, `l2 * w / ||w||` for
-/// `l2 * ||w||`.
+/// `l2 * ||w||`, each added with one fused multiply-add.
 pub fn add_l2_gradient(net: &QNetwork, grads: &mut [f32], l2: f32, form: L2Form) {
     // conv kernels, then the MLP's matrices
     add_l2_over(net.params(), &net.weight_ranges(), grads, l2, form);
@@ -592,11 +597,14 @@ pub(crate) fn add_l2_over(
             }
         }
     };
-    for r in ranges {
-        for (g, &w) in grads[r.clone()].iter_mut().zip(&params[r.clone()]) {
-            *g += scale * w;
-        }
-    }
+    crate::kernels::dispatch(
+        #[inline(always)]
+        || {
+            for r in ranges {
+                crate::kernels::axpy(&mut grads[r.clone()], scale, &params[r.clone()]);
+            }
+        },
+    );
 }
 
 /// Index of the largest value; the first on ties.

@@ -364,7 +364,9 @@ impl DrqnAgent {
         }
         self.env_steps += 1;
         let d = &self.config.dqn;
-        if self.env_steps >= d.learning_starts && self.env_steps % d.learn_every as u64 == 0 {
+        if self.env_steps >= d.learning_starts
+            && self.env_steps.is_multiple_of(d.learn_every as u64)
+        {
             self.learn()?;
         }
         Ok(())
@@ -574,7 +576,10 @@ impl DrqnAgent {
         );
         self.optimizer.step(self.online.params_mut(), &self.grads);
         self.learn_steps += 1;
-        if self.learn_steps % self.config.dqn.target_update as u64 == 0 {
+        if self
+            .learn_steps
+            .is_multiple_of(self.config.dqn.target_update as u64)
+        {
             self.target.copy_from(&self.online);
         }
         self.stats.learned(loss);

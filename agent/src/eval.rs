@@ -113,62 +113,72 @@ impl Evaluator {
     /// [`rng::EVAL`]` + i` of `seed`, so each start's episode is independent of
     /// the others. The network must be of the config's kind and sizes
     /// ([`Network::check`]).
+    ///
+    /// All starts advance together: each step, the starts still running form
+    /// one batch and one forward pass values them all. A network's batch rows
+    /// equal its single-input results bit for bit, so the outcome is the same as
+    /// running the starts one by one.
     pub fn run(&mut self, network: &Network, epsilon: f32, seed: u64) -> Result<Evaluation, Error> {
         network.check(&self.config)?;
+        let mut lanes = Vec::with_capacity(self.set.starts.len());
+        for (i, st) in self.set.starts.iter().enumerate() {
+            let mut env = self.envs[st.world].clone();
+            env.reset(st.point())?;
+            let mut history = self.history.clone();
+            history.reset();
+            lanes.push(Lane {
+                env,
+                history,
+                rng: rng::stream(seed, rng::EVAL + i as u64),
+                episode: EvalEpisode {
+                    world: st.world,
+                    start: (st.x, st.y),
+                    distance: st.distance,
+                    success: false,
+                    outcome: Outcome::Running,
+                    steps: 0,
+                    path: vec![(st.x, st.y)],
+                    actions: Vec::new(),
+                    q_values: Vec::new(),
+                },
+            });
+        }
+        let units = network.sizes()[1];
+        let mut states = vec![0.0f32; lanes.len() * units];
+        let mut running: Vec<usize> = (0..lanes.len()).collect();
+        let (mut input, mut h0, mut q) = (Vec::new(), Vec::new(), Vec::new());
         let mut ws = Workspace::new(network.sizes(), 1);
         let mut gws = GruWorkspace::new();
-        let mut state = vec![0.0f32; network.sizes()[1]];
-        let mut input = vec![0.0f32; network.input_len()];
-        let mut episodes = Vec::with_capacity(self.set.starts.len());
-        for (i, st) in self.set.starts.iter().enumerate() {
-            let mut r = rng::stream(seed, rng::EVAL + i as u64);
-            let env = &mut self.envs[st.world];
-            self.history.reset();
-            state.fill(0.0);
-            let obs = env.reset(st.point())?;
-            let n = obs.len();
-            input[..n].copy_from_slice(obs);
-            let mut ep = EvalEpisode {
-                world: st.world,
-                start: (st.x, st.y),
-                distance: st.distance,
-                success: false,
-                outcome: Outcome::Running,
-                steps: 0,
-                path: vec![(st.x, st.y)],
-                actions: Vec::new(),
-                q_values: Vec::new(),
-            };
-            loop {
-                input[n..].copy_from_slice(self.history.features());
-                let mut q = [0.0f32; 4];
-                match network {
-                    Network::Mlp(n) => n.q_values(&input, &mut ws, &mut q),
-                    Network::Recurrent(n) => n.step(&input, &mut state, &mut q, &mut gws),
-                }
-                let explore = r.random::<f32>() < epsilon;
-                let a = if explore {
-                    r.random_range(0..Action::COUNT)
-                } else {
-                    argmax(&q)
-                };
-                let action = Action::from_index(a);
-                self.history.push(action);
-                let s = env.step(action);
-                let p = env.position();
-                ep.path.push((p.x, p.y));
-                ep.actions.push(action);
-                ep.q_values.push(q);
-                if s.done() {
-                    ep.outcome = s.outcome;
-                    ep.success = s.outcome == Outcome::Target;
-                    break;
-                }
-                input[..n].copy_from_slice(env.observation());
+        while !running.is_empty() {
+            let batch = running.len();
+            input.clear();
+            for &i in &running {
+                input.extend_from_slice(lanes[i].env.observation());
+                input.extend_from_slice(lanes[i].history.features());
             }
-            ep.steps = env.steps();
-            episodes.push(ep);
+            q.clear();
+            match network {
+                Network::Mlp(n) => q.extend_from_slice(n.forward(&input, batch, &mut ws)),
+                Network::Recurrent(n) => {
+                    h0.clear();
+                    for &i in &running {
+                        h0.extend_from_slice(&states[i * units..(i + 1) * units]);
+                    }
+                    q.extend_from_slice(n.forward_seq(&input, 1, batch, Some(&h0), &[], &mut gws));
+                    let next = gws.state(1, batch, units);
+                    for (row, &i) in running.iter().enumerate() {
+                        states[i * units..(i + 1) * units]
+                            .copy_from_slice(&next[row * units..(row + 1) * units]);
+                    }
+                }
+            }
+            for (row, &i) in running.iter().enumerate() {
+                let qs: [f32; 4] = q[row * 4..(row + 1) * 4].try_into().expect("4 Q-values");
+                lanes[i].step(qs, epsilon);
+            }
+            running.retain(|&i| lanes[i].episode.outcome == Outcome::Running);
         }
+        let episodes: Vec<EvalEpisode> = lanes.into_iter().map(|l| l.episode).collect();
         let k = episodes.len().max(1) as f64;
         Ok(Evaluation {
             set: self.set.name.clone(),
@@ -178,6 +188,40 @@ impl Evaluator {
             mean_steps: episodes.iter().map(|e| e.steps as f64).sum::<f64>() / k,
             episodes,
         })
+    }
+}
+
+/// One start's episode within a batched [`Evaluator::run`].
+struct Lane {
+    env: Env,
+    history: ActionHistory,
+    rng: rand_chacha::ChaCha8Rng,
+    episode: EvalEpisode,
+}
+
+impl Lane {
+    /// Acts on the Q-values `q` of the current state (epsilon-greedy from the
+    /// lane's own stream) and records the step.
+    fn step(&mut self, q: [f32; 4], epsilon: f32) {
+        let explore = self.rng.random::<f32>() < epsilon;
+        let a = if explore {
+            self.rng.random_range(0..Action::COUNT)
+        } else {
+            argmax(&q)
+        };
+        let action = Action::from_index(a);
+        self.history.push(action);
+        let s = self.env.step(action);
+        let p = self.env.position();
+        let ep = &mut self.episode;
+        ep.path.push((p.x, p.y));
+        ep.actions.push(action);
+        ep.q_values.push(q);
+        if s.done() {
+            ep.outcome = s.outcome;
+            ep.success = s.outcome == Outcome::Target;
+            ep.steps = self.env.steps();
+        }
     }
 }
 

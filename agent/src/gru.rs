@@ -35,20 +35,19 @@
 //! that order from the given rng; zero biases.
 //!
 //! # Kernels and bit-identical results
-//! As in [`crate::QNetwork`]: every product is a sequence of `axpy` updates
-//! (`acc[k] += c * row[k]`, separate multiply and add, never `mul_add`) whose
-//! outer loop runs over the terms of a sum in a fixed order and whose inner loop
-//! runs over independent outputs, so vectorisation never changes a bit; sums are
-//! held in registers across their terms, output block by output block. The
-//! input product and the gradient sums skip terms with an exactly zero factor
+//! As in [`crate::QNetwork`], every product runs through [`crate::kernels`]
+//! (fused multiply-add chains in a fixed order per output, vectorised across
+//! outputs), so the results are the same bits on every kernel path. The input
+//! product and the gradient sums skip terms with an exactly zero factor
 //! (data-dependent only); the two recurrent products of the forward pass take
-//! every term and run four samples per pass over `U` (so that `U`, 48 kB for 64
-//! units, is read once for four samples). Each output gets the same operations in
-//! the same order whatever the batch size or a sample's place in it, so one-step
-//! forward passes ([`GruNetwork::step`]) equal the rows of a batched sequence
-//! forward pass ([`GruNetwork::forward_seq`]) bit for bit. Gradient sums over a batch of
-//! sequences run over steps from last to first, samples in order within a step.
+//! every term and run four samples per pass over `U`. Each output gets the
+//! same operations in the same order whatever the batch size or a sample's
+//! place in it, so one-step forward passes ([`GruNetwork::step`]) equal the
+//! rows of a batched sequence forward pass ([`GruNetwork::forward_seq`]) bit
+//! for bit. Gradient sums over a batch of sequences run over steps from last
+//! to first, samples in order within a step.
 
+use crate::kernels::{self, axpy, dense_rows, Start};
 use crate::Error;
 use rand::Rng;
 use worldgen::task::Action;
@@ -103,147 +102,8 @@ fn tanh(v: f32) -> f32 {
     1.0 - 2.0 / (exp(2.0 * v) + 1.0)
 }
 
-#[inline]
-fn axpy(out: &mut [f32], c: f32, row: &[f32]) {
-    for (o, &r) in out.iter_mut().zip(row) {
-        *o += c * r;
-    }
-}
-
-/// `out[k] += sum over terms (t, c) of c * mat[t * stride + k]`, the terms in
-/// the order given: the same sums as one [`axpy`] per term, bit for bit, but the
-/// outputs are held in registers, block by block, across the terms.
-#[inline]
-fn accumulate<I>(out: &mut [f32], terms: I, mat: &[f32], stride: usize)
-where
-    I: Iterator<Item = (usize, f32)> + Clone,
-{
-    let n = out.len();
-    let mut j = 0;
-    while j + 64 <= n {
-        block::<64, I>(out, terms.clone(), mat, stride, j);
-        j += 64;
-    }
-    while j + 16 <= n {
-        block::<16, I>(out, terms.clone(), mat, stride, j);
-        j += 16;
-    }
-    while j + 4 <= n {
-        block::<4, I>(out, terms.clone(), mat, stride, j);
-        j += 4;
-    }
-    while j < n {
-        block::<1, I>(out, terms.clone(), mat, stride, j);
-        j += 1;
-    }
-}
-
-#[inline(always)]
-fn block<const N: usize, I>(out: &mut [f32], terms: I, mat: &[f32], stride: usize, j: usize)
-where
-    I: Iterator<Item = (usize, f32)>,
-{
-    let mut acc = [0.0f32; N];
-    acc.copy_from_slice(&out[j..j + N]);
-    for (t, c) in terms {
-        let row: &[f32; N] = mat[t * stride + j..t * stride + j + N]
-            .try_into()
-            .expect("block in range");
-        for k in 0..N {
-            acc[k] += c * row[k];
-        }
-    }
-    out[j..j + N].copy_from_slice(&acc);
-}
-
-/// For every sample `s` of the batch: `out[s * ostride + off + k] += sum over j
-/// of coef[s * cstride + j] * mat[j * mstride + k]` for `k < width`, over every
-/// `j < cstride` in ascending order (zeros included). Four samples share each
-/// pass over `mat`; each output gets the same operations in the same order
-/// whatever the batch, so a batch row equals the single-sample result bit for bit.
-#[allow(clippy::too_many_arguments)]
-fn dense_rows(
-    out: &mut [f32],
-    ostride: usize,
-    off: usize,
-    width: usize,
-    coef: &[f32],
-    cstride: usize,
-    mat: &[f32],
-    mstride: usize,
-) {
-    let batch = coef.len() / cstride;
-    let mut s0 = 0;
-    while s0 + 4 <= batch {
-        dense_group::<4>(out, ostride, off, width, coef, cstride, mat, mstride, s0);
-        s0 += 4;
-    }
-    while s0 < batch {
-        dense_group::<1>(out, ostride, off, width, coef, cstride, mat, mstride, s0);
-        s0 += 1;
-    }
-}
-
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn dense_group<const S: usize>(
-    out: &mut [f32],
-    ostride: usize,
-    off: usize,
-    width: usize,
-    coef: &[f32],
-    cstride: usize,
-    mat: &[f32],
-    mstride: usize,
-    s0: usize,
-) {
-    let mut k0 = 0;
-    while k0 + 16 <= width {
-        dense_block::<S, 16>(out, ostride, off, coef, cstride, mat, mstride, s0, k0);
-        k0 += 16;
-    }
-    while k0 < width {
-        dense_block::<S, 1>(out, ostride, off, coef, cstride, mat, mstride, s0, k0);
-        k0 += 1;
-    }
-}
-
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn dense_block<const S: usize, const N: usize>(
-    out: &mut [f32],
-    ostride: usize,
-    off: usize,
-    coef: &[f32],
-    cstride: usize,
-    mat: &[f32],
-    mstride: usize,
-    s0: usize,
-    k0: usize,
-) {
-    let mut acc = [[0.0f32; N]; S];
-    for (g, a) in acc.iter_mut().enumerate() {
-        let o = (s0 + g) * ostride + off + k0;
-        a.copy_from_slice(&out[o..o + N]);
-    }
-    for j in 0..cstride {
-        let row: &[f32; N] = mat[j * mstride + k0..j * mstride + k0 + N]
-            .try_into()
-            .expect("block in range");
-        for (g, a) in acc.iter_mut().enumerate() {
-            let c = coef[(s0 + g) * cstride + j];
-            for k in 0..N {
-                a[k] += c * row[k];
-            }
-        }
-    }
-    for (g, a) in acc.iter().enumerate() {
-        let o = (s0 + g) * ostride + off + k0;
-        out[o..o + N].copy_from_slice(a);
-    }
-}
-
 /// The non-zero values of `v` as `(index, value)` terms, in index order.
+#[inline(always)]
 fn nonzero(v: &[f32], out: &mut Vec<(usize, f32)>) {
     out.clear();
     out.extend(
@@ -379,6 +239,23 @@ impl GruNetwork {
         reset: &[bool],
         ws: &'w mut GruWorkspace,
     ) -> &'w [f32] {
+        kernels::dispatch(
+            #[inline(always)]
+            || self.forward_seq_body(input, steps, batch, h0, reset, ws),
+        );
+        &ws.q[..steps * batch * NA]
+    }
+
+    #[inline(always)]
+    fn forward_seq_body(
+        &self,
+        input: &[f32],
+        steps: usize,
+        batch: usize,
+        h0: Option<&[f32]>,
+        reset: &[bool],
+        ws: &mut GruWorkspace,
+    ) {
         let (n, hu) = (self.sizes[0], self.sizes[1]);
         let g = 3 * hu;
         assert_eq!(input.len(), steps * batch * n);
@@ -415,7 +292,7 @@ impl GruNetwork {
                 let pre = &mut ws.pre[s * g..(s + 1) * g];
                 pre.copy_from_slice(bias);
                 nonzero(x, &mut ws.terms);
-                accumulate(pre, ws.terms.iter().copied(), w, g);
+                kernels::accumulate(pre, Start::Current, ws.terms.iter().copied(), w, g);
             }
             // h Uz, h Ur: every term, several samples per pass over U
             let hps = &ws.hp[rows.start * hu..rows.end * hu];
@@ -452,10 +329,9 @@ impl GruNetwork {
                 }
                 let q = &mut ws.q[row * NA..(row + 1) * NA];
                 q.copy_from_slice(c);
-                accumulate(q, hn.iter().copied().enumerate(), v, NA);
+                kernels::accumulate(q, Start::Current, hn.iter().copied().enumerate(), v, NA);
             }
         }
-        &ws.q[..steps * batch * NA]
     }
 
     /// Backpropagation through time after [`GruNetwork::forward_seq`] of the same
@@ -466,6 +342,25 @@ impl GruNetwork {
     /// back to step `first` and not into the state entering it (a burn-in).
     #[allow(clippy::too_many_arguments)]
     pub fn backward_seq(
+        &self,
+        input: &[f32],
+        steps: usize,
+        batch: usize,
+        reset: &[bool],
+        first: usize,
+        d_q: &[f32],
+        ws: &mut GruWorkspace,
+        grads: &mut [f32],
+    ) {
+        kernels::dispatch(
+            #[inline(always)]
+            || self.backward_seq_body(input, steps, batch, reset, first, d_q, ws, grads),
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn backward_seq_body(
         &self,
         input: &[f32],
         steps: usize,
@@ -520,7 +415,7 @@ impl GruNetwork {
                 ws.order.push(row);
                 let hn = &ws.h[(row + batch) * hu..(row + batch + 1) * hu];
                 nonzero(dq, &mut ws.terms);
-                accumulate(dh, ws.terms.iter().copied(), &ws.vt, hu);
+                kernels::accumulate(dh, Start::Current, ws.terms.iter().copied(), &ws.vt, hu);
                 for &(a, d) in &ws.terms {
                     axpy(&mut ws.dvt[a * hu..(a + 1) * hu], d, hn);
                     gc[a] += d;
@@ -545,14 +440,20 @@ impl GruNetwork {
                 let drh = &mut ws.drh;
                 drh.fill(0.0);
                 nonzero(&dpre[2 * hu..], &mut ws.terms);
-                accumulate(drh, ws.terms.iter().copied(), &ws.ut[2 * hu * hu..], hu);
+                kernels::accumulate(
+                    drh,
+                    Start::Current,
+                    ws.terms.iter().copied(),
+                    &ws.ut[2 * hu * hu..],
+                    hu,
+                );
                 for k in 0..hu {
                     dpre[hu + k] = drh[k] * hp[k] * (r[k] * (1.0 - r[k]));
                     dhp[k] += drh[k] * r[k];
                 }
                 // through h Uz and h Ur
                 nonzero(&dpre[..2 * hu], &mut ws.terms);
-                accumulate(dhp, ws.terms.iter().copied(), &ws.ut, hu);
+                kernels::accumulate(dhp, Start::Current, ws.terms.iter().copied(), &ws.ut, hu);
                 // the gradient for the state entering this step
                 if t == first || (!reset.is_empty() && reset[row]) {
                     dh.fill(0.0);
@@ -572,21 +473,27 @@ impl GruNetwork {
                 let c = input[row * n + i];
                 (c != 0.0).then_some((row, c))
             });
-            accumulate(gwi, terms, dp, g);
+            kernels::accumulate(gwi, Start::Current, terms, dp, g);
         }
-        accumulate(gb, order.iter().map(|&row| (row, 1.0)), dp, g);
+        kernels::accumulate(
+            gb,
+            Start::Current,
+            order.iter().map(|&row| (row, 1.0)),
+            dp,
+            g,
+        );
         for (j, guj) in gu.chunks_exact_mut(g).enumerate() {
             let (zr, cand) = guj.split_at_mut(2 * hu);
             let terms = order.iter().filter_map(|&row| {
                 let c = ws.hp[row * hu + j];
                 (c != 0.0).then_some((row, c))
             });
-            accumulate(zr, terms, dp, g);
+            kernels::accumulate(zr, Start::Current, terms, dp, g);
             let terms = order.iter().filter_map(|&row| {
                 let c = ws.rh[row * hu + j];
                 (c != 0.0).then_some((row, c))
             });
-            accumulate(cand, terms, &dp[2 * hu..], g);
+            kernels::accumulate(cand, Start::Current, terms, &dp[2 * hu..], g);
         }
         let gv = &mut grads[ov..oc];
         for j in 0..hu {

@@ -30,12 +30,19 @@
 //!   [`Network::Recurrent`], as checkpoints hold it and evaluation takes it.
 //! * [`Checkpoint`]: network, config, seed and episode as bytes
 //!   ([`Checkpoint::to_bytes`], [`Checkpoint::from_bytes`]).
-//! * [`evaluate`] / [`Evaluator`]: runs a [`worldgen::TestSet`] without learning
-//!   and gives success, steps, path and Q-values per start ([`Evaluation`]).
+//! * [`evaluate`] / [`Evaluator`]: runs a [`worldgen::TestSet`] without learning,
+//!   every start advancing together with one batched forward pass per step, and
+//!   gives success, steps, path and Q-values per start ([`Evaluation`]).
+//!
+//! Underneath, [`kernels`] holds every f32 kernel of the networks and the
+//! optimiser: fused multiply-add chains in a fixed order per output, run on the
+//! fastest instruction set the machine has ([`kernels::KernelPath`]: AVX-512,
+//! AVX2 + FMA, or portable), chosen at run time.
 //!
 //! One `u64` seed fixes a run: the five stochastic processes of III-A draw from
-//! separate ChaCha8 streams of it ([`rng`]), and the crate uses no threads, so the
-//! same seed gives bit-identical weights on every run and machine with the same
+//! separate ChaCha8 streams of it ([`rng`]), the crate uses no threads, and the
+//! kernels give the same bits on every path, so the same seed gives
+//! bit-identical weights on every run, kernel path and machine with the same
 //! build. The crate reads and writes no files.
 //!
 //! # Against the report
@@ -89,6 +96,7 @@ mod error;
 mod eval;
 mod gru;
 mod history;
+pub mod kernels;
 mod net;
 mod network;
 mod optim;

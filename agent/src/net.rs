@@ -15,38 +15,28 @@
 //! remaining inputs (the history features) to form the MLP's input; the `conv`
 //! preset's one layer of 8 filters 3x3 turns the 7x7 view into 5x5x8 = 200
 //! features, so the MLP is 216-64-4 ([`QNetwork::sizes`] are the MLP's sizes,
-//! [`QNetwork::input_len`] the network's). The conv kernels follow the same
-//! discipline as the MLP's: each output position starts from the biases and
-//! adds every input under the kernel times its kernel row in a fixed order
-//! (kernel row, column, input channel), vectorised across filters (all terms:
-//! a kernel is small, and skipping its zeros would cost a hard-to-predict branch
-//! per term); the backward pass sums over samples and positions in ascending
-//! order, skipping positions whose output gradient is all zero. Without a front-end the
-//! network is exactly the plain MLP (same parameters, same results bit for bit,
-//! same code path). The front-end costs time mostly in the MLP behind it: its
-//! 216 inputs are mostly non-zero where the plain network's 65 are mostly zero,
-//! so one learning step of `conv` (batch 32) took 170 to 290 us against 26 to
-//! 28 us for `best` (`agent/learn-step/*` on a shared 2-core machine, load
-//! average up to 6, so the spread is mostly the machine's).
+//! [`QNetwork::input_len`] the network's). Each conv output position starts
+//! from the biases and adds every input under the kernel times its kernel row
+//! in a fixed order (kernel row, column, input channel), vectorised across
+//! filters (all terms: a kernel is small, and skipping its zeros would cost a
+//! hard-to-predict branch per term); the backward pass sums over samples and
+//! positions in ascending order, skipping positions whose output gradient is
+//! all zero. Without a front-end the network is exactly the plain MLP (same
+//! parameters, same results bit for bit, same code path).
 //!
 //! # Kernels and bit-identical results
-//! Every matrix product is written as a sequence of `axpy` updates: the outer loop
-//! runs over the terms of a sum (a layer's inputs, or the samples of a batch), the
-//! inner loop over independent outputs, `acc[k] += c * row[k]`, with a separate
-//! multiply and add (never `mul_add`; Rust never fuses or reassociates float
-//! operations on its own). The compiler vectorises the inner loop across outputs,
-//! so each output is still summed term by term in the same order, and the results
-//! are bit-identical at every SIMD level (SSE2, AVX2, AVX-512): the build baseline
-//! (`target-cpu`) changes only the speed (checked: a 60-episode `best` run gives
-//! the same weights bit for bit built for x86-64, x86-64-v3 and x86-64-v4; one
-//! learning step of 65-64-4 takes about 34, 17 and 16 us). Terms with an exactly
-//! zero factor are skipped (most of a view is background, most of a one-hot row is
-//! zero, and the output gradient of a sample is zero but for the action taken);
-//! which terms are skipped depends only on the data and the layer's width, never
-//! on the SIMD level.
-//! Narrow layers (fewer than [`WIDE`] outputs, i.e. the Q-value layer) sum all
-//! their terms, eight samples at a time to keep several accumulators in flight.
-//!
+//! Every product is a sequence of fused multiply-adds through
+//! [`crate::kernels`], whose module doc states the ordering rule: each output
+//! is one chain over its terms in a fixed order (a layer's inputs ascending, or
+//! the samples of a batch in order), vectorised across outputs only. So the
+//! results are the same bits on every [`crate::kernels::KernelPath`] and
+//! machine. Terms with an exactly zero factor are skipped (most of a view is
+//! background, most of a one-hot row is zero, and the output gradient of a
+//! sample is zero but for the action taken); which terms are skipped depends
+//! only on the data and the layer's width. Wide layers (at least [`WIDE`]
+//! outputs) run two samples at a time over their non-zero inputs; narrow ones
+//! (the Q-value layer) over all their inputs, eight samples at a time.
+
 //! # Parameters
 //! All parameters live in one flat `Vec<f32>`: first the front-end's conv layers
 //! (if any), input side first, each its kernels (`k * k * in_channels` rows of
@@ -62,6 +52,11 @@
 //! weight, conv kernels included, and no bias ([`QNetwork::weight_ranges`]).
 
 use crate::config::ConvLayer;
+pub use crate::kernels::WIDE;
+use crate::kernels::{
+    self, accumulate, accumulate_pair, axpy, dot, narrow, relu, relu_mask, transpose, NonZeros,
+    Start,
+};
 use crate::Error;
 use rand::Rng;
 use std::ops::Range;
@@ -382,11 +377,11 @@ impl QNetwork {
     /// the outputs (`batch x output_len()`); the layer activations stay in `ws` for
     /// [`QNetwork::backward`].
     ///
-    /// A layer with at least [`WIDE`] outputs runs sample by sample over the
-    /// sample's non-zero inputs, `out[b] = bias + sum_i x[b][i] * W[i]`; a narrower
-    /// layer (the 4 Q-values) over all its inputs. Either way every output is
-    /// summed over `i` in ascending order, vectorised across outputs, and the
-    /// choice depends on the layer's width only, so a batch row equals the
+    /// A layer with at least [`WIDE`] outputs runs over each sample's non-zero
+    /// inputs, `out[b] = bias + sum_i x[b][i] * W[i]`, two samples at a time; a
+    /// narrower layer (the 4 Q-values) over all its inputs. Either way every
+    /// output is one fused chain over `i` in ascending order, and the choice
+    /// depends on the layer's width only, so a batch row equals the
     /// single-input result bit for bit.
     ///
     /// With a front-end, the conv layers run first, sample by sample: each
@@ -397,17 +392,23 @@ impl QNetwork {
     pub fn forward<'w>(&self, input: &[f32], batch: usize, ws: &'w mut Workspace) -> &'w [f32] {
         assert_eq!(input.len(), batch * self.input_len());
         ws.fit(&self.sizes, batch);
-        if self.front.is_empty() {
-            self.mlp_forward(input, batch, ws);
-        } else {
-            self.front_forward(input, batch, ws);
-            let x = std::mem::take(&mut ws.mlp_in);
-            self.mlp_forward(&x[..batch * self.sizes[0]], batch, ws);
-            ws.mlp_in = x;
-        }
+        kernels::dispatch(
+            #[inline(always)]
+            || {
+                if self.front.is_empty() {
+                    self.mlp_forward(input, batch, ws);
+                } else {
+                    self.front_forward(input, batch, ws);
+                    let x = std::mem::take(&mut ws.mlp_in);
+                    self.mlp_forward(&x[..batch * self.sizes[0]], batch, ws);
+                    ws.mlp_in = x;
+                }
+            },
+        );
         &ws.acts[self.layers() - 1][..batch * self.output_len()]
     }
 
+    #[inline(always)]
     fn mlp_forward(&self, input: &[f32], batch: usize, ws: &mut Workspace) {
         let layers = self.layers();
         for l in 0..layers {
@@ -421,23 +422,25 @@ impl QNetwork {
             };
             let out = &mut cur[0][..batch * nout];
             if nout >= WIDE {
-                let nz = &mut ws.nz[l];
+                let nz = &mut ws.nonzero_inputs[l];
                 nz.build(x, nin, batch);
-                for (s, os) in out.chunks_exact_mut(nout).enumerate() {
-                    let xs = &x[s * nin..(s + 1) * nin];
-                    let terms = nz.row(s).iter().map(|&i| (i as usize, xs[i as usize]));
-                    accumulate(os, Some(b), terms, w, nout);
+                // two samples at a time, so that twice the sums are in flight
+                let mut pairs = out.chunks_exact_mut(2 * nout);
+                for (p, two) in pairs.by_ref().enumerate() {
+                    let (o0, o1) = two.split_at_mut(nout);
+                    let (t0, t1) = (nz.terms(2 * p), nz.terms(2 * p + 1));
+                    accumulate_pair(o0, o1, Start::From(b), t0, t1, w, nout);
+                }
+                let last = pairs.into_remainder();
+                if !last.is_empty() {
+                    let terms = nz.terms(batch - 1).iter().map(|&(i, c)| (i as usize, c));
+                    accumulate(last, Start::From(b), terms, w, nout);
                 }
             } else {
-                narrow(x, nin, batch, w, b, out, &mut ws.wp);
+                narrow(x, nin, batch, w, b, out);
             }
             if l + 1 < layers {
-                for v in out.iter_mut() {
-                    // NaN stays NaN so that divergence is seen downstream
-                    if *v < 0.0 {
-                        *v = 0.0;
-                    }
-                }
+                relu(out);
             }
         }
     }
@@ -450,6 +453,7 @@ impl QNetwork {
 
     /// Runs the front-end on the view part of `input` and writes the MLP's input
     /// (features, then the inputs after the view) into `ws.mlp_in`.
+    #[inline(always)]
     fn front_forward(&self, input: &[f32], batch: usize, ws: &mut Workspace) {
         let (in_len, view_len) = (self.input_len(), self.front.input_len());
         let (feat, mlp_len) = (self.front.features(), self.sizes[0]);
@@ -498,16 +502,22 @@ impl QNetwork {
         assert_eq!(grads.len(), self.params.len());
         assert_eq!(d_out.len(), batch * self.output_len());
         assert_eq!(input.len(), batch * self.input_len());
-        if self.front.is_empty() {
-            self.mlp_backward(input, batch, d_out, ws, grads);
-        } else {
-            let x = std::mem::take(&mut ws.mlp_in);
-            self.mlp_backward(&x[..batch * self.sizes[0]], batch, d_out, ws, grads);
-            ws.mlp_in = x;
-            self.front_backward(input, batch, ws, grads);
-        }
+        kernels::dispatch(
+            #[inline(always)]
+            || {
+                if self.front.is_empty() {
+                    self.mlp_backward(input, batch, d_out, ws, grads);
+                } else {
+                    let x = std::mem::take(&mut ws.mlp_in);
+                    self.mlp_backward(&x[..batch * self.sizes[0]], batch, d_out, ws, grads);
+                    ws.mlp_in = x;
+                    self.front_backward(input, batch, ws, grads);
+                }
+            },
+        )
     }
 
+    #[inline(always)]
     fn mlp_backward(
         &self,
         input: &[f32],
@@ -531,18 +541,18 @@ impl QNetwork {
             let (lower, upper) = ws.deltas.split_at_mut(l);
             let dy = &upper[0][..batch * nout];
             // db[j] = sum_b dy[b][j]
-            accumulate(gb, None, (0..batch).map(|s| (s, 1.0)), dy, nout);
+            accumulate(gb, Start::Zero, (0..batch).map(|s| (s, 1.0)), dy, nout);
             gw.fill(0.0);
             if l == 0 {
                 // dW[i] += x[b][i] * dy[b] over the non-zero inputs of each sample
-                let nz = &mut ws.nz[0];
+                let nz = &mut ws.nonzero_inputs[0];
                 if nout < WIDE {
                     // a narrow first layer did not list them in the forward pass
                     nz.build(x, nin, batch);
                 }
                 // by input: the samples where input i is non-zero, in sample order,
                 // so that each row of dW is summed in registers
-                let by_input = &mut ws.by_input;
+                let by_input = &mut ws.nonzero_by_input;
                 by_input.transpose_of(nz, nin, batch);
                 for (i, row) in gw.chunks_exact_mut(nout).enumerate() {
                     let samples = by_input.row(i);
@@ -550,14 +560,14 @@ impl QNetwork {
                         let terms = samples
                             .iter()
                             .map(|&s| (s as usize, x[s as usize * nin + i]));
-                        accumulate(row, None, terms, dy, nout);
+                        accumulate(row, Start::Zero, terms, dy, nout);
                     }
                 }
             } else {
-                let nzd = &mut ws.nz_delta;
+                let nzd = &mut ws.nonzero_deltas;
                 nzd.build(dy, nout, batch);
                 // dW^T[j] += dy[b][j] * x[b] over the non-zero output gradients
-                let gt = &mut ws.gt;
+                let gt = &mut ws.weight_grads_t;
                 gt.clear();
                 gt.resize(nin * nout, 0.0);
                 for s in 0..batch {
@@ -570,7 +580,7 @@ impl QNetwork {
                 transpose(gt, nout, nin, gw);
                 // dx[b] = sum_j dy[b][j] * W^T[j], then the ReLU mask
                 let (w, _) = self.layer(l);
-                let wt = &mut ws.wt;
+                let wt = &mut ws.weights_t;
                 wt.clear();
                 wt.resize(nin * nout, 0.0);
                 transpose(w, nin, nout, wt);
@@ -583,7 +593,7 @@ impl QNetwork {
                 {
                     let ds = &dy[s * nout..(s + 1) * nout];
                     let terms = nzd.row(s).iter().map(|&j| (j as usize, ds[j as usize]));
-                    accumulate(dxs, None, terms, wt, nin);
+                    accumulate(dxs, Start::Zero, terms, wt, nin);
                     relu_mask(dxs, a);
                 }
             }
@@ -592,6 +602,7 @@ impl QNetwork {
 
     /// Backward through the front-end after [`QNetwork::mlp_backward`] (whose
     /// first layer's output gradient is still in `ws.deltas[0]`).
+    #[inline(always)]
     fn front_backward(&self, input: &[f32], batch: usize, ws: &mut Workspace, grads: &mut [f32]) {
         let (nin, nout) = (self.sizes[0], self.sizes[1]);
         let (in_len, view_len, feat) = (
@@ -603,10 +614,10 @@ impl QNetwork {
         // d features[b] = sum_j dy[b][j] * W0^T[j] over the first `feat` MLP
         // inputs, then the ReLU mask
         let dy = &ws.deltas[0][..batch * nout];
-        let nzd = &mut ws.nz_delta;
+        let nzd = &mut ws.nonzero_deltas;
         nzd.build(dy, nout, batch);
         let (w0, _) = self.layer(0);
-        let wt = &mut ws.wt;
+        let wt = &mut ws.weights_t;
         wt.clear();
         wt.resize(nin * nout, 0.0);
         transpose(w0, nin, nout, wt);
@@ -619,7 +630,7 @@ impl QNetwork {
         {
             let ds = &dy[s * nout..(s + 1) * nout];
             let terms = nzd.row(s).iter().map(|&j| (j as usize, ds[j as usize]));
-            accumulate(dfs, None, terms, wt, nin);
+            accumulate(dfs, Start::Zero, terms, wt, nin);
             relu_mask(dfs, a);
         }
         let geoms: Vec<Geom> = self.front.geometry().collect();
@@ -630,7 +641,7 @@ impl QNetwork {
             let dpre = &upper[0][..batch * g.out_len()];
             let positions = batch * g.side_out * g.side_out;
             // db[f] = sum over samples and positions of dpre
-            accumulate(gb, None, (0..positions).map(|p| (p, 1.0)), dpre, g.f);
+            accumulate(gb, Start::Zero, (0..positions).map(|p| (p, 1.0)), dpre, g.f);
             gw.fill(0.0);
             let (w, _) = self.conv_layer(g);
             if li > 0 {
@@ -672,28 +683,10 @@ impl QNetwork {
     }
 }
 
-/// Zeroes the gradients `d` where the ReLU output `a` is not positive (or NaN).
-fn relu_mask(d: &mut [f32], a: &[f32]) {
-    for (d, &h) in d.iter_mut().zip(a) {
-        if h.is_nan() || h <= 0.0 {
-            *d = 0.0;
-        }
-    }
-}
-
-/// `sum_k a[k] * b[k]` in ascending `k`.
-#[inline]
-fn dot(a: &[f32], b: &[f32]) -> f32 {
-    let mut s = 0.0f32;
-    for (&x, &y) in a.iter().zip(b) {
-        s += x * y;
-    }
-    s
-}
-
 /// The offset of each kernel row's input from the input of its position's
 /// top-left pixel: row `(dy * k + dx) * c_in + c` reads `(dy * side_in + dx) *
 /// c_in + c` further on.
+#[inline(always)]
 fn kernel_offsets(g: &Geom, offs: &mut Vec<usize>) {
     offs.clear();
     for dy in 0..g.k {
@@ -707,151 +700,28 @@ fn kernel_offsets(g: &Geom, offs: &mut Vec<usize>) {
 
 /// One sample through one conv layer: for each output position (row-major),
 /// `out[pos] = relu(bias + sum over (dy, dx, c) ascending of
-/// x[y + dy][x + dx][c] * W[(dy * k + dx) * c_in + c])`, all terms (a kernel is small, and skipping its
-/// zero inputs would cost a hard-to-predict branch per term); `offs` from
-/// [`kernel_offsets`]. Common filter counts use a register-sized accumulator;
-/// every variant sums in the same order, so they agree bit for bit.
+/// x[y + dy][x + dx][c] * W[(dy * k + dx) * c_in + c])`, all terms (a kernel is
+/// small, and skipping its zero inputs would cost a hard-to-predict branch per
+/// term); `offs` from [`kernel_offsets`].
+#[inline(always)]
 fn conv_sample(g: &Geom, w: &[f32], b: &[f32], xs: &[f32], out: &mut [f32], offs: &[usize]) {
-    match g.f {
-        4 => conv_sample_n::<4>(g, w, b, xs, out, offs),
-        8 => conv_sample_n::<8>(g, w, b, xs, out, offs),
-        16 => conv_sample_n::<16>(g, w, b, xs, out, offs),
-        32 => conv_sample_n::<32>(g, w, b, xs, out, offs),
-        _ => {
-            for y in 0..g.side_out {
-                for x in 0..g.side_out {
-                    let xp = &xs[(y * g.side_in + x) * g.c_in..];
-                    let terms = offs.iter().enumerate().map(|(r, &o)| (r, xp[o]));
-                    let o = &mut out[(y * g.side_out + x) * g.f..][..g.f];
-                    accumulate(o, Some(b), terms, w, g.f);
-                    for v in o.iter_mut() {
-                        // a select, not a conditional store; NaN stays NaN
-                        *v = if *v < 0.0 { 0.0 } else { *v };
-                    }
-                }
-            }
-        }
-    }
-}
-
-/// [`conv_sample`] for `F` filters.
-fn conv_sample_n<const F: usize>(
-    g: &Geom,
-    w: &[f32],
-    b: &[f32],
-    xs: &[f32],
-    out: &mut [f32],
-    offs: &[usize],
-) {
-    let bias: [f32; F] = b.try_into().expect("F biases");
-    let w = &w[..offs.len() * F];
     for y in 0..g.side_out {
         for x in 0..g.side_out {
             let xp = &xs[(y * g.side_in + x) * g.c_in..];
-            let mut acc = bias;
-            for (&o, row) in offs.iter().zip(w.chunks_exact(F)) {
-                let v = xp[o];
-                let row: &[f32; F] = row.try_into().expect("kernel row");
-                for j in 0..F {
-                    acc[j] += v * row[j];
-                }
-            }
-            for a in acc.iter_mut() {
-                // a select, not a conditional store; NaN stays NaN, as in the MLP
-                *a = if *a < 0.0 { 0.0 } else { *a };
-            }
-            out[(y * g.side_out + x) * F..][..F].copy_from_slice(&acc);
+            let terms = offs.iter().enumerate().map(|(r, &o)| (r, xp[o]));
+            let o = &mut out[(y * g.side_out + x) * g.f..][..g.f];
+            accumulate(o, Start::From(b), terms, w, g.f);
+            relu(o);
         }
     }
 }
 
 /// `gw[r] += xp[offs[r]] * d` for every kernel row `r` (rows of `d.len()`
 /// filters): one position's share of a conv layer's kernel gradient.
+#[inline(always)]
 fn conv_grad(gw: &mut [f32], xp: &[f32], d: &[f32], offs: &[usize]) {
-    match d.len() {
-        4 => conv_grad_n::<4>(gw, xp, d, offs),
-        8 => conv_grad_n::<8>(gw, xp, d, offs),
-        16 => conv_grad_n::<16>(gw, xp, d, offs),
-        32 => conv_grad_n::<32>(gw, xp, d, offs),
-        f => {
-            for (&o, row) in offs.iter().zip(gw.chunks_exact_mut(f)) {
-                axpy(row, xp[o], d);
-            }
-        }
-    }
-}
-
-/// [`conv_grad`] for `F` filters.
-fn conv_grad_n<const F: usize>(gw: &mut [f32], xp: &[f32], d: &[f32], offs: &[usize]) {
-    let d: &[f32; F] = d.try_into().expect("F filters");
-    for (&o, row) in offs.iter().zip(gw.chunks_exact_mut(F)) {
-        let v = xp[o];
-        let row: &mut [f32; F] = row.try_into().expect("kernel row");
-        for j in 0..F {
-            row[j] += v * d[j];
-        }
-    }
-}
-
-/// Layers with at least this many outputs are computed sample by sample over the
-/// non-zero inputs, vectorised across outputs; narrower ones (the Q-value layer)
-/// over all inputs, vectorised across their outputs padded to this width, eight
-/// samples at a time (see [`QNetwork::forward`]).
-pub const WIDE: usize = 8;
-
-/// Per-sample lists of the indices of non-zero values, built without branches.
-#[derive(Clone, Debug, Default)]
-struct NonZeros {
-    idx: Vec<u32>,
-    start: Vec<usize>,
-}
-
-impl NonZeros {
-    fn build(&mut self, x: &[f32], n: usize, batch: usize) {
-        self.idx.resize(batch * n, 0);
-        self.start.clear();
-        self.start.push(0);
-        let mut k = 0;
-        for row in x[..batch * n].chunks_exact(n) {
-            for (c, chunk) in row.chunks(64).enumerate() {
-                let mut m = 0u64;
-                for (i, &v) in chunk.iter().enumerate() {
-                    m |= ((v != 0.0) as u64) << i;
-                }
-                while m != 0 {
-                    self.idx[k] = (c * 64) as u32 + m.trailing_zeros();
-                    k += 1;
-                    m &= m - 1;
-                }
-            }
-            self.start.push(k);
-        }
-    }
-
-    /// The lists by column of `src` (lists by row over `cols` columns, `rows`
-    /// rows): for each column, the rows where it is non-zero, ascending.
-    fn transpose_of(&mut self, src: &NonZeros, cols: usize, rows: usize) {
-        self.start.clear();
-        self.start.resize(cols + 2, 0);
-        for &c in &src.idx[..src.start[rows]] {
-            self.start[c as usize + 2] += 1;
-        }
-        for c in 2..cols + 2 {
-            self.start[c] += self.start[c - 1];
-        }
-        self.idx.resize(src.start[rows], 0);
-        for r in 0..rows {
-            for &c in src.row(r) {
-                let at = &mut self.start[c as usize + 1];
-                self.idx[*at] = r as u32;
-                *at += 1;
-            }
-        }
-        self.start.pop();
-    }
-
-    fn row(&self, s: usize) -> &[u32] {
-        &self.idx[self.start[s]..self.start[s + 1]]
+    for (&o, row) in offs.iter().zip(gw.chunks_exact_mut(d.len())) {
+        axpy(row, xp[o], d);
     }
 }
 
@@ -859,17 +729,27 @@ impl NonZeros {
 /// [`QNetwork::backward`], reused across calls so that they do not allocate.
 #[derive(Clone, Debug, Default)]
 pub struct Workspace {
+    /// Each MLP layer's outputs (after ReLU for hidden layers), `batch x width`.
     acts: Vec<Vec<f32>>,
+    /// The loss gradient at each MLP layer's outputs, `batch x width`.
     deltas: Vec<Vec<f32>>,
-    nz: Vec<NonZeros>,
-    nz_delta: NonZeros,
-    by_input: NonZeros,
-    wp: Vec<f32>,
-    wt: Vec<f32>,
-    gt: Vec<f32>,
+    /// The non-zero inputs of each wide MLP layer, per sample.
+    nonzero_inputs: Vec<NonZeros>,
+    /// The non-zero output gradients of the layer being back-propagated.
+    nonzero_deltas: NonZeros,
+    /// The first layer's non-zero inputs listed by input (the samples per input).
+    nonzero_by_input: NonZeros,
+    /// A layer's weights transposed (`outputs x inputs`).
+    weights_t: Vec<f32>,
+    /// A layer's weight gradient, transposed.
+    weight_grads_t: Vec<f32>,
+    /// The MLP's input behind a front-end: features, then the other inputs.
     mlp_in: Vec<f32>,
+    /// Each conv layer's outputs, position-major, channels last.
     conv_acts: Vec<Vec<f32>>,
+    /// The loss gradient at each conv layer's outputs.
     conv_deltas: Vec<Vec<f32>>,
+    /// The kernel row offsets of the conv layer at hand ([`kernel_offsets`]).
     offs: Vec<usize>,
 }
 
@@ -886,7 +766,7 @@ impl Workspace {
         if self.acts.len() != layers {
             self.acts = vec![Vec::new(); layers];
             self.deltas = vec![Vec::new(); layers];
-            self.nz = vec![NonZeros::default(); layers];
+            self.nonzero_inputs = vec![NonZeros::default(); layers];
         }
         for l in 0..layers {
             let n = batch * sizes[l + 1];
@@ -915,161 +795,6 @@ impl Workspace {
             self.mlp_in.resize(batch * mlp_len, 0.0);
         }
     }
-}
-
-/// `out = src^T`, `src` being `rows x cols` row-major.
-fn transpose(src: &[f32], rows: usize, cols: usize, out: &mut [f32]) {
-    for r in 0..rows {
-        for c in 0..cols {
-            out[c * rows + r] = src[r * cols + c];
-        }
-    }
-}
-
-/// `out[k] += c * row[k]`.
-#[inline]
-fn axpy(out: &mut [f32], c: f32, row: &[f32]) {
-    for (o, &r) in out.iter_mut().zip(row) {
-        *o += c * r;
-    }
-}
-
-/// Narrow layers have at most this many outputs, padded to this width.
-const PAD: usize = WIDE;
-
-/// A narrow layer: `out[b][j] = bias[j] + sum_i x[b][i] * W[i][j]` in ascending
-/// `i` (all terms), with the weights padded to [`PAD`] columns; 8 samples at a
-/// time keep 8 independent accumulators in flight.
-fn narrow(
-    x: &[f32],
-    nin: usize,
-    batch: usize,
-    w: &[f32],
-    bias: &[f32],
-    out: &mut [f32],
-    wp: &mut Vec<f32>,
-) {
-    let nout = bias.len();
-    debug_assert!(nout <= PAD);
-    wp.clear();
-    wp.resize((nin + 1) * PAD, 0.0);
-    // element by element: a `copy_from_slice` per 4-value row is a memcpy call
-    let pad = |row: &[f32]| -> [f32; PAD] {
-        std::array::from_fn(|k| if k < nout { row[k] } else { 0.0 })
-    };
-    for (dst, row) in wp
-        .chunks_exact_mut(PAD)
-        .zip(w.chunks_exact(nout).chain([bias]))
-    {
-        let dst: &mut [f32; PAD] = dst.try_into().expect("padded row");
-        *dst = pad(row);
-    }
-    let (wp, bp) = wp.split_at(nin * PAD);
-    let bp: &[f32; PAD] = bp.try_into().expect("padded bias");
-    let mut s0 = 0;
-    while s0 + 8 <= batch {
-        narrow_group::<8>(
-            &x[s0 * nin..(s0 + 8) * nin],
-            nin,
-            wp,
-            bp,
-            &mut out[s0 * nout..],
-            nout,
-        );
-        s0 += 8;
-    }
-    while s0 < batch {
-        narrow_group::<1>(
-            &x[s0 * nin..(s0 + 1) * nin],
-            nin,
-            wp,
-            bp,
-            &mut out[s0 * nout..],
-            nout,
-        );
-        s0 += 1;
-    }
-}
-
-#[inline(always)]
-fn narrow_group<const G: usize>(
-    x: &[f32],
-    nin: usize,
-    wp: &[f32],
-    bp: &[f32; PAD],
-    out: &mut [f32],
-    nout: usize,
-) {
-    let mut acc = [*bp; G];
-    let rows: [&[f32]; G] = std::array::from_fn(|g| &x[g * nin..(g + 1) * nin]);
-    for (i, wrow) in wp.chunks_exact(PAD).take(nin).enumerate() {
-        let wrow: &[f32; PAD] = wrow.try_into().expect("padded row");
-        let c: [f32; G] = std::array::from_fn(|g| rows[g][i]);
-        for g in 0..G {
-            let a = &mut acc[g];
-            let cg = c[g];
-            for k in 0..PAD {
-                a[k] += cg * wrow[k];
-            }
-        }
-    }
-    for (g, a) in acc.iter().enumerate() {
-        out[g * nout..(g + 1) * nout].copy_from_slice(&a[..nout]);
-    }
-}
-
-/// `out[k] = init[k] (or 0) + sum over terms (t, c) of c * mat[t * stride + k]`,
-/// summed in the order of the terms; `out.len()` columns are used. Outputs are
-/// processed in register-sized blocks.
-#[inline]
-fn accumulate<I>(out: &mut [f32], init: Option<&[f32]>, terms: I, mat: &[f32], stride: usize)
-where
-    I: Iterator<Item = (usize, f32)> + Clone,
-{
-    let n = out.len();
-    let mut j = 0;
-    while j + 64 <= n {
-        block::<64, I>(out, init, terms.clone(), mat, stride, j);
-        j += 64;
-    }
-    while j + 16 <= n {
-        block::<16, I>(out, init, terms.clone(), mat, stride, j);
-        j += 16;
-    }
-    while j + 4 <= n {
-        block::<4, I>(out, init, terms.clone(), mat, stride, j);
-        j += 4;
-    }
-    while j < n {
-        block::<1, I>(out, init, terms.clone(), mat, stride, j);
-        j += 1;
-    }
-}
-
-#[inline(always)]
-fn block<const N: usize, I>(
-    out: &mut [f32],
-    init: Option<&[f32]>,
-    terms: I,
-    mat: &[f32],
-    stride: usize,
-    j: usize,
-) where
-    I: Iterator<Item = (usize, f32)>,
-{
-    let mut acc = [0.0f32; N];
-    if let Some(init) = init {
-        acc.copy_from_slice(&init[j..j + N]);
-    }
-    for (t, c) in terms {
-        let row: &[f32; N] = mat[t * stride + j..t * stride + j + N]
-            .try_into()
-            .expect("block in range");
-        for k in 0..N {
-            acc[k] += c * row[k];
-        }
-    }
-    out[j..j + N].copy_from_slice(&acc);
 }
 
 #[cfg(test)]

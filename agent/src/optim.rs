@@ -10,7 +10,8 @@ pub const TINY_GRAD: f32 = 1.0 / (1u64 << 60) as f32;
 /// `/ sqrt(v + eps)` with [`RmsPropConfig::eps_inside_sqrt`]).
 ///
 /// Element-wise only (square root and division are correctly rounded IEEE
-/// operations), so vectorisation never changes a bit.
+/// operations), so vectorisation never changes a bit; it runs on the active
+/// [`crate::kernels::KernelPath`].
 ///
 /// Tiny values are flushed to zero so that no arithmetic runs on subnormal
 /// numbers (x86 handles those in microcode, about 100x slower; measured: 3-4x
@@ -42,20 +43,24 @@ impl RmsProp {
     pub fn step(&mut self, params: &mut [f32], grads: &[f32]) {
         assert_eq!(params.len(), self.v.len());
         assert_eq!(grads.len(), self.v.len());
-        let (lr, rho, eps) = (self.lr, self.rho, self.eps);
-        let one_minus_rho = 1.0 - rho;
-        for ((p, &g), v) in params.iter_mut().zip(grads).zip(self.v.iter_mut()) {
-            let g = if g.abs() < TINY_GRAD { 0.0 } else { g };
-            let nv = rho * *v + one_minus_rho * (g * g);
-            *v = if nv < f32::MIN_POSITIVE { 0.0 } else { nv };
-            let den = if self.inside {
-                (*v + eps).sqrt()
-            } else {
-                v.sqrt() + eps
-            };
-            let np = *p - lr * g / den;
-            *p = if np.abs() < crate::TINY { 0.0 } else { np };
-        }
+        let (lr, rho, eps, inside) = (self.lr, self.rho, self.eps, self.inside);
+        let v = &mut self.v;
+        crate::kernels::dispatch(
+            #[inline(always)]
+            || {
+                crate::kernels::rmsprop(
+                    params,
+                    grads,
+                    v,
+                    lr,
+                    rho,
+                    eps,
+                    inside,
+                    TINY_GRAD,
+                    crate::TINY,
+                )
+            },
+        );
     }
 }
 

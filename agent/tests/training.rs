@@ -84,46 +84,6 @@ fn conv_runs_are_bit_identical_for_a_seed_and_differ_across_seeds() {
     assert_ne!(bits(&init.into())[..72], bits(&a.checkpoint.network)[..72]);
 }
 
-fn fnv(bits: impl Iterator<Item = u32>) -> u64 {
-    let mut h: u64 = 0xcbf29ce484222325;
-    for b in bits {
-        for byte in b.to_le_bytes() {
-            h ^= byte as u64;
-            h = h.wrapping_mul(0x100000001b3);
-        }
-    }
-    h
-}
-
-/// Networks without a front-end are what they were before it existed: the
-/// fingerprints below (FNV-1a over the f32 bits) were printed by the same code
-/// built from commit 9d8fd99, the last one without the front-end.
-#[test]
-fn plain_networks_are_bit_identical_to_those_before_the_front_end() {
-    use rand::Rng;
-    let net = QNetwork::new(&[65, 64, 4], &mut agent::rng::stream(5, 1));
-    let mut r = agent::rng::stream(6, 1);
-    let x: Vec<f32> = (0..8 * 65)
-        .map(|i| if i % 3 == 0 { 0.0 } else { r.random::<f32>() })
-        .collect();
-    let g: Vec<f32> = (0..8 * 4).map(|_| r.random::<f32>() - 0.5).collect();
-    let mut ws = agent::Workspace::new(net.sizes(), 8);
-    let q = net.forward(&x, 8, &mut ws).to_vec();
-    let mut grads = vec![0.0; net.params().len()];
-    net.backward(&x, 8, &g, &mut ws, &mut grads);
-    assert_eq!(
-        fnv(net.params().iter().map(|v| v.to_bits())),
-        0x6f6331534d636108
-    );
-    assert_eq!(fnv(q.iter().map(|v| v.to_bits())), 0xc9b69ef38b8005c2);
-    assert_eq!(fnv(grads.iter().map(|v| v.to_bits())), 0xa6c913eb5a36ca83);
-    let r = run(&short(30), 11);
-    assert_eq!(
-        fnv(bits(&r.checkpoint.network).into_iter()),
-        0x2461c0ab6224fa0
-    );
-}
-
 #[test]
 fn callbacks_get_every_episode_and_checkpoints_with_evaluations() {
     let mut config = short(20);

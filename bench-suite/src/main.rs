@@ -85,6 +85,30 @@ pub struct Common {
     /// No progress output.
     #[arg(long, short)]
     pub quiet: bool,
+    /// The networks' kernel path: avx512, avx2-fma or portable (default: the
+    /// fastest this machine supports). Only the speed depends on it; the results
+    /// are the same bits on every path.
+    #[arg(long, value_name = "PATH")]
+    pub kernels: Option<String>,
+}
+
+/// Sets the kernel path of `--kernels` for the whole process.
+fn set_kernels(name: Option<&str>) -> Result<()> {
+    let Some(name) = name else {
+        return Ok(());
+    };
+    let names: Vec<&str> = agent::kernels::KernelPath::ALL
+        .iter()
+        .map(|p| p.name())
+        .collect();
+    let path = agent::kernels::KernelPath::from_name(name).ok_or_else(|| {
+        anyhow::anyhow!(
+            "--kernels: unknown path '{name}' (use one of {})",
+            names.join(", ")
+        )
+    })?;
+    agent::kernels::set_default_path(path)?;
+    Ok(())
 }
 
 #[derive(Args, Debug)]
@@ -187,6 +211,11 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> Result<()> {
+    match &cli.command {
+        Command::Run(a) => set_kernels(a.common.kernels.as_deref())?,
+        Command::Experiment(a) => set_kernels(a.common.kernels.as_deref())?,
+        _ => {}
+    }
     match cli.command {
         Command::Run(a) => run_cmd(a),
         Command::Merge(a) => output::merge(&a.dirs, &a.out),

@@ -31,8 +31,11 @@ pub struct VersionInfo {
     pub git: Option<String>,
     /// `release` or `debug`.
     pub profile: &'static str,
-    /// Target architecture and enabled SIMD level.
+    /// Target architecture and operating system, e.g. `x86_64-linux`.
     pub target: String,
+    /// The kernel path the networks ran on (`avx512`, `avx2-fma` or `portable`;
+    /// chosen at run time, see `agent::kernels`). Results do not depend on it.
+    pub kernels: &'static str,
     /// When the folder was made (UTC).
     pub created: String,
 }
@@ -45,13 +48,6 @@ pub fn version_info() -> VersionInfo {
         .ok()
         .filter(|o| o.status.success())
         .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
-    let simd = if cfg!(target_feature = "avx512f") {
-        "avx512f"
-    } else if cfg!(target_feature = "avx2") {
-        "avx2"
-    } else {
-        "baseline"
-    };
     VersionInfo {
         version: env!("CARGO_PKG_VERSION"),
         git,
@@ -60,11 +56,8 @@ pub fn version_info() -> VersionInfo {
         } else {
             "release"
         },
-        target: format!(
-            "{}-{} ({simd})",
-            std::env::consts::ARCH,
-            std::env::consts::OS
-        ),
+        target: format!("{}-{}", std::env::consts::ARCH, std::env::consts::OS),
+        kernels: agent::kernels::active_path().name(),
         created: utc_stamp(),
     }
 }

@@ -168,7 +168,7 @@ pub struct Env {
 impl Env {
     /// An environment on `world`. The agent is placed by [`Env::reset`].
     pub fn new(world: &World, config: EnvConfig) -> Result<Env, TaskError> {
-        if config.view % 2 == 0 {
+        if config.view.is_multiple_of(2) {
             return Err(TaskError::BadView(config.view));
         }
         if config.max_steps == 0 {
@@ -320,7 +320,7 @@ pub struct StartSampler {
 impl StartSampler {
     /// The valid starts of `world` for a `view`-wide view, expanding over `expansion` episodes.
     pub fn new(world: &World, view: u32, expansion: u32) -> Result<StartSampler, TaskError> {
-        if view % 2 == 0 {
+        if view.is_multiple_of(2) {
             return Err(TaskError::BadView(view));
         }
         let dist = distances_to_target(world);

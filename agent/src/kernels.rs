@@ -1,0 +1,1234 @@
+//! The f32 kernels of every network ([`crate::QNetwork`], its convolutional
+//! front-end, [`crate::GruNetwork`]) and of the optimiser, with the instruction
+//! set chosen at run time ([`KernelPath`]).
+//!
+//! # The ordering rule
+//! Every sum of products is computed as a chain of fused multiply-adds
+//! (`acc = c.mul_add(x, acc)`, one rounding per term) that runs over its terms in
+//! one fixed order, given by the caller: a layer's inputs ascending, or the
+//! samples of a batch in order. A kernel vectorises *across independent
+//! outputs* (`acc[k] = c.mul_add(row[k], acc[k])` for the `k` of one block),
+//! never across the terms of one sum, and it never reassociates. So every output
+//! receives the same IEEE operations in the same order whether it sits in a
+//! 16-lane AVX-512 register, an 8-lane AVX2 register or a scalar, and the results
+//! are bit-identical on every [`KernelPath`] and every machine. The only other
+//! float operations (ReLU, square root, division, the GRU's `exp`) are
+//! element-wise and correctly rounded, so the same holds for them.
+//!
+//! Terms with an exactly zero factor may be skipped ([`NonZeros`]); which ones
+//! depends only on the data, never on the path.
+//!
+//! # Run-time dispatch
+//! The network entry points (forward and backward passes, the RMSProp update)
+//! wrap their bodies in [`dispatch`], which runs them inside a function compiled
+//! for the active path's target features; the kernels below are
+//! `#[inline(always)]`, so they are compiled for those features too. The
+//! portable path is the same code compiled for the build's baseline: on x86-64
+//! without FMA, `f32::mul_add` is a call to the C library's exact `fmaf` (same
+//! bits, much slower); on aarch64 it is the native `fmla`.
+
+use std::cell::Cell;
+use std::sync::atomic::{AtomicU8, Ordering};
+
+/// An instruction set the kernels can run on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum KernelPath {
+    /// x86-64 with AVX-512F (16 lanes of f32), AVX2 and FMA.
+    Avx512,
+    /// x86-64 with AVX2 and FMA (8 lanes).
+    Avx2Fma,
+    /// The build's baseline instruction set, `f32::mul_add` as compiled there.
+    Portable,
+}
+
+impl KernelPath {
+    /// Every path, fastest first.
+    pub const ALL: [KernelPath; 3] = [
+        KernelPath::Avx512,
+        KernelPath::Avx2Fma,
+        KernelPath::Portable,
+    ];
+
+    /// The name used in `version.json` and by [`KernelPath::from_name`]:
+    /// `avx512`, `avx2-fma` or `portable`.
+    pub fn name(self) -> &'static str {
+        match self {
+            KernelPath::Avx512 => "avx512",
+            KernelPath::Avx2Fma => "avx2-fma",
+            KernelPath::Portable => "portable",
+        }
+    }
+
+    /// The path called `name` ([`KernelPath::name`]).
+    pub fn from_name(name: &str) -> Option<KernelPath> {
+        KernelPath::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    /// True when this machine can run the path.
+    pub fn is_supported(self) -> bool {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            KernelPath::Avx512 => {
+                std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma")
+            }
+            #[cfg(target_arch = "x86_64")]
+            KernelPath::Avx2Fma => {
+                std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma")
+            }
+            KernelPath::Portable => true,
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The paths this machine supports, fastest first (always ends with
+    /// [`KernelPath::Portable`]).
+    pub fn supported() -> Vec<KernelPath> {
+        KernelPath::ALL
+            .into_iter()
+            .filter(|p| p.is_supported())
+            .collect()
+    }
+
+    /// The fastest path this machine supports.
+    pub fn detect() -> KernelPath {
+        KernelPath::supported()[0]
+    }
+
+    fn code(self) -> u8 {
+        self as u8 + 1
+    }
+
+    fn from_code(c: u8) -> Option<KernelPath> {
+        KernelPath::ALL.get((c as usize).checked_sub(1)?).copied()
+    }
+}
+
+impl std::fmt::Display for KernelPath {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The process-wide path (0: not chosen yet, detect on first use).
+static DEFAULT: AtomicU8 = AtomicU8::new(0);
+
+thread_local! {
+    /// A path forced on this thread by [`with_path`].
+    static FORCED: Cell<Option<KernelPath>> = const { Cell::new(None) };
+}
+
+/// The path the kernels run on in this thread: the one forced by [`with_path`],
+/// else the process-wide one ([`set_default_path`]), else the fastest supported.
+#[inline]
+pub fn active_path() -> KernelPath {
+    if let Some(p) = FORCED.with(|f| f.get()) {
+        return p;
+    }
+    match KernelPath::from_code(DEFAULT.load(Ordering::Relaxed)) {
+        Some(p) => p,
+        None => {
+            let p = KernelPath::detect();
+            DEFAULT.store(p.code(), Ordering::Relaxed);
+            p
+        }
+    }
+}
+
+/// Sets the process-wide path (all threads without a forced one). Results do not
+/// depend on it, only speed. Errors, changing nothing, when the machine does not
+/// support `path`.
+pub fn set_default_path(path: KernelPath) -> Result<(), crate::Error> {
+    if !path.is_supported() {
+        return Err(unsupported(path));
+    }
+    DEFAULT.store(path.code(), Ordering::Relaxed);
+    Ok(())
+}
+
+/// Runs `f` with the kernels of this thread forced onto `path` (for tests and
+/// benchmarks that compare paths). Errors when the machine does not support it.
+pub fn with_path<R>(path: KernelPath, f: impl FnOnce() -> R) -> Result<R, crate::Error> {
+    if !path.is_supported() {
+        return Err(unsupported(path));
+    }
+    struct Restore(Option<KernelPath>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            FORCED.with(|f| f.set(self.0));
+        }
+    }
+    let _restore = Restore(FORCED.with(|f| f.replace(Some(path))));
+    Ok(f())
+}
+
+fn unsupported(path: KernelPath) -> crate::Error {
+    let names: Vec<&str> = KernelPath::supported().iter().map(|p| p.name()).collect();
+    crate::Error::Config(format!(
+        "kernel path '{path}' is not supported by this machine (it supports {})",
+        names.join(", ")
+    ))
+}
+
+/// Runs `f` compiled for the active path (see the module doc). `f` and every
+/// kernel it calls must be `#[inline(always)]` to be compiled for the path's
+/// features; what is not inlined still gives the same bits, only slower.
+#[inline(always)]
+pub(crate) fn dispatch<R>(f: impl FnOnce() -> R) -> R {
+    match active_path() {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the path was checked to be supported when it was chosen
+        KernelPath::Avx512 => unsafe { on_avx512(f) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above
+        KernelPath::Avx2Fma => unsafe { on_avx2_fma(f) },
+        _ => f(),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+unsafe fn on_avx512<R>(f: impl FnOnce() -> R) -> R {
+    f()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn on_avx2_fma<R>(f: impl FnOnce() -> R) -> R {
+    f()
+}
+
+/// A vector instruction set as a zero-sized token: vectors of [`Simd::LANES`]
+/// f32 values with fused multiply-add. A token is only made where its
+/// instructions are known to run (inside a function compiled for them, after
+/// the run-time check), so its methods are safe.
+pub(crate) trait Simd: Copy {
+    /// A vector of `LANES` values.
+    type V: Copy;
+    /// Values per vector.
+    const LANES: usize;
+    /// Every lane `v`.
+    fn splat(self, v: f32) -> Self::V;
+    /// The first `LANES` values of `src` (which holds at least that many).
+    fn load(self, src: &[f32]) -> Self::V;
+    /// Writes `v` to the first `LANES` values of `dst`.
+    fn store(self, dst: &mut [f32], v: Self::V);
+    /// `a * b + c`, one rounding per lane.
+    fn fma(self, a: Self::V, b: Self::V, c: Self::V) -> Self::V;
+    /// A vector of 4 values (the Q-values of one sample).
+    type V4: Copy;
+    /// Every lane of a 4-vector `v`.
+    fn splat4(self, v: f32) -> Self::V4;
+    /// The first 4 values of `src`.
+    fn load4(self, src: &[f32]) -> Self::V4;
+    /// Writes `v` to the first 4 values of `dst`.
+    fn store4(self, dst: &mut [f32], v: Self::V4);
+    /// `a * b + c` on 4-vectors, one rounding per lane.
+    fn fma4(self, a: Self::V4, b: Self::V4, c: Self::V4) -> Self::V4;
+}
+
+/// The portable token: one lane, `f32::mul_add`.
+#[derive(Clone, Copy)]
+pub(crate) struct Scalar;
+
+impl Simd for Scalar {
+    type V = f32;
+    const LANES: usize = 1;
+    #[inline(always)]
+    fn splat(self, v: f32) -> f32 {
+        v
+    }
+    #[inline(always)]
+    fn load(self, src: &[f32]) -> f32 {
+        src[0]
+    }
+    #[inline(always)]
+    fn store(self, dst: &mut [f32], v: f32) {
+        dst[0] = v;
+    }
+    #[inline(always)]
+    fn fma(self, a: f32, b: f32, c: f32) -> f32 {
+        a.mul_add(b, c)
+    }
+    type V4 = [f32; 4];
+    #[inline(always)]
+    fn splat4(self, v: f32) -> [f32; 4] {
+        [v; 4]
+    }
+    #[inline(always)]
+    fn load4(self, src: &[f32]) -> [f32; 4] {
+        [src[0], src[1], src[2], src[3]]
+    }
+    #[inline(always)]
+    fn store4(self, dst: &mut [f32], v: [f32; 4]) {
+        dst[..4].copy_from_slice(&v);
+    }
+    #[inline(always)]
+    fn fma4(self, a: [f32; 4], b: [f32; 4], c: [f32; 4]) -> [f32; 4] {
+        [
+            a[0].mul_add(b[0], c[0]),
+            a[1].mul_add(b[1], c[1]),
+            a[2].mul_add(b[2], c[2]),
+            a[3].mul_add(b[3], c[3]),
+        ]
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::Simd;
+    use std::arch::x86_64::*;
+
+    /// AVX-512F: 16 lanes. Made only on a machine with AVX-512F, AVX2 and FMA.
+    #[derive(Clone, Copy)]
+    pub(crate) struct Avx512(());
+
+    /// AVX2 + FMA: 8 lanes. Made only on a machine with AVX2 and FMA.
+    #[derive(Clone, Copy)]
+    pub(crate) struct Avx2(());
+
+    impl Avx512 {
+        /// SAFETY: the caller has checked that the machine has AVX-512F, AVX2, FMA.
+        #[inline(always)]
+        pub(crate) unsafe fn new() -> Avx512 {
+            Avx512(())
+        }
+    }
+
+    impl Avx2 {
+        /// SAFETY: the caller has checked that the machine has AVX2 and FMA.
+        #[inline(always)]
+        pub(crate) unsafe fn new() -> Avx2 {
+            Avx2(())
+        }
+    }
+
+    impl Simd for Avx512 {
+        type V = __m512;
+        const LANES: usize = 16;
+        #[inline(always)]
+        fn splat(self, v: f32) -> __m512 {
+            // SAFETY: the token exists only where AVX-512F runs
+            unsafe { _mm512_set1_ps(v) }
+        }
+        #[inline(always)]
+        fn load(self, src: &[f32]) -> __m512 {
+            let src = &src[..16];
+            // SAFETY: 16 values in bounds; AVX-512F runs (as above)
+            unsafe { _mm512_loadu_ps(src.as_ptr()) }
+        }
+        #[inline(always)]
+        fn store(self, dst: &mut [f32], v: __m512) {
+            let dst = &mut dst[..16];
+            // SAFETY: as for `load`
+            unsafe { _mm512_storeu_ps(dst.as_mut_ptr(), v) }
+        }
+        #[inline(always)]
+        fn fma(self, a: __m512, b: __m512, c: __m512) -> __m512 {
+            // SAFETY: as for `splat`
+            unsafe { _mm512_fmadd_ps(a, b, c) }
+        }
+        type V4 = __m128;
+        #[inline(always)]
+        fn splat4(self, v: f32) -> __m128 {
+            // SAFETY: SSE is part of x86-64
+            unsafe { _mm_set1_ps(v) }
+        }
+        #[inline(always)]
+        fn load4(self, src: &[f32]) -> __m128 {
+            let src = &src[..4];
+            // SAFETY: 4 values in bounds
+            unsafe { _mm_loadu_ps(src.as_ptr()) }
+        }
+        #[inline(always)]
+        fn store4(self, dst: &mut [f32], v: __m128) {
+            let dst = &mut dst[..4];
+            // SAFETY: 4 values in bounds
+            unsafe { _mm_storeu_ps(dst.as_mut_ptr(), v) }
+        }
+        #[inline(always)]
+        fn fma4(self, a: __m128, b: __m128, c: __m128) -> __m128 {
+            // SAFETY: the token exists only where FMA runs
+            unsafe { _mm_fmadd_ps(a, b, c) }
+        }
+    }
+
+    impl Simd for Avx2 {
+        type V = __m256;
+        const LANES: usize = 8;
+        #[inline(always)]
+        fn splat(self, v: f32) -> __m256 {
+            // SAFETY: the token exists only where AVX2 and FMA run
+            unsafe { _mm256_set1_ps(v) }
+        }
+        #[inline(always)]
+        fn load(self, src: &[f32]) -> __m256 {
+            let src = &src[..8];
+            // SAFETY: 8 values in bounds; AVX runs (as above)
+            unsafe { _mm256_loadu_ps(src.as_ptr()) }
+        }
+        #[inline(always)]
+        fn store(self, dst: &mut [f32], v: __m256) {
+            let dst = &mut dst[..8];
+            // SAFETY: as for `load`
+            unsafe { _mm256_storeu_ps(dst.as_mut_ptr(), v) }
+        }
+        #[inline(always)]
+        fn fma(self, a: __m256, b: __m256, c: __m256) -> __m256 {
+            // SAFETY: as for `splat`
+            unsafe { _mm256_fmadd_ps(a, b, c) }
+        }
+        type V4 = __m128;
+        #[inline(always)]
+        fn splat4(self, v: f32) -> __m128 {
+            // SAFETY: SSE is part of x86-64
+            unsafe { _mm_set1_ps(v) }
+        }
+        #[inline(always)]
+        fn load4(self, src: &[f32]) -> __m128 {
+            let src = &src[..4];
+            // SAFETY: 4 values in bounds
+            unsafe { _mm_loadu_ps(src.as_ptr()) }
+        }
+        #[inline(always)]
+        fn store4(self, dst: &mut [f32], v: __m128) {
+            let dst = &mut dst[..4];
+            // SAFETY: 4 values in bounds
+            unsafe { _mm_storeu_ps(dst.as_mut_ptr(), v) }
+        }
+        #[inline(always)]
+        fn fma4(self, a: __m128, b: __m128, c: __m128) -> __m128 {
+            // SAFETY: the token exists only where FMA runs
+            unsafe { _mm_fmadd_ps(a, b, c) }
+        }
+    }
+}
+
+/// Defines a kernel `$name` that runs `$body` (an `#[inline(always)]` function
+/// generic over a [`Simd`] token, taking it first) on the active path: compiled
+/// for AVX-512 and for AVX2 + FMA behind the run-time check, and portable.
+macro_rules! dispatched {
+    ($(#[$m:meta])* fn $name:ident / $avx512:ident / $avx2:ident = $body:ident ( $($a:ident : $t:ty),* $(,)? )) => {
+        $(#[$m])*
+        #[inline]
+        #[allow(clippy::too_many_arguments)]
+        pub(crate) fn $name($($a: $t),*) {
+            match active_path() {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: the path was checked to be supported when it was chosen
+                KernelPath::Avx512 => unsafe { $avx512($($a),*) },
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: as above
+                KernelPath::Avx2Fma => unsafe { $avx2($($a),*) },
+                _ => $body(Scalar, $($a),*),
+            }
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx512f,avx2,fma")]
+        #[allow(clippy::too_many_arguments)]
+        unsafe fn $avx512($($a: $t),*) {
+            // SAFETY: compiled for and called only on AVX-512F + AVX2 + FMA
+            $body(unsafe { x86::Avx512::new() }, $($a),*)
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2,fma")]
+        #[allow(clippy::too_many_arguments)]
+        unsafe fn $avx2($($a: $t),*) {
+            // SAFETY: compiled for and called only on AVX2 + FMA
+            $body(unsafe { x86::Avx2::new() }, $($a),*)
+        }
+    };
+}
+
+/// Where the sums of [`accumulate`] start.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Start<'a> {
+    /// From zero: `out` is overwritten.
+    Zero,
+    /// From these values (a layer's biases), `out.len()` of them: `out` is
+    /// overwritten.
+    From(&'a [f32]),
+    /// From `out`'s own values: the terms are added to it.
+    Current,
+}
+
+impl Start<'_> {
+    /// The start of the vector of outputs from `j` on.
+    #[inline(always)]
+    fn vec<S: Simd>(self, s: S, out: &[f32], j: usize) -> S::V {
+        match self {
+            Start::Zero => s.splat(0.0),
+            Start::From(b) => s.load(&b[j..]),
+            Start::Current => s.load(&out[j..]),
+        }
+    }
+}
+
+/// `out[k] = start[k] + sum over terms (t, c) of c * mat[t * stride + k]`, the
+/// terms in the order given, one fused multiply-add each; the outputs are held
+/// in registers, four vectors at a time, across all the terms. (Generic over
+/// the terms, so it dispatches on the active path itself.)
+#[inline]
+pub(crate) fn accumulate<I>(out: &mut [f32], start: Start, terms: I, mat: &[f32], stride: usize)
+where
+    I: Iterator<Item = (usize, f32)> + Clone,
+{
+    match active_path() {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the path was checked to be supported when it was chosen
+        KernelPath::Avx512 => unsafe { accumulate_avx512(out, start, terms, mat, stride) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above
+        KernelPath::Avx2Fma => unsafe { accumulate_avx2(out, start, terms, mat, stride) },
+        _ => accumulate_in(Scalar, out, start, terms, mat, stride),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+unsafe fn accumulate_avx512<I>(out: &mut [f32], start: Start, terms: I, mat: &[f32], stride: usize)
+where
+    I: Iterator<Item = (usize, f32)> + Clone,
+{
+    // SAFETY: compiled for and called only on AVX-512F + AVX2 + FMA
+    accumulate_in(
+        unsafe { x86::Avx512::new() },
+        out,
+        start,
+        terms,
+        mat,
+        stride,
+    )
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn accumulate_avx2<I>(out: &mut [f32], start: Start, terms: I, mat: &[f32], stride: usize)
+where
+    I: Iterator<Item = (usize, f32)> + Clone,
+{
+    // SAFETY: compiled for and called only on AVX2 + FMA
+    accumulate_in(unsafe { x86::Avx2::new() }, out, start, terms, mat, stride)
+}
+
+#[inline(always)]
+fn accumulate_in<S: Simd, I>(
+    s: S,
+    out: &mut [f32],
+    start: Start,
+    terms: I,
+    mat: &[f32],
+    stride: usize,
+) where
+    I: Iterator<Item = (usize, f32)> + Clone,
+{
+    let (n, l) = (out.len(), S::LANES);
+    let mut j = 0;
+    while j + 4 * l <= n {
+        block::<S, 4, I>(s, out, start, terms.clone(), mat, stride, j);
+        j += 4 * l;
+    }
+    while j + l <= n {
+        block::<S, 1, I>(s, out, start, terms.clone(), mat, stride, j);
+        j += l;
+    }
+    // narrower than a vector (e.g. 8 conv filters on AVX-512): fixed-width
+    // blocks the compiler vectorises as it can, then single outputs
+    while j + 8 <= n {
+        fixed_block::<8, I>(out, start, terms.clone(), mat, stride, j);
+        j += 8;
+    }
+    while j + 4 <= n {
+        fixed_block::<4, I>(out, start, terms.clone(), mat, stride, j);
+        j += 4;
+    }
+    while j < n {
+        block::<Scalar, 1, I>(Scalar, out, start, terms.clone(), mat, stride, j);
+        j += 1;
+    }
+}
+
+/// `N` outputs from `j` on across all the terms, as plain arrays.
+#[inline(always)]
+fn fixed_block<const N: usize, I>(
+    out: &mut [f32],
+    start: Start,
+    terms: I,
+    mat: &[f32],
+    stride: usize,
+    j: usize,
+) where
+    I: Iterator<Item = (usize, f32)>,
+{
+    let mut acc = [0.0f32; N];
+    match start {
+        Start::Zero => {}
+        Start::From(b) => acc.copy_from_slice(&b[j..j + N]),
+        Start::Current => acc.copy_from_slice(&out[j..j + N]),
+    }
+    for (t, c) in terms {
+        let row: &[f32; N] = mat[t * stride + j..t * stride + j + N]
+            .try_into()
+            .expect("block in range");
+        for k in 0..N {
+            acc[k] = c.mul_add(row[k], acc[k]);
+        }
+    }
+    out[j..j + N].copy_from_slice(&acc);
+}
+
+/// `R` vectors of outputs from `j` on, across all the terms.
+#[inline(always)]
+fn block<S: Simd, const R: usize, I>(
+    s: S,
+    out: &mut [f32],
+    start: Start,
+    terms: I,
+    mat: &[f32],
+    stride: usize,
+    j: usize,
+) where
+    I: Iterator<Item = (usize, f32)>,
+{
+    let l = S::LANES;
+    let mut acc = [s.splat(0.0); R];
+    for (r, a) in acc.iter_mut().enumerate() {
+        *a = start.vec(s, out, j + r * l);
+    }
+    for (t, c) in terms {
+        let c = s.splat(c);
+        let row = &mat[t * stride + j..t * stride + j + R * l];
+        for (r, a) in acc.iter_mut().enumerate() {
+            *a = s.fma(c, s.load(&row[r * l..]), *a);
+        }
+    }
+    for (r, a) in acc.iter().enumerate() {
+        s.store(&mut out[j + r * l..], *a);
+    }
+}
+
+dispatched! {
+    /// Two samples' sums of one layer at once, for latency: `out0 = start + sum
+    /// over terms0 of c * mat[t]` and the same for `out1`, each in its own order
+    /// (as two [`accumulate`] calls, bit for bit), with both in flight together.
+    fn accumulate_pair / accumulate_pair_avx512 / accumulate_pair_avx2 = accumulate_pair_in(
+        out0: &mut [f32],
+        out1: &mut [f32],
+        start: Start,
+        terms0: &[(u32, f32)],
+        terms1: &[(u32, f32)],
+        mat: &[f32],
+        stride: usize,
+    )
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn accumulate_pair_in<S: Simd>(
+    s: S,
+    out0: &mut [f32],
+    out1: &mut [f32],
+    start: Start,
+    terms0: &[(u32, f32)],
+    terms1: &[(u32, f32)],
+    mat: &[f32],
+    stride: usize,
+) {
+    let (n, l) = (out0.len(), S::LANES);
+    debug_assert_eq!(n, out1.len());
+    let mut j = 0;
+    while j + 4 * l <= n {
+        let (a0, a1) = block_pair::<S, 4>(s, [out0, out1], start, [terms0, terms1], mat, stride, j);
+        for r in 0..4 {
+            s.store(&mut out0[j + r * l..], a0[r]);
+            s.store(&mut out1[j + r * l..], a1[r]);
+        }
+        j += 4 * l;
+    }
+    for (o, t) in [(out0, terms0), (out1, terms1)] {
+        let rest = t.iter().map(|&(i, c)| (i as usize, c));
+        let mut k = j;
+        while k + l <= n {
+            block::<S, 1, _>(s, o, start, rest.clone(), mat, stride, k);
+            k += l;
+        }
+        while k < n {
+            block::<Scalar, 1, _>(Scalar, o, start, rest.clone(), mat, stride, k);
+            k += 1;
+        }
+    }
+}
+
+#[inline(always)]
+fn block_pair<S: Simd, const R: usize>(
+    s: S,
+    out: [&[f32]; 2],
+    start: Start,
+    terms: [&[(u32, f32)]; 2],
+    mat: &[f32],
+    stride: usize,
+    j: usize,
+) -> ([S::V; R], [S::V; R]) {
+    let l = S::LANES;
+    let (mut a0, mut a1) = ([s.splat(0.0); R], [s.splat(0.0); R]);
+    for r in 0..R {
+        a0[r] = start.vec(s, out[0], j + r * l);
+        a1[r] = start.vec(s, out[1], j + r * l);
+    }
+    #[inline(always)]
+    fn row(mat: &[f32], t: u32, stride: usize, j: usize, len: usize) -> &[f32] {
+        let at = t as usize * stride + j;
+        &mat[at..at + len]
+    }
+    let common = terms[0].len().min(terms[1].len());
+    for (&(t0, c0), &(t1, c1)) in terms[0].iter().zip(terms[1]) {
+        let (r0, r1) = (
+            row(mat, t0, stride, j, R * l),
+            row(mat, t1, stride, j, R * l),
+        );
+        let (c0, c1) = (s.splat(c0), s.splat(c1));
+        for r in 0..R {
+            a0[r] = s.fma(c0, s.load(&r0[r * l..]), a0[r]);
+            a1[r] = s.fma(c1, s.load(&r1[r * l..]), a1[r]);
+        }
+    }
+    for (a, t) in [(&mut a0, terms[0]), (&mut a1, terms[1])] {
+        for &(ti, c) in &t[common..] {
+            let (rw, c) = (row(mat, ti, stride, j, R * l), s.splat(c));
+            for r in 0..R {
+                a[r] = s.fma(c, s.load(&rw[r * l..]), a[r]);
+            }
+        }
+    }
+    (a0, a1)
+}
+
+dispatched! {
+    /// `out[k] = c * row[k] + out[k]`, one fused multiply-add each.
+    fn axpy / axpy_avx512 / axpy_avx2 = axpy_in(out: &mut [f32], c: f32, row: &[f32])
+}
+
+#[inline(always)]
+fn axpy_in<S: Simd>(s: S, out: &mut [f32], c: f32, row: &[f32]) {
+    let (n, l) = (out.len().min(row.len()), S::LANES);
+    let cv = s.splat(c);
+    let mut k = 0;
+    while k + l <= n {
+        let v = s.fma(cv, s.load(&row[k..]), s.load(&out[k..]));
+        s.store(&mut out[k..], v);
+        k += l;
+    }
+    while k < n {
+        out[k] = c.mul_add(row[k], out[k]);
+        k += 1;
+    }
+}
+
+/// Independent fused multiply-add chains in [`peak_fma`]: enough to cover the
+/// latency of the FMA units on current x86 cores.
+pub const PEAK_CHAINS: usize = 12;
+
+/// The measurement kernel of the `agent/peak/fma` bench: [`PEAK_CHAINS`]
+/// independent chains of `acc = acc * one + step` over full vectors of the
+/// active path, `iterations` times; returns every lane of every chain summed
+/// (each lane ends at exactly `iterations * step` while that stays below 16, a
+/// check that the work was done) and the floating-point operations performed
+/// (2 per lane and iteration). `one` must be 1; it is a parameter so that the
+/// compiler cannot turn the multiply-add into an add.
+pub fn peak_fma(iterations: u64, one: f32, step: f32) -> (f64, u64) {
+    let mut out = (0.0, 0);
+    match active_path() {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the path was checked to be supported when it was chosen
+        KernelPath::Avx512 => unsafe { peak_fma_avx512(iterations, one, step, &mut out) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above
+        KernelPath::Avx2Fma => unsafe { peak_fma_avx2(iterations, one, step, &mut out) },
+        _ => peak_fma_in(Scalar, iterations, one, step, &mut out),
+    }
+    out
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+unsafe fn peak_fma_avx512(iterations: u64, one: f32, step: f32, out: &mut (f64, u64)) {
+    // SAFETY: compiled for and called only on AVX-512F + AVX2 + FMA
+    peak_fma_in(unsafe { x86::Avx512::new() }, iterations, one, step, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn peak_fma_avx2(iterations: u64, one: f32, step: f32, out: &mut (f64, u64)) {
+    // SAFETY: compiled for and called only on AVX2 + FMA
+    peak_fma_in(unsafe { x86::Avx2::new() }, iterations, one, step, out)
+}
+
+#[inline(always)]
+fn peak_fma_in<S: Simd>(s: S, iterations: u64, one: f32, step: f32, out: &mut (f64, u64)) {
+    let (one, step) = (s.splat(one), s.splat(step));
+    let mut acc = [s.splat(0.0); PEAK_CHAINS];
+    for _ in 0..iterations {
+        for a in acc.iter_mut() {
+            *a = s.fma(*a, one, step);
+        }
+    }
+    let mut lanes = [0.0f32; 16];
+    let mut sum = 0.0f64;
+    for a in acc {
+        s.store(&mut lanes, a);
+        sum += lanes[..S::LANES].iter().map(|&v| v as f64).sum::<f64>();
+    }
+    *out = (sum, 2 * iterations * (PEAK_CHAINS * S::LANES) as u64);
+}
+
+/// `sum_k a[k] * b[k]`, in ascending `k`, one fused multiply-add each (a single
+/// chain, so never vectorised).
+#[inline(always)]
+pub(crate) fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let mut s = 0.0f32;
+    for (&x, &y) in a.iter().zip(b) {
+        s = x.mul_add(y, s);
+    }
+    s
+}
+
+/// `out = src^T`, `src` being `rows x cols` row-major.
+#[inline(always)]
+pub(crate) fn transpose(src: &[f32], rows: usize, cols: usize, out: &mut [f32]) {
+    for r in 0..rows {
+        for c in 0..cols {
+            out[c * rows + r] = src[r * cols + c];
+        }
+    }
+}
+
+/// `v = max(v, 0)` in place; NaN stays NaN, so that divergence is seen downstream.
+#[inline(always)]
+pub(crate) fn relu(v: &mut [f32]) {
+    for x in v.iter_mut() {
+        // a select, not a conditional store
+        *x = if *x < 0.0 { 0.0 } else { *x };
+    }
+}
+
+/// Zeroes the gradients `d` where the ReLU output `a` is not positive (or NaN).
+#[inline(always)]
+pub(crate) fn relu_mask(d: &mut [f32], a: &[f32]) {
+    for (d, &h) in d.iter_mut().zip(a) {
+        *d = if h > 0.0 { *d } else { 0.0 };
+    }
+}
+
+/// Layers with at least this many outputs are computed sample by sample over the
+/// non-zero inputs ([`NonZeros`]), vectorised across outputs; narrower ones (the
+/// Q-value layer) over all inputs, vectorised across samples ([`narrow`]).
+pub const WIDE: usize = 8;
+
+dispatched! {
+    /// A narrow layer: `out[b][j] = bias[j] + sum_i x[b][i] * W[i][j]` in
+    /// ascending `i` (all terms). Layers of 4 outputs (the Q-values) hold one
+    /// sample's outputs in a 4-lane vector and run 8 samples at a time; each
+    /// output is one chain over `i` in order, so a batch row equals the
+    /// single-input result bit for bit.
+    fn narrow / narrow_avx512 / narrow_avx2 = narrow_in(
+        x: &[f32],
+        nin: usize,
+        batch: usize,
+        w: &[f32],
+        bias: &[f32],
+        out: &mut [f32],
+    )
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn narrow_in<S: Simd>(
+    s: S,
+    x: &[f32],
+    nin: usize,
+    batch: usize,
+    w: &[f32],
+    bias: &[f32],
+    out: &mut [f32],
+) {
+    let nout = bias.len();
+    if nout != 4 {
+        for b in 0..batch {
+            let terms = (0..nin).map(|i| (i, x[b * nin + i]));
+            let o = &mut out[b * nout..(b + 1) * nout];
+            accumulate_in(s, o, Start::From(bias), terms, w, nout);
+        }
+        return;
+    }
+    let mut b0 = 0;
+    while b0 + 8 <= batch {
+        narrow_group::<S, 8>(s, x, nin, w, bias, out, b0);
+        b0 += 8;
+    }
+    while b0 < batch {
+        narrow_group::<S, 1>(s, x, nin, w, bias, out, b0);
+        b0 += 1;
+    }
+}
+
+/// [`narrow`] for 4 outputs and the `G` samples from `b0` on.
+#[inline(always)]
+fn narrow_group<S: Simd, const G: usize>(
+    s: S,
+    x: &[f32],
+    nin: usize,
+    w: &[f32],
+    bias: &[f32],
+    out: &mut [f32],
+    b0: usize,
+) {
+    let bv = s.load4(bias);
+    let mut acc = [bv; G];
+    let x = &x[b0 * nin..(b0 + G) * nin];
+    for i in 0..nin {
+        let wr = s.load4(&w[i * 4..]);
+        for (g, a) in acc.iter_mut().enumerate() {
+            *a = s.fma4(s.splat4(x[g * nin + i]), wr, *a);
+        }
+    }
+    for (g, a) in acc.iter().enumerate() {
+        s.store4(&mut out[(b0 + g) * 4..], *a);
+    }
+}
+
+dispatched! {
+    /// For every sample `s` of the batch: `out[s * ostride + off + k] += sum over j
+    /// of coef[s * cstride + j] * mat[j * mstride + k]` for `k < width`, over every
+    /// `j < cstride` in ascending order (zeros included). Four samples share each
+    /// pass over `mat`; each output gets the same operations in the same order
+    /// whatever the batch, so a batch row equals the single-sample result bit for bit.
+    fn dense_rows / dense_rows_avx512 / dense_rows_avx2 = dense_rows_in(
+        out: &mut [f32],
+        ostride: usize,
+        off: usize,
+        width: usize,
+        coef: &[f32],
+        cstride: usize,
+        mat: &[f32],
+        mstride: usize,
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn dense_rows_in<S: Simd>(
+    s: S,
+    out: &mut [f32],
+    ostride: usize,
+    off: usize,
+    width: usize,
+    coef: &[f32],
+    cstride: usize,
+    mat: &[f32],
+    mstride: usize,
+) {
+    let batch = coef.len() / cstride;
+    let mut s0 = 0;
+    while s0 + 4 <= batch {
+        dense_group::<S, 4>(s, out, ostride, off, width, coef, cstride, mat, mstride, s0);
+        s0 += 4;
+    }
+    while s0 < batch {
+        dense_group::<S, 1>(s, out, ostride, off, width, coef, cstride, mat, mstride, s0);
+        s0 += 1;
+    }
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn dense_group<S: Simd, const G: usize>(
+    s: S,
+    out: &mut [f32],
+    ostride: usize,
+    off: usize,
+    width: usize,
+    coef: &[f32],
+    cstride: usize,
+    mat: &[f32],
+    mstride: usize,
+    s0: usize,
+) {
+    let l = S::LANES;
+    let mut k0 = 0;
+    while k0 + l <= width {
+        dense_block::<S, G>(s, out, ostride, off, coef, cstride, mat, mstride, s0, k0);
+        k0 += l;
+    }
+    while k0 < width {
+        dense_block::<Scalar, G>(
+            Scalar, out, ostride, off, coef, cstride, mat, mstride, s0, k0,
+        );
+        k0 += 1;
+    }
+}
+
+/// One vector of outputs from `k0` on for the `G` samples from `s0` on.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn dense_block<S: Simd, const G: usize>(
+    s: S,
+    out: &mut [f32],
+    ostride: usize,
+    off: usize,
+    coef: &[f32],
+    cstride: usize,
+    mat: &[f32],
+    mstride: usize,
+    s0: usize,
+    k0: usize,
+) {
+    let at = |g: usize| (s0 + g) * ostride + off + k0;
+    let mut acc = [s.splat(0.0); G];
+    for (g, a) in acc.iter_mut().enumerate() {
+        *a = s.load(&out[at(g)..]);
+    }
+    for j in 0..cstride {
+        let row = s.load(&mat[j * mstride + k0..]);
+        for (g, a) in acc.iter_mut().enumerate() {
+            let c = s.splat(coef[(s0 + g) * cstride + j]);
+            *a = s.fma(c, row, *a);
+        }
+    }
+    for (g, a) in acc.iter().enumerate() {
+        s.store(&mut out[at(g)..], *a);
+    }
+}
+
+/// Per-row lists of the indices of non-zero values (the terms a sum may skip),
+/// with the values, built without branches.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct NonZeros {
+    idx: Vec<u32>,
+    terms: Vec<(u32, f32)>,
+    start: Vec<usize>,
+}
+
+impl NonZeros {
+    /// The lists of the `batch` rows of `n` values of `x`.
+    #[inline(always)]
+    pub(crate) fn build(&mut self, x: &[f32], n: usize, batch: usize) {
+        self.idx.resize(batch * n, 0);
+        self.terms.resize(batch * n, (0, 0.0));
+        self.start.clear();
+        self.start.push(0);
+        let mut k = 0;
+        for row in x[..batch * n].chunks_exact(n) {
+            for (c, chunk) in row.chunks(64).enumerate() {
+                let mut m = 0u64;
+                for (i, &v) in chunk.iter().enumerate() {
+                    m |= ((v != 0.0) as u64) << i;
+                }
+                while m != 0 {
+                    let i = m.trailing_zeros();
+                    let at = (c * 64) as u32 + i;
+                    self.idx[k] = at;
+                    self.terms[k] = (at, chunk[i as usize]);
+                    k += 1;
+                    m &= m - 1;
+                }
+            }
+            self.start.push(k);
+        }
+    }
+
+    /// The lists by column of `src` (lists by row over `cols` columns, `rows`
+    /// rows): for each column, the rows where it is non-zero, ascending. (Only
+    /// the indices are transposed; [`NonZeros::terms`] of the result is empty.)
+    #[inline(always)]
+    pub(crate) fn transpose_of(&mut self, src: &NonZeros, cols: usize, rows: usize) {
+        self.start.clear();
+        self.start.resize(cols + 2, 0);
+        for &c in &src.idx[..src.start[rows]] {
+            self.start[c as usize + 2] += 1;
+        }
+        for c in 2..cols + 2 {
+            self.start[c] += self.start[c - 1];
+        }
+        self.idx.resize(src.start[rows], 0);
+        for r in 0..rows {
+            for &c in src.row(r) {
+                let at = &mut self.start[c as usize + 1];
+                self.idx[*at] = r as u32;
+                *at += 1;
+            }
+        }
+        self.start.pop();
+    }
+
+    /// The indices of row `s`, ascending.
+    #[inline(always)]
+    pub(crate) fn row(&self, s: usize) -> &[u32] {
+        &self.idx[self.start[s]..self.start[s + 1]]
+    }
+
+    /// The (index, value) terms of row `s` (after [`NonZeros::build`]).
+    #[inline(always)]
+    pub(crate) fn terms(&self, s: usize) -> &[(u32, f32)] {
+        &self.terms[self.start[s]..self.start[s + 1]]
+    }
+}
+
+/// One RMSProp update of every parameter (see [`crate::optim::RmsProp`] for the
+/// rule and the flushing of tiny values). Element-wise.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn rmsprop(
+    params: &mut [f32],
+    grads: &[f32],
+    v: &mut [f32],
+    lr: f32,
+    rho: f32,
+    eps: f32,
+    eps_inside: bool,
+    tiny_grad: f32,
+    tiny_param: f32,
+) {
+    let one_minus_rho = 1.0 - rho;
+    for ((p, &g), v) in params.iter_mut().zip(grads).zip(v.iter_mut()) {
+        let g = if g.abs() < tiny_grad { 0.0 } else { g };
+        let nv = rho * *v + one_minus_rho * (g * g);
+        *v = if nv < f32::MIN_POSITIVE { 0.0 } else { nv };
+        let den = if eps_inside {
+            (*v + eps).sqrt()
+        } else {
+            v.sqrt() + eps
+        };
+        let np = *p - lr * g / den;
+        *p = if np.abs() < tiny_param { 0.0 } else { np };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_the_portable_path_is_always_supported() {
+        for p in KernelPath::ALL {
+            assert_eq!(KernelPath::from_name(p.name()), Some(p));
+        }
+        assert_eq!(KernelPath::from_name("sse9"), None);
+        assert_eq!(KernelPath::supported().last(), Some(&KernelPath::Portable));
+        assert!(KernelPath::detect().is_supported());
+    }
+
+    #[test]
+    fn with_path_forces_and_restores_the_thread_path() {
+        let before = active_path();
+        let inside = with_path(KernelPath::Portable, active_path).unwrap();
+        assert_eq!(inside, KernelPath::Portable);
+        assert_eq!(active_path(), before);
+        for p in KernelPath::ALL.into_iter().filter(|p| !p.is_supported()) {
+            let e = with_path(p, || ()).unwrap_err().to_string();
+            assert!(e.contains("not supported"), "{e}");
+        }
+    }
+
+    /// Sums of many terms whose rounding differs between a fused and an unfused
+    /// multiply-add, so that a path that did not fuse, or reordered, would differ.
+    fn awkward(n: usize, seed: u32) -> Vec<f32> {
+        let mut s = seed.wrapping_mul(2654435761).wrapping_add(1);
+        (0..n)
+            .map(|_| {
+                s ^= s << 13;
+                s ^= s >> 17;
+                s ^= s << 5;
+                (s as f32 / u32::MAX as f32 - 0.5) * 3.1
+            })
+            .collect()
+    }
+
+    #[test]
+    fn accumulate_is_a_fused_chain_in_term_order_on_every_path() {
+        let (terms_n, width) = (37, 64 + 16 + 8 + 4 + 3);
+        let mat = awkward(terms_n * width, 1);
+        let coef = awkward(terms_n, 2);
+        let bias = awkward(width, 3);
+        // the scalar definition, term by term
+        let want: Vec<f32> = (0..width)
+            .map(|k| {
+                let mut a = bias[k];
+                for t in 0..terms_n {
+                    a = coef[t].mul_add(mat[t * width + k], a);
+                }
+                a
+            })
+            .collect();
+        let unfused: Vec<f32> = (0..width)
+            .map(|k| {
+                let mut a = bias[k];
+                for t in 0..terms_n {
+                    a += coef[t] * mat[t * width + k];
+                }
+                a
+            })
+            .collect();
+        assert_ne!(want, unfused, "the data must tell fused from unfused sums");
+        for p in KernelPath::supported() {
+            let got = with_path(p, || {
+                dispatch(
+                    #[inline(always)]
+                    || {
+                        let mut out = vec![0.0; width];
+                        let terms = coef.iter().copied().enumerate();
+                        accumulate(&mut out, Start::From(&bias), terms, &mat, width);
+                        out
+                    },
+                )
+            })
+            .unwrap();
+            assert_eq!(got, want, "path {p}");
+        }
+    }
+
+    #[test]
+    fn accumulate_pair_equals_two_accumulates_bit_for_bit() {
+        for width in [64, 16, 80, 19] {
+            let rows = 20;
+            let mat = awkward(rows * width, 4);
+            let bias = awkward(width, 5);
+            let vals = awkward(12, 6);
+            let t0: Vec<(u32, f32)> = (0..7).map(|m| ((m * 3) as u32, vals[m])).collect();
+            let t1: Vec<(u32, f32)> = (0..12).map(|m| (m as u32, vals[11 - m])).collect();
+            for p in KernelPath::supported() {
+                with_path(p, || {
+                    let (mut a, mut b) = (vec![0.0; width], vec![0.0; width]);
+                    accumulate_pair(&mut a, &mut b, Start::From(&bias), &t0, &t1, &mat, width);
+                    for (out, t) in [(&a, &t0), (&b, &t1)] {
+                        let mut want = vec![0.0; width];
+                        let terms = t.iter().map(|&(i, c)| (i as usize, c));
+                        accumulate(&mut want, Start::From(&bias), terms, &mat, width);
+                        assert_eq!(out, &want, "path {p}, width {width}");
+                    }
+                })
+                .unwrap();
+            }
+        }
+    }
+
+    #[test]
+    fn non_zeros_list_the_nonzero_entries_of_each_row_in_order() {
+        let x = [0.0, 1.5, 0.0, -2.0, 0.0, 0.0, 3.0, 0.0];
+        let mut nz = NonZeros::default();
+        nz.build(&x, 4, 2);
+        assert_eq!(nz.row(0), &[1, 3]);
+        assert_eq!(nz.row(1), &[2]);
+        assert_eq!(nz.terms(0), &[(1, 1.5), (3, -2.0)]);
+        let mut by_col = NonZeros::default();
+        by_col.transpose_of(&nz, 4, 2);
+        assert_eq!(by_col.row(1), &[0]);
+        assert_eq!(by_col.row(2), &[1]);
+        assert_eq!(by_col.row(3), &[0]);
+        assert!(by_col.row(0).is_empty());
+    }
+}
