@@ -218,6 +218,25 @@ pub(crate) trait Simd: Copy {
     fn store(self, dst: &mut [f32], v: Self::V);
     /// `a * b + c`, one rounding per lane.
     fn fma(self, a: Self::V, b: Self::V, c: Self::V) -> Self::V;
+    /// Bit `i` set where lane `i` of `v` is not zero (NaN counts as not zero).
+    fn nonzero_bits(self, v: Self::V) -> u32;
+    /// Writes the lanes of `v` whose bit is set in `bits`, in lane order, to
+    /// `vals`, and their lane numbers plus `base` to `idx` (both exactly
+    /// `bits.count_ones()` long).
+    #[inline(always)]
+    fn compress(self, v: Self::V, bits: u32, base: u32, idx: &mut [u32], vals: &mut [f32]) {
+        let mut lanes = [0.0f32; 16];
+        self.store(&mut lanes, v);
+        let mut m = bits;
+        let mut k = 0;
+        while m != 0 {
+            let i = m.trailing_zeros();
+            idx[k] = base + i;
+            vals[k] = lanes[i as usize];
+            k += 1;
+            m &= m - 1;
+        }
+    }
     /// A vector of 4 values (the Q-values of one sample).
     type V4: Copy;
     /// Every lane of a 4-vector `v`.
@@ -252,6 +271,10 @@ impl Simd for Scalar {
     #[inline(always)]
     fn fma(self, a: f32, b: f32, c: f32) -> f32 {
         a.mul_add(b, c)
+    }
+    #[inline(always)]
+    fn nonzero_bits(self, v: f32) -> u32 {
+        (v != 0.0) as u32
     }
     type V4 = [f32; 4];
     #[inline(always)]
@@ -331,6 +354,24 @@ mod x86 {
             // SAFETY: as for `splat`
             unsafe { _mm512_fmadd_ps(a, b, c) }
         }
+        #[inline(always)]
+        fn nonzero_bits(self, v: __m512) -> u32 {
+            // SAFETY: as for `splat`; unordered (NaN) compares as not equal
+            unsafe { _mm512_cmp_ps_mask::<_CMP_NEQ_UQ>(v, _mm512_setzero_ps()) as u32 }
+        }
+        #[inline(always)]
+        fn compress(self, v: __m512, bits: u32, base: u32, idx: &mut [u32], vals: &mut [f32]) {
+            let n = bits.count_ones() as usize;
+            let (idx, vals) = (&mut idx[..n], &mut vals[..n]);
+            // SAFETY: AVX-512F runs (as for `splat`); the stores write exactly
+            // the `n` set lanes, and both slices hold `n` values
+            unsafe {
+                let iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+                let at = _mm512_add_epi32(iota, _mm512_set1_epi32(base as i32));
+                _mm512_mask_compressstoreu_ps(vals.as_mut_ptr(), bits as u16, v);
+                _mm512_mask_compressstoreu_epi32(idx.as_mut_ptr().cast(), bits as u16, at);
+            }
+        }
         type V4 = __m128;
         #[inline(always)]
         fn splat4(self, v: f32) -> __m128 {
@@ -380,6 +421,14 @@ mod x86 {
         fn fma(self, a: __m256, b: __m256, c: __m256) -> __m256 {
             // SAFETY: as for `splat`
             unsafe { _mm256_fmadd_ps(a, b, c) }
+        }
+        #[inline(always)]
+        fn nonzero_bits(self, v: __m256) -> u32 {
+            // SAFETY: as for `splat`; unordered (NaN) compares as not equal
+            unsafe {
+                let ne = _mm256_cmp_ps::<_CMP_NEQ_UQ>(v, _mm256_setzero_ps());
+                _mm256_movemask_ps(ne) as u32
+            }
         }
         type V4 = __m128;
         #[inline(always)]
@@ -620,8 +669,10 @@ dispatched! {
         out0: &mut [f32],
         out1: &mut [f32],
         start: Start,
-        terms0: &[(u32, f32)],
-        terms1: &[(u32, f32)],
+        idx0: &[u32],
+        vals0: &[f32],
+        idx1: &[u32],
+        vals1: &[f32],
         mat: &[f32],
         stride: usize,
     )
@@ -634,24 +685,27 @@ fn accumulate_pair_in<S: Simd>(
     out0: &mut [f32],
     out1: &mut [f32],
     start: Start,
-    terms0: &[(u32, f32)],
-    terms1: &[(u32, f32)],
+    idx0: &[u32],
+    vals0: &[f32],
+    idx1: &[u32],
+    vals1: &[f32],
     mat: &[f32],
     stride: usize,
 ) {
     let (n, l) = (out0.len(), S::LANES);
     debug_assert_eq!(n, out1.len());
+    let terms = [(idx0, vals0), (idx1, vals1)];
     let mut j = 0;
     while j + 4 * l <= n {
-        let (a0, a1) = block_pair::<S, 4>(s, [out0, out1], start, [terms0, terms1], mat, stride, j);
+        let (a0, a1) = block_pair::<S, 4>(s, [out0, out1], start, terms, mat, stride, j);
         for r in 0..4 {
             s.store(&mut out0[j + r * l..], a0[r]);
             s.store(&mut out1[j + r * l..], a1[r]);
         }
         j += 4 * l;
     }
-    for (o, t) in [(out0, terms0), (out1, terms1)] {
-        let rest = t.iter().map(|&(i, c)| (i as usize, c));
+    for (o, (idx, vals)) in [out0, out1].into_iter().zip(terms) {
+        let rest = idx.iter().zip(vals).map(|(&i, &c)| (i as usize, c));
         let mut k = j;
         while k + l <= n {
             block::<S, 1, _>(s, o, start, rest.clone(), mat, stride, k);
@@ -664,12 +718,15 @@ fn accumulate_pair_in<S: Simd>(
     }
 }
 
+/// The terms of one sample: indices and values.
+type Terms<'a> = (&'a [u32], &'a [f32]);
+
 #[inline(always)]
 fn block_pair<S: Simd, const R: usize>(
     s: S,
     out: [&[f32]; 2],
     start: Start,
-    terms: [&[(u32, f32)]; 2],
+    terms: [Terms; 2],
     mat: &[f32],
     stride: usize,
     j: usize,
@@ -685,20 +742,21 @@ fn block_pair<S: Simd, const R: usize>(
         let at = t as usize * stride + j;
         &mat[at..at + len]
     }
-    let common = terms[0].len().min(terms[1].len());
-    for (&(t0, c0), &(t1, c1)) in terms[0].iter().zip(terms[1]) {
+    let [(i0, v0), (i1, v1)] = terms;
+    let common = i0.len().min(i1.len());
+    for m in 0..common {
         let (r0, r1) = (
-            row(mat, t0, stride, j, R * l),
-            row(mat, t1, stride, j, R * l),
+            row(mat, i0[m], stride, j, R * l),
+            row(mat, i1[m], stride, j, R * l),
         );
-        let (c0, c1) = (s.splat(c0), s.splat(c1));
+        let (c0, c1) = (s.splat(v0[m]), s.splat(v1[m]));
         for r in 0..R {
             a0[r] = s.fma(c0, s.load(&r0[r * l..]), a0[r]);
             a1[r] = s.fma(c1, s.load(&r1[r * l..]), a1[r]);
         }
     }
-    for (a, t) in [(&mut a0, terms[0]), (&mut a1, terms[1])] {
-        for &(ti, c) in &t[common..] {
+    for (a, (idx, vals)) in [(&mut a0, (i0, v0)), (&mut a1, (i1, v1))] {
+        for (&ti, &c) in idx[common..].iter().zip(&vals[common..]) {
             let (rw, c) = (row(mat, ti, stride, j, R * l), s.splat(c));
             for r in 0..R {
                 a[r] = s.fma(c, s.load(&rw[r * l..]), a[r]);
@@ -1009,41 +1067,25 @@ fn dense_block<S: Simd, const G: usize>(
 #[derive(Clone, Debug, Default)]
 pub(crate) struct NonZeros {
     idx: Vec<u32>,
-    terms: Vec<(u32, f32)>,
+    vals: Vec<f32>,
     start: Vec<usize>,
 }
 
 impl NonZeros {
-    /// The lists of the `batch` rows of `n` values of `x`.
-    #[inline(always)]
+    /// The lists of the `batch` rows of `n` values of `x` (NaN counts as
+    /// non-zero).
+    #[inline]
     pub(crate) fn build(&mut self, x: &[f32], n: usize, batch: usize) {
         self.idx.resize(batch * n, 0);
-        self.terms.resize(batch * n, (0, 0.0));
+        self.vals.resize(batch * n, 0.0);
         self.start.clear();
         self.start.push(0);
-        let mut k = 0;
-        for row in x[..batch * n].chunks_exact(n) {
-            for (c, chunk) in row.chunks(64).enumerate() {
-                let mut m = 0u64;
-                for (i, &v) in chunk.iter().enumerate() {
-                    m |= ((v != 0.0) as u64) << i;
-                }
-                while m != 0 {
-                    let i = m.trailing_zeros();
-                    let at = (c * 64) as u32 + i;
-                    self.idx[k] = at;
-                    self.terms[k] = (at, chunk[i as usize]);
-                    k += 1;
-                    m &= m - 1;
-                }
-            }
-            self.start.push(k);
-        }
+        nonzeros_build(self, x, n, batch);
     }
 
     /// The lists by column of `src` (lists by row over `cols` columns, `rows`
     /// rows): for each column, the rows where it is non-zero, ascending. (Only
-    /// the indices are transposed; [`NonZeros::terms`] of the result is empty.)
+    /// the indices are transposed; the result has no values.)
     #[inline(always)]
     pub(crate) fn transpose_of(&mut self, src: &NonZeros, cols: usize, rows: usize) {
         self.start.clear();
@@ -1071,10 +1113,49 @@ impl NonZeros {
         &self.idx[self.start[s]..self.start[s + 1]]
     }
 
-    /// The (index, value) terms of row `s` (after [`NonZeros::build`]).
+    /// The indices and values of row `s` (after [`NonZeros::build`]).
     #[inline(always)]
-    pub(crate) fn terms(&self, s: usize) -> &[(u32, f32)] {
-        &self.terms[self.start[s]..self.start[s + 1]]
+    pub(crate) fn terms(&self, s: usize) -> (&[u32], &[f32]) {
+        let r = self.start[s]..self.start[s + 1];
+        (&self.idx[r.clone()], &self.vals[r])
+    }
+}
+
+dispatched! {
+    /// The body of [`NonZeros::build`] (buffers sized, `start` holding the
+    /// first 0): one vector compare per `LANES` values, then the set bits in
+    /// ascending order.
+    fn nonzeros_build / nonzeros_build_avx512 / nonzeros_build_avx2 = nonzeros_build_in(
+        nz: &mut NonZeros,
+        x: &[f32],
+        n: usize,
+        batch: usize,
+    )
+}
+
+#[inline(always)]
+fn nonzeros_build_in<S: Simd>(s: S, nz: &mut NonZeros, x: &[f32], n: usize, batch: usize) {
+    let l = S::LANES;
+    let mut k = 0;
+    let (idx, vals) = (&mut nz.idx[..batch * n], &mut nz.vals[..batch * n]);
+    for row in x[..batch * n].chunks_exact(n) {
+        let mut c = 0;
+        while c + l <= n {
+            let v = s.load(&row[c..]);
+            let bits = s.nonzero_bits(v);
+            let m = bits.count_ones() as usize;
+            s.compress(v, bits, c as u32, &mut idx[k..k + m], &mut vals[k..k + m]);
+            k += m;
+            c += l;
+        }
+        for (i, &v) in row.iter().enumerate().skip(c) {
+            if v != 0.0 {
+                idx[k] = i as u32;
+                vals[k] = v;
+                k += 1;
+            }
+        }
+        nz.start.push(k);
     }
 }
 
@@ -1203,7 +1284,11 @@ mod tests {
             for p in KernelPath::supported() {
                 with_path(p, || {
                     let (mut a, mut b) = (vec![0.0; width], vec![0.0; width]);
-                    accumulate_pair(&mut a, &mut b, Start::From(&bias), &t0, &t1, &mat, width);
+                    let split =
+                        |t: &[(u32, f32)]| -> (Vec<u32>, Vec<f32>) { t.iter().copied().unzip() };
+                    let ((i0, v0), (i1, v1)) = (split(&t0), split(&t1));
+                    let start = Start::From(&bias);
+                    accumulate_pair(&mut a, &mut b, start, &i0, &v0, &i1, &v1, &mat, width);
                     for (out, t) in [(&a, &t0), (&b, &t1)] {
                         let mut want = vec![0.0; width];
                         let terms = t.iter().map(|&(i, c)| (i as usize, c));
@@ -1217,13 +1302,47 @@ mod tests {
     }
 
     #[test]
+    fn non_zeros_are_the_same_on_every_path_for_any_row_length() {
+        for n in [1, 7, 16, 17, 33, 65] {
+            let mut x = awkward(3 * n, n as u32);
+            for (i, v) in x.iter_mut().enumerate() {
+                if i % 3 != 1 {
+                    *v = if i % 7 == 0 { -0.0 } else { 0.0 };
+                }
+            }
+            x[n / 2] = f32::NAN;
+            let want: Vec<Vec<(u32, u32)>> = x
+                .chunks(n)
+                .map(|row| {
+                    let nz = row.iter().enumerate().filter(|(_, v)| **v != 0.0);
+                    nz.map(|(i, v)| (i as u32, v.to_bits())).collect()
+                })
+                .collect();
+            for p in KernelPath::supported() {
+                let mut nz = NonZeros::default();
+                with_path(p, || nz.build(&x, n, 3)).unwrap();
+                for (r, w) in want.iter().enumerate() {
+                    let (idx, vals) = nz.terms(r);
+                    let got: Vec<(u32, u32)> = idx
+                        .iter()
+                        .zip(vals)
+                        .map(|(&i, v)| (i, v.to_bits()))
+                        .collect();
+                    assert_eq!(&got, w, "path {p}, n {n}, row {r}");
+                    assert_eq!(nz.row(r), idx);
+                }
+            }
+        }
+    }
+
+    #[test]
     fn non_zeros_list_the_nonzero_entries_of_each_row_in_order() {
         let x = [0.0, 1.5, 0.0, -2.0, 0.0, 0.0, 3.0, 0.0];
         let mut nz = NonZeros::default();
         nz.build(&x, 4, 2);
         assert_eq!(nz.row(0), &[1, 3]);
         assert_eq!(nz.row(1), &[2]);
-        assert_eq!(nz.terms(0), &[(1, 1.5), (3, -2.0)]);
+        assert_eq!(nz.terms(0), (&[1u32, 3][..], &[1.5f32, -2.0][..]));
         let mut by_col = NonZeros::default();
         by_col.transpose_of(&nz, 4, 2);
         assert_eq!(by_col.row(1), &[0]);

@@ -428,12 +428,13 @@ impl QNetwork {
                 let mut pairs = out.chunks_exact_mut(2 * nout);
                 for (p, two) in pairs.by_ref().enumerate() {
                     let (o0, o1) = two.split_at_mut(nout);
-                    let (t0, t1) = (nz.terms(2 * p), nz.terms(2 * p + 1));
-                    accumulate_pair(o0, o1, Start::From(b), t0, t1, w, nout);
+                    let ((i0, v0), (i1, v1)) = (nz.terms(2 * p), nz.terms(2 * p + 1));
+                    accumulate_pair(o0, o1, Start::From(b), i0, v0, i1, v1, w, nout);
                 }
                 let last = pairs.into_remainder();
                 if !last.is_empty() {
-                    let terms = nz.terms(batch - 1).iter().map(|&(i, c)| (i as usize, c));
+                    let (idx, vals) = nz.terms(batch - 1);
+                    let terms = idx.iter().zip(vals).map(|(&i, &c)| (i as usize, c));
                     accumulate(last, Start::From(b), terms, w, nout);
                 }
             } else {

@@ -130,17 +130,35 @@ impl Store {
         for (v, &l) in x[..ol].iter_mut().zip(&b[..ol]) {
             *v = l as f32 * 0.5;
         }
-        x[ol..].copy_from_slice(&f[..hl]);
+        copy_short(&mut x[ol..], &f[..hl]);
         let x = &mut out.x_next[row * n..(row + 1) * n];
         for (v, &l) in x[..ol].iter_mut().zip(&b[ol..]) {
             *v = l as f32 * 0.5;
         }
-        x[ol..].copy_from_slice(&f[hl..2 * hl]);
+        copy_short(&mut x[ol..], &f[hl..2 * hl]);
         let m = self.meta[i];
         out.actions[row] = (m & 3) as usize;
         out.rewards[row] = f[2 * hl];
         out.bootstrap[row] =
             m & TERMINATED == 0 && (m & TRUNCATED == 0 || truncation == Truncation::Bootstrap);
+    }
+}
+
+/// `dst.copy_from_slice(src)` for the few values of a history, 8 at a time in
+/// fixed-size moves (a `copy_from_slice` of 16 values is a call to `memcpy`,
+/// measured as 6% of a learning step).
+#[inline]
+fn copy_short(dst: &mut [f32], src: &[f32]) {
+    assert_eq!(dst.len(), src.len());
+    let mut d = dst.chunks_exact_mut(8);
+    let mut s = src.chunks_exact(8);
+    for (d, s) in d.by_ref().zip(s.by_ref()) {
+        let s: &[f32; 8] = s.try_into().expect("8 values");
+        let d: &mut [f32; 8] = d.try_into().expect("8 values");
+        *d = *s;
+    }
+    for (d, &s) in d.into_remainder().iter_mut().zip(s.remainder()) {
+        *d = s;
     }
 }
 
