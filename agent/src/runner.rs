@@ -118,9 +118,9 @@ where
     let mut samplers = Vec::with_capacity(worlds.len());
     for w in worlds {
         envs.push(Env::new(w, config.env)?);
-        samplers.push(StartSampler::new(
+        samplers.push(StartSampler::from_config(
             w,
-            config.env.view,
+            &config.env,
             config.expansion_episodes,
         )?);
     }

@@ -7,17 +7,22 @@ use serde::{Deserialize, Serialize};
 pub enum Cell {
     /// Black (level 0): off the path.
     Background,
-    /// Gray (level [`Cell::PATH_LEVEL`]): the path the agent should follow.
+    /// Gray (one level in 1..=254 per world, [`Cell::PATH_LEVEL`] = 150 for
+    /// generated worlds; see [`crate::World::path_level`]): the path the agent
+    /// should follow.
     Path,
     /// White (level 255): a target pixel; it always lies on the path.
     Target,
 }
 
 impl Cell {
-    /// The 8-bit gray level of a path pixel.
-    pub const PATH_LEVEL: u8 = 128;
+    /// The 8-bit gray level of a path pixel in generated worlds: 150, the level of
+    /// Fig. 1 and of the code's generator (`PathWorldGenerator.PATH_COLOR`). A world
+    /// read from a PNG keeps its own level ([`crate::World::path_level`]).
+    pub const PATH_LEVEL: u8 = 150;
 
-    /// The 8-bit gray level this cell is stored as in a PNG.
+    /// The 8-bit gray level this cell has in a generated world (path at
+    /// [`Cell::PATH_LEVEL`]); [`crate::World::level`] gives a world's own level.
     pub const fn level(self) -> u8 {
         match self {
             Cell::Background => 0,
@@ -26,18 +31,19 @@ impl Cell {
         }
     }
 
-    /// The cell stored as `level`, or `None` for any other gray level.
-    pub const fn from_level(level: u8) -> Option<Cell> {
+    /// The cell a PNG level stands for: 0 background, 255 target, every level in
+    /// between a path level (a world holds only one of them; the PNG loader checks).
+    pub const fn from_level(level: u8) -> Cell {
         match level {
-            0 => Some(Cell::Background),
-            Cell::PATH_LEVEL => Some(Cell::Path),
-            255 => Some(Cell::Target),
-            _ => None,
+            0 => Cell::Background,
+            255 => Cell::Target,
+            _ => Cell::Path,
         }
     }
 
-    /// The value the agent observes: 0 for background, 0.5 for path, 1 for target
-    /// (the gray level divided by 255, rounded to the three values).
+    /// The value the agent observes under today's scale
+    /// ([`crate::task::ObservationScale::Halves`]): 0 for background, 0.5 for
+    /// path, 1 for target, whatever the path's gray level.
     pub const fn intensity(self) -> f32 {
         match self {
             Cell::Background => 0.0,

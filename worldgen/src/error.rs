@@ -20,8 +20,10 @@ pub enum WorldError {
         /// Height expected, in pixels.
         want_h: u32,
     },
-    /// A pixel has a gray level other than 0 (background), 128 (path) or 255 (target).
-    #[error("stray gray level {level} at pixel ({x}, {y}) ({count} such pixels); use only 0 (background), 128 (path) and 255 (target)")]
+    /// Pixels have a gray level in 1..=254 other than the path's: a world has
+    /// one path level (the most common level in 1..=254), besides 0 (background) and 255
+    /// (target).
+    #[error("stray gray level {level} at pixel ({x}, {y}) ({count} such pixels): the path is already level {path_level}; use one gray level (1..=254) for the path, 0 for the background and 255 for the target")]
     StrayLevel {
         /// Column of the first such pixel.
         x: u32,
@@ -29,9 +31,14 @@ pub enum WorldError {
         y: u32,
         /// Its gray level.
         level: u8,
-        /// How many pixels have a stray level.
+        /// The path level: the most common level in 1..=254.
+        path_level: u8,
+        /// How many pixels have a level in 1..=254 other than `path_level`.
         count: usize,
     },
+    /// A path level outside 1..=254 was asked for.
+    #[error("path level {0} is out of range; the path must be a gray level in 1..=254 (0 is the background, 255 the target)")]
+    BadPathLevel(u8),
     /// The image has colour channels that differ, or an alpha channel that is not opaque.
     #[error("pixel ({x}, {y}) is not gray (channels differ or it is transparent); save the image as 8-bit grayscale")]
     NotGray {
@@ -44,7 +51,7 @@ pub enum WorldError {
     #[error("no target: no pixel has level 255; draw the target in white on the path")]
     NoTarget,
     /// No pixel is gray.
-    #[error("no path: no pixel has level 128; draw the path in gray (128)")]
+    #[error("no path: no pixel has a gray level in 1..=254; draw the path in one gray level, for example 150")]
     NoPath,
     /// Path and target pixels form more than one 4-connected component.
     #[error("the path is in {components} pieces (4-connected), the piece holding ({x}, {y}) is apart from the first; join them into one path")]

@@ -4,11 +4,14 @@
 //!
 //! Geometry common to all kinds: the path is one pixel wide, lies at least
 //! [`MARGIN`] pixels from the border (so the view around any path pixel is inside
-//! the map), and the target is [`TARGET_LEN`] consecutive path pixels.
+//! the map), and the target covers [`TARGET_SPAN`] consecutive path pixels: as a
+//! plus of 5 pixels centred on the middle one (the code's filled circle of radius
+//! 1, [`TargetShape::Plus`], the default) or as those 3 pixels alone
+//! ([`TargetShape::Line`]).
 
 use crate::cell::Cell;
 use crate::geom::{polyline4, simple_chain};
-use crate::spec::{Kind, WorldSpec, STATIC_SIZE};
+use crate::spec::{Kind, TargetShape, WorldSpec, STATIC_SIZE};
 use crate::world::World;
 use glam::{DVec2, IVec2};
 use rand::{Rng, SeedableRng};
@@ -16,8 +19,9 @@ use rand_chacha::ChaCha8Rng;
 
 /// Pixels kept free between the path and the border.
 pub const MARGIN: i32 = 3;
-/// Number of target pixels, laid along the path.
-pub const TARGET_LEN: usize = 3;
+/// Number of consecutive path pixels the target covers, for both shapes: the
+/// line is these 3 pixels, the plus is centred on the middle one.
+pub const TARGET_SPAN: usize = 3;
 /// Smallest Chebyshev distance between two segments of a multi-corner path that are
 /// not neighbours along it. It equals the view size, so one 7 x 7 view never shows
 /// two such segments. It also makes every inner segment at least this long.
@@ -35,12 +39,15 @@ pub const MULTI_CORNER_RESTARTS: u32 = 64;
 /// Tries per segment of the multi-corner walk before a restart.
 pub const SEGMENT_TRIES: u32 = 24;
 
-/// Vertices of the static world's path, from the left end of the horizontal leg,
-/// through the corner, to the top end of the vertical leg.
-pub const STATIC_VERTICES: [IVec2; 3] = [IVec2::new(8, 61), IVec2::new(45, 61), IVec2::new(45, 8)];
-/// Index along the static path (from its left end) of its first target pixel:
-/// the target is (45, 32), (45, 31), (45, 30).
-pub const STATIC_TARGET_INDEX: usize = 66;
+/// Vertices of the static world's path (Fig. 1), from the right end of the
+/// horizontal leg (39, 18), through the corner (15, 18) at the top left of the L,
+/// to the bottom end of the vertical leg (15, 53).
+pub const STATIC_VERTICES: [IVec2; 3] =
+    [IVec2::new(39, 18), IVec2::new(15, 18), IVec2::new(15, 53)];
+/// Index along the static path (from the end of the horizontal leg) of the first
+/// of the [`TARGET_SPAN`] path pixels under the target: (15, 36), (15, 37),
+/// (15, 38); the plus is centred on (15, 37) with arms (14, 37) and (16, 37).
+pub const STATIC_TARGET_INDEX: usize = 42;
 
 /// Stream numbers: one ChaCha stream per kind.
 const STREAM_ONE_CORNER: u64 = 1;
@@ -73,19 +80,32 @@ pub(crate) fn generate(spec: &WorldSpec) -> World {
             multi_corner(spec.seed(), w, h, c.min, c.max.min(max_corners(w, h)))
         }
     };
-    build(w, h, &walk, target)
+    build(w, h, &walk, target, spec.target())
 }
 
-/// Lays the walk (made a simple chain) and the target on a blank map.
-fn build(w: u32, h: u32, walk: &[IVec2], target: usize) -> World {
+/// Lays the walk (made a simple chain) and the target on a blank map: the path
+/// pixels `target..target + TARGET_SPAN` of the chain, as a line, or as a plus
+/// centred on the middle one.
+fn build(w: u32, h: u32, walk: &[IVec2], target: usize, shape: TargetShape) -> World {
     let chain = simple_chain(walk, w, h);
     let mut world = World::blank(w, h).expect("spec checked the size");
     for &p in &chain {
         world.set(p, Cell::Path);
     }
-    let t = target.min(chain.len().saturating_sub(TARGET_LEN));
-    for &p in chain.iter().skip(t).take(TARGET_LEN) {
-        world.set(p, Cell::Target);
+    let t = target.min(chain.len().saturating_sub(TARGET_SPAN));
+    match shape {
+        TargetShape::Line => {
+            for &p in chain.iter().skip(t).take(TARGET_SPAN) {
+                world.set(p, Cell::Target);
+            }
+        }
+        TargetShape::Plus => {
+            let centre = chain[(t + 1).min(chain.len() - 1)];
+            world.set(centre, Cell::Target);
+            for d in crate::geom::DIRS {
+                world.set(centre + d, Cell::Target);
+            }
+        }
     }
     world
 }
@@ -131,8 +151,8 @@ fn one_corner(seed: u64, w: u32, h: u32) -> (Vec<IVec2>, usize) {
 
 /// A target start index whose cells keep at least one cell away from every corner.
 fn pick_target(rng: &mut ChaCha8Rng, len: usize, corners: &[usize]) -> usize {
-    let last = len - TARGET_LEN;
-    let ok = |t: usize| corners.iter().all(|&c| c + 1 < t || c > t + TARGET_LEN);
+    let last = len - TARGET_SPAN;
+    let ok = |t: usize| corners.iter().all(|&c| c + 1 < t || c > t + TARGET_SPAN);
     let allowed: Vec<usize> = (0..=last).filter(|&t| ok(t)).collect();
     if allowed.is_empty() {
         rng.random_range(0..=last)

@@ -9,7 +9,9 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use worldgen::testset::GeneratedSize;
-use worldgen::{parse_size, CornerRange, Kind, Layout, TestSet, World, WorldParams, WorldSpec};
+use worldgen::{
+    parse_size, CornerRange, Kind, Layout, TargetShape, TestSet, World, WorldParams, WorldSpec,
+};
 
 const EXAMPLES: &str = "\
 Examples:
@@ -70,6 +72,10 @@ struct GenerateArgs {
     /// Turn the static world by a seeded angle in [0, 360) degrees (rotated only).
     #[arg(long)]
     any_angle: bool,
+    /// Target shape: plus (5 pixels, the code's filled circle of radius 1; the
+    /// default) or line (3 pixels along the path).
+    #[arg(long, value_name = "SHAPE", default_value = "plus")]
+    target: String,
     /// Write to FILE (atomically) instead of standard output.
     #[arg(short = 'o', long, value_name = "FILE")]
     output: Option<PathBuf>,
@@ -215,7 +221,8 @@ fn generate(a: GenerateArgs) -> Result<()> {
         bail!("no --kind given; try worldgen --kind multi-corner --seed 7 > world.png (see worldgen --help)");
     };
     let kind: Kind = kind.parse()?;
-    let p = params(a.size.as_deref(), a.corners.as_deref(), a.any_angle)?;
+    let mut p = params(a.size.as_deref(), a.corners.as_deref(), a.any_angle)?;
+    p.target = a.target.parse::<TargetShape>()?;
     let spec = WorldSpec::new(kind, a.seed, &p)?;
     let world = spec.generate();
     let bytes = match a.format {
@@ -230,7 +237,7 @@ fn generate(a: GenerateArgs) -> Result<()> {
 fn scaled_png(world: &World, scale: u32) -> Vec<u8> {
     let img = image::GrayImage::from_fn(world.width() * scale, world.height() * scale, |x, y| {
         let p = glam::IVec2::new((x / scale) as i32, (y / scale) as i32);
-        image::Luma([world.get(p).level()])
+        image::Luma([world.level(p)])
     });
     let mut out = std::io::Cursor::new(Vec::new());
     img.write_to(&mut out, image::ImageFormat::Png)
@@ -378,10 +385,11 @@ fn check(a: CheckArgs) -> Result<()> {
             };
             let starts = worldgen::valid_starts(&world, 7).len();
             println!(
-                "{}: ok: {}x{}, {path} path pixels ({targets} target), {shape}, {starts} valid starts",
+                "{}: ok: {}x{}, {path} path pixels at level {} ({targets} target), {shape}, {starts} valid starts",
                 a.file.display(),
                 world.width(),
-                world.height()
+                world.height(),
+                world.path_level()
             );
             Ok(())
         }

@@ -32,6 +32,14 @@ pub enum LayoutError {
 
 /// The path of a valid world read as a chain of cells from one end to the other.
 ///
+/// A *target blob* (a 4-connected group of target pixels, such as the code's
+/// 5-pixel plus or a 3 x 3 square) counts as one node of the path: the path may
+/// run into it from one side (the blob ends the path) or from two (the path goes
+/// on beyond it, as in Fig. 1), and pixels of the blob beside the path are not a
+/// branch. In `chain` the blob is crossed by a shortest 4-connected route through
+/// it between the path pixels on its two sides (the one blob pixel next to the
+/// path when the blob ends the path); its other pixels are left out.
+///
 /// *Corners* are where the path turns: chain index `i` turns when the directions
 /// `chain[i] - chain[i-k]` and `chain[i+k] - chain[i]` (`k` = [`CORNER_WINDOW`])
 /// differ by more than 50 degrees; turning indices less than `k` + 1 apart form one
@@ -40,8 +48,8 @@ pub enum LayoutError {
 /// direction over 4 cells of a digital line varies by at most 37 degrees).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Layout {
-    /// Path and target cells in order from one end to the other; the end with the
-    /// smaller row-major index comes first.
+    /// Path cells (and the target cells the path crosses) in order from one end
+    /// to the other; the end with the smaller row-major index comes first.
     pub chain: Vec<IVec2>,
     /// Indices into `chain` of the corners, ascending.
     pub corners: Vec<usize>,
@@ -49,43 +57,133 @@ pub struct Layout {
     pub targets: Vec<usize>,
 }
 
+/// A node of the path graph: a path pixel, or a whole target blob.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+enum Node {
+    /// A path pixel, by row-major index.
+    Pixel(usize),
+    /// A target blob, by its smallest row-major index.
+    Blob(usize),
+}
+
 impl Layout {
     /// Reads the chain of a valid world. Fails on branching or looping paths.
     pub fn from_world(world: &World) -> Result<Layout, LayoutError> {
-        let on = |p: IVec2| world.get(p).is_on_path();
-        let mut ends = Vec::new();
-        let mut count = 0;
-        for p in world.points() {
-            if !on(p) {
+        let n = world.cells().len();
+        // blob[i]: smallest row-major index of the target blob holding cell i
+        let mut blob = vec![usize::MAX; n];
+        let mut stack = Vec::new();
+        for i in 0..n {
+            if world.cells()[i] != Cell::Target || blob[i] != usize::MAX {
                 continue;
             }
+            blob[i] = i;
+            stack.push(i);
+            while let Some(j) = stack.pop() {
+                let p = world.point(j);
+                for d in DIRS {
+                    let q = p + d;
+                    if world.get(q) == Cell::Target && blob[world.index(q)] == usize::MAX {
+                        blob[world.index(q)] = i;
+                        stack.push(world.index(q));
+                    }
+                }
+            }
+        }
+        let node_of = |p: IVec2| -> Option<Node> {
+            match world.get(p) {
+                Cell::Background => None,
+                Cell::Path => Some(Node::Pixel(world.index(p))),
+                Cell::Target => Some(Node::Blob(blob[world.index(p)])),
+            }
+        };
+        // the blob cells of every blob, row-major
+        let mut blob_cells: std::collections::BTreeMap<usize, Vec<IVec2>> = Default::default();
+        for (i, &b) in blob.iter().enumerate() {
+            if b != usize::MAX {
+                blob_cells.entry(b).or_default().push(world.point(i));
+            }
+        }
+        // neighbours of a node, sorted and without repeats
+        let neighbours = |node: Node| -> Vec<Node> {
+            let cells: Vec<IVec2> = match node {
+                Node::Pixel(i) => vec![world.point(i)],
+                Node::Blob(b) => blob_cells[&b].clone(),
+            };
+            let mut out: Vec<Node> = cells
+                .iter()
+                .flat_map(|&p| DIRS.iter().map(move |&d| p + d))
+                .filter_map(node_of)
+                .filter(|&m| m != node)
+                .collect();
+            out.sort();
+            out.dedup();
+            out
+        };
+        let mut ends = Vec::new();
+        let mut count = 0;
+        for (i, (&cell, &b)) in world.cells().iter().zip(&blob).enumerate() {
+            let node = match cell {
+                Cell::Background => continue,
+                Cell::Path => Node::Pixel(i),
+                Cell::Target if b == i => Node::Blob(i),
+                Cell::Target => continue,
+            };
             count += 1;
-            let n = DIRS.iter().filter(|&&d| on(p + d)).count();
-            if n >= 3 {
+            let k = neighbours(node).len();
+            if k >= 3 {
+                let p = world.point(i);
                 return Err(LayoutError::Branch { x: p.x, y: p.y });
             }
-            if n <= 1 {
-                ends.push(p);
+            if k <= 1 {
+                ends.push(node);
             }
         }
         let Some(&first) = ends.first() else {
             return Err(LayoutError::Loop);
         };
-        let mut chain = Vec::with_capacity(count);
-        let mut prev: Option<IVec2> = None;
+        // walk the node chain
+        let mut nodes = Vec::with_capacity(count);
+        let mut prev: Option<Node> = None;
         let mut cur = first;
         loop {
-            chain.push(cur);
-            let next = DIRS
-                .iter()
-                .map(|&d| cur + d)
-                .find(|&q| on(q) && Some(q) != prev);
+            nodes.push(cur);
+            let next = neighbours(cur).into_iter().find(|&m| Some(m) != prev);
             match next {
-                Some(q) => {
+                Some(m) if nodes.len() <= count => {
                     prev = Some(cur);
-                    cur = q;
+                    cur = m;
                 }
-                None => break,
+                _ => break,
+            }
+        }
+        // expand nodes to cells
+        let mut chain = Vec::with_capacity(count);
+        for (k, &node) in nodes.iter().enumerate() {
+            match node {
+                Node::Pixel(i) => chain.push(world.point(i)),
+                Node::Blob(b) => {
+                    let cells = &blob_cells[&b];
+                    let touches = |c: IVec2, other: Option<&Node>| match other {
+                        Some(&Node::Pixel(i)) => crate::geom::manhattan(c, world.point(i)) == 1,
+                        _ => false,
+                    };
+                    let before = k.checked_sub(1).and_then(|j| nodes.get(j));
+                    let after = nodes.get(k + 1);
+                    let from = cells
+                        .iter()
+                        .copied()
+                        .find(|&c| touches(c, before))
+                        .or_else(|| cells.iter().copied().find(|&c| touches(c, after)))
+                        .unwrap_or(cells[0]);
+                    let route = match after {
+                        Some(_) if before.is_some() => {
+                            blob_route(world, from, |c| touches(c, after))
+                        }
+                        _ => vec![from],
+                    };
+                    chain.extend(route);
+                }
             }
         }
         let corners = find_corners(&chain);
@@ -125,6 +223,35 @@ impl Layout {
         let (lo, hi) = if from < t { (from, t) } else { (t, from) };
         self.corners.iter().filter(|&&c| c > lo && c < hi).count()
     }
+}
+
+/// A shortest 4-connected route over target cells from `from` to the first
+/// target cell (in breadth-first order, moves tried in [`DIRS`] order) that
+/// satisfies `goal`; both ends included.
+fn blob_route(world: &World, from: IVec2, goal: impl Fn(IVec2) -> bool) -> Vec<IVec2> {
+    let mut came: std::collections::BTreeMap<(i32, i32), IVec2> = Default::default();
+    let mut queue = std::collections::VecDeque::from([from]);
+    came.insert((from.x, from.y), from);
+    while let Some(p) = queue.pop_front() {
+        if goal(p) {
+            let mut route = vec![p];
+            let mut c = p;
+            while c != from {
+                c = came[&(c.x, c.y)];
+                route.push(c);
+            }
+            route.reverse();
+            return route;
+        }
+        for d in DIRS {
+            let q = p + d;
+            if world.get(q) == Cell::Target && !came.contains_key(&(q.x, q.y)) {
+                came.insert((q.x, q.y), p);
+                queue.push_back(q);
+            }
+        }
+    }
+    vec![from]
 }
 
 fn find_corners(chain: &[IVec2]) -> Vec<usize> {

@@ -111,6 +111,66 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), SpecError> {
     ))
 }
 
+/// The shape of a world's target.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum TargetShape {
+    /// The code's target (`PathWorldGenerator.render_target`: a filled circle of
+    /// radius 1): a plus of 5 pixels centred on a path pixel, 2 of its arms on
+    /// the path and 2 beside it. The default; Fig. 1's target.
+    #[default]
+    Plus,
+    /// 3 consecutive path pixels (the shape of this project before issue #11).
+    Line,
+}
+
+impl TargetShape {
+    /// Every shape, in documentation order.
+    pub const ALL: [TargetShape; 2] = [TargetShape::Plus, TargetShape::Line];
+
+    /// The name used on the command line and in JSON.
+    pub const fn name(self) -> &'static str {
+        match self {
+            TargetShape::Plus => "plus",
+            TargetShape::Line => "line",
+        }
+    }
+
+    /// Number of target pixels (5 or 3).
+    pub const fn pixels(self) -> usize {
+        match self {
+            TargetShape::Plus => 5,
+            TargetShape::Line => 3,
+        }
+    }
+
+    fn is_default(&self) -> bool {
+        *self == TargetShape::Plus
+    }
+}
+
+impl fmt::Display for TargetShape {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for TargetShape {
+    type Err = SpecError;
+    fn from_str(s: &str) -> Result<TargetShape, SpecError> {
+        TargetShape::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| SpecError::Parse {
+                what: "target shape",
+                text: s.to_string(),
+                expected: "plus or line",
+            })
+    }
+}
+
 /// Size of the static world and its rotations, in pixels.
 pub const STATIC_SIZE: u32 = 70;
 
@@ -123,6 +183,8 @@ pub struct WorldParams {
     pub corners: Option<CornerRange>,
     /// For `rotated`: turn by a seeded angle in [0, 360) degrees instead of a quarter turn.
     pub any_angle: bool,
+    /// Shape of the target, every kind (default [`TargetShape::Plus`], the code's).
+    pub target: TargetShape,
 }
 
 impl Default for WorldParams {
@@ -131,6 +193,7 @@ impl Default for WorldParams {
             size: (STATIC_SIZE, STATIC_SIZE),
             corners: None,
             any_angle: false,
+            target: TargetShape::Plus,
         }
     }
 }
@@ -147,6 +210,8 @@ pub struct WorldSpec {
     corners: Option<CornerRange>,
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     any_angle: bool,
+    #[serde(default, skip_serializing_if = "TargetShape::is_default")]
+    target: TargetShape,
 }
 
 impl WorldSpec {
@@ -225,6 +290,7 @@ impl WorldSpec {
             height: h,
             corners: (kind == Kind::MultiCorner).then(|| params.corners.unwrap_or_default()),
             any_angle: params.any_angle,
+            target: params.target,
         })
     }
 
@@ -259,6 +325,11 @@ impl WorldSpec {
         self.any_angle
     }
 
+    /// The shape of the target.
+    pub fn target(&self) -> TargetShape {
+        self.target
+    }
+
     /// A short human name, for example `multi-corner/seed=7/70x70/corners=2..6`.
     pub fn label(&self) -> String {
         let mut s = format!(
@@ -270,6 +341,9 @@ impl WorldSpec {
         }
         if self.any_angle {
             s += "/any-angle";
+        }
+        if self.target != TargetShape::Plus {
+            s += &format!("/target={}", self.target);
         }
         s
     }

@@ -9,7 +9,7 @@
 //! [`TEST_SEED_BASE`] = 2^63, held-out test worlds use `TEST_SEED_BASE + i`. The
 //! two ranges are disjoint by construction.
 
-use crate::path::{distances_to_target, is_valid_start, shows_vertical_line_only, Layout};
+use crate::path::{distances_to_target, is_valid_start, Layout};
 use crate::spec::{Kind, WorldParams, WorldSpec};
 use crate::world::World;
 use crate::SpecError;
@@ -96,12 +96,47 @@ pub enum StartFilter {
     Any,
     /// Starts whose route along the path to the target passes at least one corner.
     Corner,
-    /// Starts above the target (smaller row) whose view shows only a straight
-    /// vertical line, with no corner on the route (area 1 of Fig. 6).
-    Above,
-    /// As `Above`, below the target (area 2 of Fig. 6).
-    Below,
+    /// Valid starts inside an inclusive rectangle of the map, in pixels (the
+    /// areas of Fig. 6: [`AREA_1`], [`AREA_2`]).
+    Area(Area),
 }
+
+/// An inclusive rectangle of pixels, `x0..=x1` by `y0..=y1`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Area {
+    /// First column.
+    pub x0: i32,
+    /// Last column (included).
+    pub x1: i32,
+    /// First row.
+    pub y0: i32,
+    /// Last row (included).
+    pub y1: i32,
+}
+
+impl Area {
+    /// True if `p` lies in the rectangle.
+    pub fn contains(&self, p: IVec2) -> bool {
+        (self.x0..=self.x1).contains(&p.x) && (self.y0..=self.y1).contains(&p.y)
+    }
+}
+
+/// Area 1 of Fig. 6 on Fig. 1: x 12..=18, y 14..=36, the vertical leg above the
+/// target up to the corner.
+pub const AREA_1: Area = Area {
+    x0: 12,
+    x1: 18,
+    y0: 14,
+    y1: 36,
+};
+/// Area 2 of Fig. 6 on Fig. 1: x 12..=18, y 37..=56, the vertical leg below the
+/// target to its end.
+pub const AREA_2: Area = Area {
+    x0: 12,
+    x1: 18,
+    y0: 37,
+    y1: 56,
+};
 
 /// The names of the built-in sets, as accepted by [`TestSet::builtin`].
 pub const BUILTIN: [&str; 8] = [
@@ -179,16 +214,16 @@ impl TestSet {
             ),
             "above" => TestSet::from_worlds(
                 "above",
-                "static world, area 1 of Fig. 6: every start above the target whose view shows only the vertical line",
+                "static world, area 1 of Fig. 6 (x 12..18, y 14..36, above the target): every valid start in it",
                 static_world(),
-                StartFilter::Above,
+                StartFilter::Area(AREA_1),
                 None,
             ),
             "below" => TestSet::from_worlds(
                 "below",
-                "static world, area 2 of Fig. 6: every start below the target (above the corner) whose view shows only the vertical line",
+                "static world, area 2 of Fig. 6 (x 12..18, y 37..56, below the target): every valid start in it",
                 static_world(),
-                StartFilter::Below,
+                StartFilter::Area(AREA_2),
                 None,
             ),
             "one-corner" => TestSet::generated(Kind::OneCorner, size, params),
@@ -205,17 +240,28 @@ impl TestSet {
         }
     }
 
-    /// The `standard` set: the static world with 33 starts drawn without replacement
-    /// from all its valid starts by a fixed ChaCha8 stream (seed 0, stream 10).
+    /// The `standard` set: the static world with 33 distinct starts drawn by the
+    /// code's training rule ([`crate::task::StartRule::CodeBox`]: x, then y,
+    /// uniform in [15, 54], redrawn until the 7 x 7 view shows path and no target
+    /// pixel, and here also until the start is new) from a fixed ChaCha8 stream
+    /// (seed 0, stream 10). The report's own 33 starts are not known.
     pub fn standard() -> TestSet {
         let spec = WorldSpec::static_world();
         let world = spec.generate();
         let layout = Layout::from_world(&world).expect("the static world is a line");
         let dist = distances_to_target(&world);
-        let mut pool: Vec<IVec2> = crate::path::valid_starts(&world, VIEW);
+        let sampler =
+            crate::task::StartSampler::with_rule(&world, VIEW, 0, crate::task::StartRule::CodeBox)
+                .expect("Fig. 1 has valid starts in the code's box");
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         rng.set_stream(STREAM_STANDARD);
-        let mut picked = sample(&mut rng, &mut pool, STANDARD_STARTS);
+        let mut picked: Vec<IVec2> = Vec::with_capacity(STANDARD_STARTS);
+        while picked.len() < STANDARD_STARTS.min(sampler.len()) {
+            let p = sampler.sample(0, &mut rng);
+            if !picked.contains(&p) {
+                picked.push(p);
+            }
+        }
         picked.sort_by_key(|p| (p.y, p.x));
         let starts = picked
             .into_iter()
@@ -223,7 +269,7 @@ impl TestSet {
             .collect();
         TestSet {
             name: "standard".into(),
-            description: "static world, 33 starts drawn uniformly from its valid starts (ChaCha8 seed 0, stream 10)".into(),
+            description: "static world, 33 distinct starts drawn by the code's training rule (x, y uniform in [15, 54], redrawn until the view shows path and no target; ChaCha8 seed 0, stream 10)".into(),
             view: VIEW,
             worlds: vec![WorldRef {
                 source: WorldSource::Spec(spec),
@@ -287,7 +333,6 @@ impl TestSet {
                 source: e,
             })?;
             let dist = distances_to_target(&world);
-            let (tmin, tmax) = target_rows(&world);
             let mut pool: Vec<IVec2> = world
                 .points()
                 .filter(|&p| is_valid_start(&world, p, VIEW))
@@ -296,14 +341,7 @@ impl TestSet {
                     match filter {
                         StartFilter::Any => true,
                         StartFilter::Corner => corners >= 1,
-                        StartFilter::Above | StartFilter::Below => {
-                            let side = if filter == StartFilter::Above {
-                                p.y < tmin
-                            } else {
-                                p.y > tmax
-                            };
-                            side && corners == 0 && shows_vertical_line_only(&world, p, VIEW)
-                        }
+                        StartFilter::Area(a) => a.contains(p),
                     }
                 })
                 .collect();
@@ -347,13 +385,6 @@ impl TestSet {
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("a test set serialises") + "\n"
     }
-}
-
-fn target_rows(world: &World) -> (i32, i32) {
-    let t = world.targets();
-    let lo = t.iter().map(|p| p.y).min().unwrap_or(0);
-    let hi = t.iter().map(|p| p.y).max().unwrap_or(0);
-    (lo, hi)
 }
 
 fn make_start(world: usize, p: IVec2, w: &World, layout: &Layout, dist: &[u32]) -> Start {

@@ -17,6 +17,8 @@ pub const SIZE_RANGE: std::ops::RangeInclusive<u32> = 8..=4096;
 pub struct World {
     width: u32,
     height: u32,
+    /// Gray level of the path pixels in 1..=254 (see [`World::path_level`]).
+    path_level: u8,
     cells: Vec<Cell>,
 }
 
@@ -32,8 +34,48 @@ impl World {
         Ok(World {
             width,
             height,
+            path_level: Cell::PATH_LEVEL,
             cells: vec![Cell::Background; (width * height) as usize],
         })
+    }
+
+    /// The same world with its path pixels at gray level `level` (1..=254).
+    pub fn with_path_level(mut self, level: u8) -> Result<World, WorldError> {
+        if level == 0 || level == 255 {
+            return Err(WorldError::BadPathLevel(level));
+        }
+        self.path_level = level;
+        Ok(self)
+    }
+
+    /// Gray level of the path pixels, in 1..=254: [`Cell::PATH_LEVEL`] (150) for
+    /// generated worlds, the file's own level for a world read from a PNG, so
+    /// that [`World::to_png`] gives the file's pixel values back.
+    pub fn path_level(&self) -> u8 {
+        self.path_level
+    }
+
+    /// The 8-bit gray level of `cell` in this world: 0, [`World::path_level`] or 255.
+    pub fn level_of(&self, cell: Cell) -> u8 {
+        match cell {
+            Cell::Path => self.path_level,
+            other => other.level(),
+        }
+    }
+
+    /// The 8-bit gray level at `p` (outside the map reads as background, 0).
+    pub fn level(&self, p: IVec2) -> u8 {
+        self.level_of(self.get(p))
+    }
+
+    /// The largest gray level of the image, the divisor of the code's
+    /// observation scale: 255 when the world has a target pixel.
+    pub fn max_level(&self) -> u8 {
+        self.cells
+            .iter()
+            .map(|&c| self.level_of(c))
+            .max()
+            .unwrap_or(0)
     }
 
     /// A world from row-major cells; the length must be `width * height`.
@@ -171,7 +213,7 @@ impl World {
     /// cells (and the pinned version of the `image` crate), never on the machine.
     pub fn to_png(&self) -> Vec<u8> {
         use image::ImageEncoder;
-        let levels: Vec<u8> = self.cells.iter().map(|c| c.level()).collect();
+        let levels: Vec<u8> = self.cells.iter().map(|&c| self.level_of(c)).collect();
         let mut out = Vec::new();
         image::codecs::png::PngEncoder::new(&mut out)
             .write_image(
@@ -186,7 +228,10 @@ impl World {
 
     /// Decodes and validates a PNG. `expected` is the declared size; `None` accepts
     /// any size within [`SIZE_RANGE`]. Gray, gray+alpha, RGB and RGBA images are
-    /// accepted as long as every pixel is an opaque gray of one of the three levels.
+    /// accepted as long as every pixel is an opaque gray: 0 (background), 255
+    /// (target) or one path level in 1..=254, the same for every path pixel (the
+    /// code loads any such image). The world keeps that level, so
+    /// [`World::to_png`] gives the same pixel values back.
     pub fn from_png(bytes: &[u8], expected: Option<(u32, u32)>) -> Result<World, WorldError> {
         let img = image::load_from_memory_with_format(bytes, image::ImageFormat::Png)
             .map_err(|e| WorldError::NotPng(e.to_string()))?;
@@ -206,31 +251,39 @@ impl World {
         }
         let rgba = img.to_rgba8();
         let mut cells = Vec::with_capacity((w * h) as usize);
-        let mut stray: Option<(u32, u32, u8)> = None;
-        let mut stray_count = 0;
+        let mut counts = [0usize; 256];
         for (x, y, px) in rgba.enumerate_pixels() {
             let [r, g, b, a] = px.0;
             if r != g || g != b || a != 255 {
                 return Err(WorldError::NotGray { x, y });
             }
-            match Cell::from_level(r) {
-                Some(c) => cells.push(c),
-                None => {
-                    stray_count += 1;
-                    stray.get_or_insert((x, y, r));
-                    cells.push(Cell::Background);
-                }
+            counts[r as usize] += 1;
+            cells.push(Cell::from_level(r));
+        }
+        // the path level is the most common level in 1..=254 (ties: the lower)
+        let path_level = (1..=254u8)
+            .filter(|&l| counts[l as usize] > 0)
+            .max_by_key(|&l| (counts[l as usize], std::cmp::Reverse(l)));
+        if let Some(path_level) = path_level {
+            let path_pixels: usize = counts[1..=254].iter().sum();
+            let stray = rgba.enumerate_pixels().find(|(_, _, px)| {
+                let l = px.0[0];
+                l != 0 && l != 255 && l != path_level
+            });
+            if let Some((x, y, px)) = stray {
+                return Err(WorldError::StrayLevel {
+                    x,
+                    y,
+                    level: px.0[0],
+                    path_level,
+                    count: path_pixels - counts[path_level as usize],
+                });
             }
         }
-        if let Some((x, y, level)) = stray {
-            return Err(WorldError::StrayLevel {
-                x,
-                y,
-                level,
-                count: stray_count,
-            });
+        let mut world = World::from_cells(w, h, cells)?;
+        if let Some(level) = path_level {
+            world = world.with_path_level(level)?;
         }
-        let world = World::from_cells(w, h, cells)?;
         world.validate()?;
         Ok(world)
     }

@@ -54,7 +54,15 @@ fn ascii_and_json_formats() {
     let o = worldgen(&["--kind", "static", "--format", "ascii"]);
     let text = String::from_utf8(o.stdout).unwrap();
     assert_eq!(text.lines().count(), 70);
-    assert_eq!(text.matches('T').count(), 3);
+    assert_eq!(text.matches('T').count(), 5);
+    let o = worldgen(&["--kind", "static", "--format", "ascii", "--target", "line"]);
+    let line = String::from_utf8(o.stdout).unwrap();
+    assert_eq!(line.matches('T').count(), 3);
+    assert_eq!(line.lines().nth(37).unwrap().find('T'), Some(15));
+    check_refused(
+        &["--kind", "static", "--target", "ring"],
+        "cannot read target shape 'ring'",
+    );
     let o = worldgen(&["--kind", "one-corner", "--seed", "3", "--format", "json"]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["spec"]["kind"], "one-corner");
@@ -137,6 +145,21 @@ fn check_says_what_is_wrong_with_a_drawn_world() {
     let f = write(&d, "good.png", &png_of(70, 70, good));
     let o = worldgen(&["check", &f]);
     assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("at level 128"));
+    // any one path level in 1..=254 loads; a 3x3 target square ends the route
+    let square = |x: u32, y: u32| match (x, y) {
+        (41..=43, 19..=21) => 255,
+        (10..=40, 20) => 150,
+        _ => 0,
+    };
+    let f = write(&d, "square.png", &png_of(70, 70, square));
+    let o = worldgen(&["check", &f]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(
+        out.contains("at level 150") && out.contains("a line with 0 corners"),
+        "{out}"
+    );
 
     let f = write(&d, "small.png", &png_of(60, 70, good));
     check_refused(
@@ -169,7 +192,10 @@ fn check_says_what_is_wrong_with_a_drawn_world() {
             |x, y| if (x, y) == (3, 4) { 77 } else { good(x, y) },
         ),
     );
-    check_refused(&["check", &f], "stray gray level 77 at pixel (3, 4)");
+    check_refused(
+        &["check", &f],
+        "stray gray level 77 at pixel (3, 4) (1 such pixels): the path is already level 128",
+    );
     let bytes = png_of(70, 70, good);
     let f = write(&d, "cut.png", &bytes[..bytes.len() / 2]);
     check_refused(&["check", &f], "not a readable PNG");
