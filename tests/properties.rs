@@ -3,9 +3,23 @@
 use proptest::prelude::*;
 use worldgen::geom::chebyshev;
 use worldgen::testset::GeneratedSize;
-use worldgen::{is_valid_start, CornerRange, Kind, Layout, TestSet, World, WorldParams, WorldSpec};
+use worldgen::{
+    is_valid_start, CornerRange, Generator, Kind, Layout, TargetShape, TestSet, World, WorldParams,
+    WorldSpec,
+};
 
 fn kind_and_params() -> impl Strategy<Value = (Kind, WorldParams)> {
+    (kind_and_params_plus(), any::<bool>()).prop_map(|((kind, params), line)| {
+        let target = if line {
+            TargetShape::Line
+        } else {
+            TargetShape::Plus
+        };
+        (kind, WorldParams { target, ..params })
+    })
+}
+
+fn kind_and_params_plus() -> impl Strategy<Value = (Kind, WorldParams)> {
     prop_oneof![
         Just((Kind::Static, WorldParams::default())),
         (20u32..=120, 20u32..=120).prop_map(|size| (
@@ -33,6 +47,14 @@ fn kind_and_params() -> impl Strategy<Value = (Kind, WorldParams)> {
                 ..WorldParams::default()
             }
         )),
+        (40u32..=120, 40u32..=120).prop_map(|size| (
+            Kind::MultiCorner,
+            WorldParams {
+                size,
+                generator: Generator::Code,
+                ..WorldParams::default()
+            }
+        )),
     ]
 }
 
@@ -52,11 +74,17 @@ proptest! {
         let world = spec.generate();
         prop_assert_eq!(world.validate(), Ok(()));
         prop_assert_eq!((world.width(), world.height()), params.size);
-        prop_assert_eq!(world.targets().len(), worldgen::gen::TARGET_LEN);
+        prop_assert_eq!(world.targets().len(), params.target.pixels());
         let layout = Layout::from_world(&world).unwrap();
         match kind {
             Kind::Static | Kind::OneCorner => prop_assert_eq!(layout.corners.len(), 1),
             Kind::Rotated => prop_assert_eq!(layout.corners.len(), 1, "{}", world.to_ascii()),
+            Kind::MultiCorner if params.generator == Generator::Code => {
+                // up to 5 segments; turns closer than the corner window merge
+                prop_assert!(layout.corners.len() <= 4, "{}", world.to_ascii());
+                prop_assert!(world.points().filter(|&p| world.get(p).is_on_path()).all(|p|
+                    p.x >= 14 && p.y >= 14 && p.x <= params.size.0 as i32 - 14 && p.y <= params.size.1 as i32 - 14));
+            }
             Kind::MultiCorner => {
                 let c = params.corners.unwrap();
                 let n = layout.corners.len() as u32;
@@ -100,9 +128,10 @@ proptest! {
     }
 
     #[test]
-    fn every_start_of_a_generated_set_obeys_the_start_rule(first in 0u64..1_000_000, kind in prop_oneof![Just(Kind::OneCorner), Just(Kind::Rotated), Just(Kind::MultiCorner)]) {
+    fn every_start_of_a_generated_set_obeys_the_start_rule(first in 0u64..1_000_000, kind in prop_oneof![Just(Kind::OneCorner), Just(Kind::Rotated), Just(Kind::MultiCorner)], code in any::<bool>()) {
         let size = GeneratedSize { worlds: 3, starts: 5, first };
-        let set = TestSet::generated(kind, size, &WorldParams::default()).unwrap();
+        let generator = if code && kind == Kind::MultiCorner { Generator::Code } else { Generator::Ours };
+        let set = TestSet::generated(kind, size, &WorldParams { generator, ..WorldParams::default() }).unwrap();
         prop_assert_eq!(set.worlds.len(), 3);
         for st in &set.starts {
             let worldgen::testset::WorldSource::Spec(spec) = &set.worlds[st.world].source else { unreachable!() };
@@ -127,8 +156,14 @@ fn every_start_of_the_static_sets_obeys_the_start_rule() {
             assert!(is_valid_start(&world, st.point(), 7), "{name}: {:?}", st);
             match name {
                 "corner" => assert!(st.corners >= 1),
-                "above" => assert!(st.y < 30 && st.corners == 0, "{st:?}"),
-                "below" => assert!(st.y > 32 && st.y < 61 && st.corners == 0, "{st:?}"),
+                "above" => assert!(
+                    (12..=18).contains(&st.x) && (14..=36).contains(&st.y),
+                    "{st:?}"
+                ),
+                "below" => assert!(
+                    (12..=18).contains(&st.x) && (37..=56).contains(&st.y) && st.corners == 0,
+                    "{st:?}"
+                ),
                 _ => {}
             }
         }

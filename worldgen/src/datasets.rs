@@ -9,7 +9,7 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 
 /// The sets stored in `datasets/`, in manifest order: every built-in set.
-pub const SETS: [&str; 8] = crate::testset::BUILTIN;
+pub const SETS: [&str; 9] = crate::testset::BUILTIN;
 
 /// Size of each stored generated set: 100 held-out worlds x 10 starts.
 pub const STORED_SIZE: GeneratedSize = GeneratedSize {
@@ -49,6 +49,12 @@ pub fn world_file(spec: &crate::WorldSpec) -> String {
     let mut name = format!("worlds/{}-{}", spec.kind(), spec.seed());
     if spec.any_angle() {
         name += "-any-angle";
+    }
+    if spec.generator() != crate::Generator::Ours {
+        name += &format!("-{}", spec.generator());
+    }
+    if spec.target() != crate::TargetShape::Plus {
+        name += &format!("-{}", spec.target());
     }
     name + ".png"
 }

@@ -11,7 +11,7 @@
 
 use crate::cell::Cell;
 use crate::geom::{polyline4, simple_chain};
-use crate::spec::{Kind, TargetShape, WorldSpec, STATIC_SIZE};
+use crate::spec::{Generator, Kind, TargetShape, WorldSpec, STATIC_SIZE};
 use crate::world::World;
 use glam::{DVec2, IVec2};
 use rand::{Rng, SeedableRng};
@@ -53,6 +53,7 @@ pub const STATIC_TARGET_INDEX: usize = 42;
 const STREAM_ONE_CORNER: u64 = 1;
 const STREAM_ROTATED: u64 = 2;
 const STREAM_MULTI_CORNER: u64 = 3;
+const STREAM_CODE: u64 = 4;
 
 fn rng_for(seed: u64, stream: u64) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -70,6 +71,9 @@ pub fn max_corners(w: u32, h: u32) -> u32 {
 
 pub(crate) fn generate(spec: &WorldSpec) -> World {
     let (w, h) = spec.size();
+    if spec.kind() == Kind::MultiCorner && spec.generator() == Generator::Code {
+        return code_world(spec.seed(), w, h, spec.target());
+    }
     let (walk, target) = match spec.kind() {
         Kind::Static => (polyline4(&STATIC_VERTICES), STATIC_TARGET_INDEX),
         Kind::OneCorner => one_corner(spec.seed(), w, h),
@@ -370,4 +374,247 @@ fn serpentine(rng: &mut ChaCha8Rng, w: i32, h: i32, corners: u32) -> Vec<IVec2> 
             q
         })
         .collect()
+}
+
+/// Border of the code's path box, in pixels: `get_path_bbox` puts path nodes
+/// `int(2 * view + 1)` = 15 pixels from the top and left edge (7-pixel view).
+/// Start nodes are drawn in `[15, size - 16]`, later nodes reach `[15, size - 15]`:
+/// [15, 55] on 70 x 70.
+pub const CODE_BORDER: i32 = 15;
+/// Smallest width or height for the code's generator: a box of 10 pixels.
+pub const CODE_MIN_SIZE: u32 = (2 * CODE_BORDER + 10) as u32;
+/// Redraws of a code path whose picture is not a simple line, before the
+/// straight fallback path (reached by no seed we have tried).
+pub const CODE_REDRAWS: u32 = 1000;
+/// The code's shortest step, `max(min(view) / 2, 2)` = 3.5 pixels, so steps are
+/// at least 4 pixels long.
+const CODE_STEP_MIN: f64 = 3.5;
+/// The code's tries to draw a possible step before it gives the path up.
+const CODE_STEP_TRIES: u32 = 50;
+
+/// A standard normal draw (Box-Muller with `libm`'s portable functions, so the
+/// bits are the same on every machine).
+fn std_normal(rng: &mut ChaCha8Rng) -> f64 {
+    let u1 = 1.0 - rng.random::<f64>(); // in (0, 1]
+    let u2 = rng.random::<f64>();
+    libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(2.0 * std::f64::consts::PI * u2)
+}
+
+/// The code's `sample_int_normal_bounded(low, high)`: mean the middle of the
+/// range, std half its width, `int()` of a normal draw (towards zero), redrawn
+/// until it lies in `[low, high]`.
+fn int_normal_bounded(rng: &mut ChaCha8Rng, low: f64, high: f64) -> i32 {
+    let mean = low + (high - low) / 2.0;
+    let std = mean - low;
+    if std <= 0.0 {
+        return mean as i32;
+    }
+    loop {
+        let r = (mean + std * std_normal(rng)).trunc();
+        if low <= r && r <= high {
+            return r as i32;
+        }
+    }
+}
+
+/// One path of the code's `PathGenerator.generate_path`: a start node uniform in
+/// the box, then `length` steps, each in a uniform direction other than back
+/// (redrawn), of `int_normal_bounded(3.5, room to the box's edge)` pixels; a
+/// direction with room of 4 pixels or less is a failed try, and 50 failed tries
+/// give the path up and start it again. (The code also refuses edges that
+/// intersect the graph's edges, but for its single path that graph is still
+/// empty, so nothing is refused; we do the same.)
+fn code_path(rng: &mut ChaCha8Rng, w: i32, h: i32, length: usize) -> Option<Vec<IVec2>> {
+    let b = CODE_BORDER;
+    for _ in 0..CODE_REDRAWS {
+        let start = IVec2::new(rng.random_range(b..w - b), rng.random_range(b..h - b));
+        let mut nodes = vec![start];
+        let mut prev: Option<usize> = None;
+        'grow: for _ in 0..length {
+            let from = *nodes.last().expect("has a start");
+            for _ in 0..CODE_STEP_TRIES {
+                let dir = loop {
+                    let d = rng.random_range(0..4usize);
+                    // Actions: up 0, down 1, left 2, right 3; the opposite is d ^ 1
+                    if prev != Some(d ^ 1) {
+                        break d;
+                    }
+                };
+                let room = match dir {
+                    0 => from.y - b,
+                    1 => h - b - from.y,
+                    2 => from.x - b,
+                    _ => w - b - from.x,
+                };
+                if room as f64 - CODE_STEP_MIN <= 1.0 {
+                    continue;
+                }
+                let len = int_normal_bounded(rng, CODE_STEP_MIN, room as f64);
+                nodes.push(from + crate::geom::DIRS[dir] * len);
+                prev = Some(dir);
+                continue 'grow;
+            }
+            break;
+        }
+        if nodes.len() == length + 1 {
+            return Some(nodes);
+        }
+    }
+    None
+}
+
+/// A world of the code's generator (`PathWorldGenerator.init_world`): a path of
+/// `int_normal_bounded(3, 5)` steps drawn by [`code_path`], one pixel wide at
+/// level 150, and the target on a node drawn uniformly from the path's nodes (a
+/// plus, the code's filled circle of radius 1, or with [`TargetShape::Line`] the
+/// node and the path pixels on either side of it).
+///
+/// One deviation: the code keeps paths that cross or touch themselves (nothing
+/// checks), but a crossing is a branch, which routes and corner test sets cannot
+/// read, so such a picture (or one whose target touches another part of the path)
+/// is redrawn from the same stream, keeping the number of steps.
+fn code_world(seed: u64, w: u32, h: u32, shape: TargetShape) -> World {
+    let mut rng = rng_for(seed, STREAM_CODE);
+    let length = int_normal_bounded(&mut rng, 3.0, 5.0) as usize;
+    for _ in 0..CODE_REDRAWS {
+        let Some(nodes) = code_path(&mut rng, w as i32, h as i32, length) else {
+            break;
+        };
+        let target = rng.random_range(0..nodes.len());
+        if let Some(world) = render_code(w, h, &nodes, target, shape) {
+            return world;
+        }
+    }
+    // fallback, never reached in practice: a straight line through the box
+    let y = h as i32 / 2;
+    let v = [
+        IVec2::new(CODE_BORDER, y),
+        IVec2::new(w as i32 - CODE_BORDER, y),
+    ];
+    let walk = polyline4(&v);
+    build(w, h, &walk, walk.len() / 2 - 1, shape)
+}
+
+/// The picture of a code path, or `None` when it is not a simple line (a pixel
+/// drawn twice, a branch, a loop) or has no valid start.
+fn render_code(
+    w: u32,
+    h: u32,
+    nodes: &[IVec2],
+    target: usize,
+    shape: TargetShape,
+) -> Option<World> {
+    let walk = polyline4(nodes);
+    let mut world = World::blank(w, h).expect("spec checked the size");
+    for &p in &walk {
+        if world.get(p) == Cell::Path {
+            return None;
+        }
+        world.set(p, Cell::Path);
+    }
+    let centre = nodes[target];
+    match shape {
+        TargetShape::Plus => {
+            world.set(centre, Cell::Target);
+            for d in crate::geom::DIRS {
+                world.set(centre + d, Cell::Target);
+            }
+        }
+        TargetShape::Line => {
+            let i = walk
+                .iter()
+                .position(|&p| p == centre)
+                .expect("a node is on the walk");
+            let t = i.saturating_sub(1).min(walk.len() - TARGET_SPAN);
+            for &p in &walk[t..t + TARGET_SPAN] {
+                world.set(p, Cell::Target);
+            }
+        }
+    }
+    let ok = world.validate().is_ok()
+        && crate::path::Layout::from_world(&world).is_ok()
+        && !crate::path::valid_starts(&world, 7).is_empty();
+    ok.then_some(world)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn int_normal_bounded_draws_the_code_path_lengths() {
+        // int(N(4, 1)) kept in [3, 5]: P(3) = P(4) = 0.415, P(5) = 0.165
+        let mut rng = rng_for(9, STREAM_CODE);
+        let mut counts = [0usize; 6];
+        for _ in 0..20_000 {
+            counts[int_normal_bounded(&mut rng, 3.0, 5.0) as usize] += 1;
+        }
+        let f = |k: usize| counts[k] as f64 / 20_000.0;
+        assert_eq!(counts[0] + counts[1] + counts[2], 0, "{counts:?}");
+        assert!((f(3) - 0.415).abs() < 0.015, "{counts:?}");
+        assert!((f(4) - 0.415).abs() < 0.015, "{counts:?}");
+        assert!((f(5) - 0.165).abs() < 0.015, "{counts:?}");
+        // steps of the code: at least 4 (3.5 rounded up by the bound), at most the room
+        for _ in 0..1000 {
+            let s = int_normal_bounded(&mut rng, CODE_STEP_MIN, 10.0);
+            assert!((4..=10).contains(&s), "{s}");
+        }
+    }
+
+    #[test]
+    fn code_paths_keep_nodes_in_15_to_55_with_steps_of_4_or_more() {
+        let mut rng = rng_for(1, STREAM_CODE);
+        for length in [3usize, 4, 5] {
+            for _ in 0..300 {
+                let nodes = code_path(&mut rng, 70, 70, length).unwrap();
+                assert_eq!(nodes.len(), length + 1);
+                assert!((15..=54).contains(&nodes[0].x) && (15..=54).contains(&nodes[0].y));
+                let mut prev: Option<IVec2> = None;
+                for pair in nodes.windows(2) {
+                    let d = pair[1] - pair[0];
+                    assert!(d.x == 0 || d.y == 0, "{nodes:?}");
+                    assert!(d.abs().max_element() >= 4, "{nodes:?}");
+                    let unit = d.signum();
+                    assert_ne!(prev, Some(-unit), "never straight back: {nodes:?}");
+                    prev = Some(unit);
+                    let p = pair[1];
+                    assert!(
+                        (15..=55).contains(&p.x) && (15..=55).contains(&p.y),
+                        "{nodes:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn code_worlds_are_simple_lines_with_a_plus_on_a_node() {
+        let mut lengths = std::collections::BTreeSet::new();
+        for seed in 0..200u64 {
+            let spec = WorldSpec::new(
+                Kind::MultiCorner,
+                seed,
+                &crate::WorldParams {
+                    generator: Generator::Code,
+                    ..crate::WorldParams::default()
+                },
+            )
+            .unwrap();
+            let w = spec.generate();
+            assert_eq!(w, spec.generate(), "pure function of the spec");
+            w.validate().unwrap();
+            let l = crate::Layout::from_world(&w).unwrap();
+            lengths.insert(l.chain.len());
+            let t = w.targets();
+            assert_eq!(t.len(), 5);
+            for p in w.points().filter(|&p| w.get(p).is_on_path()) {
+                assert!(
+                    (14..=56).contains(&p.x) && (14..=56).contains(&p.y),
+                    "{seed}: {p}"
+                );
+            }
+            assert_eq!(w.path_level(), 150);
+        }
+        assert!(lengths.len() > 30, "varied paths: {lengths:?}");
+    }
 }

@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use worldgen::testset::GeneratedSize;
 use worldgen::{
-    parse_size, CornerRange, Kind, Layout, TargetShape, TestSet, World, WorldParams, WorldSpec,
+    parse_size, CornerRange, Generator, Kind, Layout, TargetShape, TestSet, World, WorldParams,
+    WorldSpec,
 };
 
 const EXAMPLES: &str = "\
@@ -19,6 +20,8 @@ Examples:
   worldgen --kind one-corner --seed 3 --format ascii
   worldgen --kind rotated --seed 5 --any-angle -o rotated.png
   worldgen --kind multi-corner --seed 1 --corners 4..8 --size 100x80 --format json
+  worldgen --kind multi-corner --generator code --seed 3 --format ascii
+  worldgen --kind static --target line --format ascii
   worldgen testset standard > standard.json
   worldgen testset multi-corner --worlds 100 --starts 10 > multi.json
   worldgen check my-world.png
@@ -76,6 +79,10 @@ struct GenerateArgs {
     /// default) or line (3 pixels along the path).
     #[arg(long, value_name = "SHAPE", default_value = "plus")]
     target: String,
+    /// multi-corner only: ours (default) or code (the authors' PathGenerator:
+    /// 3..5 segments, nodes in [15, 55]^2 on 70x70; takes no --corners).
+    #[arg(long, value_name = "NAME", default_value = "ours")]
+    generator: String,
     /// Write to FILE (atomically) instead of standard output.
     #[arg(short = 'o', long, value_name = "FILE")]
     output: Option<PathBuf>,
@@ -98,7 +105,7 @@ enum Format {
 #[derive(Args, Debug)]
 struct TestsetArgs {
     /// Set: standard, corner, above, below, one-corner, rotated, rotated-any-angle,
-    /// multi-corner (or leave out and give --from-dir).
+    /// multi-corner, multi-corner-code (or leave out and give --from-dir).
     #[arg(required_unless_present = "from_dir")]
     name: Option<String>,
     /// Build a set from every PNG world in DIR (each validated; every bad file is
@@ -223,6 +230,7 @@ fn generate(a: GenerateArgs) -> Result<()> {
     let kind: Kind = kind.parse()?;
     let mut p = params(a.size.as_deref(), a.corners.as_deref(), a.any_angle)?;
     p.target = a.target.parse::<TargetShape>()?;
+    p.generator = a.generator.parse::<Generator>()?;
     let spec = WorldSpec::new(kind, a.seed, &p)?;
     let world = spec.generate();
     let bytes = match a.format {

@@ -37,8 +37,10 @@ pub enum LayoutError {
 /// run into it from one side (the blob ends the path) or from two (the path goes
 /// on beyond it, as in Fig. 1), and pixels of the blob beside the path are not a
 /// branch. In `chain` the blob is crossed by a shortest 4-connected route through
-/// it between the path pixels on its two sides (the one blob pixel next to the
-/// path when the blob ends the path); its other pixels are left out.
+/// it between the path pixels on its two sides (or, when the blob ends the path,
+/// from the pixel next to the path to one of the blob's farthest pixels): of a
+/// few such routes, the one that gives the chain the fewest corners, then the
+/// fewest changes of direction. Its other pixels are left out.
 ///
 /// *Corners* are where the path turns: chain index `i` turns when the directions
 /// `chain[i] - chain[i-k]` and `chain[i+k] - chain[i]` (`k` = [`CORNER_WINDOW`])
@@ -157,35 +159,105 @@ impl Layout {
                 _ => break,
             }
         }
-        // expand nodes to cells
-        let mut chain = Vec::with_capacity(count);
+        // expand nodes to cells: a blob is crossed by one of a few shortest
+        // routes (from each pixel next to the path before it, trying moves in
+        // two orders); each blob takes the route that gives the chain the fewest
+        // corners (first on ties), so a plus on a slanted line does not read as
+        // a turn
+        let touches = |c: IVec2, other: Option<&Node>| match other {
+            Some(&Node::Pixel(i)) => crate::geom::manhattan(c, world.point(i)) == 1,
+            _ => false,
+        };
+        let mut pieces: Vec<Vec<Vec<IVec2>>> = Vec::with_capacity(nodes.len());
         for (k, &node) in nodes.iter().enumerate() {
             match node {
-                Node::Pixel(i) => chain.push(world.point(i)),
+                Node::Pixel(i) => pieces.push(vec![vec![world.point(i)]]),
                 Node::Blob(b) => {
                     let cells = &blob_cells[&b];
-                    let touches = |c: IVec2, other: Option<&Node>| match other {
-                        Some(&Node::Pixel(i)) => crate::geom::manhattan(c, world.point(i)) == 1,
-                        _ => false,
-                    };
                     let before = k.checked_sub(1).and_then(|j| nodes.get(j));
                     let after = nodes.get(k + 1);
-                    let from = cells
+                    let mut entries: Vec<IVec2> = cells
                         .iter()
                         .copied()
-                        .find(|&c| touches(c, before))
-                        .or_else(|| cells.iter().copied().find(|&c| touches(c, after)))
-                        .unwrap_or(cells[0]);
-                    let route = match after {
-                        Some(_) if before.is_some() => {
-                            blob_route(world, from, |c| touches(c, after))
+                        .filter(|&c| touches(c, before))
+                        .collect();
+                    if entries.is_empty() {
+                        entries = cells
+                            .iter()
+                            .copied()
+                            .filter(|&c| touches(c, after))
+                            .collect();
+                    }
+                    if entries.is_empty() {
+                        entries.push(cells[0]);
+                    }
+                    let mut reversed = DIRS;
+                    reversed.reverse();
+                    let mut routes: Vec<Vec<IVec2>> = Vec::new();
+                    let through = before.is_some() && after.is_some();
+                    for &from in &entries {
+                        if through {
+                            for order in [DIRS, reversed] {
+                                routes.push(blob_route(world, from, order, |c| touches(c, after)));
+                            }
+                        } else {
+                            // the blob ends the path: run on to its farthest pixels
+                            let far = blob_route(world, from, DIRS, |_| false).len();
+                            for &goal in cells {
+                                for order in [DIRS, reversed] {
+                                    let mut r = blob_route(world, from, order, |c| c == goal);
+                                    if r.len() == far {
+                                        if before.is_none() {
+                                            r.reverse();
+                                        }
+                                        routes.push(r);
+                                    }
+                                }
+                            }
                         }
-                        _ => vec![from],
-                    };
-                    chain.extend(route);
+                    }
+                    if through {
+                        let shortest = routes.iter().map(Vec::len).min().unwrap_or(1);
+                        routes.retain(|r| r.len() == shortest);
+                    }
+                    if routes.is_empty() {
+                        routes.push(vec![entries[0]]);
+                    }
+                    let mut unique: Vec<Vec<IVec2>> = Vec::new();
+                    for r in routes {
+                        if !unique.contains(&r) {
+                            unique.push(r);
+                        }
+                    }
+                    let routes = unique;
+                    pieces.push(routes);
                 }
             }
         }
+        let mut choice = vec![0usize; pieces.len()];
+        let flatten = |choice: &[usize]| -> Vec<IVec2> {
+            pieces
+                .iter()
+                .zip(choice)
+                .flat_map(|(p, &c)| p[c].iter().copied())
+                .collect()
+        };
+        for k in 0..pieces.len() {
+            if pieces[k].len() < 2 {
+                continue;
+            }
+            let mut best = ((usize::MAX, usize::MAX), 0);
+            for c in 0..pieces[k].len() {
+                choice[k] = c;
+                let chain = flatten(&choice);
+                let key = (find_corners(&chain).len(), direction_changes(&chain));
+                if key < best.0 {
+                    best = (key, c);
+                }
+            }
+            choice[k] = best.1;
+        }
+        let chain = flatten(&choice);
         let corners = find_corners(&chain);
         let targets = (0..chain.len())
             .filter(|&i| world.get(chain[i]) == Cell::Target)
@@ -225,14 +297,30 @@ impl Layout {
     }
 }
 
+/// How often consecutive moves along `chain` differ.
+fn direction_changes(chain: &[IVec2]) -> usize {
+    chain
+        .windows(3)
+        .filter(|w| w[1] - w[0] != w[2] - w[1])
+        .count()
+}
+
 /// A shortest 4-connected route over target cells from `from` to the first
-/// target cell (in breadth-first order, moves tried in [`DIRS`] order) that
-/// satisfies `goal`; both ends included.
-fn blob_route(world: &World, from: IVec2, goal: impl Fn(IVec2) -> bool) -> Vec<IVec2> {
+/// target cell (in breadth-first order, moves tried in `order`) that satisfies
+/// `goal`, both ends included; when none does, the route to the last cell the
+/// search reached (one of the farthest from `from`).
+fn blob_route(
+    world: &World,
+    from: IVec2,
+    order: [IVec2; 4],
+    goal: impl Fn(IVec2) -> bool,
+) -> Vec<IVec2> {
     let mut came: std::collections::BTreeMap<(i32, i32), IVec2> = Default::default();
     let mut queue = std::collections::VecDeque::from([from]);
     came.insert((from.x, from.y), from);
+    let mut last = from;
     while let Some(p) = queue.pop_front() {
+        last = p;
         if goal(p) {
             let mut route = vec![p];
             let mut c = p;
@@ -243,7 +331,7 @@ fn blob_route(world: &World, from: IVec2, goal: impl Fn(IVec2) -> bool) -> Vec<I
             route.reverse();
             return route;
         }
-        for d in DIRS {
+        for d in order {
             let q = p + d;
             if world.get(q) == Cell::Target && !came.contains_key(&(q.x, q.y)) {
                 came.insert((q.x, q.y), p);
@@ -251,7 +339,16 @@ fn blob_route(world: &World, from: IVec2, goal: impl Fn(IVec2) -> bool) -> Vec<I
             }
         }
     }
-    vec![from]
+    // no target cell satisfies `goal`: the route to the last cell reached, one
+    // of the farthest from `from`
+    let mut route = vec![last];
+    let mut c = last;
+    while c != from {
+        c = came[&(c.x, c.y)];
+        route.push(c);
+    }
+    route.reverse();
+    route
 }
 
 fn find_corners(chain: &[IVec2]) -> Vec<usize> {

@@ -171,6 +171,60 @@ impl FromStr for TargetShape {
     }
 }
 
+/// Which generator draws a `multi-corner` path.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum Generator {
+    /// This project's walk: a seeded number of corners (`corners`), segments
+    /// that are not neighbours at least 7 pixels apart. The default.
+    #[default]
+    Ours,
+    /// The authors' generator (`sft/sim/PathGenerator.py` and
+    /// `PathWorldGenerator.py`, commit 50135a6), for the report's IV-D: 3..5
+    /// segments, path nodes inside [15, 55]^2 on 70 x 70, the target a plus on
+    /// a node (see [`crate::gen`] for the draws and the one deviation).
+    Code,
+}
+
+impl Generator {
+    /// Every generator, in documentation order.
+    pub const ALL: [Generator; 2] = [Generator::Ours, Generator::Code];
+
+    /// The name used on the command line and in JSON.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Generator::Ours => "ours",
+            Generator::Code => "code",
+        }
+    }
+
+    fn is_default(&self) -> bool {
+        *self == Generator::Ours
+    }
+}
+
+impl fmt::Display for Generator {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Generator {
+    type Err = SpecError;
+    fn from_str(s: &str) -> Result<Generator, SpecError> {
+        Generator::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| SpecError::Parse {
+                what: "generator",
+                text: s.to_string(),
+                expected: "ours or code",
+            })
+    }
+}
+
 /// Size of the static world and its rotations, in pixels.
 pub const STATIC_SIZE: u32 = 70;
 
@@ -185,6 +239,9 @@ pub struct WorldParams {
     pub any_angle: bool,
     /// Shape of the target, every kind (default [`TargetShape::Plus`], the code's).
     pub target: TargetShape,
+    /// For `multi-corner`: which generator draws the path (default
+    /// [`Generator::Ours`]; [`Generator::Code`] takes no `corners`).
+    pub generator: Generator,
 }
 
 impl Default for WorldParams {
@@ -194,6 +251,7 @@ impl Default for WorldParams {
             corners: None,
             any_angle: false,
             target: TargetShape::Plus,
+            generator: Generator::Ours,
         }
     }
 }
@@ -212,6 +270,8 @@ pub struct WorldSpec {
     any_angle: bool,
     #[serde(default, skip_serializing_if = "TargetShape::is_default")]
     target: TargetShape,
+    #[serde(default, skip_serializing_if = "Generator::is_default")]
+    generator: Generator,
 }
 
 impl WorldSpec {
@@ -228,6 +288,18 @@ impl WorldSpec {
             return Err(SpecError::NotApplicable {
                 option: "--corners",
                 kind: kind.name(),
+            });
+        }
+        if params.generator != Generator::Ours && kind != Kind::MultiCorner {
+            return Err(SpecError::NotApplicable {
+                option: "--generator",
+                kind: kind.name(),
+            });
+        }
+        if params.generator == Generator::Code && params.corners.is_some() {
+            return Err(SpecError::NotApplicable {
+                option: "--corners",
+                kind: "multi-corner --generator code (it draws 3..5 segments as the code does)",
             });
         }
         if params.any_angle && kind != Kind::Rotated {
@@ -248,6 +320,15 @@ impl WorldSpec {
                 let min = crate::gen::ONE_CORNER_MIN_SIZE;
                 if w < min || h < min || w > 4096 || h > 4096 {
                     return Err(bad_size(format!("width and height must be {min}..=4096")));
+                }
+            }
+            Kind::MultiCorner if params.generator == Generator::Code => {
+                let min = crate::gen::CODE_MIN_SIZE;
+                if w < min || h < min || w > 4096 || h > 4096 {
+                    return Err(bad_size(format!(
+                        "width and height must be {min}..=4096 for the code's generator (nodes {} pixels from the border)",
+                        crate::gen::CODE_BORDER
+                    )));
                 }
             }
             Kind::MultiCorner => {
@@ -288,9 +369,11 @@ impl WorldSpec {
             seed,
             width: w,
             height: h,
-            corners: (kind == Kind::MultiCorner).then(|| params.corners.unwrap_or_default()),
+            corners: (kind == Kind::MultiCorner && params.generator == Generator::Ours)
+                .then(|| params.corners.unwrap_or_default()),
             any_angle: params.any_angle,
             target: params.target,
+            generator: params.generator,
         })
     }
 
@@ -330,6 +413,11 @@ impl WorldSpec {
         self.target
     }
 
+    /// The generator of a `multi-corner` path.
+    pub fn generator(&self) -> Generator {
+        self.generator
+    }
+
     /// A short human name, for example `multi-corner/seed=7/70x70/corners=2..6`.
     pub fn label(&self) -> String {
         let mut s = format!(
@@ -341,6 +429,9 @@ impl WorldSpec {
         }
         if self.any_angle {
             s += "/any-angle";
+        }
+        if self.generator != Generator::Ours {
+            s += &format!("/generator={}", self.generator);
         }
         if self.target != TargetShape::Plus {
             s += &format!("/target={}", self.target);

@@ -139,7 +139,7 @@ pub const AREA_2: Area = Area {
 };
 
 /// The names of the built-in sets, as accepted by [`TestSet::builtin`].
-pub const BUILTIN: [&str; 8] = [
+pub const BUILTIN: [&str; 9] = [
     "standard",
     "corner",
     "above",
@@ -148,6 +148,7 @@ pub const BUILTIN: [&str; 8] = [
     "rotated",
     "rotated-any-angle",
     "multi-corner",
+    "multi-corner-code",
 ];
 
 /// Size of a generated set.
@@ -175,7 +176,7 @@ impl Default for GeneratedSize {
 #[derive(Debug, thiserror::Error)]
 pub enum TestSetError {
     /// The set name is not a built-in set.
-    #[error("unknown test set '{0}'; use one of: standard, corner, above, below, one-corner, rotated, rotated-any-angle, multi-corner")]
+    #[error("unknown test set '{0}'; use one of: standard, corner, above, below, one-corner, rotated, rotated-any-angle, multi-corner, multi-corner-code")]
     Unknown(String),
     /// The world parameters were refused.
     #[error(transparent)]
@@ -236,6 +237,14 @@ impl TestSet {
                 TestSet::generated(Kind::Rotated, size, &params)
             }
             "multi-corner" => TestSet::generated(Kind::MultiCorner, size, params),
+            "multi-corner-code" => {
+                let params = WorldParams {
+                    generator: crate::spec::Generator::Code,
+                    corners: None,
+                    ..params.clone()
+                };
+                TestSet::generated(Kind::MultiCorner, size, &params)
+            }
             other => Err(TestSetError::Unknown(other.to_string())),
         }
     }
@@ -295,6 +304,9 @@ impl TestSet {
         let mut label = kind.name().to_string();
         if params.any_angle {
             label += "-any-angle";
+        }
+        if params.generator == crate::spec::Generator::Code {
+            label += "-code";
         }
         let description = format!(
             "{} held-out {label} worlds (seeds 2^63+{}..2^63+{}), up to {} starts each whose route passes at least one corner",

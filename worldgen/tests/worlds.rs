@@ -91,7 +91,7 @@ fn check_layout(bytes: &[u8], len: usize, targets: &[usize], ends: (IVec2, IVec2
     assert_eq!(l.chain.len(), len);
     assert_eq!(l.targets, targets);
     assert_eq!((l.chain[0], *l.chain.last().unwrap()), ends);
-    assert!(l.corners.is_empty());
+    assert!(l.corners.is_empty(), "{:?}", l.corners);
     for pair in l.chain.windows(2) {
         assert_eq!(worldgen::geom::manhattan(pair[0], pair[1]), 1, "{pair:?}");
     }
@@ -102,23 +102,25 @@ fn a_target_blob_on_the_path_is_part_of_the_route_not_a_branch() {
     let (a, b) = (IVec2::new(10, 20), IVec2::new(50, 20));
     // a plus in the middle of the path: the route crosses it by its 3 path pixels
     check_layout(&line_world(150, plus_at(30, 20)), 41, &[19, 20, 21], (a, b));
-    // a plus ending the path: (51, 20) is its arm next to the path's end; the
-    // blob's first pixel (52, 19) comes before (10, 20) in row order, so the
-    // chain starts there
+    // a plus ending the path: the blob comes before (10, 20) in row order, so
+    // the chain starts in it, at its pixel farthest from the path that keeps the
+    // line straight, (53, 20)
     check_layout(
         &line_world(150, plus_at(52, 20)),
-        42,
-        &[0],
-        (IVec2::new(51, 20), a),
+        44,
+        &[0, 1, 2],
+        (IVec2::new(53, 20), a),
     );
     // a 3 x 3 square in the middle and at the end
     let square = |cx: u32| move |x: u32, y: u32| x.abs_diff(cx) <= 1 && y.abs_diff(20) <= 1;
     check_layout(&line_world(150, square(30)), 41, &[19, 20, 21], (a, b));
+    // a square ending it: a farthest pixel is a corner of the square, (53, 19)
+    // the first in row order
     check_layout(
         &line_world(150, square(52)),
-        42,
-        &[0],
-        (IVec2::new(51, 20), a),
+        45,
+        &[0, 1, 2, 3],
+        (IVec2::new(53, 19), a),
     );
 }
 
