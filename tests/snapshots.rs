@@ -35,6 +35,11 @@ fn static_world_is_the_same_for_every_seed() {
     let a = WorldSpec::new(Kind::Static, 0, &WorldParams::default()).unwrap();
     let b = WorldSpec::new(Kind::Static, 12345, &WorldParams::default()).unwrap();
     assert_eq!(a.generate().to_png(), b.generate().to_png());
+    let line = WorldParams {
+        target: worldgen::TargetShape::Line,
+        ..WorldParams::default()
+    };
+    check_kind(Kind::Static, line, &[0], "static_line");
 }
 
 #[test]
@@ -75,6 +80,15 @@ fn multi_corner_worlds() {
         ..WorldParams::default()
     };
     check_kind(Kind::MultiCorner, p, &[3], "multi_corner_100x60_8_12");
+}
+
+#[test]
+fn multi_corner_worlds_of_the_code_generator() {
+    let p = WorldParams {
+        generator: worldgen::Generator::Code,
+        ..WorldParams::default()
+    };
+    check_kind(Kind::MultiCorner, p, &[0, 1, 7], "multi_corner_code");
 }
 
 fn set_summary(set: &TestSet) -> String {

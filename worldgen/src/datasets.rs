@@ -29,6 +29,8 @@ struct Manifest {
 #[derive(Serialize)]
 struct SetEntry {
     name: String,
+    /// The rule that chose the worlds and the starts.
+    rule: &'static str,
     file: String,
     sha256: String,
     description: String,
@@ -59,6 +61,18 @@ pub fn world_file(spec: &crate::WorldSpec) -> String {
     name + ".png"
 }
 
+/// The rule that made the stored set `name`, as written in the manifest.
+pub fn rule(name: &str) -> &'static str {
+    match name {
+        "standard" => "Fig. 1 (static, plus target, path 150); 33 distinct starts by the code's training rule: x then y uniform in [15, 54], redrawn until the 7x7 view shows path and no target and the start is new (ChaCha8 seed 0, stream 10)",
+        "corner" => "Fig. 1; every valid start whose route along the path turns the corner",
+        "above" => "Fig. 1; every valid start in area 1 of Fig. 6 (x 12..18, y 14..36)",
+        "below" => "Fig. 1; every valid start in area 2 of Fig. 6 (x 12..18, y 37..56)",
+        "multi-corner-code" => "100 held-out worlds of the code's generator (multi-corner --generator code, plus target); up to 10 starts each drawn without replacement from the valid starts whose route passes a corner (ChaCha8 seed = world index, stream 20)",
+        _ => "100 held-out worlds of our generator of the kind (plus target); up to 10 starts each drawn without replacement from the valid starts whose route passes a corner (ChaCha8 seed = world index, stream 20)",
+    }
+}
+
 /// Every dataset file as (path relative to `datasets/`, bytes), sorted by path.
 pub fn build() -> Vec<(String, Vec<u8>)> {
     let mut files: BTreeMap<String, Vec<u8>> = BTreeMap::new();
@@ -87,6 +101,7 @@ pub fn build() -> Vec<(String, Vec<u8>)> {
         let file = format!("sets/{name}.json");
         sets.push(SetEntry {
             name: set.name.clone(),
+            rule: rule(name),
             file: file.clone(),
             sha256: sha256_hex(&json),
             description: set.description.clone(),
