@@ -57,7 +57,7 @@ fn view(c: &mut Criterion) {
     let world = WorldSpec::static_world().generate();
     let mut env = Env::new(&world, EnvConfig::default()).unwrap();
     // correctness: on the vertical leg the view's middle column is path
-    let obs = env.reset(glam::IVec2::new(45, 45)).unwrap();
+    let obs = env.reset(glam::IVec2::new(15, 45)).unwrap();
     assert!((0..7).all(|r| obs[r * 7 + 3] == 0.5));
     let mut i = 0u32;
     c.bench_function("worldgen/view/7x7", |b| {

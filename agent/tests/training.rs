@@ -428,9 +428,10 @@ fn best_learns_the_static_world() {
 /// `make_layouts.py`): one of 30 worlds that meet everything the report says of
 /// Fig. 1, with a short path (71 cells): the vertical leg at x = 61 from row 4 to
 /// the corner at row 63, the target at rows 12..=14, the horizontal leg from
-/// x = 50 to the corner.
+/// x = 50 to the corner. Its path is gray 128, as in the stored run's PNG
+/// (worlds made by `World::blank` now default to Fig. 1's 150).
 fn short_path_world() -> World {
-    let mut w = World::blank(70, 70).unwrap();
+    let mut w = World::blank(70, 70).unwrap().with_path_level(128).unwrap();
     for y in 4..=63 {
         w.set(glam::IVec2::new(61, y), worldgen::Cell::Path);
     }

@@ -313,7 +313,7 @@ pub fn path_figure(
             let first = y * s * row_bytes;
             let (row, rest) = buf[first..first + s * row_bytes].split_at_mut(row_bytes);
             for (x, cell) in cells.iter().enumerate() {
-                row[x * s * 3..(x + 1) * s * 3].fill(cell.level());
+                row[x * s * 3..(x + 1) * s * 3].fill(world.level_of(*cell));
             }
             for copy in rest.chunks_mut(row_bytes) {
                 copy.copy_from_slice(row);
@@ -441,7 +441,7 @@ pub fn start_map_figure(
         for p in world.points() {
             let c = world.get(p);
             if c != worldgen::Cell::Background {
-                let l = c.level();
+                let l = world.level_of(c);
                 root.draw(&Rectangle::new(cell(p, 0), RGBColor(l, l, l).filled()))?;
             }
         }
@@ -1639,8 +1639,9 @@ mod tests {
             64,
             "white target"
         );
+        // the world's own path level (150 for a World::blank)
         assert_eq!(
-            block(IVec2::new(14, 6), RGBColor(128, 128, 128)),
+            block(IVec2::new(14, 6), RGBColor(150, 150, 150)),
             64,
             "gray path"
         );
@@ -1700,7 +1701,7 @@ mod tests {
         ));
         assert!(near(
             &at(IVec2::new(12, 6), 4, 4),
-            RGBColor(128, 128, 128),
+            RGBColor(150, 150, 150),
             0
         ));
         assert!(near(&at(IVec2::new(1, 1), 4, 4), BLACK, 0));
