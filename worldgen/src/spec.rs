@@ -257,8 +257,11 @@ impl Default for WorldParams {
 }
 
 /// A checked description of one world: generation from it cannot fail, and is a
-/// pure function of its fields.
+/// pure function of its fields. Read from JSON, it is checked by
+/// [`WorldSpec::new`] like any other (a spec that could not be made is refused
+/// with the same error).
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(try_from = "RawSpec")]
 pub struct WorldSpec {
     kind: Kind,
     seed: u64,
@@ -272,6 +275,37 @@ pub struct WorldSpec {
     target: TargetShape,
     #[serde(default, skip_serializing_if = "Generator::is_default")]
     generator: Generator,
+}
+
+/// The fields of a [`WorldSpec`] as read, before [`WorldSpec::new`] checks them.
+#[derive(Deserialize)]
+struct RawSpec {
+    kind: Kind,
+    seed: u64,
+    width: u32,
+    height: u32,
+    #[serde(default)]
+    corners: Option<CornerRange>,
+    #[serde(default)]
+    any_angle: bool,
+    #[serde(default)]
+    target: TargetShape,
+    #[serde(default)]
+    generator: Generator,
+}
+
+impl TryFrom<RawSpec> for WorldSpec {
+    type Error = SpecError;
+    fn try_from(r: RawSpec) -> Result<WorldSpec, SpecError> {
+        let params = WorldParams {
+            size: (r.width, r.height),
+            corners: r.corners,
+            any_angle: r.any_angle,
+            target: r.target,
+            generator: r.generator,
+        };
+        WorldSpec::new(r.kind, r.seed, &params)
+    }
 }
 
 impl WorldSpec {

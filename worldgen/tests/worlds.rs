@@ -180,3 +180,55 @@ fn every_kind_has_the_plus_by_default_and_the_line_on_request() {
     let plain = serde_json::to_string(&WorldSpec::static_world()).unwrap();
     assert!(!plain.contains("target"), "{plain}");
 }
+
+/// A spec read from JSON is checked as `WorldSpec::new` checks it.
+fn check_spec_json(json: &str, expected: Result<WorldSpec, &str>) {
+    let got = serde_json::from_str::<WorldSpec>(json);
+    match (got, expected) {
+        (Ok(a), Ok(b)) => assert_eq!(a, b, "{json}"),
+        (Err(e), Err(needle)) => assert!(e.to_string().contains(needle), "{json}: {e}"),
+        (got, want) => panic!("{json}: got {got:?}, want {want:?}"),
+    }
+}
+
+#[test]
+fn specs_read_from_files_are_checked() {
+    let code = WorldParams {
+        generator: worldgen::Generator::Code,
+        ..WorldParams::default()
+    };
+    check_spec_json(
+        r#"{"kind": "static", "seed": 0, "width": 70, "height": 70}"#,
+        Ok(WorldSpec::static_world()),
+    );
+    check_spec_json(
+        r#"{"kind": "multi-corner", "seed": 3, "width": 70, "height": 70, "generator": "code"}"#,
+        Ok(WorldSpec::new(Kind::MultiCorner, 3, &code).unwrap()),
+    );
+    check_spec_json(
+        r#"{"kind": "multi-corner", "seed": 3, "width": 20, "height": 20, "generator": "code"}"#,
+        Err("width and height must be 40..=4096"),
+    );
+    check_spec_json(
+        r#"{"kind": "static", "seed": 0, "width": 70, "height": 70, "generator": "code"}"#,
+        Err("option --generator does not apply to kind static"),
+    );
+    check_spec_json(
+        r#"{"kind": "multi-corner", "seed": 0, "width": 70, "height": 70, "corners": {"min": 5, "max": 2}}"#,
+        Err("MIN is larger than MAX"),
+    );
+    check_spec_json(
+        r#"{"kind": "static", "seed": 0, "width": 60, "height": 70}"#,
+        Err("leave out --size"),
+    );
+    check_spec_json(
+        r#"{"kind": "static", "seed": 0, "width": 70, "height": 70, "target": "ring"}"#,
+        Err("unknown variant `ring`"),
+    );
+    // every stored spec round-trips
+    for kind in Kind::ALL {
+        let spec = WorldSpec::new(kind, 5, &WorldParams::default()).unwrap();
+        let back: WorldSpec = serde_json::from_str(&serde_json::to_string(&spec).unwrap()).unwrap();
+        assert_eq!(back, spec);
+    }
+}
