@@ -38,6 +38,24 @@ fn run(config: &Config, seed: u64) -> TrainResult {
     train(config, &[static_world()], seed, None, |_| {}).unwrap()
 }
 
+/// The static world before it became Fig. 1 pixel for pixel (issue #11): the L
+/// with its vertical leg at x = 45 from row 8 to the corner at row 61, the
+/// horizontal leg from x = 8 to the corner, the target at (45, 30..=32), path
+/// gray 128. Fingerprints printed before issue #11 were trained on it.
+fn pre_fig1_static_world() -> World {
+    let mut w = World::blank(70, 70).unwrap().with_path_level(128).unwrap();
+    for y in 8..=61 {
+        w.set(glam::IVec2::new(45, y), worldgen::Cell::Path);
+    }
+    for x in 8..=45 {
+        w.set(glam::IVec2::new(x, 61), worldgen::Cell::Path);
+    }
+    for y in 30..=32 {
+        w.set(glam::IVec2::new(45, y), worldgen::Cell::Target);
+    }
+    w
+}
+
 #[test]
 fn same_seed_gives_bit_identical_weights_at_any_thread_count() {
     let config = short(30);
@@ -117,7 +135,9 @@ fn plain_networks_are_bit_identical_to_those_before_the_front_end() {
     );
     assert_eq!(fnv(q.iter().map(|v| v.to_bits())), 0xc9b69ef38b8005c2);
     assert_eq!(fnv(grads.iter().map(|v| v.to_bits())), 0xa6c913eb5a36ca83);
-    let r = run(&short(30), 11);
+    // trained on the world the fingerprint was printed on (before issue #11)
+    let world = pre_fig1_static_world();
+    let r = train(&short(30), &[world], 11, None, |_| {}).unwrap();
     assert_eq!(
         fnv(bits(&r.checkpoint.network).into_iter()),
         0x2461c0ab6224fa0
