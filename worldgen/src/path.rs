@@ -32,6 +32,16 @@ pub enum LayoutError {
 
 /// The path of a valid world read as a chain of cells from one end to the other.
 ///
+/// A *target blob* (a 4-connected group of target pixels, such as the code's
+/// 5-pixel plus or a 3 x 3 square) counts as one node of the path: the path may
+/// run into it from one side (the blob ends the path) or from two (the path goes
+/// on beyond it, as in Fig. 1), and pixels of the blob beside the path are not a
+/// branch. In `chain` the blob is crossed by a shortest 4-connected route through
+/// it between the path pixels on its two sides (or, when the blob ends the path,
+/// from the pixel next to the path to one of the blob's farthest pixels): of a
+/// few such routes, the one that gives the chain the fewest corners, then the
+/// fewest changes of direction. Its other pixels are left out.
+///
 /// *Corners* are where the path turns: chain index `i` turns when the directions
 /// `chain[i] - chain[i-k]` and `chain[i+k] - chain[i]` (`k` = [`CORNER_WINDOW`])
 /// differ by more than 50 degrees; turning indices less than `k` + 1 apart form one
@@ -40,8 +50,8 @@ pub enum LayoutError {
 /// direction over 4 cells of a digital line varies by at most 37 degrees).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Layout {
-    /// Path and target cells in order from one end to the other; the end with the
-    /// smaller row-major index comes first.
+    /// Path cells (and the target cells the path crosses) in order from one end
+    /// to the other; the end with the smaller row-major index comes first.
     pub chain: Vec<IVec2>,
     /// Indices into `chain` of the corners, ascending.
     pub corners: Vec<usize>,
@@ -49,45 +59,205 @@ pub struct Layout {
     pub targets: Vec<usize>,
 }
 
+/// A node of the path graph: a path pixel, or a whole target blob.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+enum Node {
+    /// A path pixel, by row-major index.
+    Pixel(usize),
+    /// A target blob, by its smallest row-major index.
+    Blob(usize),
+}
+
 impl Layout {
     /// Reads the chain of a valid world. Fails on branching or looping paths.
     pub fn from_world(world: &World) -> Result<Layout, LayoutError> {
-        let on = |p: IVec2| world.get(p).is_on_path();
-        let mut ends = Vec::new();
-        let mut count = 0;
-        for p in world.points() {
-            if !on(p) {
+        let n = world.cells().len();
+        // blob[i]: smallest row-major index of the target blob holding cell i
+        let mut blob = vec![usize::MAX; n];
+        let mut stack = Vec::new();
+        for i in 0..n {
+            if world.cells()[i] != Cell::Target || blob[i] != usize::MAX {
                 continue;
             }
+            blob[i] = i;
+            stack.push(i);
+            while let Some(j) = stack.pop() {
+                let p = world.point(j);
+                for d in DIRS {
+                    let q = p + d;
+                    if world.get(q) == Cell::Target && blob[world.index(q)] == usize::MAX {
+                        blob[world.index(q)] = i;
+                        stack.push(world.index(q));
+                    }
+                }
+            }
+        }
+        let node_of = |p: IVec2| -> Option<Node> {
+            match world.get(p) {
+                Cell::Background => None,
+                Cell::Path => Some(Node::Pixel(world.index(p))),
+                Cell::Target => Some(Node::Blob(blob[world.index(p)])),
+            }
+        };
+        // the blob cells of every blob, row-major
+        let mut blob_cells: std::collections::BTreeMap<usize, Vec<IVec2>> = Default::default();
+        for (i, &b) in blob.iter().enumerate() {
+            if b != usize::MAX {
+                blob_cells.entry(b).or_default().push(world.point(i));
+            }
+        }
+        // neighbours of a node, sorted and without repeats
+        let neighbours = |node: Node| -> Vec<Node> {
+            let cells: Vec<IVec2> = match node {
+                Node::Pixel(i) => vec![world.point(i)],
+                Node::Blob(b) => blob_cells[&b].clone(),
+            };
+            let mut out: Vec<Node> = cells
+                .iter()
+                .flat_map(|&p| DIRS.iter().map(move |&d| p + d))
+                .filter_map(node_of)
+                .filter(|&m| m != node)
+                .collect();
+            out.sort();
+            out.dedup();
+            out
+        };
+        let mut ends = Vec::new();
+        let mut count = 0;
+        for (i, (&cell, &b)) in world.cells().iter().zip(&blob).enumerate() {
+            let node = match cell {
+                Cell::Background => continue,
+                Cell::Path => Node::Pixel(i),
+                Cell::Target if b == i => Node::Blob(i),
+                Cell::Target => continue,
+            };
             count += 1;
-            let n = DIRS.iter().filter(|&&d| on(p + d)).count();
-            if n >= 3 {
+            let k = neighbours(node).len();
+            if k >= 3 {
+                let p = world.point(i);
                 return Err(LayoutError::Branch { x: p.x, y: p.y });
             }
-            if n <= 1 {
-                ends.push(p);
+            if k <= 1 {
+                ends.push(node);
             }
         }
         let Some(&first) = ends.first() else {
             return Err(LayoutError::Loop);
         };
-        let mut chain = Vec::with_capacity(count);
-        let mut prev: Option<IVec2> = None;
+        // walk the node chain
+        let mut nodes = Vec::with_capacity(count);
+        let mut prev: Option<Node> = None;
         let mut cur = first;
         loop {
-            chain.push(cur);
-            let next = DIRS
-                .iter()
-                .map(|&d| cur + d)
-                .find(|&q| on(q) && Some(q) != prev);
+            nodes.push(cur);
+            let next = neighbours(cur).into_iter().find(|&m| Some(m) != prev);
             match next {
-                Some(q) => {
+                Some(m) if nodes.len() <= count => {
                     prev = Some(cur);
-                    cur = q;
+                    cur = m;
                 }
-                None => break,
+                _ => break,
             }
         }
+        // expand nodes to cells: a blob is crossed by one of a few shortest
+        // routes (from each pixel next to the path before it, trying moves in
+        // two orders); each blob takes the route that gives the chain the fewest
+        // corners (first on ties), so a plus on a slanted line does not read as
+        // a turn
+        let touches = |c: IVec2, other: Option<&Node>| match other {
+            Some(&Node::Pixel(i)) => crate::geom::manhattan(c, world.point(i)) == 1,
+            _ => false,
+        };
+        let mut pieces: Vec<Vec<Vec<IVec2>>> = Vec::with_capacity(nodes.len());
+        for (k, &node) in nodes.iter().enumerate() {
+            match node {
+                Node::Pixel(i) => pieces.push(vec![vec![world.point(i)]]),
+                Node::Blob(b) => {
+                    let cells = &blob_cells[&b];
+                    let before = k.checked_sub(1).and_then(|j| nodes.get(j));
+                    let after = nodes.get(k + 1);
+                    let mut entries: Vec<IVec2> = cells
+                        .iter()
+                        .copied()
+                        .filter(|&c| touches(c, before))
+                        .collect();
+                    if entries.is_empty() {
+                        entries = cells
+                            .iter()
+                            .copied()
+                            .filter(|&c| touches(c, after))
+                            .collect();
+                    }
+                    if entries.is_empty() {
+                        entries.push(cells[0]);
+                    }
+                    let mut reversed = DIRS;
+                    reversed.reverse();
+                    let mut routes: Vec<Vec<IVec2>> = Vec::new();
+                    let through = before.is_some() && after.is_some();
+                    for &from in &entries {
+                        if through {
+                            for order in [DIRS, reversed] {
+                                routes.push(blob_route(world, from, order, |c| touches(c, after)));
+                            }
+                        } else {
+                            // the blob ends the path: run on to its farthest pixels
+                            let far = blob_route(world, from, DIRS, |_| false).len();
+                            for &goal in cells {
+                                for order in [DIRS, reversed] {
+                                    let mut r = blob_route(world, from, order, |c| c == goal);
+                                    if r.len() == far {
+                                        if before.is_none() {
+                                            r.reverse();
+                                        }
+                                        routes.push(r);
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    if through {
+                        let shortest = routes.iter().map(Vec::len).min().unwrap_or(1);
+                        routes.retain(|r| r.len() == shortest);
+                    }
+                    if routes.is_empty() {
+                        routes.push(vec![entries[0]]);
+                    }
+                    let mut unique: Vec<Vec<IVec2>> = Vec::new();
+                    for r in routes {
+                        if !unique.contains(&r) {
+                            unique.push(r);
+                        }
+                    }
+                    let routes = unique;
+                    pieces.push(routes);
+                }
+            }
+        }
+        let mut choice = vec![0usize; pieces.len()];
+        let flatten = |choice: &[usize]| -> Vec<IVec2> {
+            pieces
+                .iter()
+                .zip(choice)
+                .flat_map(|(p, &c)| p[c].iter().copied())
+                .collect()
+        };
+        for k in 0..pieces.len() {
+            if pieces[k].len() < 2 {
+                continue;
+            }
+            let mut best = ((usize::MAX, usize::MAX), 0);
+            for c in 0..pieces[k].len() {
+                choice[k] = c;
+                let chain = flatten(&choice);
+                let key = (find_corners(&chain).len(), direction_changes(&chain));
+                if key < best.0 {
+                    best = (key, c);
+                }
+            }
+            choice[k] = best.1;
+        }
+        let chain = flatten(&choice);
         let corners = find_corners(&chain);
         let targets = (0..chain.len())
             .filter(|&i| world.get(chain[i]) == Cell::Target)
@@ -125,6 +295,60 @@ impl Layout {
         let (lo, hi) = if from < t { (from, t) } else { (t, from) };
         self.corners.iter().filter(|&&c| c > lo && c < hi).count()
     }
+}
+
+/// How often consecutive moves along `chain` differ.
+fn direction_changes(chain: &[IVec2]) -> usize {
+    chain
+        .windows(3)
+        .filter(|w| w[1] - w[0] != w[2] - w[1])
+        .count()
+}
+
+/// A shortest 4-connected route over target cells from `from` to the first
+/// target cell (in breadth-first order, moves tried in `order`) that satisfies
+/// `goal`, both ends included; when none does, the route to the last cell the
+/// search reached (one of the farthest from `from`).
+fn blob_route(
+    world: &World,
+    from: IVec2,
+    order: [IVec2; 4],
+    goal: impl Fn(IVec2) -> bool,
+) -> Vec<IVec2> {
+    let mut came: std::collections::BTreeMap<(i32, i32), IVec2> = Default::default();
+    let mut queue = std::collections::VecDeque::from([from]);
+    came.insert((from.x, from.y), from);
+    let mut last = from;
+    while let Some(p) = queue.pop_front() {
+        last = p;
+        if goal(p) {
+            let mut route = vec![p];
+            let mut c = p;
+            while c != from {
+                c = came[&(c.x, c.y)];
+                route.push(c);
+            }
+            route.reverse();
+            return route;
+        }
+        for d in order {
+            let q = p + d;
+            if world.get(q) == Cell::Target && !came.contains_key(&(q.x, q.y)) {
+                came.insert((q.x, q.y), p);
+                queue.push_back(q);
+            }
+        }
+    }
+    // no target cell satisfies `goal`: the route to the last cell reached, one
+    // of the farthest from `from`
+    let mut route = vec![last];
+    let mut c = last;
+    while c != from {
+        c = came[&(c.x, c.y)];
+        route.push(c);
+    }
+    route.reverse();
+    route
 }
 
 fn find_corners(chain: &[IVec2]) -> Vec<usize> {

@@ -111,6 +111,120 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), SpecError> {
     ))
 }
 
+/// The shape of a world's target.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum TargetShape {
+    /// The code's target (`PathWorldGenerator.render_target`: a filled circle of
+    /// radius 1): a plus of 5 pixels centred on a path pixel, 2 of its arms on
+    /// the path and 2 beside it. The default; Fig. 1's target.
+    #[default]
+    Plus,
+    /// 3 consecutive path pixels (the shape of this project before issue #11).
+    Line,
+}
+
+impl TargetShape {
+    /// Every shape, in documentation order.
+    pub const ALL: [TargetShape; 2] = [TargetShape::Plus, TargetShape::Line];
+
+    /// The name used on the command line and in JSON.
+    pub const fn name(self) -> &'static str {
+        match self {
+            TargetShape::Plus => "plus",
+            TargetShape::Line => "line",
+        }
+    }
+
+    /// Number of target pixels (5 or 3).
+    pub const fn pixels(self) -> usize {
+        match self {
+            TargetShape::Plus => 5,
+            TargetShape::Line => 3,
+        }
+    }
+
+    fn is_default(&self) -> bool {
+        *self == TargetShape::Plus
+    }
+}
+
+impl fmt::Display for TargetShape {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for TargetShape {
+    type Err = SpecError;
+    fn from_str(s: &str) -> Result<TargetShape, SpecError> {
+        TargetShape::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| SpecError::Parse {
+                what: "target shape",
+                text: s.to_string(),
+                expected: "plus or line",
+            })
+    }
+}
+
+/// Which generator draws a `multi-corner` path.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum Generator {
+    /// This project's walk: a seeded number of corners (`corners`), segments
+    /// that are not neighbours at least 7 pixels apart. The default.
+    #[default]
+    Ours,
+    /// The authors' generator (`sft/sim/PathGenerator.py` and
+    /// `PathWorldGenerator.py`, commit 50135a6), for the report's IV-D: 3..5
+    /// segments, path nodes inside [15, 55]^2 on 70 x 70, the target a plus on
+    /// a node (see [`crate::gen`] for the draws and the one deviation).
+    Code,
+}
+
+impl Generator {
+    /// Every generator, in documentation order.
+    pub const ALL: [Generator; 2] = [Generator::Ours, Generator::Code];
+
+    /// The name used on the command line and in JSON.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Generator::Ours => "ours",
+            Generator::Code => "code",
+        }
+    }
+
+    fn is_default(&self) -> bool {
+        *self == Generator::Ours
+    }
+}
+
+impl fmt::Display for Generator {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Generator {
+    type Err = SpecError;
+    fn from_str(s: &str) -> Result<Generator, SpecError> {
+        Generator::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| SpecError::Parse {
+                what: "generator",
+                text: s.to_string(),
+                expected: "ours or code",
+            })
+    }
+}
+
 /// Size of the static world and its rotations, in pixels.
 pub const STATIC_SIZE: u32 = 70;
 
@@ -123,6 +237,11 @@ pub struct WorldParams {
     pub corners: Option<CornerRange>,
     /// For `rotated`: turn by a seeded angle in [0, 360) degrees instead of a quarter turn.
     pub any_angle: bool,
+    /// Shape of the target, every kind (default [`TargetShape::Plus`], the code's).
+    pub target: TargetShape,
+    /// For `multi-corner`: which generator draws the path (default
+    /// [`Generator::Ours`]; [`Generator::Code`] takes no `corners`).
+    pub generator: Generator,
 }
 
 impl Default for WorldParams {
@@ -131,13 +250,18 @@ impl Default for WorldParams {
             size: (STATIC_SIZE, STATIC_SIZE),
             corners: None,
             any_angle: false,
+            target: TargetShape::Plus,
+            generator: Generator::Ours,
         }
     }
 }
 
 /// A checked description of one world: generation from it cannot fail, and is a
-/// pure function of its fields.
+/// pure function of its fields. Read from JSON, it is checked by
+/// [`WorldSpec::new`] like any other (a spec that could not be made is refused
+/// with the same error).
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(try_from = "RawSpec")]
 pub struct WorldSpec {
     kind: Kind,
     seed: u64,
@@ -147,6 +271,41 @@ pub struct WorldSpec {
     corners: Option<CornerRange>,
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     any_angle: bool,
+    #[serde(default, skip_serializing_if = "TargetShape::is_default")]
+    target: TargetShape,
+    #[serde(default, skip_serializing_if = "Generator::is_default")]
+    generator: Generator,
+}
+
+/// The fields of a [`WorldSpec`] as read, before [`WorldSpec::new`] checks them.
+#[derive(Deserialize)]
+struct RawSpec {
+    kind: Kind,
+    seed: u64,
+    width: u32,
+    height: u32,
+    #[serde(default)]
+    corners: Option<CornerRange>,
+    #[serde(default)]
+    any_angle: bool,
+    #[serde(default)]
+    target: TargetShape,
+    #[serde(default)]
+    generator: Generator,
+}
+
+impl TryFrom<RawSpec> for WorldSpec {
+    type Error = SpecError;
+    fn try_from(r: RawSpec) -> Result<WorldSpec, SpecError> {
+        let params = WorldParams {
+            size: (r.width, r.height),
+            corners: r.corners,
+            any_angle: r.any_angle,
+            target: r.target,
+            generator: r.generator,
+        };
+        WorldSpec::new(r.kind, r.seed, &params)
+    }
 }
 
 impl WorldSpec {
@@ -163,6 +322,18 @@ impl WorldSpec {
             return Err(SpecError::NotApplicable {
                 option: "--corners",
                 kind: kind.name(),
+            });
+        }
+        if params.generator != Generator::Ours && kind != Kind::MultiCorner {
+            return Err(SpecError::NotApplicable {
+                option: "--generator",
+                kind: kind.name(),
+            });
+        }
+        if params.generator == Generator::Code && params.corners.is_some() {
+            return Err(SpecError::NotApplicable {
+                option: "--corners",
+                kind: "multi-corner --generator code (it draws 3..5 segments as the code does)",
             });
         }
         if params.any_angle && kind != Kind::Rotated {
@@ -183,6 +354,15 @@ impl WorldSpec {
                 let min = crate::gen::ONE_CORNER_MIN_SIZE;
                 if w < min || h < min || w > 4096 || h > 4096 {
                     return Err(bad_size(format!("width and height must be {min}..=4096")));
+                }
+            }
+            Kind::MultiCorner if params.generator == Generator::Code => {
+                let min = crate::gen::CODE_MIN_SIZE;
+                if w < min || h < min || w > 4096 || h > 4096 {
+                    return Err(bad_size(format!(
+                        "width and height must be {min}..=4096 for the code's generator (nodes {} pixels from the border)",
+                        crate::gen::CODE_BORDER
+                    )));
                 }
             }
             Kind::MultiCorner => {
@@ -223,8 +403,11 @@ impl WorldSpec {
             seed,
             width: w,
             height: h,
-            corners: (kind == Kind::MultiCorner).then(|| params.corners.unwrap_or_default()),
+            corners: (kind == Kind::MultiCorner && params.generator == Generator::Ours)
+                .then(|| params.corners.unwrap_or_default()),
             any_angle: params.any_angle,
+            target: params.target,
+            generator: params.generator,
         })
     }
 
@@ -259,6 +442,16 @@ impl WorldSpec {
         self.any_angle
     }
 
+    /// The shape of the target.
+    pub fn target(&self) -> TargetShape {
+        self.target
+    }
+
+    /// The generator of a `multi-corner` path.
+    pub fn generator(&self) -> Generator {
+        self.generator
+    }
+
     /// A short human name, for example `multi-corner/seed=7/70x70/corners=2..6`.
     pub fn label(&self) -> String {
         let mut s = format!(
@@ -270,6 +463,12 @@ impl WorldSpec {
         }
         if self.any_angle {
             s += "/any-angle";
+        }
+        if self.generator != Generator::Ours {
+            s += &format!("/generator={}", self.generator);
+        }
+        if self.target != TargetShape::Plus {
+            s += &format!("/target={}", self.target);
         }
         s
     }
