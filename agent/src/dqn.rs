@@ -597,14 +597,11 @@ pub(crate) fn add_l2_over(
             }
         }
     };
-    crate::kernels::dispatch(
-        #[inline(always)]
-        || {
-            for r in ranges {
-                crate::kernels::axpy(&mut grads[r.clone()], scale, &params[r.clone()]);
-            }
-        },
-    );
+    crate::kernels::with_simd!(|simd| {
+        for r in ranges {
+            crate::kernels::axpy_in(simd, &mut grads[r.clone()], scale, &params[r.clone()]);
+        }
+    });
 }
 
 /// Index of the largest value; the first on ties.

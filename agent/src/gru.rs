@@ -47,7 +47,7 @@
 //! for bit. Gradient sums over a batch of sequences run over steps from last
 //! to first, samples in order within a step.
 
-use crate::kernels::{self, axpy, dense_rows, Start};
+use crate::kernels::{self, accumulate_in, axpy_in, dense_rows_in, Simd, Start};
 use crate::Error;
 use rand::Rng;
 use worldgen::task::Action;
@@ -239,16 +239,15 @@ impl GruNetwork {
         reset: &[bool],
         ws: &'w mut GruWorkspace,
     ) -> &'w [f32] {
-        kernels::dispatch(
-            #[inline(always)]
-            || self.forward_seq_body(input, steps, batch, h0, reset, ws),
-        );
+        kernels::with_simd!(|simd| self.forward_seq_body(simd, input, steps, batch, h0, reset, ws));
         &ws.q[..steps * batch * NA]
     }
 
     #[inline(always)]
-    fn forward_seq_body(
+    #[allow(clippy::too_many_arguments)]
+    fn forward_seq_body<S: Simd>(
         &self,
+        simd: S,
         input: &[f32],
         steps: usize,
         batch: usize,
@@ -292,11 +291,11 @@ impl GruNetwork {
                 let pre = &mut ws.pre[s * g..(s + 1) * g];
                 pre.copy_from_slice(bias);
                 nonzero(x, &mut ws.terms);
-                kernels::accumulate(pre, Start::Current, ws.terms.iter().copied(), w, g);
+                accumulate_in(simd, pre, Start::Current, ws.terms.iter().copied(), w, g);
             }
             // h Uz, h Ur: every term, several samples per pass over U
             let hps = &ws.hp[rows.start * hu..rows.end * hu];
-            dense_rows(&mut ws.pre, g, 0, 2 * hu, hps, hu, u, g);
+            dense_rows_in(simd, &mut ws.pre, g, 0, 2 * hu, hps, hu, u, g);
             for s in 0..batch {
                 let cell = (t * batch + s) * hu..(t * batch + s + 1) * hu;
                 let pre = &ws.pre[s * g..(s + 1) * g];
@@ -314,7 +313,7 @@ impl GruNetwork {
             }
             // (r * h) Un
             let rhs = &ws.rh[rows.start * hu..rows.end * hu];
-            dense_rows(&mut ws.pre, g, 2 * hu, hu, rhs, hu, &u[2 * hu..], g);
+            dense_rows_in(simd, &mut ws.pre, g, 2 * hu, hu, rhs, hu, &u[2 * hu..], g);
             for s in 0..batch {
                 let row = t * batch + s;
                 let cell = row * hu..(row + 1) * hu;
@@ -329,7 +328,14 @@ impl GruNetwork {
                 }
                 let q = &mut ws.q[row * NA..(row + 1) * NA];
                 q.copy_from_slice(c);
-                kernels::accumulate(q, Start::Current, hn.iter().copied().enumerate(), v, NA);
+                accumulate_in(
+                    simd,
+                    q,
+                    Start::Current,
+                    hn.iter().copied().enumerate(),
+                    v,
+                    NA,
+                );
             }
         }
     }
@@ -352,16 +358,16 @@ impl GruNetwork {
         ws: &mut GruWorkspace,
         grads: &mut [f32],
     ) {
-        kernels::dispatch(
-            #[inline(always)]
-            || self.backward_seq_body(input, steps, batch, reset, first, d_q, ws, grads),
+        kernels::with_simd!(
+            |simd| self.backward_seq_body(simd, input, steps, batch, reset, first, d_q, ws, grads)
         )
     }
 
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn backward_seq_body(
+    fn backward_seq_body<S: Simd>(
         &self,
+        simd: S,
         input: &[f32],
         steps: usize,
         batch: usize,
@@ -415,9 +421,16 @@ impl GruNetwork {
                 ws.order.push(row);
                 let hn = &ws.h[(row + batch) * hu..(row + batch + 1) * hu];
                 nonzero(dq, &mut ws.terms);
-                kernels::accumulate(dh, Start::Current, ws.terms.iter().copied(), &ws.vt, hu);
+                accumulate_in(
+                    simd,
+                    dh,
+                    Start::Current,
+                    ws.terms.iter().copied(),
+                    &ws.vt,
+                    hu,
+                );
                 for &(a, d) in &ws.terms {
-                    axpy(&mut ws.dvt[a * hu..(a + 1) * hu], d, hn);
+                    axpy_in(simd, &mut ws.dvt[a * hu..(a + 1) * hu], d, hn);
                     gc[a] += d;
                 }
                 let cell = row * hu..(row + 1) * hu;
@@ -440,7 +453,8 @@ impl GruNetwork {
                 let drh = &mut ws.drh;
                 drh.fill(0.0);
                 nonzero(&dpre[2 * hu..], &mut ws.terms);
-                kernels::accumulate(
+                accumulate_in(
+                    simd,
                     drh,
                     Start::Current,
                     ws.terms.iter().copied(),
@@ -453,7 +467,14 @@ impl GruNetwork {
                 }
                 // through h Uz and h Ur
                 nonzero(&dpre[..2 * hu], &mut ws.terms);
-                kernels::accumulate(dhp, Start::Current, ws.terms.iter().copied(), &ws.ut, hu);
+                accumulate_in(
+                    simd,
+                    dhp,
+                    Start::Current,
+                    ws.terms.iter().copied(),
+                    &ws.ut,
+                    hu,
+                );
                 // the gradient for the state entering this step
                 if t == first || (!reset.is_empty() && reset[row]) {
                     dh.fill(0.0);
@@ -473,9 +494,10 @@ impl GruNetwork {
                 let c = input[row * n + i];
                 (c != 0.0).then_some((row, c))
             });
-            kernels::accumulate(gwi, Start::Current, terms, dp, g);
+            accumulate_in(simd, gwi, Start::Current, terms, dp, g);
         }
-        kernels::accumulate(
+        accumulate_in(
+            simd,
             gb,
             Start::Current,
             order.iter().map(|&row| (row, 1.0)),
@@ -488,12 +510,12 @@ impl GruNetwork {
                 let c = ws.hp[row * hu + j];
                 (c != 0.0).then_some((row, c))
             });
-            kernels::accumulate(zr, Start::Current, terms, dp, g);
+            accumulate_in(simd, zr, Start::Current, terms, dp, g);
             let terms = order.iter().filter_map(|&row| {
                 let c = ws.rh[row * hu + j];
                 (c != 0.0).then_some((row, c))
             });
-            kernels::accumulate(cand, Start::Current, terms, &dp[2 * hu..], g);
+            accumulate_in(simd, cand, Start::Current, terms, &dp[2 * hu..], g);
         }
         let gv = &mut grads[ov..oc];
         for j in 0..hu {

@@ -173,32 +173,67 @@ fn unsupported(path: KernelPath) -> crate::Error {
     ))
 }
 
-/// Runs `f` compiled for the active path (see the module doc). `f` and every
-/// kernel it calls must be `#[inline(always)]` to be compiled for the path's
-/// features; what is not inlined still gives the same bits, only slower.
+/// Runs `f` with the token of the active path, compiled for its features: the
+/// way a network's whole forward or backward pass runs on one path with no
+/// further dispatch inside. `f` and what it calls must be `#[inline(always)]`.
+macro_rules! with_simd {
+    (|$s:ident| $body:expr) => {
+        match $crate::kernels::active_path() {
+            #[cfg(target_arch = "x86_64")]
+            $crate::kernels::KernelPath::Avx512 => $crate::kernels::run_avx512(
+                #[inline(always)]
+                |$s| $body,
+            ),
+            #[cfg(target_arch = "x86_64")]
+            $crate::kernels::KernelPath::Avx2Fma => $crate::kernels::run_avx2(
+                #[inline(always)]
+                |$s| $body,
+            ),
+            _ => {
+                let $s = $crate::kernels::Scalar;
+                $body
+            }
+        }
+    };
+}
+pub(crate) use with_simd;
+
+/// Runs `f` with the AVX-512 token, compiled for AVX-512F + AVX2 + FMA.
+/// Panics if the machine lacks them (checked from a cached flag).
+#[cfg(target_arch = "x86_64")]
 #[inline(always)]
-pub(crate) fn dispatch<R>(f: impl FnOnce() -> R) -> R {
-    match active_path() {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the path was checked to be supported when it was chosen
-        KernelPath::Avx512 => unsafe { on_avx512(f) },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as above
-        KernelPath::Avx2Fma => unsafe { on_avx2_fma(f) },
-        _ => f(),
-    }
+pub(crate) fn run_avx512<R>(f: impl FnOnce(x86::Avx512) -> R) -> R {
+    assert!(
+        KernelPath::Avx512.is_supported(),
+        "AVX-512 path on a machine without it"
+    );
+    // SAFETY: the features were checked just above
+    unsafe { with_avx512(x86::Avx512::new(), f) }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
-unsafe fn on_avx512<R>(f: impl FnOnce() -> R) -> R {
-    f()
+unsafe fn with_avx512<R>(s: x86::Avx512, f: impl FnOnce(x86::Avx512) -> R) -> R {
+    f(s)
+}
+
+/// Runs `f` with the AVX2 + FMA token, compiled for those features. Panics if
+/// the machine lacks them (checked from a cached flag).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) fn run_avx2<R>(f: impl FnOnce(x86::Avx2) -> R) -> R {
+    assert!(
+        KernelPath::Avx2Fma.is_supported(),
+        "AVX2 path on a machine without it"
+    );
+    // SAFETY: the features were checked just above
+    unsafe { with_avx2(x86::Avx2::new(), f) }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn on_avx2_fma<R>(f: impl FnOnce() -> R) -> R {
-    f()
+unsafe fn with_avx2<R>(s: x86::Avx2, f: impl FnOnce(x86::Avx2) -> R) -> R {
+    f(s)
 }
 
 /// A vector instruction set as a zero-sized token: vectors of [`Simd::LANES`]
@@ -301,7 +336,7 @@ impl Simd for Scalar {
 }
 
 #[cfg(target_arch = "x86_64")]
-mod x86 {
+pub(crate) mod x86 {
     use super::Simd;
     use std::arch::x86_64::*;
 
@@ -456,45 +491,7 @@ mod x86 {
     }
 }
 
-/// Defines a kernel `$name` that runs `$body` (an `#[inline(always)]` function
-/// generic over a [`Simd`] token, taking it first) on the active path: compiled
-/// for AVX-512 and for AVX2 + FMA behind the run-time check, and portable.
-macro_rules! dispatched {
-    ($(#[$m:meta])* fn $name:ident / $avx512:ident / $avx2:ident = $body:ident ( $($a:ident : $t:ty),* $(,)? )) => {
-        $(#[$m])*
-        #[inline]
-        #[allow(clippy::too_many_arguments)]
-        pub(crate) fn $name($($a: $t),*) {
-            match active_path() {
-                #[cfg(target_arch = "x86_64")]
-                // SAFETY: the path was checked to be supported when it was chosen
-                KernelPath::Avx512 => unsafe { $avx512($($a),*) },
-                #[cfg(target_arch = "x86_64")]
-                // SAFETY: as above
-                KernelPath::Avx2Fma => unsafe { $avx2($($a),*) },
-                _ => $body(Scalar, $($a),*),
-            }
-        }
-
-        #[cfg(target_arch = "x86_64")]
-        #[target_feature(enable = "avx512f,avx2,fma")]
-        #[allow(clippy::too_many_arguments)]
-        unsafe fn $avx512($($a: $t),*) {
-            // SAFETY: compiled for and called only on AVX-512F + AVX2 + FMA
-            $body(unsafe { x86::Avx512::new() }, $($a),*)
-        }
-
-        #[cfg(target_arch = "x86_64")]
-        #[target_feature(enable = "avx2,fma")]
-        #[allow(clippy::too_many_arguments)]
-        unsafe fn $avx2($($a: $t),*) {
-            // SAFETY: compiled for and called only on AVX2 + FMA
-            $body(unsafe { x86::Avx2::new() }, $($a),*)
-        }
-    };
-}
-
-/// Where the sums of [`accumulate`] start.
+/// Where the sums of [`accumulate_in`] start.
 #[derive(Clone, Copy, Debug)]
 pub(crate) enum Start<'a> {
     /// From zero: `out` is overwritten.
@@ -520,53 +517,9 @@ impl Start<'_> {
 
 /// `out[k] = start[k] + sum over terms (t, c) of c * mat[t * stride + k]`, the
 /// terms in the order given, one fused multiply-add each; the outputs are held
-/// in registers, four vectors at a time, across all the terms. (Generic over
-/// the terms, so it dispatches on the active path itself.)
-#[inline]
-pub(crate) fn accumulate<I>(out: &mut [f32], start: Start, terms: I, mat: &[f32], stride: usize)
-where
-    I: Iterator<Item = (usize, f32)> + Clone,
-{
-    match active_path() {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the path was checked to be supported when it was chosen
-        KernelPath::Avx512 => unsafe { accumulate_avx512(out, start, terms, mat, stride) },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as above
-        KernelPath::Avx2Fma => unsafe { accumulate_avx2(out, start, terms, mat, stride) },
-        _ => accumulate_in(Scalar, out, start, terms, mat, stride),
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,fma")]
-unsafe fn accumulate_avx512<I>(out: &mut [f32], start: Start, terms: I, mat: &[f32], stride: usize)
-where
-    I: Iterator<Item = (usize, f32)> + Clone,
-{
-    // SAFETY: compiled for and called only on AVX-512F + AVX2 + FMA
-    accumulate_in(
-        unsafe { x86::Avx512::new() },
-        out,
-        start,
-        terms,
-        mat,
-        stride,
-    )
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn accumulate_avx2<I>(out: &mut [f32], start: Start, terms: I, mat: &[f32], stride: usize)
-where
-    I: Iterator<Item = (usize, f32)> + Clone,
-{
-    // SAFETY: compiled for and called only on AVX2 + FMA
-    accumulate_in(unsafe { x86::Avx2::new() }, out, start, terms, mat, stride)
-}
-
+/// in registers, four vectors at a time, across all the terms.
 #[inline(always)]
-fn accumulate_in<S: Simd, I>(
+pub(crate) fn accumulate_in<S: Simd, I>(
     s: S,
     out: &mut [f32],
     start: Start,
@@ -661,26 +614,12 @@ fn block<S: Simd, const R: usize, I>(
     }
 }
 
-dispatched! {
-    /// Two samples' sums of one layer at once, for latency: `out0 = start + sum
-    /// over terms0 of c * mat[t]` and the same for `out1`, each in its own order
-    /// (as two [`accumulate`] calls, bit for bit), with both in flight together.
-    fn accumulate_pair / accumulate_pair_avx512 / accumulate_pair_avx2 = accumulate_pair_in(
-        out0: &mut [f32],
-        out1: &mut [f32],
-        start: Start,
-        idx0: &[u32],
-        vals0: &[f32],
-        idx1: &[u32],
-        vals1: &[f32],
-        mat: &[f32],
-        stride: usize,
-    )
-}
-
+/// Two samples' sums of one layer at once, for latency: `out0 = start + sum
+/// over terms0 of c * mat[t]` and the same for `out1`, each in its own order
+/// (as two [`accumulate_in`] calls, bit for bit), with both in flight together.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn accumulate_pair_in<S: Simd>(
+pub(crate) fn accumulate_pair_in<S: Simd>(
     s: S,
     out0: &mut [f32],
     out1: &mut [f32],
@@ -766,13 +705,9 @@ fn block_pair<S: Simd, const R: usize>(
     (a0, a1)
 }
 
-dispatched! {
-    /// `out[k] = c * row[k] + out[k]`, one fused multiply-add each.
-    fn axpy / axpy_avx512 / axpy_avx2 = axpy_in(out: &mut [f32], c: f32, row: &[f32])
-}
-
+/// `out[k] = c * row[k] + out[k]`, one fused multiply-add each.
 #[inline(always)]
-fn axpy_in<S: Simd>(s: S, out: &mut [f32], c: f32, row: &[f32]) {
+pub(crate) fn axpy_in<S: Simd>(s: S, out: &mut [f32], c: f32, row: &[f32]) {
     let (n, l) = (out.len().min(row.len()), S::LANES);
     let cv = s.splat(c);
     let mut k = 0;
@@ -887,25 +822,14 @@ pub(crate) fn relu_mask(d: &mut [f32], a: &[f32]) {
 /// Q-value layer) over all inputs, vectorised across samples ([`narrow`]).
 pub const WIDE: usize = 8;
 
-dispatched! {
-    /// A narrow layer: `out[b][j] = bias[j] + sum_i x[b][i] * W[i][j]` in
-    /// ascending `i` (all terms). Layers of 4 outputs (the Q-values) hold one
-    /// sample's outputs in a 4-lane vector and run 8 samples at a time; each
-    /// output is one chain over `i` in order, so a batch row equals the
-    /// single-input result bit for bit.
-    fn narrow / narrow_avx512 / narrow_avx2 = narrow_in(
-        x: &[f32],
-        nin: usize,
-        batch: usize,
-        w: &[f32],
-        bias: &[f32],
-        out: &mut [f32],
-    )
-}
-
+/// A narrow layer: `out[b][j] = bias[j] + sum_i x[b][i] * W[i][j]` in
+/// ascending `i` (all terms). Layers of 4 outputs (the Q-values) hold one
+/// sample's outputs in a 4-lane vector and run 8 samples at a time; each
+/// output is one chain over `i` in order, so a batch row equals the
+/// single-input result bit for bit.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn narrow_in<S: Simd>(
+pub(crate) fn narrow_in<S: Simd>(
     s: S,
     x: &[f32],
     nin: usize,
@@ -959,27 +883,14 @@ fn narrow_group<S: Simd, const G: usize>(
     }
 }
 
-dispatched! {
-    /// For every sample `s` of the batch: `out[s * ostride + off + k] += sum over j
-    /// of coef[s * cstride + j] * mat[j * mstride + k]` for `k < width`, over every
-    /// `j < cstride` in ascending order (zeros included). Four samples share each
-    /// pass over `mat`; each output gets the same operations in the same order
-    /// whatever the batch, so a batch row equals the single-sample result bit for bit.
-    fn dense_rows / dense_rows_avx512 / dense_rows_avx2 = dense_rows_in(
-        out: &mut [f32],
-        ostride: usize,
-        off: usize,
-        width: usize,
-        coef: &[f32],
-        cstride: usize,
-        mat: &[f32],
-        mstride: usize,
-    )
-}
-
+/// For every sample `s` of the batch: `out[s * ostride + off + k] += sum over j
+/// of coef[s * cstride + j] * mat[j * mstride + k]` for `k < width`, over every
+/// `j < cstride` in ascending order (zeros included). Four samples share each
+/// pass over `mat`; each output gets the same operations in the same order
+/// whatever the batch, so a batch row equals the single-sample result bit for bit.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn dense_rows_in<S: Simd>(
+pub(crate) fn dense_rows_in<S: Simd>(
     s: S,
     out: &mut [f32],
     ostride: usize,
@@ -1073,14 +984,19 @@ pub(crate) struct NonZeros {
 
 impl NonZeros {
     /// The lists of the `batch` rows of `n` values of `x` (NaN counts as
-    /// non-zero).
-    #[inline]
-    pub(crate) fn build(&mut self, x: &[f32], n: usize, batch: usize) {
+    /// non-zero), on the path of token `s`.
+    #[inline(always)]
+    pub(crate) fn build_in<S: Simd>(&mut self, s: S, x: &[f32], n: usize, batch: usize) {
+        self.fit(n, batch);
+        nonzeros_build_in(s, self, x, n, batch);
+    }
+
+    #[inline(always)]
+    fn fit(&mut self, n: usize, batch: usize) {
         self.idx.resize(batch * n, 0);
         self.vals.resize(batch * n, 0.0);
         self.start.clear();
         self.start.push(0);
-        nonzeros_build(self, x, n, batch);
     }
 
     /// The lists by column of `src` (lists by row over `cols` columns, `rows`
@@ -1113,7 +1029,7 @@ impl NonZeros {
         &self.idx[self.start[s]..self.start[s + 1]]
     }
 
-    /// The indices and values of row `s` (after [`NonZeros::build`]).
+    /// The indices and values of row `s` (after [`NonZeros::build_in`]).
     #[inline(always)]
     pub(crate) fn terms(&self, s: usize) -> (&[u32], &[f32]) {
         let r = self.start[s]..self.start[s + 1];
@@ -1121,18 +1037,9 @@ impl NonZeros {
     }
 }
 
-dispatched! {
-    /// The body of [`NonZeros::build`] (buffers sized, `start` holding the
-    /// first 0): one vector compare per `LANES` values, then the set bits in
-    /// ascending order.
-    fn nonzeros_build / nonzeros_build_avx512 / nonzeros_build_avx2 = nonzeros_build_in(
-        nz: &mut NonZeros,
-        x: &[f32],
-        n: usize,
-        batch: usize,
-    )
-}
-
+/// The body of [`NonZeros::build_in`] (buffers sized, `start` holding the
+/// first 0): one vector compare per `LANES` values, then the set bits in
+/// ascending order.
 #[inline(always)]
 fn nonzeros_build_in<S: Simd>(s: S, nz: &mut NonZeros, x: &[f32], n: usize, batch: usize) {
     let l = S::LANES;
@@ -1257,15 +1164,12 @@ mod tests {
         assert_ne!(want, unfused, "the data must tell fused from unfused sums");
         for p in KernelPath::supported() {
             let got = with_path(p, || {
-                dispatch(
-                    #[inline(always)]
-                    || {
-                        let mut out = vec![0.0; width];
-                        let terms = coef.iter().copied().enumerate();
-                        accumulate(&mut out, Start::From(&bias), terms, &mat, width);
-                        out
-                    },
-                )
+                with_simd!(|s| {
+                    let mut out = vec![0.0; width];
+                    let terms = coef.iter().copied().enumerate();
+                    accumulate_in(s, &mut out, Start::From(&bias), terms, &mat, width);
+                    out
+                })
             })
             .unwrap();
             assert_eq!(got, want, "path {p}");
@@ -1288,11 +1192,20 @@ mod tests {
                         |t: &[(u32, f32)]| -> (Vec<u32>, Vec<f32>) { t.iter().copied().unzip() };
                     let ((i0, v0), (i1, v1)) = (split(&t0), split(&t1));
                     let start = Start::From(&bias);
-                    accumulate_pair(&mut a, &mut b, start, &i0, &v0, &i1, &v1, &mat, width);
+                    with_simd!(|s| accumulate_pair_in(
+                        s, &mut a, &mut b, start, &i0, &v0, &i1, &v1, &mat, width
+                    ));
                     for (out, t) in [(&a, &t0), (&b, &t1)] {
                         let mut want = vec![0.0; width];
                         let terms = t.iter().map(|&(i, c)| (i as usize, c));
-                        accumulate(&mut want, Start::From(&bias), terms, &mat, width);
+                        with_simd!(|s| accumulate_in(
+                            s,
+                            &mut want,
+                            Start::From(&bias),
+                            terms,
+                            &mat,
+                            width
+                        ));
                         assert_eq!(out, &want, "path {p}, width {width}");
                     }
                 })
@@ -1320,7 +1233,7 @@ mod tests {
                 .collect();
             for p in KernelPath::supported() {
                 let mut nz = NonZeros::default();
-                with_path(p, || nz.build(&x, n, 3)).unwrap();
+                with_path(p, || with_simd!(|s| nz.build_in(s, &x, n, 3))).unwrap();
                 for (r, w) in want.iter().enumerate() {
                     let (idx, vals) = nz.terms(r);
                     let got: Vec<(u32, u32)> = idx
@@ -1339,7 +1252,7 @@ mod tests {
     fn non_zeros_list_the_nonzero_entries_of_each_row_in_order() {
         let x = [0.0, 1.5, 0.0, -2.0, 0.0, 0.0, 3.0, 0.0];
         let mut nz = NonZeros::default();
-        nz.build(&x, 4, 2);
+        nz.build_in(Scalar, &x, 4, 2);
         assert_eq!(nz.row(0), &[1, 3]);
         assert_eq!(nz.row(1), &[2]);
         assert_eq!(nz.terms(0), (&[1u32, 3][..], &[1.5f32, -2.0][..]));

@@ -54,8 +54,8 @@
 use crate::config::ConvLayer;
 pub use crate::kernels::WIDE;
 use crate::kernels::{
-    self, accumulate, accumulate_pair, axpy, dot, narrow, relu, relu_mask, transpose, NonZeros,
-    Start,
+    self, accumulate_in, accumulate_pair_in, axpy_in, dot, narrow_in, relu, relu_mask, transpose,
+    NonZeros, Simd, Start,
 };
 use crate::Error;
 use rand::Rng;
@@ -392,24 +392,21 @@ impl QNetwork {
     pub fn forward<'w>(&self, input: &[f32], batch: usize, ws: &'w mut Workspace) -> &'w [f32] {
         assert_eq!(input.len(), batch * self.input_len());
         ws.fit(&self.sizes, batch);
-        kernels::dispatch(
-            #[inline(always)]
-            || {
-                if self.front.is_empty() {
-                    self.mlp_forward(input, batch, ws);
-                } else {
-                    self.front_forward(input, batch, ws);
-                    let x = std::mem::take(&mut ws.mlp_in);
-                    self.mlp_forward(&x[..batch * self.sizes[0]], batch, ws);
-                    ws.mlp_in = x;
-                }
-            },
-        );
+        kernels::with_simd!(|simd| {
+            if self.front.is_empty() {
+                self.mlp_forward(simd, input, batch, ws);
+            } else {
+                self.front_forward(simd, input, batch, ws);
+                let x = std::mem::take(&mut ws.mlp_in);
+                self.mlp_forward(simd, &x[..batch * self.sizes[0]], batch, ws);
+                ws.mlp_in = x;
+            }
+        });
         &ws.acts[self.layers() - 1][..batch * self.output_len()]
     }
 
     #[inline(always)]
-    fn mlp_forward(&self, input: &[f32], batch: usize, ws: &mut Workspace) {
+    fn mlp_forward<S: Simd>(&self, simd: S, input: &[f32], batch: usize, ws: &mut Workspace) {
         let layers = self.layers();
         for l in 0..layers {
             let (nin, nout) = (self.sizes[l], self.sizes[l + 1]);
@@ -423,22 +420,22 @@ impl QNetwork {
             let out = &mut cur[0][..batch * nout];
             if nout >= WIDE {
                 let nz = &mut ws.nonzero_inputs[l];
-                nz.build(x, nin, batch);
+                nz.build_in(simd, x, nin, batch);
                 // two samples at a time, so that twice the sums are in flight
                 let mut pairs = out.chunks_exact_mut(2 * nout);
                 for (p, two) in pairs.by_ref().enumerate() {
                     let (o0, o1) = two.split_at_mut(nout);
                     let ((i0, v0), (i1, v1)) = (nz.terms(2 * p), nz.terms(2 * p + 1));
-                    accumulate_pair(o0, o1, Start::From(b), i0, v0, i1, v1, w, nout);
+                    accumulate_pair_in(simd, o0, o1, Start::From(b), i0, v0, i1, v1, w, nout);
                 }
                 let last = pairs.into_remainder();
                 if !last.is_empty() {
                     let (idx, vals) = nz.terms(batch - 1);
                     let terms = idx.iter().zip(vals).map(|(&i, &c)| (i as usize, c));
-                    accumulate(last, Start::From(b), terms, w, nout);
+                    accumulate_in(simd, last, Start::From(b), terms, w, nout);
                 }
             } else {
-                narrow(x, nin, batch, w, b, out);
+                narrow_in(simd, x, nin, batch, w, b, out);
             }
             if l + 1 < layers {
                 relu(out);
@@ -455,7 +452,7 @@ impl QNetwork {
     /// Runs the front-end on the view part of `input` and writes the MLP's input
     /// (features, then the inputs after the view) into `ws.mlp_in`.
     #[inline(always)]
-    fn front_forward(&self, input: &[f32], batch: usize, ws: &mut Workspace) {
+    fn front_forward<S: Simd>(&self, simd: S, input: &[f32], batch: usize, ws: &mut Workspace) {
         let (in_len, view_len) = (self.input_len(), self.front.input_len());
         let (feat, mlp_len) = (self.front.features(), self.sizes[0]);
         ws.fit_front(&self.front, batch, mlp_len);
@@ -470,7 +467,7 @@ impl QNetwork {
                     &prev[li - 1][s * g.in_len()..(s + 1) * g.in_len()]
                 };
                 let os = &mut cur[0][s * g.out_len()..(s + 1) * g.out_len()];
-                conv_sample(&g, w, b, xs, os, &ws.offs);
+                conv_sample(simd, &g, w, b, xs, os, &ws.offs);
             }
         }
         let last = &ws.conv_acts[self.front.layers.len() - 1];
@@ -503,24 +500,22 @@ impl QNetwork {
         assert_eq!(grads.len(), self.params.len());
         assert_eq!(d_out.len(), batch * self.output_len());
         assert_eq!(input.len(), batch * self.input_len());
-        kernels::dispatch(
-            #[inline(always)]
-            || {
-                if self.front.is_empty() {
-                    self.mlp_backward(input, batch, d_out, ws, grads);
-                } else {
-                    let x = std::mem::take(&mut ws.mlp_in);
-                    self.mlp_backward(&x[..batch * self.sizes[0]], batch, d_out, ws, grads);
-                    ws.mlp_in = x;
-                    self.front_backward(input, batch, ws, grads);
-                }
-            },
-        )
+        kernels::with_simd!(|simd| {
+            if self.front.is_empty() {
+                self.mlp_backward(simd, input, batch, d_out, ws, grads);
+            } else {
+                let x = std::mem::take(&mut ws.mlp_in);
+                self.mlp_backward(simd, &x[..batch * self.sizes[0]], batch, d_out, ws, grads);
+                ws.mlp_in = x;
+                self.front_backward(simd, input, batch, ws, grads);
+            }
+        })
     }
 
     #[inline(always)]
-    fn mlp_backward(
+    fn mlp_backward<S: Simd>(
         &self,
+        simd: S,
         input: &[f32],
         batch: usize,
         d_out: &[f32],
@@ -542,14 +537,21 @@ impl QNetwork {
             let (lower, upper) = ws.deltas.split_at_mut(l);
             let dy = &upper[0][..batch * nout];
             // db[j] = sum_b dy[b][j]
-            accumulate(gb, Start::Zero, (0..batch).map(|s| (s, 1.0)), dy, nout);
+            accumulate_in(
+                simd,
+                gb,
+                Start::Zero,
+                (0..batch).map(|s| (s, 1.0)),
+                dy,
+                nout,
+            );
             gw.fill(0.0);
             if l == 0 {
                 // dW[i] += x[b][i] * dy[b] over the non-zero inputs of each sample
                 let nz = &mut ws.nonzero_inputs[0];
                 if nout < WIDE {
                     // a narrow first layer did not list them in the forward pass
-                    nz.build(x, nin, batch);
+                    nz.build_in(simd, x, nin, batch);
                 }
                 // by input: the samples where input i is non-zero, in sample order,
                 // so that each row of dW is summed in registers
@@ -561,12 +563,12 @@ impl QNetwork {
                         let terms = samples
                             .iter()
                             .map(|&s| (s as usize, x[s as usize * nin + i]));
-                        accumulate(row, Start::Zero, terms, dy, nout);
+                        accumulate_in(simd, row, Start::Zero, terms, dy, nout);
                     }
                 }
             } else {
                 let nzd = &mut ws.nonzero_deltas;
-                nzd.build(dy, nout, batch);
+                nzd.build_in(simd, dy, nout, batch);
                 // dW^T[j] += dy[b][j] * x[b] over the non-zero output gradients
                 let gt = &mut ws.weight_grads_t;
                 gt.clear();
@@ -575,7 +577,7 @@ impl QNetwork {
                     let (xs, ds) = (&x[s * nin..(s + 1) * nin], &dy[s * nout..(s + 1) * nout]);
                     for &j in nzd.row(s) {
                         let j = j as usize;
-                        axpy(&mut gt[j * nin..(j + 1) * nin], ds[j], xs);
+                        axpy_in(simd, &mut gt[j * nin..(j + 1) * nin], ds[j], xs);
                     }
                 }
                 transpose(gt, nout, nin, gw);
@@ -594,7 +596,7 @@ impl QNetwork {
                 {
                     let ds = &dy[s * nout..(s + 1) * nout];
                     let terms = nzd.row(s).iter().map(|&j| (j as usize, ds[j as usize]));
-                    accumulate(dxs, Start::Zero, terms, wt, nin);
+                    accumulate_in(simd, dxs, Start::Zero, terms, wt, nin);
                     relu_mask(dxs, a);
                 }
             }
@@ -604,7 +606,14 @@ impl QNetwork {
     /// Backward through the front-end after [`QNetwork::mlp_backward`] (whose
     /// first layer's output gradient is still in `ws.deltas[0]`).
     #[inline(always)]
-    fn front_backward(&self, input: &[f32], batch: usize, ws: &mut Workspace, grads: &mut [f32]) {
+    fn front_backward<S: Simd>(
+        &self,
+        simd: S,
+        input: &[f32],
+        batch: usize,
+        ws: &mut Workspace,
+        grads: &mut [f32],
+    ) {
         let (nin, nout) = (self.sizes[0], self.sizes[1]);
         let (in_len, view_len, feat) = (
             self.input_len(),
@@ -616,7 +625,7 @@ impl QNetwork {
         // inputs, then the ReLU mask
         let dy = &ws.deltas[0][..batch * nout];
         let nzd = &mut ws.nonzero_deltas;
-        nzd.build(dy, nout, batch);
+        nzd.build_in(simd, dy, nout, batch);
         let (w0, _) = self.layer(0);
         let wt = &mut ws.weights_t;
         wt.clear();
@@ -631,7 +640,7 @@ impl QNetwork {
         {
             let ds = &dy[s * nout..(s + 1) * nout];
             let terms = nzd.row(s).iter().map(|&j| (j as usize, ds[j as usize]));
-            accumulate(dfs, Start::Zero, terms, wt, nin);
+            accumulate_in(simd, dfs, Start::Zero, terms, wt, nin);
             relu_mask(dfs, a);
         }
         let geoms: Vec<Geom> = self.front.geometry().collect();
@@ -642,7 +651,14 @@ impl QNetwork {
             let dpre = &upper[0][..batch * g.out_len()];
             let positions = batch * g.side_out * g.side_out;
             // db[f] = sum over samples and positions of dpre
-            accumulate(gb, Start::Zero, (0..positions).map(|p| (p, 1.0)), dpre, g.f);
+            accumulate_in(
+                simd,
+                gb,
+                Start::Zero,
+                (0..positions).map(|p| (p, 1.0)),
+                dpre,
+                g.f,
+            );
             gw.fill(0.0);
             let (w, _) = self.conv_layer(g);
             if li > 0 {
@@ -665,7 +681,7 @@ impl QNetwork {
                         }
                         let p0 = (y * g.side_in + x) * g.c_in;
                         // dW[r] += x[p0 + offs[r]] * d for every kernel row r
-                        conv_grad(gw, &xs[p0..], d, offs);
+                        conv_grad(simd, gw, &xs[p0..], d, offs);
                         if li > 0 {
                             // dx[p0 + offs[r]] += W[r] . d (summed over filters in order)
                             let dxs = &mut lower[li - 1][s * g.in_len()..(s + 1) * g.in_len()];
@@ -705,13 +721,21 @@ fn kernel_offsets(g: &Geom, offs: &mut Vec<usize>) {
 /// small, and skipping its zero inputs would cost a hard-to-predict branch per
 /// term); `offs` from [`kernel_offsets`].
 #[inline(always)]
-fn conv_sample(g: &Geom, w: &[f32], b: &[f32], xs: &[f32], out: &mut [f32], offs: &[usize]) {
+fn conv_sample<S: Simd>(
+    simd: S,
+    g: &Geom,
+    w: &[f32],
+    b: &[f32],
+    xs: &[f32],
+    out: &mut [f32],
+    offs: &[usize],
+) {
     for y in 0..g.side_out {
         for x in 0..g.side_out {
             let xp = &xs[(y * g.side_in + x) * g.c_in..];
             let terms = offs.iter().enumerate().map(|(r, &o)| (r, xp[o]));
             let o = &mut out[(y * g.side_out + x) * g.f..][..g.f];
-            accumulate(o, Start::From(b), terms, w, g.f);
+            accumulate_in(simd, o, Start::From(b), terms, w, g.f);
             relu(o);
         }
     }
@@ -720,9 +744,9 @@ fn conv_sample(g: &Geom, w: &[f32], b: &[f32], xs: &[f32], out: &mut [f32], offs
 /// `gw[r] += xp[offs[r]] * d` for every kernel row `r` (rows of `d.len()`
 /// filters): one position's share of a conv layer's kernel gradient.
 #[inline(always)]
-fn conv_grad(gw: &mut [f32], xp: &[f32], d: &[f32], offs: &[usize]) {
+fn conv_grad<S: Simd>(simd: S, gw: &mut [f32], xp: &[f32], d: &[f32], offs: &[usize]) {
     for (&o, row) in offs.iter().zip(gw.chunks_exact_mut(d.len())) {
-        axpy(row, xp[o], d);
+        axpy_in(simd, row, xp[o], d);
     }
 }
 

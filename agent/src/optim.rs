@@ -45,22 +45,18 @@ impl RmsProp {
         assert_eq!(grads.len(), self.v.len());
         let (lr, rho, eps, inside) = (self.lr, self.rho, self.eps, self.inside);
         let v = &mut self.v;
-        crate::kernels::dispatch(
-            #[inline(always)]
-            || {
-                crate::kernels::rmsprop(
-                    params,
-                    grads,
-                    v,
-                    lr,
-                    rho,
-                    eps,
-                    inside,
-                    TINY_GRAD,
-                    crate::TINY,
-                )
-            },
-        );
+        // element-wise: the compiler vectorises it for the path's features
+        crate::kernels::with_simd!(|_simd| crate::kernels::rmsprop(
+            params,
+            grads,
+            v,
+            lr,
+            rho,
+            eps,
+            inside,
+            TINY_GRAD,
+            crate::TINY
+        ));
     }
 }
 

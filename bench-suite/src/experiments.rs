@@ -18,7 +18,8 @@ use std::path::Path;
 use worldgen::Kind;
 
 /// The experiments, with a line each.
-pub const LIST: [(&str, &str); 9] = [
+pub const LIST: [(&str, &str); 10] = [
+    ("ablation", "every difference between the report's text and its code, one at a time: switched back from the code-faithful best, and switched on from the text-literal preset"),
     ("table1", "{replay, prop. replay} x {no history, average:4} x {without, with L2} (Table I)"),
     ("table2", "action-history variants with prop. replay and L2 (Table II)"),
     ("table3", "share of agents reaching the target from both area 1 and area 2 (Table III)"),
@@ -104,6 +105,182 @@ fn with_portion(p: f32) -> Result<agent::Config> {
     Ok(c)
 }
 
+/// One difference between the report's text and the code that produced its
+/// numbers (`../shared/reference/original-code.md`): a config field, by its JSON
+/// path, with the text's value and the code's.
+pub struct Difference {
+    /// Short name, used in arm labels.
+    pub name: &'static str,
+    /// What it is, for the table.
+    pub what: &'static str,
+    /// The field's path in the config's JSON.
+    pub path: &'static [&'static str],
+    /// The value the report's text gives (or implies).
+    pub text: serde_json::Value,
+    /// The value the code ran with.
+    pub code: serde_json::Value,
+}
+
+/// Every difference the ablation switches, in the order. (The target's
+/// shape is a property of the world, not of the config: the ablation trains on
+/// Fig. 1 with its plus target throughout.)
+pub fn differences() -> Vec<Difference> {
+    use serde_json::json;
+    let d = |name, what, path, text, code| Difference {
+        name,
+        what,
+        path,
+        text,
+        code,
+    };
+    vec![
+        d(
+            "lr",
+            "RMSProp learning rate",
+            &["optimizer", "lr"],
+            json!(1e-4),
+            json!(1e-3),
+        ),
+        d(
+            "eps-inside",
+            "RMSProp epsilon inside the square root",
+            &["optimizer", "eps_inside_sqrt"],
+            json!(false),
+            json!(true),
+        ),
+        d(
+            "history-storage",
+            "history stored with each transition (text) or the code's in-place array",
+            &["history_storage"],
+            json!("true"),
+            json!("code"),
+        ),
+        d(
+            "start-rule",
+            "training starts: expansive over the map (text) or the code's box [15, 54]^2",
+            &["env", "start_rule"],
+            json!("expansive"),
+            json!("code-box"),
+        ),
+        d(
+            "out-of-bounds",
+            "out of bounds at the map's edge (text) or leaving the box [4, 66]^2",
+            &["env", "out_of_bounds"],
+            json!("map-edge"),
+            json!("code-box"),
+        ),
+        d(
+            "truncation",
+            "the step limit ends like a terminal state (text) or bootstraps",
+            &["dqn", "truncation"],
+            json!("terminal"),
+            json!("bootstrap"),
+        ),
+        d(
+            "observation",
+            "observation 0, 0.5, 1 (ours) or level / image maximum (0, 0.588, 1)",
+            &["env", "observation"],
+            json!("halves"),
+            json!("image-max"),
+        ),
+        d(
+            "shrink-batches",
+            "proportional batches always 32 (text) or short while a half holds fewer than 16",
+            &["replay", "shrink_batches"],
+            json!(false),
+            json!(true),
+        ),
+    ]
+}
+
+/// `config` with the field at `path` set to `value` (through its JSON, so every
+/// value is checked as a config file's would be).
+pub fn with_field(
+    config: &agent::Config,
+    path: &[&str],
+    value: &serde_json::Value,
+) -> Result<agent::Config> {
+    let mut v = serde_json::to_value(config)?;
+    let (last, parents) = path.split_last().expect("a non-empty path");
+    let mut at = &mut v;
+    for p in parents {
+        at = at
+            .get_mut(*p)
+            .ok_or_else(|| anyhow::anyhow!("config has no field {}", path.join(".")))?;
+    }
+    let obj = at
+        .as_object_mut()
+        .ok_or_else(|| anyhow::anyhow!("config field {} is not in an object", path.join(".")))?;
+    if !obj.contains_key(*last) {
+        bail!("config has no field {}", path.join("."));
+    }
+    obj.insert((*last).to_string(), value.clone());
+    let c: agent::Config = serde_json::from_value(v)?;
+    c.validate()?;
+    Ok(c)
+}
+
+/// The ablation's arms: the code-faithful `best` and each difference switched
+/// back to the text, then the text-literal `text` and each difference switched
+/// to the code; and the sum rule of the normed-sum history (which `best` does
+/// not use), as a pair from each base.
+fn ablation() -> Result<Vec<ArmDef>> {
+    use Reference::*;
+    let code = agent::preset("best")?;
+    let text = agent::preset("text")?;
+    let mut v = vec![ArmDef {
+        label: "best".into(),
+        row: "code-faithful best".into(),
+        config: code.clone(),
+        train: TrainWorlds::Static,
+        reference: Pm(0.91, 0.12),
+    }];
+    for d in differences() {
+        v.push(ArmDef {
+            label: format!("ablation-code-minus-{}", d.name),
+            row: format!("best, {} as the text ({}: {})", d.name, d.what, d.text),
+            config: with_field(&code, d.path, &d.text)?,
+            train: TrainWorlds::Static,
+            reference: Text("best: 0.91 ± 0.12"),
+        });
+    }
+    for (history, rule) in [("normed-sum", "code"), ("sum", "text")] {
+        v.push(ArmDef {
+            label: format!("ablation-code-history-{history}"),
+            row: format!("best with the {history} history (the {rule}'s sum rule)"),
+            config: with_field(&code, &["history"], &serde_json::json!(history))?,
+            train: TrainWorlds::Static,
+            reference: Text("normed sum: 0.90 ± 0.14"),
+        });
+    }
+    v.push(ArmDef {
+        label: "text".into(),
+        row: "text-literal (Table IV and the text)".into(),
+        config: text.clone(),
+        train: TrainWorlds::Static,
+        reference: Pm(0.91, 0.12),
+    });
+    for d in differences() {
+        v.push(ArmDef {
+            label: format!("ablation-text-plus-{}", d.name),
+            row: format!("text, {} as the code ({}: {})", d.name, d.what, d.code),
+            config: with_field(&text, d.path, &d.code)?,
+            train: TrainWorlds::Static,
+            reference: Text("best: 0.91 ± 0.12"),
+        });
+    }
+    for (history, rule) in [("normed-sum", "code"), ("sum", "text")] {
+        v.push(ArmDef {
+            label: format!("ablation-text-history-{history}"),
+            row: format!("text with the {history} history (the {rule}'s sum rule)"),
+            config: with_field(&text, &["history"], &serde_json::json!(history))?,
+            train: TrainWorlds::Static,
+            reference: Text("normed sum: 0.90 ± 0.14"),
+        });
+    }
+    Ok(v)
+}
+
 fn fresh(kind: Kind, any_angle: bool) -> TrainWorlds {
     TrainWorlds::Fresh { kind, any_angle }
 }
@@ -111,6 +288,7 @@ fn fresh(kind: Kind, any_angle: bool) -> TrainWorlds {
 fn defs(name: &str) -> Result<Vec<ArmDef>> {
     use Reference::*;
     Ok(match name {
+        "ablation" => ablation()?,
         "table1" => vec![
             arm(
                 "replay-ah",
@@ -510,6 +688,32 @@ fn table(name: &str, rows: &[Row]) -> String {
         }
         return s;
     }
+    if name == "ablation" {
+        s += &format!("| configuration | report | `standard`: mean ± std | IQM [95% CI] | change against its base | agents with success >= {BOTH_AREAS_THRESHOLD} on both areas (Table III: 100%) | diverged |\n|---|---|---|---|---|---|---|\n");
+        let mut base = f64::NAN;
+        for r in rows {
+            if r.arm == "best" || r.arm == "text" {
+                base = r.success_mean;
+            }
+            let change = if r.arm == "best" || r.arm == "text" {
+                "(base)".to_string()
+            } else {
+                format!("{:+.2}", r.success_mean - base)
+            };
+            s += &format!(
+                "| {} | {} | {} | {} | {} | {:.0}% | {}/{} |\n",
+                r.row,
+                r.reference.show(),
+                pm(r.success_mean, r.success_std),
+                iqm_ci(r.success_iqm, r.success_iqm_lo, r.success_iqm_hi),
+                change,
+                r.both_areas.unwrap_or(f64::NAN) * 100.0,
+                r.diverged,
+                r.seeds
+            );
+        }
+        return s;
+    }
     s += "| configuration | test set | report | ours: mean ± std | ours: IQM [95% CI] | steps | final max abs Q | diverged |\n|---|---|---|---|---|---|---|---|\n";
     for r in rows {
         s += &format!(
@@ -571,6 +775,39 @@ mod tests {
                 seen.insert(a.label.clone(), a.config.clone());
             }
         }
+    }
+
+    #[test]
+    fn ablation_arms_differ_from_their_base_in_one_field_each() {
+        let (code, text) = (
+            agent::preset("best").unwrap(),
+            agent::preset("text").unwrap(),
+        );
+        let json = |c: &agent::Config| serde_json::to_value(c).unwrap();
+        for d in differences() {
+            // the two bases hold the code's and the text's value of every difference
+            let at = |c: &agent::Config| {
+                let mut v = json(c);
+                for p in d.path {
+                    v = v[*p].clone();
+                }
+                v
+            };
+            assert_eq!(at(&code), d.code, "best: {}", d.name);
+            assert_eq!(at(&text), d.text, "text: {}", d.name);
+            let back = with_field(&code, d.path, &d.text).unwrap();
+            assert_ne!(back, code, "{}", d.name);
+            assert_eq!(
+                with_field(&back, d.path, &d.code).unwrap(),
+                code,
+                "{}",
+                d.name
+            );
+        }
+        assert!(with_field(&code, &["optimizer", "lr_typo"], &serde_json::json!(1)).is_err());
+        assert!(with_field(&code, &["optimizer", "lr"], &serde_json::json!("fast")).is_err());
+        let arms = defs("ablation").unwrap();
+        assert_eq!(arms.len(), 2 * (1 + differences().len() + 2));
     }
 
     #[test]
