@@ -159,6 +159,46 @@ fn results_do_not_depend_on_the_thread_count() {
 }
 
 #[test]
+fn results_do_not_depend_on_the_kernel_path_and_version_json_names_it() {
+    let d = temp_dir("kernels");
+    let (a, b) = (d.join("fastest"), d.join("portable"));
+    for (dir, kernels) in [(&a, None), (&b, Some("portable"))] {
+        let mut args = vec!["run", "--seeds", "0..1", "--episodes", "20", "--quiet"];
+        if let Some(k) = kernels {
+            args.extend(["--kernels", k]);
+        }
+        args.extend(["--out", dir.to_str().unwrap()]);
+        let o = bench(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let mut x = json(&a.join("seeds/0.json"));
+    let mut y = json(&b.join("seeds/0.json"));
+    x["wall_s"] = 0.into();
+    y["wall_s"] = 0.into();
+    assert_eq!(
+        x, y,
+        "the portable path trained other bits than the fastest"
+    );
+    assert_eq!(json(&b.join("version.json"))["kernels"], "portable");
+    let fastest = json(&a.join("version.json"))["kernels"].clone();
+    assert!(
+        ["avx512", "avx2-fma", "portable"].contains(&fastest.as_str().unwrap()),
+        "{fastest}"
+    );
+    // an unknown path is refused before anything is written
+    let c = d.join("bad");
+    let o = bench(&["run", "--kernels", "sse9", "--out", c.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert!(
+        err.contains("--kernels: unknown path 'sse9'") && err.contains("portable"),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(!c.exists());
+}
+
+#[test]
 fn shards_merge_into_the_whole_sweep() {
     let d = temp_dir("shards");
     let dirs: Vec<PathBuf> = (0..2).map(|i| d.join(format!("shard-{i}"))).collect();
