@@ -4,7 +4,7 @@
 What it mirrors (``agent::Config::default()``, Table IV of the report):
 
 * Task (``worldgen/src/task.rs``): the world is read from a PNG written by
-  ``worldgen --kind static`` (levels 0 background, 128 path, 255 target). Four
+  ``worldgen --kind static`` (levels 0 background, one path level (Fig. 1: 150), 255 target). Four
   actions Up, Down, Left, Right move one pixel (y grows downwards). Stepping onto
   a target pixel gives reward 1 and terminates; stepping off the map terminates
   with reward 0; the 500th step that does neither truncates with reward 0. The
@@ -106,7 +106,6 @@ EXPANSION_EPISODES = 250
 TINY = 2.0**-40
 
 BACKGROUND, PATH, TARGET = 0, 1, 2
-LEVELS = {0: BACKGROUND, 128: PATH, 255: TARGET}
 INTENSITY = np.array([0.0, 0.5, 1.0], dtype=np.float32)
 # Up, Down, Left, Right as (dx, dy)
 DELTAS = ((0, -1), (0, 1), (-1, 0), (1, 0))
@@ -120,10 +119,14 @@ def load_world(path: Path) -> np.ndarray:
     if not (np.array_equal(r, g) and np.array_equal(g, b) and (a == 255).all()):
         raise ValueError(f"{path}: not an opaque gray image")
     cells = np.full(r.shape, -1, dtype=np.int8)
-    for level, cell in LEVELS.items():
-        cells[r == level] = cell
-    if (cells < 0).any():
-        raise ValueError(f"{path}: gray levels other than 0, 128, 255")
+    cells[r == 0] = BACKGROUND
+    cells[r == 255] = TARGET
+    # one path level in 1..254, as worldgen (Fig. 1: 150); the observation is
+    # worldgen's default scale (0, 0.5, 1) whatever the level
+    path_levels = np.unique(r[(r != 0) & (r != 255)])
+    if len(path_levels) != 1:
+        raise ValueError(f"{path}: not one path level in 1..254 ({path_levels.tolist()})")
+    cells[r == path_levels[0]] = PATH
     if not (cells == TARGET).any():
         raise ValueError(f"{path}: no target pixel")
     return cells
