@@ -26,8 +26,15 @@ pub struct Config {
     /// Experience replay.
     pub replay: ReplayConfig,
     /// Action history appended to the network input (II-B); `"none"`, `"last:N"`,
-    /// `"sum"` or `"average:N"` (default `"average:4"`).
+    /// `"sum"`, `"normed-sum"` or `"average:N"` (default `"average:4"`; the
+    /// code's best agent: `"average:4"`).
     pub history: History,
+    /// Which history each stored transition carries for `s` and `s'`: `"true"`
+    /// (default: the history before the transition's action for `s`, after it
+    /// for `s'`) or `"code"` (what the authors' code stored; see
+    /// [`HistoryStorage`]). Acting always uses the true history.
+    #[serde(default)]
+    pub history_storage: HistoryStorage,
     /// A visit trace (our addition for aliasing, not in the report): a second
     /// `view x view` input channel, after the history features, that is 1 at every
     /// cell of the view the agent has stood on in this episode (the current cell
@@ -68,6 +75,7 @@ impl Default for Config {
             dqn: DqnConfig::default(),
             replay: ReplayConfig::default(),
             history: History::Average(4),
+            history_storage: HistoryStorage::True,
             visit_trace: false,
             world_order: WorldOrder::Uniform,
             epsilon: EpsilonSchedule::default(),
@@ -328,7 +336,8 @@ pub enum ReplayKind {
 /// known which section they belong to), so learning sees them only after their
 /// episode. A minibatch takes `round(portion * batch_size)` transitions from the
 /// rewarding section and the rest from the other, each uniformly with replacement;
-/// while one section is empty the whole batch comes from the other.
+/// while one section is empty the whole batch comes from the other (unless
+/// [`ReplayConfig::shrink_batches`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ReplayConfig {
@@ -339,6 +348,18 @@ pub struct ReplayConfig {
     /// Share of each minibatch from the rewarding section, in [0, 1] (default 0.5;
     /// `proportional` only).
     pub portion: f32,
+    /// The code's proportional minibatch (`PropReplayBuffer.draw_batch` in
+    /// `sft/agent/DeepQAgentGpuPropReplay.py`; the code's value: true): the
+    /// rewarding section gives `min(its length, round(portion * batch_size))`
+    /// draws and the other `min(its length, the rest)`, so an empty section
+    /// gives none and is not made up by the other (a batch of 32 is 16 + 16 once
+    /// both hold 16, 3 + 16 = 19 while the rewarding one holds 3, 16 while it is
+    /// empty). The loss is the mean over the rows actually drawn. Default false:
+    /// always `batch_size` rows. No effect on uniform replay (the code's uniform
+    /// replay always draws a full batch, learning only from 1000 stored
+    /// transitions on); not implemented for `network.recurrent`.
+    #[serde(default)]
+    pub shrink_batches: bool,
 }
 
 impl Default for ReplayConfig {
@@ -347,6 +368,7 @@ impl Default for ReplayConfig {
             kind: ReplayKind::Proportional,
             capacity: 100_000,
             portion: 0.5,
+            shrink_batches: false,
         }
     }
 }
@@ -415,7 +437,14 @@ pub enum History {
     Last(usize),
     /// `sum`: how often each action was taken, divided by the number of actions
     /// taken so far (so each element is in [0, 1] and they add up to 1); 4 features.
+    /// The report's text; the code's `Sum` is [`History::NormedSum`].
     Sum,
+    /// `normed-sum`: the code's `Sum` (`sft/agent/ah/Sum.py`): after each action
+    /// its one-hot is added to the 4 values in place, then all 4 are divided by
+    /// their largest, so the last action's value is 1 if it is the most
+    /// frequent, and older counts fade (Up, Up, Right, Right gives 1, 0, 0, 0;
+    /// 1, 0, 0, 0; 1, 0, 0, 1; 0.5, 0, 0, 1). 4 features.
+    NormedSum,
     /// `average:N`: the running average of Fig. 2 with granularity N. After each
     /// action, rows j = N-1 down to 1 become `(H[j] + H[j-1]) / 2` in place, then
     /// row 0 becomes the new action's one-hot; 4N features. Values that halve below
@@ -429,9 +458,47 @@ impl History {
         match *self {
             History::None => 0,
             History::Last(n) | History::Average(n) => n * Action::COUNT,
-            History::Sum => Action::COUNT,
+            History::Sum | History::NormedSum => Action::COUNT,
         }
     }
+}
+
+impl History {
+    /// True for the histories the code keeps as one array changed in place after
+    /// every action (`average:N`, `sum`, `normed-sum`; the code's `RunningAvg` and
+    /// `Sum`), false for `none` and `last:N` (the code's `LastN` builds a new
+    /// array from the action list each time). See [`HistoryStorage::Code`].
+    pub fn in_place(&self) -> bool {
+        matches!(self, History::Average(_) | History::Sum | History::NormedSum)
+    }
+}
+
+/// Which action history a stored transition carries for `s` and `s'`
+/// ([`Config::history_storage`]). Only the history features are affected; the
+/// visit trace, when on, is always stored as under `true`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HistoryStorage {
+    /// `"true"`: `s` carries the history before the transition's action (the one
+    /// the action was chosen with), `s'` the history after it. The default.
+    #[default]
+    True,
+    /// `"code"`: what the authors' code stored (commit 50135a6,
+    /// `sft/runner/Runner.py`, `sft/agent/DeepQAgentGpu.py`,
+    /// `sft/agent/DeepQAgentGpuPropReplay.py`). The history is updated with the
+    /// action before the transition is stored, and `s` and `s'` read the same
+    /// history object, so both carry the history *after* the action just taken.
+    /// With proportional replay and an in-place history ([`History::in_place`]:
+    /// `average:N`, `sum`, `normed-sum`), the episode's transitions keep
+    /// references to that one array until the episode is filed, so every
+    /// transition of an episode carries the episode's final history (after its
+    /// last action) for both `s` and `s'`. With uniform replay (copied at once)
+    /// and with `last:N` or `none` (a new array per call) the history after the
+    /// action is what is kept. A terminal `s'` (target or out of bounds; not the
+    /// step limit) is stored as zeros, view and history both (the code's
+    /// `np.zeros` for `new_state is None`); such a transition never bootstraps,
+    /// so those zeros reach no target. Acting uses the true current history.
+    Code,
 }
 
 impl fmt::Display for History {
@@ -440,6 +507,7 @@ impl fmt::Display for History {
             History::None => write!(f, "none"),
             History::Last(n) => write!(f, "last:{n}"),
             History::Sum => write!(f, "sum"),
+            History::NormedSum => write!(f, "normed-sum"),
             History::Average(n) => write!(f, "average:{n}"),
         }
     }
@@ -450,7 +518,7 @@ impl FromStr for History {
     fn from_str(s: &str) -> Result<History, Error> {
         let bad = || {
             Error::Config(format!(
-                "history '{s}': use none, sum, last:N or average:N with N >= 1"
+                "history '{s}': use none, sum, normed-sum, last:N or average:N with N >= 1"
             ))
         };
         let n = |rest: &str| -> Result<usize, Error> {
@@ -462,6 +530,7 @@ impl FromStr for History {
         match s.split_once(':') {
             None if s == "none" => Ok(History::None),
             None if s == "sum" => Ok(History::Sum),
+            None if s == "normed-sum" => Ok(History::NormedSum),
             Some(("last", rest)) => Ok(History::Last(n(rest)?)),
             Some(("average", rest)) => Ok(History::Average(n(rest)?)),
             _ => Err(bad()),
@@ -619,6 +688,11 @@ impl Config {
         }
         if !unit(r.portion) {
             return err("replay.portion must be in [0, 1]");
+        }
+        if self.network.recurrent.is_some()
+            && (r.shrink_batches || self.history_storage == HistoryStorage::Code)
+        {
+            return err("replay.shrink_batches and history_storage 'code' are not implemented for network.recurrent");
         }
         if let History::Last(0) | History::Average(0) = self.history {
             return err("history: N must be at least 1");

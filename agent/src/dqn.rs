@@ -1,11 +1,11 @@
 //! [`Agent`]: the DQN learner. It sees observations, rewards and its own actions,
 //! never the world: [`crate::train`] owns the loop between task and agent.
 
-use crate::config::{Config, L2Form, LossKind, ReplayKind};
+use crate::config::{Config, HistoryStorage, L2Form, LossKind, ReplayKind};
 use crate::history::ActionHistory;
 use crate::net::{QNetwork, Workspace};
 use crate::optim::RmsProp;
-use crate::replay::{Batch, Replay, Transition};
+use crate::replay::{Batch, ObsCodec, Replay, Transition};
 use crate::rng;
 use crate::Error;
 use rand::Rng;
@@ -104,6 +104,9 @@ pub struct Agent {
     cur_obs: Vec<u8>,
     cur_hist: Vec<f32>,
     next_obs: Vec<u8>,
+    /// The memory stored for `s'` (the history's, or zeros for a terminal `s'`
+    /// under [`HistoryStorage::Code`]).
+    next_hist: Vec<f32>,
     input: Vec<f32>,
     env_steps: u64,
     learn_steps: u64,
@@ -276,6 +279,7 @@ impl Agent {
             cur_obs: vec![0; obs_len],
             cur_hist: vec![0.0; hist_len],
             next_obs: vec![0; obs_len],
+            next_hist: vec![0.0; hist_len],
             input: vec![0.0; obs_len + hist_len],
             env_steps: 0,
             learn_steps: 0,
@@ -325,7 +329,12 @@ impl Agent {
     /// `epsilon` is the exploration probability for the whole episode.
     pub fn begin_episode(&mut self, obs: &[f32], epsilon: f32) -> Result<Action, Error> {
         self.history.reset();
-        encode(obs, self.obs_len, &mut self.cur_obs)?;
+        encode(
+            self.replay.codec_mut(),
+            obs,
+            self.obs_len,
+            &mut self.cur_obs,
+        )?;
         self.cur_hist.copy_from_slice(self.history.features());
         self.epsilon = epsilon;
         self.in_episode = true;
@@ -359,12 +368,29 @@ impl Agent {
         if !self.in_episode {
             return Err(Error::Protocol("step or end_episode outside an episode"));
         }
-        encode(obs, self.obs_len, &mut self.next_obs)?;
+        encode(
+            self.replay.codec_mut(),
+            obs,
+            self.obs_len,
+            &mut self.next_obs,
+        )?;
         let end_ = end.unwrap_or(EpisodeEnd {
             terminated: false,
             truncated: false,
             reached_target: false,
         });
+        self.next_hist.copy_from_slice(self.history.features());
+        let code = self.config.history_storage == HistoryStorage::Code;
+        let hf = self.config.history.features();
+        if code {
+            // the code stores the history after the action for s as well
+            self.cur_hist[..hf].copy_from_slice(&self.next_hist[..hf]);
+            if end_.terminated {
+                // a terminal s' is stored as zeros, view and history
+                self.next_obs.fill(0);
+                self.next_hist[..hf].fill(0.0);
+            }
+        }
         if self.pending.n == 1 {
             self.replay.push(&Transition {
                 obs: &self.cur_obs,
@@ -372,7 +398,7 @@ impl Agent {
                 action: self.last_action as u8,
                 reward,
                 next_obs: &self.next_obs,
-                next_hist: self.history.features(),
+                next_hist: &self.next_hist,
                 terminated: end_.terminated,
                 truncated: end_.truncated,
             });
@@ -385,7 +411,7 @@ impl Agent {
                 self.last_action as u8,
                 reward,
             );
-            let next = (&self.next_obs[..], self.history.features());
+            let next = (&self.next_obs[..], &self.next_hist[..]);
             if end.is_some() {
                 // the episode ended: every pending transition's return stops here
                 while p.len > 0 {
@@ -398,6 +424,14 @@ impl Agent {
             }
         }
         if let Some(e) = end {
+            if code
+                && self.config.replay.kind == ReplayKind::Proportional
+                && self.config.history.in_place()
+            {
+                // every transition of the episode points at the final history
+                self.replay
+                    .set_pending_history(&self.history.features()[..hf]);
+            }
             self.replay.end_episode(e.reached_target);
         }
         self.env_steps += 1;
@@ -457,17 +491,18 @@ impl Agent {
     /// on schedule.
     pub fn learn(&mut self) -> Result<Option<f32>, Error> {
         let d = &self.config.dqn;
-        let (b, double) = (d.batch_size, d.double_dqn);
+        let double = d.double_dqn;
         // an n-step transition that bootstraps is exactly n steps long
         let gamma = if d.n_step == 1 {
             d.gamma
         } else {
             d.gamma.powi(d.n_step as i32)
         };
-        if !self
+        // the rows drawn: batch_size, or fewer with replay.shrink_batches
+        let b = self
             .replay
-            .sample(b, &mut self.batch_rng, &mut self.batch, d.truncation)
-        {
+            .sample(d.batch_size, &mut self.batch_rng, &mut self.batch, d.truncation);
+        if b == 0 {
             return Ok(None);
         }
         let bound = self.config.divergence_q;
@@ -502,14 +537,16 @@ impl Agent {
             Err(v) => return Err(self.divergence(v, "q")),
         };
         let l = &self.config.loss;
-        self.d_out.fill(0.0);
+        let d_out = &mut self.d_out[..b * na];
+        d_out.fill(0.0);
+        // the mean over the rows actually drawn
         let inv_b = 1.0 / b as f32;
         let mut loss = 0.0f32;
         for s in 0..b {
             let a = batch.actions[s];
             let (ls, g) = td_loss(l.kind, l.huber_delta, q[s * na + a] - self.targets[s]);
             loss += ls;
-            self.d_out[s * na + a] = g * inv_b;
+            d_out[s * na + a] = g * inv_b;
         }
         let loss = loss * inv_b;
         self.stats.q(m);
@@ -519,7 +556,7 @@ impl Agent {
         self.online.backward(
             &self.batch.x,
             b,
-            &self.d_out,
+            &self.d_out[..b * na],
             &mut self.ws_online,
             &mut self.grads,
         );
@@ -618,27 +655,27 @@ pub fn argmax(q: &[f32]) -> usize {
     best
 }
 
-/// Encodes a view as replay levels (intensity * 2).
-pub(crate) fn encode(obs: &[f32], want: usize, out: &mut [u8]) -> Result<(), Error> {
+/// Encodes a view as replay codes of `codec` (see [`ObsCodec`]), checking its
+/// length.
+pub(crate) fn encode(
+    codec: &mut ObsCodec,
+    obs: &[f32],
+    want: usize,
+    out: &mut [u8],
+) -> Result<(), Error> {
     if obs.len() != want {
         return Err(Error::ObservationLength {
             want,
             got: obs.len(),
         });
     }
-    for (o, &v) in out.iter_mut().zip(obs) {
-        let l = v * 2.0;
-        if !(0.0..=255.0).contains(&l) || l.fract() != 0.0 {
-            return Err(Error::ObservationValue(v));
-        }
-        *o = l as u8;
-    }
-    Ok(())
+    codec.encode(obs, &mut out[..want])
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Truncation;
 
     /// The transitions an agent with `n_step` stores for one 5-step episode with
     /// rewards 0, 0, 0, 0, 1 ending at the target, as (return, bootstraps, index
@@ -671,9 +708,12 @@ mod tests {
         assert_eq!(agent.replay().len(), 5);
         let mut batch = Batch::default();
         let mut r = rng::stream(1, 9);
-        assert!(agent
-            .replay
-            .sample(200, &mut r, &mut batch, crate::Truncation::Terminal));
+        assert_eq!(
+            agent
+                .replay
+                .sample(200, &mut r, &mut batch, crate::Truncation::Terminal),
+            200
+        );
         let mut seen: Vec<(f32, bool, usize)> = (0..200)
             .map(|i| {
                 let next = &batch.x_next[i * 49..(i + 1) * 49];
@@ -684,6 +724,109 @@ mod tests {
         seen.sort_by(|a, b| a.partial_cmp(b).unwrap());
         seen.dedup();
         seen
+    }
+
+    /// One 4-step episode (epsilon 1, so the agent's own random actions),
+    /// ended at the target (`terminated`) or by the step limit; returns the
+    /// histories after 0..=4 actions (by [`ActionHistory`] itself) and, per
+    /// stored transition t (found by its view: state t has a path pixel at t),
+    /// the stored (view of s', history of s, history of s').
+    #[allow(clippy::type_complexity)]
+    fn stored_histories(
+        history: crate::History,
+        kind: ReplayKind,
+        storage: HistoryStorage,
+        terminated: bool,
+    ) -> (Vec<Vec<f32>>, Vec<(Vec<f32>, Vec<f32>, Vec<f32>)>) {
+        let mut c = Config {
+            history,
+            history_storage: storage,
+            ..Config::default()
+        };
+        c.replay.kind = kind;
+        c.dqn.learning_starts = 1_000_000;
+        let view = |t: usize| {
+            let mut v = vec![0.0f32; 49];
+            v[t] = 0.5;
+            v
+        };
+        let mut agent = Agent::new(&c, 3).unwrap();
+        let mut actions = vec![agent.begin_episode(&view(0), 1.0).unwrap()];
+        for t in 1..4 {
+            actions.push(agent.step(0.0, &view(t)).unwrap());
+        }
+        let end = EpisodeEnd {
+            terminated,
+            truncated: !terminated,
+            reached_target: terminated,
+        };
+        agent.end_episode(terminated as u8 as f32, &view(4), end).unwrap();
+        let mut h = ActionHistory::new(history);
+        let mut hs = vec![h.features().to_vec()];
+        for &a in &actions {
+            h.push(a);
+            hs.push(h.features().to_vec());
+        }
+        let n = 49 + history.features();
+        let mut batch = Batch::default();
+        let mut seen = vec![None; 4];
+        let mut r = rng::stream(1, 9);
+        assert_eq!(agent.replay.sample(400, &mut r, &mut batch, Truncation::Terminal), 400);
+        for i in 0..400 {
+            let x = &batch.x[i * n..(i + 1) * n];
+            let xn = &batch.x_next[i * n..(i + 1) * n];
+            let t = x[..49].iter().position(|&v| v == 0.5).unwrap();
+            assert_eq!(batch.actions[i], actions[t].index());
+            let rec = (xn[..49].to_vec(), x[49..].to_vec(), xn[49..].to_vec());
+            match &seen[t] {
+                None => seen[t] = Some(rec),
+                Some(old) => assert_eq!(old, &rec),
+            }
+        }
+        (hs, seen.into_iter().map(|r| r.unwrap()).collect())
+    }
+
+    #[test]
+    fn stored_histories_follow_the_storage_rule() {
+        use crate::History::{Average, Last};
+        use crate::HistoryStorage::{Code, True};
+        use ReplayKind::{Proportional, Uniform};
+        let zeros = vec![0.0f32; 16];
+        for history in [Average(4), Last(4)] {
+            for kind in [Uniform, Proportional] {
+                for terminated in [true, false] {
+                    let case = format!("{history} {kind:?} terminated {terminated}");
+                    // true: s before the action, s' after it; the views as given
+                    let (h, st) = stored_histories(history, kind, True, terminated);
+                    for (t, (next_view, hs, hn)) in st.iter().enumerate() {
+                        assert_eq!(hs, &h[t], "{case} t {t}");
+                        assert_eq!(hn, &h[t + 1], "{case} t {t}");
+                        assert_eq!(next_view[t + 1], 0.5, "{case} t {t}");
+                    }
+                    assert_ne!(h[1], h[4], "{case}: the test needs changing histories");
+                    // code
+                    let (h, st) = stored_histories(history, kind, Code, terminated);
+                    for (t, (next_view, hs, hn)) in st.iter().enumerate() {
+                        // proportional + an in-place history: the final history;
+                        // otherwise the history after the action, for s and s'
+                        let want = if kind == Proportional && history.in_place() {
+                            &h[4]
+                        } else {
+                            &h[t + 1]
+                        };
+                        assert_eq!(hs, want, "{case} t {t}");
+                        if t == 3 && terminated {
+                            // a terminal s': zeros, view and history
+                            assert_eq!(hn, &zeros, "{case}");
+                            assert!(next_view.iter().all(|&v| v == 0.0), "{case}");
+                        } else {
+                            assert_eq!(hn, want, "{case} t {t}");
+                            assert_eq!(next_view[t + 1], 0.5, "{case} t {t}");
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]
@@ -855,20 +998,22 @@ mod tests {
     }
 
     #[test]
-    fn observations_must_fit_the_view_and_the_levels() {
+    fn observations_must_fit_the_view_and_be_codable() {
+        let mut c = ObsCodec::default();
         let mut out = [0u8; 3];
-        encode(&[0.0, 0.5, 1.0], 3, &mut out).unwrap();
+        encode(&mut c, &[0.0, 0.5, 1.0], 3, &mut out).unwrap();
         assert_eq!(out, [0, 1, 2]);
         assert!(matches!(
-            encode(&[0.0; 2], 3, &mut out),
+            encode(&mut c, &[0.0; 2], 3, &mut out),
             Err(Error::ObservationLength { .. })
         ));
+        // any other value gets the next code, and decodes bit for bit
+        let p = 150.0f32 / 255.0;
+        encode(&mut c, &[0.0, p, 1.0], 3, &mut out).unwrap();
+        assert_eq!(out, [0, 3, 2]);
+        assert_eq!(c.table()[3].to_bits(), p.to_bits());
         assert!(matches!(
-            encode(&[0.0, 0.3, 1.0], 3, &mut out),
-            Err(Error::ObservationValue(_))
-        ));
-        assert!(matches!(
-            encode(&[0.0, f32::NAN, 1.0], 3, &mut out),
+            encode(&mut c, &[0.0, f32::NAN, 1.0], 3, &mut out),
             Err(Error::ObservationValue(_))
         ));
     }

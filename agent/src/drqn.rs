@@ -13,7 +13,7 @@
 //!   exploring or not, so that its state follows the whole episode (and its
 //!   Q-values enter the divergence check and the |Q| statistic on every step).
 //! * Replay ([`EpisodeReplay`]): whole episodes, stored when they end (views as
-//!   `u8` levels as in [`crate::Replay`], history features, actions, rewards, the
+//!   `u8` codes of an [`crate::ObsCodec`] as in [`crate::Replay`], history features, actions, rewards, the
 //!   last transition's terminal / truncation flags). `replay.capacity` counts
 //!   transitions; the oldest episodes are dropped to stay within it (always
 //!   keeping the newest). Proportional replay keeps II-C's two sections of
@@ -117,6 +117,8 @@ pub struct EpisodeReplay {
     other: Section,
     rewarding: Section,
     pending: Episode,
+    /// The values behind the view codes.
+    codec: crate::ObsCodec,
 }
 
 impl EpisodeReplay {
@@ -133,6 +135,7 @@ impl EpisodeReplay {
             other: Section::new(other.max(1)),
             rewarding: Section::new(rewarding.max(1)),
             pending: Episode::default(),
+            codec: crate::ObsCodec::default(),
         }
     }
 
@@ -321,7 +324,7 @@ impl DrqnAgent {
     pub fn begin_episode(&mut self, obs: &[f32], epsilon: f32) -> Result<Action, Error> {
         self.history.reset();
         self.state.fill(0.0);
-        encode(obs, self.obs_len, &mut self.levels)?;
+        encode(&mut self.replay.codec, obs, self.obs_len, &mut self.levels)?;
         self.replay.begin(&self.levels, self.history.features());
         self.epsilon = epsilon;
         self.in_episode = true;
@@ -352,7 +355,7 @@ impl DrqnAgent {
         if !self.in_episode {
             return Err(Error::Protocol("step or end_episode outside an episode"));
         }
-        encode(obs, self.obs_len, &mut self.levels)?;
+        encode(&mut self.replay.codec, obs, self.obs_len, &mut self.levels)?;
         self.replay.push(
             self.last_action as u8,
             reward,
@@ -463,8 +466,9 @@ impl DrqnAgent {
                 let row = p * b + s;
                 sb.reset[row] = k == 0;
                 let x = &mut sb.x[row * n..(row + 1) * n];
+                let table = self.replay.codec.table();
                 for (v, &l) in x[..ol].iter_mut().zip(&ep.obs[k * ol..(k + 1) * ol]) {
-                    *v = l as f32 * 0.5;
+                    *v = table[l as usize];
                 }
                 x[ol..].copy_from_slice(&ep.hist[k * hl..(k + 1) * hl]);
                 if p >= burn && p < len && k < ep.len {
@@ -625,6 +629,7 @@ mod tests {
             kind: ReplayKind::Proportional,
             capacity: 20,
             portion: 0.5,
+            shrink_batches: false,
         };
         let mut r = EpisodeReplay::new(&cfg, 1, 0);
         episode(&mut r, 4, 1, true);

@@ -44,9 +44,11 @@ pub enum Error {
         /// Values given.
         got: usize,
     },
-    /// An observation value is not a multiple of 0.5 in 0..=127.5, so it cannot be
-    /// stored as a replay level (the task's intensities are 0, 0.5 and 1).
-    #[error("observation value {0} is not a multiple of 0.5 in [0, 127.5]")]
+    /// An observation value cannot be stored in the replay: it is NaN, or it
+    /// would be the 257th distinct value of the run's views (each view cell is
+    /// stored as one byte, a code into a table of the values met; the task's
+    /// scales have three values per world).
+    #[error("observation value {0} cannot be stored: NaN, or more than 256 distinct observation values")]
     ObservationValue(f32),
     /// A network's layer sizes do not fit the config.
     #[error("network layer sizes {found:?} do not match the config's {expected:?}")]

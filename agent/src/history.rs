@@ -157,6 +157,14 @@ impl ActionHistory {
                     *v = c as f32 / n;
                 }
             }
+            History::NormedSum => {
+                // the code's Sum.py: add the one-hot, divide by the largest (>= 1)
+                f[a] += 1.0;
+                let max = f.iter().copied().fold(0.0f32, f32::max);
+                for v in f.iter_mut() {
+                    *v /= max;
+                }
+            }
             History::Average(n) => {
                 for j in (1..n).rev() {
                     for k in 0..4 {
@@ -256,6 +264,7 @@ mod tests {
             History::None,
             History::Last(4),
             History::Sum,
+            History::NormedSum,
             History::Average(4),
             History::Average(32),
         ] {
@@ -291,6 +300,42 @@ mod tests {
             run(History::Sum, &[Up, Up, Right, Left]),
             vec![0.5, 0.0, 0.25, 0.25]
         );
+    }
+
+    #[test]
+    fn normed_sum_adds_the_one_hot_and_divides_by_the_largest() {
+        // by hand, (Up, Down, Left, Right):
+        //   Up:    (1, 0, 0, 0) / 1
+        //   Up:    (2, 0, 0, 0) / 2           = (1, 0, 0, 0)
+        //   Right: (1, 0, 0, 1) / 1
+        //   Right: (1, 0, 0, 2) / 2           = (0.5, 0, 0, 1)
+        //   Left:  (0.5, 0, 1, 1) / 1
+        //   Left:  (0.5, 0, 2, 1) / 2         = (0.25, 0, 1, 0.5)
+        //   Down:  (0.25, 1, 1, 0.5) / 1
+        let want: [[f32; 4]; 7] = [
+            [1.0, 0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0, 1.0],
+            [0.5, 0.0, 0.0, 1.0],
+            [0.5, 0.0, 1.0, 1.0],
+            [0.25, 0.0, 1.0, 0.5],
+            [0.25, 1.0, 1.0, 0.5],
+        ];
+        let actions = [Up, Up, Right, Right, Left, Left, Down];
+        let mut h = ActionHistory::new(History::NormedSum);
+        for (a, w) in actions.iter().zip(&want) {
+            h.push(*a);
+            assert_eq!(h.features(), w, "after {a:?}");
+        }
+        // not the text's sum (shares of the actions taken)
+        assert_eq!(
+            run(History::Sum, &actions),
+            vec![2.0 / 7.0, 1.0 / 7.0, 2.0 / 7.0, 2.0 / 7.0]
+        );
+        assert_eq!("normed-sum".parse::<History>().unwrap(), History::NormedSum);
+        assert_eq!(History::NormedSum.to_string(), "normed-sum");
+        h.reset();
+        assert_eq!(h.features(), &[0.0; 4]);
     }
 
     #[test]

@@ -107,7 +107,7 @@ mod runner;
 
 pub use checkpoint::Checkpoint;
 pub use config::{
-    Config, ConvLayer, DqnConfig, EpsilonSchedule, History, L2Form, LossConfig, LossKind,
+    Config, ConvLayer, DqnConfig, EpsilonSchedule, History, HistoryStorage, L2Form, LossConfig, LossKind,
     NetworkConfig, RecurrentConfig, ReplayConfig, ReplayKind, RmsPropConfig, Truncation,
     WorldOrder,
 };
@@ -120,6 +120,6 @@ pub use history::ActionHistory;
 pub use net::{param_count, FrontEnd, QNetwork, Workspace, WIDE};
 pub use network::Network;
 pub use optim::{RmsProp, TINY_GRAD};
-pub use presets::{preset, preset_names, PRESETS};
-pub use replay::{Batch, Replay, Transition};
+pub use presets::{preset, preset_names, preset_on, Base, PRESETS};
+pub use replay::{Batch, ObsCodec, Replay, Transition};
 pub use runner::{train, EpisodeStats, EvalTarget, Event, TrainResult};

@@ -1,14 +1,45 @@
 //! Named configurations after the report's experiments.
 //!
-//! * `best`: average:4 history, proportional replay 0.5, L2 1e-4 (IV-A); the same
-//!   as `Config::default()`.
+//! Three base agents:
+//!
+//! * `best`: the report's best agent (IV-A: average:4 history, proportional
+//!   replay 0.5, L2 1e-4) *as the authors' code ran it* (commit 50135a6;
+//!   `original-code.md` of the shared references): every rule where the code
+//!   differs from the report's text at the code's value. Against
+//!   `Config::default()`: `optimizer.lr` 0.001 (Table IV says 0.0001),
+//!   `optimizer.eps_inside_sqrt` true (Lasagne's `sqrt(v + eps)`),
+//!   `history_storage` `code`, `replay.shrink_batches` true,
+//!   `dqn.truncation` `bootstrap` (the step limit's last transition keeps its next
+//!   state), `env.out_of_bounds` `code-box`, `env.start_rule` `code-box` and
+//!   `env.observation` `image-max`. Everything else already is the code's value:
+//!   one hidden layer of 64 ReLU, MSE, L2 1e-4 on the squared weights (biases
+//!   excluded), rho 0.9, eps 1e-6, gamma 0.95, batch 32, 100 000 transitions,
+//!   learning from step 1000 on every step, target copy every 250 learning steps,
+//!   epsilon 1 to 0.1 over the first half (500) of 1000 episodes, 500 steps, a
+//!   7-pixel view. (One difference is left: the code starts learning once 1000
+//!   transitions are *filed* in its replay, this crate after 1000 environment
+//!   steps; with proportional replay the code's first learning step therefore
+//!   waits for the end of the episode that crosses 1000.) What `bench-suite run
+//!   --agent best` trains.
+//! * `text`: the report's text read literally (Table IV, II and III):
+//!   `Config::default()`, which was `best` before issue #11.
+//! * `clean`: `best` with textbook replay semantics, the one to build on: the
+//!   code's optimiser (lr 0.001, eps inside the square root) and episode rules
+//!   (out-of-bounds box, start box, observation scale, truncation bootstrap),
+//!   but `history_storage` `true` and `replay.shrink_batches` false.
+//!
+//! The report's table presets below are variants of the code-faithful `best`
+//! ([`preset`]); [`preset_on`] with [`Base::Text`] builds them on `text`
+//! instead (`preset_on("best", Base::Text)` is `text`).
+//!
 //! * Table I, {replay, prop} x {no history, average:4} x {no L2, L2 1e-4}:
 //!   `replay`, `replay-l2`, `replay-ah`, `replay-ah-l2`, `prop`, `prop-l2`,
 //!   `prop-ah`, `prop-ah-l2` (`replay` = uniform replay, `prop` = proportional 0.5,
-//!   `ah` = average:4, `l2` = 1e-4; `prop-ah-l2` equals `best`).
+//!   `ah` = average:4, `l2` = 1e-4; `prop-ah-l2` is an alias of `best`).
 //! * Table II, all with proportional 0.5 and L2 1e-4: `history-none`,
-//!   `history-last-4`, `history-last-32`, `history-average-4`,
-//!   `history-average-32`, `history-sum`.
+//!   `history-last-4`, `history-last-32`, `history-average-4` (an alias of
+//!   `best`), `history-average-32`, `history-sum` (on the code's base the code's
+//!   `Sum`, [`History::NormedSum`]; on the text's, [`History::Sum`]).
 //! * Variants of `best` that V-C reports as no better: `double-dqn`, `huber`
 //!   (error clipping, delta 1).
 //! * Reward shaping of IV-D on top of `best` (the report gives no magnitudes; these
@@ -24,7 +55,10 @@
 //!   learning step every 4 environment steps (each replays 32 windows of 24 steps,
 //!   about 16 times the transitions of an MLP step of 32) and the target network
 //!   refreshed every 100 learning steps (400 environment steps, close to the
-//!   MLP's 250 at one learning step per environment step).
+//!   MLP's 250 at one learning step per environment step). The recurrent learner
+//!   is not in the code and implements neither `history_storage` `code` nor
+//!   `replay.shrink_batches`, so on the code's base it has `clean`'s `true` and
+//!   full batches.
 //! * `best-l2-norm`, `replay-l2-norm`: `best` and `replay-l2` with the penalty
 //!   taken as the norm `l2 * ||w||` rather than its square (the report's words
 //!   read literally; see [`crate::L2Form`]).
@@ -35,12 +69,15 @@
 //!   its 5x5x8 = 200 features and the 16 history features feed the 64-neuron
 //!   hidden layer.
 
-use crate::config::{Config, ConvLayer, History, ReplayKind};
+use crate::config::{Config, ConvLayer, History, HistoryStorage, ReplayKind, Truncation};
 use crate::Error;
+use worldgen::task::{ObservationScale, OutOfBounds, StartRule};
 
 /// Every preset name, in a fixed order.
-pub const PRESETS: [&str; 26] = [
+pub const PRESETS: [&str; 28] = [
     "best",
+    "text",
+    "clean",
     "replay",
     "replay-l2",
     "replay-ah",
@@ -73,11 +110,56 @@ pub fn preset_names() -> &'static [&'static str] {
     &PRESETS
 }
 
-/// The preset called `name`, or [`Error::UnknownPreset`] listing the known names.
+/// What the report's table presets are variants of (see the module doc).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Base {
+    /// The code-faithful `best` (what [`preset`] uses).
+    Code,
+    /// The text-literal `text` (`Config::default()`).
+    Text,
+}
+
+/// The code-faithful `best`: `Config::default()` with every rule where the
+/// authors' code differs from the report's text at the code's value.
+fn code_best() -> Config {
+    let mut c = clean();
+    c.history_storage = HistoryStorage::Code;
+    c.replay.shrink_batches = true;
+    c
+}
+
+/// `clean`: the code's optimiser and episode rules, textbook history storage and
+/// full batches.
+fn clean() -> Config {
+    let mut c = Config::default();
+    c.optimizer.lr = 1e-3;
+    c.optimizer.eps_inside_sqrt = true;
+    c.dqn.truncation = Truncation::Bootstrap;
+    c.env.out_of_bounds = OutOfBounds::CodeBox;
+    c.env.start_rule = StartRule::CodeBox;
+    c.env.observation = ObservationScale::ImageMax;
+    c
+}
+
+/// The preset called `name` (table presets on the code-faithful `best`), or
+/// [`Error::UnknownPreset`] listing the known names. The same as
+/// `preset_on(name, Base::Code)`.
 pub fn preset(name: &str) -> Result<Config, Error> {
-    let best = Config::default();
+    preset_on(name, Base::Code)
+}
+
+/// The preset called `name` with the report's table presets built on `base`:
+/// [`Base::Code`] (the code-faithful `best`, as [`preset`]) or [`Base::Text`]
+/// (`text`, so `preset_on("best", Base::Text)` is `text`). `text` and `clean`
+/// are the same on either base.
+pub fn preset_on(name: &str, base: Base) -> Result<Config, Error> {
+    let base_config = || match base {
+        Base::Code => code_best(),
+        Base::Text => Config::default(),
+    };
+    let best = base_config();
     let table1 = |uniform: bool, ah: bool, l2: bool| {
-        let mut c = Config::default();
+        let mut c = base_config();
         if uniform {
             c.replay.kind = ReplayKind::Uniform;
         }
@@ -91,9 +173,11 @@ pub fn preset(name: &str) -> Result<Config, Error> {
     };
     let history = |h: History| Config {
         history: h,
-        ..Config::default()
+        ..base_config()
     };
     let c = match name {
+        "text" => Config::default(),
+        "clean" => clean(),
         "best" | "prop-ah-l2" | "history-average-4" => best,
         "replay" => table1(true, false, false),
         "replay-l2" => table1(true, false, true),
@@ -106,7 +190,10 @@ pub fn preset(name: &str) -> Result<Config, Error> {
         "history-last-4" => history(History::Last(4)),
         "history-last-32" => history(History::Last(32)),
         "history-average-32" => history(History::Average(32)),
-        "history-sum" => history(History::Sum),
+        "history-sum" => history(match base {
+            Base::Code => History::NormedSum,
+            Base::Text => History::Sum,
+        }),
         "best-l2-norm" => {
             let mut c = best;
             c.loss.l2_form = crate::config::L2Form::Norm;
@@ -150,6 +237,9 @@ pub fn preset(name: &str) -> Result<Config, Error> {
         "drqn" => {
             let mut c = best;
             c.network.recurrent = Some(crate::config::RecurrentConfig::default());
+            // not implemented by the recurrent learner (see the module doc)
+            c.history_storage = HistoryStorage::True;
+            c.replay.shrink_batches = false;
             c.dqn.learn_every = 4;
             c.dqn.target_update = 100;
             c
@@ -189,34 +279,88 @@ mod tests {
 
     #[test]
     fn presets_follow_the_tables() {
-        assert_eq!(preset("best").unwrap(), Config::default());
-        assert_eq!(preset("prop-ah-l2").unwrap(), preset("best").unwrap());
-        let r = preset("replay-ah").unwrap();
-        assert_eq!(r.replay.kind, ReplayKind::Uniform);
-        assert_eq!(r.history, History::Average(4));
-        assert_eq!(r.loss.l2, 0.0);
-        let p = preset("prop-l2").unwrap();
-        assert_eq!(p.replay.kind, ReplayKind::Proportional);
-        assert_eq!(p.history, History::None);
-        assert_eq!(p.loss.l2, 1e-4);
-        assert_eq!(preset("history-last-32").unwrap().input_len(), 49 + 128);
-        assert_eq!(preset("best").unwrap().input_len(), 65);
+        for base in [Base::Code, Base::Text] {
+            let p = |name: &str| preset_on(name, base).unwrap();
+            let best = p("best");
+            assert_eq!(p("prop-ah-l2"), best);
+            assert_eq!(p("history-average-4"), best);
+            let r = p("replay-ah");
+            assert_eq!(r.replay.kind, ReplayKind::Uniform);
+            assert_eq!(r.history, History::Average(4));
+            assert_eq!(r.loss.l2, 0.0);
+            let q = p("prop-l2");
+            assert_eq!(q.replay.kind, ReplayKind::Proportional);
+            assert_eq!(q.history, History::None);
+            assert_eq!(q.loss.l2, 1e-4);
+            // every table preset keeps its base's rules
+            for name in ["replay", "prop", "history-last-4", "huber", "large", "conv"] {
+                let c = p(name);
+                assert_eq!(c.optimizer, best.optimizer, "{name}");
+                assert_eq!(c.env.observation, best.env.observation, "{name}");
+                assert_eq!(c.history_storage, best.history_storage, "{name}");
+            }
+            assert_eq!(p("history-last-32").input_len(), 49 + 128);
+            assert_eq!(best.input_len(), 65);
+            assert_eq!(p("large").layer_sizes(), vec![65, 128, 128, 4]);
+            // view, average:4, trace
+            assert_eq!(p("visit-trace").input_len(), 49 + 16 + 49);
+            let c = p("conv");
+            assert_eq!(c.input_len(), 65);
+            assert_eq!(c.layer_sizes(), vec![200 + 16, 64, 4]);
+            assert_eq!(c.front_end().features(), 200);
+            let mut b = c.clone();
+            b.network.conv.clear();
+            assert_eq!(b, best);
+            // today's JSON has no conv field; the conv preset's does
+            assert!(!best.to_json().contains("conv"));
+            assert!(c.to_json().contains("\"conv\""));
+            assert_eq!(p("text"), Config::default());
+            assert_eq!(p("clean"), clean());
+        }
+        assert_eq!(preset_on("best", Base::Text).unwrap(), Config::default());
+        assert_eq!(preset("best").unwrap(), preset_on("best", Base::Code).unwrap());
+        assert_eq!(preset("text").unwrap(), Config::default());
         assert_eq!(
-            preset("large").unwrap().layer_sizes(),
-            vec![65, 128, 128, 4]
+            preset("history-sum").unwrap().history,
+            History::NormedSum
         );
-        // view, average:4, trace
-        assert_eq!(preset("visit-trace").unwrap().input_len(), 49 + 16 + 49);
-        let c = preset("conv").unwrap();
-        assert_eq!(c.input_len(), 65);
-        assert_eq!(c.layer_sizes(), vec![200 + 16, 64, 4]);
-        assert_eq!(c.front_end().features(), 200);
-        let mut b = c.clone();
-        b.network.conv.clear();
-        assert_eq!(b, preset("best").unwrap());
-        // today's JSON has no conv field; the conv preset's does
-        assert!(!preset("best").unwrap().to_json().contains("conv"));
-        assert!(c.to_json().contains("\"conv\""));
+        assert_eq!(
+            preset_on("history-sum", Base::Text).unwrap().history,
+            History::Sum
+        );
+    }
+
+    #[test]
+    fn best_is_the_code_and_clean_differs_only_in_replay_semantics() {
+        let best = preset("best").unwrap();
+        let mut want = Config::default();
+        want.optimizer.lr = 1e-3;
+        want.optimizer.eps_inside_sqrt = true;
+        want.history_storage = HistoryStorage::Code;
+        want.replay.shrink_batches = true;
+        want.dqn.truncation = Truncation::Bootstrap;
+        want.env.out_of_bounds = OutOfBounds::CodeBox;
+        want.env.start_rule = StartRule::CodeBox;
+        want.env.observation = ObservationScale::ImageMax;
+        assert_eq!(best, want);
+        // the values shared with the text (and the code)
+        assert_eq!(best.history, History::Average(4));
+        assert_eq!((best.replay.kind, best.replay.portion), (ReplayKind::Proportional, 0.5));
+        assert_eq!((best.loss.l2, best.dqn.batch_size), (1e-4, 32));
+        assert_eq!((best.dqn.target_update, best.dqn.learning_starts), (250, 1000));
+        assert_eq!((best.epsilon.start, best.epsilon.end), (1.0, 0.1));
+        assert_eq!(best.epsilon.at(500, best.episodes), 0.1);
+        let mut clean = preset("clean").unwrap();
+        assert_eq!(clean.history_storage, HistoryStorage::True);
+        assert!(!clean.replay.shrink_batches);
+        clean.history_storage = HistoryStorage::Code;
+        clean.replay.shrink_batches = true;
+        assert_eq!(clean, best);
+        // the recurrent preset has what its learner implements
+        let d = preset("drqn").unwrap();
+        assert_eq!(d.history_storage, HistoryStorage::True);
+        assert!(!d.replay.shrink_batches);
+        assert_eq!(d.optimizer, best.optimizer);
     }
 
     #[test]

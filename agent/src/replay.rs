@@ -1,14 +1,73 @@
 //! [`Replay`]: uniform and proportional experience replay (II-C).
 //!
-//! A transition is stored compactly: the two views (`s` and `s'`) as `u8` levels
-//! (intensity times 2: the task's 0, 0.5 and 1 become 0, 1 and 2; 49 bytes each
-//! instead of 196), the two action histories and the reward as `f32`, and one byte
-//! for the action and the `terminated` / `truncated` flags, kept apart so that the
-//! truncation policy is applied when targets are computed. For `best` that is 98 +
-//! 132 + 1 = 231 bytes a transition, 23 MB for 100 000 (f32 views: 525 bytes, 53 MB).
+//! A transition is stored compactly: the two views (`s` and `s'`) as `u8` codes
+//! ([`ObsCodec`]: an index into a table of the distinct f32 values observed, 49
+//! bytes each instead of 196), the two action histories and the reward as `f32`,
+//! and one byte for the action and the `terminated` / `truncated` flags, kept
+//! apart so that the truncation policy is applied when targets are computed. For
+//! `best` that is 98 + 132 + 1 = 231 bytes a transition, 23 MB for 100 000 (f32
+//! views: 525 bytes, 53 MB).
 
 use crate::config::{ReplayConfig, ReplayKind, Truncation};
+use crate::Error;
 use rand::Rng;
+
+/// The table of observation values behind the replay's `u8` view codes: code
+/// `k` stands for the `k`-th distinct f32 value (by bit pattern) met, after the
+/// three it starts with, 0, 0.5 and 1 (so the task's default scale, 0, 0.5, 1,
+/// is coded 0, 1, 2, as intensity times 2 was before). Decoding is a table
+/// look-up, so every value comes back bit for bit, whatever the observation
+/// scale ([`worldgen::task::ObservationScale`]: the code's `image-max` adds
+/// 150/255 on Fig. 1, other worlds their own levels); at most 256 distinct values
+/// per replay. Codes only ever get added, so stored views never change meaning.
+#[derive(Clone, Debug)]
+pub struct ObsCodec {
+    values: [f32; 256],
+    len: usize,
+}
+
+impl Default for ObsCodec {
+    fn default() -> Self {
+        let mut values = [0.0f32; 256];
+        values[..3].copy_from_slice(&[0.0, 0.5, 1.0]);
+        ObsCodec { values, len: 3 }
+    }
+}
+
+impl ObsCodec {
+    /// Codes `obs` into `out` (same length), adding values not met before.
+    /// [`Error::ObservationValue`] for a NaN, or for a 257th distinct value.
+    pub fn encode(&mut self, obs: &[f32], out: &mut [u8]) -> Result<(), Error> {
+        debug_assert_eq!(obs.len(), out.len());
+        for (o, &v) in out.iter_mut().zip(obs) {
+            let bits = v.to_bits();
+            let k = match self.values[..self.len]
+                .iter()
+                .position(|x| x.to_bits() == bits)
+            {
+                Some(k) => k,
+                None if v.is_nan() || self.len == 256 => return Err(Error::ObservationValue(v)),
+                None => {
+                    self.values[self.len] = v;
+                    self.len += 1;
+                    self.len - 1
+                }
+            };
+            *o = k as u8;
+        }
+        Ok(())
+    }
+
+    /// The value of every code (codes not yet given are 0).
+    pub fn table(&self) -> &[f32; 256] {
+        &self.values
+    }
+
+    /// The values met so far, in code order.
+    pub fn values(&self) -> &[f32] {
+        &self.values[..self.len]
+    }
+}
 
 const TERMINATED: u8 = 1 << 2;
 const TRUNCATED: u8 = 1 << 3;
@@ -16,7 +75,7 @@ const TRUNCATED: u8 = 1 << 3;
 /// One transition as given to [`Replay::push`].
 #[derive(Clone, Copy, Debug)]
 pub struct Transition<'a> {
-    /// The view of `s` as levels (intensity * 2).
+    /// The view of `s` as codes of the replay's [`ObsCodec`] ([`Replay::encode`]).
     pub obs: &'a [u8],
     /// The action history of `s`.
     pub hist: &'a [f32],
@@ -24,7 +83,7 @@ pub struct Transition<'a> {
     pub action: u8,
     /// Reward of the step.
     pub reward: f32,
-    /// The view of `s'` as levels.
+    /// The view of `s'` as codes.
     pub next_obs: &'a [u8],
     /// The action history of `s'`.
     pub next_hist: &'a [f32],
@@ -120,20 +179,27 @@ impl Store {
         self.meta.push(src.meta[j]);
     }
 
-    /// Writes record `i` into row `row` of the batch.
-    fn decode(&self, i: usize, row: usize, out: &mut Batch, truncation: Truncation) {
+    /// Writes record `i` into row `row` of the batch, views through `table`.
+    fn decode(
+        &self,
+        i: usize,
+        row: usize,
+        out: &mut Batch,
+        truncation: Truncation,
+        table: &[f32; 256],
+    ) {
         let (ol, hl) = (self.obs_len, self.hist_len);
         let n = ol + hl;
         let b = &self.bytes[i * 2 * ol..(i + 1) * 2 * ol];
         let f = &self.floats[i * (2 * hl + 1)..(i + 1) * (2 * hl + 1)];
         let x = &mut out.x[row * n..(row + 1) * n];
         for (v, &l) in x[..ol].iter_mut().zip(&b[..ol]) {
-            *v = l as f32 * 0.5;
+            *v = table[l as usize];
         }
         copy_short(&mut x[ol..], &f[..hl]);
         let x = &mut out.x_next[row * n..(row + 1) * n];
         for (v, &l) in x[..ol].iter_mut().zip(&b[ol..]) {
-            *v = l as f32 * 0.5;
+            *v = table[l as usize];
         }
         copy_short(&mut x[ol..], &f[hl..2 * hl]);
         let m = self.meta[i];
@@ -240,6 +306,10 @@ pub struct Replay {
     rewarding: Ring,
     /// The current episode's transitions (proportional only).
     pending: Store,
+    /// [`ReplayConfig::shrink_batches`].
+    shrink: bool,
+    /// The values behind the view codes.
+    codec: ObsCodec,
 }
 
 impl Replay {
@@ -255,6 +325,43 @@ impl Replay {
             other: Ring::new(other_cap.max(1), obs_len, hist_len),
             rewarding: Ring::new(rew_cap.max(1), obs_len, hist_len),
             pending: Store::new(obs_len, hist_len),
+            shrink: config.shrink_batches,
+            codec: ObsCodec::default(),
+        }
+    }
+
+    /// Codes a view for [`Transition::obs`] / [`Transition::next_obs`] with this
+    /// replay's [`ObsCodec`] (see there; `obs` and `out` of the same length).
+    pub fn encode(&mut self, obs: &[f32], out: &mut [u8]) -> Result<(), Error> {
+        self.codec.encode(obs, out)
+    }
+
+    /// The table behind the view codes.
+    pub fn codec(&self) -> &ObsCodec {
+        &self.codec
+    }
+
+    pub(crate) fn codec_mut(&mut self) -> &mut ObsCodec {
+        &mut self.codec
+    }
+
+    /// Overwrites the first `history.len()` memory values of every transition of
+    /// the current, not yet filed episode (proportional only) with `history`, for
+    /// `s` and, unless the transition is terminal, for `s'` (a terminal `s'`
+    /// keeps what it was stored with): [`crate::HistoryStorage::Code`] with an
+    /// in-place history, where the code's transitions all point at the one
+    /// history array until their episode is filed.
+    pub fn set_pending_history(&mut self, history: &[f32]) {
+        let p = &mut self.pending;
+        let (hl, fs) = (p.hist_len, p.floats_stride());
+        assert!(history.len() <= hl);
+        let k = history.len();
+        for j in 0..p.len() {
+            let f = &mut p.floats[j * fs..(j + 1) * fs];
+            f[..k].copy_from_slice(history);
+            if p.meta[j] & TERMINATED == 0 {
+                f[hl..hl + k].copy_from_slice(history);
+            }
         }
     }
 
@@ -304,40 +411,53 @@ impl Replay {
         self.len() == 0
     }
 
-    /// Draws `batch` transitions with replacement into `out`; false (and `out`
-    /// untouched) when the replay is empty. Proportional: the first
-    /// `round(portion * batch)` rows come from the rewarding section, the rest from
-    /// the other; all from one section while the other is empty.
+    /// Draws up to `batch` transitions with replacement into `out` and returns
+    /// how many (0, and `out` untouched, when the replay is empty).
+    /// Proportional: the first `round(portion * batch)` rows come from the
+    /// rewarding section, the rest from the other; all `batch` from one section
+    /// while the other is empty. With [`ReplayConfig::shrink_batches`] each
+    /// section gives at most its length of its share and an empty one gives
+    /// none, so fewer than `batch` rows can come back (0 when the only
+    /// non-empty section's share is 0). Uniform: always `batch`.
     pub fn sample<R: Rng + ?Sized>(
         &self,
         batch: usize,
         rng: &mut R,
         out: &mut Batch,
         truncation: Truncation,
-    ) -> bool {
+    ) -> usize {
         let (nr, no) = self.lens();
         if nr + no == 0 {
-            return false;
+            return 0;
+        }
+        let share = ((self.portion * batch as f32).round() as usize).min(batch);
+        let (from_rewarding, rows) = if self.shrink && self.kind == ReplayKind::Proportional {
+            let r = share.min(nr);
+            (r, r + (batch - share).min(no))
+        } else if nr == 0 {
+            (0, batch)
+        } else if no == 0 {
+            (batch, batch)
+        } else {
+            (share, batch)
+        };
+        if rows == 0 {
+            // shrink_batches with a share of 0 from the only non-empty section
+            return 0;
         }
         let input_len = self.other.store.obs_len + self.other.store.hist_len;
-        out.fit(batch, input_len);
-        let from_rewarding = if nr == 0 {
-            0
-        } else if no == 0 {
-            batch
-        } else {
-            ((self.portion * batch as f32).round() as usize).min(batch)
-        };
-        for row in 0..batch {
+        out.fit(rows, input_len);
+        let table = self.codec.table();
+        for row in 0..rows {
             let ring = if row < from_rewarding {
                 &self.rewarding
             } else {
                 &self.other
             };
             let i = rng.random_range(0..ring.len());
-            ring.store.decode(i, row, out, truncation);
+            ring.store.decode(i, row, out, truncation, table);
         }
-        true
+        rows
     }
 }
 
@@ -369,6 +489,7 @@ mod tests {
             kind,
             capacity,
             portion,
+            shrink_batches: false,
         }
     }
 
@@ -384,7 +505,7 @@ mod tests {
             let (mut rewarding, mut total) = (0usize, 0usize);
             let mut seen = std::collections::BTreeSet::new();
             for _ in 0..2000 {
-                assert!(r.sample(32, &mut rng, &mut b, Truncation::Terminal));
+                assert_eq!(r.sample(32, &mut rng, &mut b, Truncation::Terminal), 32);
                 rewarding += b.rewards.iter().filter(|&&v| v == 1.0).count();
                 total += 32;
                 for row in 0..32 {
@@ -426,13 +547,13 @@ mod tests {
         let mut r = Replay::new(&config(ReplayKind::Proportional, 100, 0.5), 2, 1);
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         let mut b = Batch::default();
-        assert!(!r.sample(4, &mut rng, &mut b, Truncation::Terminal));
+        assert_eq!(r.sample(4, &mut rng, &mut b, Truncation::Terminal), 0);
         push_episode(&mut r, 5, 0.0, false);
-        assert!(r.sample(8, &mut rng, &mut b, Truncation::Terminal));
+        assert_eq!(r.sample(8, &mut rng, &mut b, Truncation::Terminal), 8);
         assert!(b.rewards.iter().all(|&v| v == 0.0));
         let mut r = Replay::new(&config(ReplayKind::Proportional, 100, 0.5), 2, 1);
         push_episode(&mut r, 5, 1.0, true);
-        assert!(r.sample(8, &mut rng, &mut b, Truncation::Terminal));
+        assert_eq!(r.sample(8, &mut rng, &mut b, Truncation::Terminal), 8);
         assert!(b.rewards.iter().all(|&v| v == 1.0));
     }
 
@@ -500,5 +621,140 @@ mod tests {
             assert_eq!(b.x, vec![0.5, 1.0]);
             assert_eq!((b.actions[0], b.rewards[0]), (3, 0.5));
         }
+    }
+
+    #[test]
+    fn shrunk_batches_take_what_each_section_has() {
+        let mut c = config(ReplayKind::Proportional, 10_000, 0.5);
+        c.shrink_batches = true;
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut b = Batch::default();
+        // rewarding transitions: 3, 16 and 40, beside 1000 others
+        for (rewarding, want) in [(3usize, 3 + 16), (16, 32), (40, 32)] {
+            let mut r = Replay::new(&c, 2, 1);
+            push_episode(&mut r, 1000, 0.0, false);
+            push_episode(&mut r, rewarding, 1.0, true);
+            for _ in 0..50 {
+                let rows = r.sample(32, &mut rng, &mut b, Truncation::Terminal);
+                assert_eq!(rows, want, "{rewarding} rewarding");
+                assert_eq!(b.rewards.len(), rows);
+                assert_eq!(b.x.len(), rows * 3);
+                // the rewarding rows first, min(len, 16) of them
+                let ones = b.rewards.iter().filter(|&&v| v == 1.0).count();
+                assert_eq!(ones, rewarding.min(16));
+                assert!(b.rewards[..ones].iter().all(|&v| v == 1.0));
+            }
+            // without shrink_batches: always 32, 16 of them rewarding
+            let mut full = r.clone();
+            full.shrink = false;
+            assert_eq!(full.sample(32, &mut rng, &mut b, Truncation::Terminal), 32);
+            assert_eq!(b.rewards.iter().filter(|&&v| v == 1.0).count(), 16);
+        }
+        // an empty section gives nothing and is not made up by the other (the
+        // code's draw_batch: the other half's indices only)
+        let mut r = Replay::new(&c, 2, 1);
+        push_episode(&mut r, 1000, 0.0, false);
+        assert_eq!(r.sample(32, &mut rng, &mut b, Truncation::Terminal), 16);
+        assert!(b.rewards.iter().all(|&v| v == 0.0));
+        let mut r = Replay::new(&c, 2, 1);
+        push_episode(&mut r, 5, 1.0, true);
+        assert_eq!(r.sample(32, &mut rng, &mut b, Truncation::Terminal), 5);
+        // a short other section: 16 + 7
+        push_episode(&mut r, 7, 0.0, false);
+        assert_eq!(r.sample(32, &mut rng, &mut b, Truncation::Terminal), 5 + 7);
+        // uniform replay is unaffected
+        let mut u = config(ReplayKind::Uniform, 100, 0.5);
+        u.shrink_batches = true;
+        let mut r = Replay::new(&u, 2, 1);
+        push_episode(&mut r, 3, 1.0, true);
+        assert_eq!(r.sample(32, &mut rng, &mut b, Truncation::Terminal), 32);
+    }
+
+    #[test]
+    fn image_max_views_round_trip_bit_for_bit() {
+        use worldgen::task::{Env, EnvConfig, ObservationScale, StartSampler};
+        // Fig. 1 and a world with another path level, on the code's scale
+        let fig1 = worldgen::WorldSpec::static_world().generate();
+        let other = fig1.clone().with_path_level(128).unwrap();
+        for scale in [ObservationScale::ImageMax, ObservationScale::Halves] {
+            let mut r = Replay::new(&config(ReplayKind::Uniform, 100_000, 0.5), 49, 0);
+            let mut views: Vec<Vec<f32>> = Vec::new();
+            for world in [&fig1, &other] {
+                let ec = EnvConfig {
+                    observation: scale,
+                    ..EnvConfig::default()
+                };
+                let mut env = Env::new(world, ec).unwrap();
+                let sampler = StartSampler::new(world, 7, 0).unwrap();
+                let mut rng = ChaCha8Rng::seed_from_u64(5);
+                for e in 0..40 {
+                    let mut obs = env.reset(sampler.sample(e, &mut rng)).unwrap().to_vec();
+                    loop {
+                        let a = worldgen::task::Action::from_index(rng.random_range(0..4));
+                        let s = env.step(a);
+                        let next = env.observation().to_vec();
+                        let (mut o, mut n) = ([0u8; 49], [0u8; 49]);
+                        r.encode(&obs, &mut o).unwrap();
+                        r.encode(&next, &mut n).unwrap();
+                        // the action byte numbers the transition within its view pair
+                        r.push(&Transition {
+                            obs: &o,
+                            hist: &[],
+                            action: 0,
+                            reward: views.len() as f32,
+                            next_obs: &n,
+                            next_hist: &[],
+                            terminated: s.terminated,
+                            truncated: s.truncated,
+                        });
+                        views.push([obs.clone(), next.clone()].concat());
+                        obs = next;
+                        if s.done() {
+                            break;
+                        }
+                    }
+                }
+            }
+            let values = r.codec().values().to_vec();
+            if scale == ObservationScale::ImageMax {
+                // 0, 0.5, 1 to start with, then 150/255 and 128/255
+                assert_eq!(values.len(), 5, "{values:?}");
+                assert!(values.contains(&(150.0f32 / 255.0)));
+                assert!(values.contains(&(128.0f32 / 255.0)));
+            } else {
+                assert_eq!(values, [0.0, 0.5, 1.0]);
+            }
+            let mut rng = ChaCha8Rng::seed_from_u64(6);
+            let mut b = Batch::default();
+            let mut checked = 0;
+            for _ in 0..200 {
+                assert_eq!(r.sample(32, &mut rng, &mut b, Truncation::Terminal), 32);
+                for row in 0..32 {
+                    let v = &views[b.rewards[row] as usize];
+                    let bits = |x: &[f32]| x.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&b.x[row * 49..(row + 1) * 49]), bits(&v[..49]));
+                    assert_eq!(bits(&b.x_next[row * 49..(row + 1) * 49]), bits(&v[49..]));
+                    checked += 1;
+                }
+            }
+            assert_eq!(checked, 6400);
+        }
+        // NaN and a 257th distinct value are refused
+        let mut c = ObsCodec::default();
+        let mut out = [0u8; 1];
+        assert!(matches!(
+            c.encode(&[f32::NAN], &mut out),
+            Err(Error::ObservationValue(_))
+        ));
+        for k in 0..253 {
+            c.encode(&[2.0 + k as f32], &mut out).unwrap();
+            assert_eq!(out[0] as usize, 3 + k);
+        }
+        assert!(c.encode(&[0.5], &mut out).is_ok());
+        assert_eq!(out[0], 1);
+        assert!(matches!(
+            c.encode(&[-1.0], &mut out),
+            Err(Error::ObservationValue(_))
+        ));
     }
 }
