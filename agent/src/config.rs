@@ -1,8 +1,12 @@
 //! [`Config`]: every hyperparameter of a training run, as one serde structure.
 //!
 //! Defaults are Table IV of the report (and III-B), so `Config::default()` is the
-//! report's best agent (average:4 action history, proportional replay 0.5, L2
-//! 1e-4). JSON input refuses unknown fields and fills missing ones with defaults.
+//! report's best agent as its text describes it (average:4 action history,
+//! proportional replay 0.5, L2 1e-4; preset `text`). Every rule where the
+//! authors' code differs from the text is a field whose default is the text's
+//! reading and whose doc comment names the code's value; preset `best` sets
+//! them all to the code's. JSON input refuses unknown fields and fills missing
+//! ones with defaults, so configs written before a field existed load unchanged.
 
 use crate::net::FrontEnd;
 use crate::Error;
@@ -469,7 +473,10 @@ impl History {
     /// `Sum`), false for `none` and `last:N` (the code's `LastN` builds a new
     /// array from the action list each time). See [`HistoryStorage::Code`].
     pub fn in_place(&self) -> bool {
-        matches!(self, History::Average(_) | History::Sum | History::NormedSum)
+        matches!(
+            self,
+            History::Average(_) | History::Sum | History::NormedSum
+        )
     }
 }
 
@@ -726,6 +733,38 @@ impl Config {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_code_options_default_to_the_text_and_read_their_spellings() {
+        // a config written before the options existed loads as before
+        let old = r#"{"history": "average:4", "replay": {"kind": "proportional", "capacity": 100000, "portion": 0.5}}"#;
+        assert_eq!(Config::from_json(old).unwrap(), Config::default());
+        assert_eq!(Config::from_json("{}").unwrap(), Config::default());
+        let d = Config::default();
+        assert_eq!(d.history_storage, HistoryStorage::True);
+        assert!(!d.replay.shrink_batches);
+        let c = Config::from_json(
+            r#"{"history": "normed-sum", "history_storage": "code", "replay": {"shrink_batches": true}}"#,
+        )
+        .unwrap();
+        assert_eq!(c.history, History::NormedSum);
+        assert_eq!(c.history_storage, HistoryStorage::Code);
+        assert!(c.replay.shrink_batches);
+        assert_eq!(c.input_len(), 49 + 4);
+        assert!(c.to_json().contains(r#""history_storage": "code""#));
+        assert!(d.to_json().contains(r#""history_storage": "true""#));
+        assert_eq!(Config::from_json(&c.to_json()).unwrap(), c);
+        for bad in [
+            r#"{"history_storage": true}"#,
+            r#"{"history_storage": "text"}"#,
+            r#"{"history": "normed_sum"}"#,
+            r#"{"replay": {"shrink_batches": "yes"}}"#,
+        ] {
+            assert!(Config::from_json(bad).is_err(), "{bad}");
+        }
+        assert!(History::Average(4).in_place() && History::NormedSum.in_place());
+        assert!(!History::Last(4).in_place() && !History::None.in_place());
+    }
 
     #[test]
     fn conv_layers_are_read_checked_and_left_out_when_empty() {

@@ -499,9 +499,12 @@ impl Agent {
             d.gamma.powi(d.n_step as i32)
         };
         // the rows drawn: batch_size, or fewer with replay.shrink_batches
-        let b = self
-            .replay
-            .sample(d.batch_size, &mut self.batch_rng, &mut self.batch, d.truncation);
+        let b = self.replay.sample(
+            d.batch_size,
+            &mut self.batch_rng,
+            &mut self.batch,
+            d.truncation,
+        );
         if b == 0 {
             return Ok(None);
         }
@@ -760,7 +763,9 @@ mod tests {
             truncated: !terminated,
             reached_target: terminated,
         };
-        agent.end_episode(terminated as u8 as f32, &view(4), end).unwrap();
+        agent
+            .end_episode(terminated as u8 as f32, &view(4), end)
+            .unwrap();
         let mut h = ActionHistory::new(history);
         let mut hs = vec![h.features().to_vec()];
         for &a in &actions {
@@ -771,7 +776,12 @@ mod tests {
         let mut batch = Batch::default();
         let mut seen = vec![None; 4];
         let mut r = rng::stream(1, 9);
-        assert_eq!(agent.replay.sample(400, &mut r, &mut batch, Truncation::Terminal), 400);
+        assert_eq!(
+            agent
+                .replay
+                .sample(400, &mut r, &mut batch, Truncation::Terminal),
+            400
+        );
         for i in 0..400 {
             let x = &batch.x[i * n..(i + 1) * n];
             let xn = &batch.x_next[i * n..(i + 1) * n];

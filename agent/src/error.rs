@@ -48,7 +48,9 @@ pub enum Error {
     /// would be the 257th distinct value of the run's views (each view cell is
     /// stored as one byte, a code into a table of the values met; the task's
     /// scales have three values per world).
-    #[error("observation value {0} cannot be stored: NaN, or more than 256 distinct observation values")]
+    #[error(
+        "observation value {0} cannot be stored: NaN, or more than 256 distinct observation values"
+    )]
     ObservationValue(f32),
     /// A network's layer sizes do not fit the config.
     #[error("network layer sizes {found:?} do not match the config's {expected:?}")]

@@ -2,8 +2,12 @@
 //!
 //! Data flows through these types in this order:
 //!
-//! * [`Config`] (from [`preset`] or JSON): every hyperparameter of a run, Table
-//!   IV's values by default.
+//! * [`Config`] (from [`preset`] / [`preset_on`] or JSON): every hyperparameter
+//!   of a run, Table IV's text by default; every rule where the authors' code
+//!   differs from the text is a field whose doc names the code's value
+//!   (`history_storage`, `replay.shrink_batches`, `optimizer.lr` and
+//!   `eps_inside_sqrt`, `dqn.truncation`, `env.out_of_bounds`, `env.start_rule`,
+//!   `env.observation`; preset `best` sets them all to the code's).
 //! * [`train`]: the runner. It owns the loop between the task
 //!   ([`worldgen::task::Env`] and [`worldgen::task::StartSampler`], one per
 //!   training world) and the learner ([`Agent`], or [`DrqnAgent`] when
@@ -46,10 +50,20 @@
 //! build. The crate reads and writes no files.
 //!
 //! # Against the report
+//! `best` is the report's best agent as the authors' code ran it (see
+//! [`preset`] for every rule where code and text differ: lr 0.001, epsilon
+//! inside RMSProp's square root, the code's history storage and shrinking
+//! proportional batches, its out-of-bounds and start boxes, observation scale
+//! and step-limit bootstrap); `text` is the report's text read literally
+//! (`Config::default()`, `best` before issue #11), and `clean` the code's
+//! optimiser and episode rules with textbook replay semantics. On Fig. 1,
+//! `best` reaches 0.78 on `standard` over seeds 0..8 (the learning test
+//! `best_learns_the_static_world`; the report: 0.91 +- 0.12).
+//!
 //! The 20-seed tables of every experiment, and the generalization experiment of
-//! the memory variants, are in the repository's `RESULTS.md`, beside the
-//! report's numbers. In short: `best` reaches 0.46 +- 0.24 on `standard` (the
-//! report: 0.91 +- 0.12); the pieces are checked on their own (finite-difference
+//! the memory variants, in the repository's `RESULTS.md` were measured with the
+//! text-literal agent, before issue #11. In short: `text` reaches 0.46 +- 0.24
+//! on `standard`; the pieces are checked on their own (finite-difference
 //! gradients of the MLP, the conv front-end and the GRU through time, exact Q* of
 //! a small chain, Fig. 2's history, the stored n-step returns), so the gap lies
 //! in details the report leaves open. Two of them were measured: the strength
@@ -57,7 +71,7 @@
 //! size, as a summed TD loss would have it, the report's Table III comes back:
 //! 15%, 55%, 30%, 75% against its 20%, 60%, 35%, 100%) and the static world's
 //! unpublished geometry (over 30 worlds that meet everything the report says of
-//! Fig. 1, `best` scores 0.36 to 0.87, 0.72 on average on the six with the
+//! Fig. 1, `text` scores 0.36 to 0.87, 0.72 on average on the six with the
 //! shortest paths and 0.44 on the thirteen longest, among them ours).
 //!
 //! ```
@@ -107,8 +121,8 @@ mod runner;
 
 pub use checkpoint::Checkpoint;
 pub use config::{
-    Config, ConvLayer, DqnConfig, EpsilonSchedule, History, HistoryStorage, L2Form, LossConfig, LossKind,
-    NetworkConfig, RecurrentConfig, ReplayConfig, ReplayKind, RmsPropConfig, Truncation,
+    Config, ConvLayer, DqnConfig, EpsilonSchedule, History, HistoryStorage, L2Form, LossConfig,
+    LossKind, NetworkConfig, RecurrentConfig, ReplayConfig, ReplayKind, RmsPropConfig, Truncation,
     WorldOrder,
 };
 pub use dqn::{add_l2_gradient, argmax, td_loss, Agent, AgentEpisodeStats, Divergence, EpisodeEnd};

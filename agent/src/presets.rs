@@ -318,12 +318,12 @@ mod tests {
             assert_eq!(p("clean"), clean());
         }
         assert_eq!(preset_on("best", Base::Text).unwrap(), Config::default());
-        assert_eq!(preset("best").unwrap(), preset_on("best", Base::Code).unwrap());
-        assert_eq!(preset("text").unwrap(), Config::default());
         assert_eq!(
-            preset("history-sum").unwrap().history,
-            History::NormedSum
+            preset("best").unwrap(),
+            preset_on("best", Base::Code).unwrap()
         );
+        assert_eq!(preset("text").unwrap(), Config::default());
+        assert_eq!(preset("history-sum").unwrap().history, History::NormedSum);
         assert_eq!(
             preset_on("history-sum", Base::Text).unwrap().history,
             History::Sum
@@ -345,9 +345,15 @@ mod tests {
         assert_eq!(best, want);
         // the values shared with the text (and the code)
         assert_eq!(best.history, History::Average(4));
-        assert_eq!((best.replay.kind, best.replay.portion), (ReplayKind::Proportional, 0.5));
+        assert_eq!(
+            (best.replay.kind, best.replay.portion),
+            (ReplayKind::Proportional, 0.5)
+        );
         assert_eq!((best.loss.l2, best.dqn.batch_size), (1e-4, 32));
-        assert_eq!((best.dqn.target_update, best.dqn.learning_starts), (250, 1000));
+        assert_eq!(
+            (best.dqn.target_update, best.dqn.learning_starts),
+            (250, 1000)
+        );
         assert_eq!((best.epsilon.start, best.epsilon.end), (1.0, 0.1));
         assert_eq!(best.epsilon.at(500, best.episodes), 0.1);
         let mut clean = preset("clean").unwrap();

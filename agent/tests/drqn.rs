@@ -104,15 +104,17 @@ fn success(config: &Config, seed: u64) -> f64 {
     .success_rate
 }
 
-/// Learning regression: `drqn` trained for 300 episodes on the static world
-/// (epsilon annealed over 150, learning from step 200) with seeds 0 and 1 (run
-/// side by side), scored on `standard` with epsilon 0.1, must reach a mean
-/// success of 0.3. Measured (this build): seeds 0, 1, 2 reach 0.636, 0.212 and
-/// 0.212 (untrained networks of the same seeds: 0.182, 0.061 and 0.000), so the
-/// two seeds here give 0.42, clearly above an untrained network.
+/// Learning regression: `drqn` (on the code-faithful `best`: the code's
+/// optimiser and episode rules, textbook history storage and full batches)
+/// trained for 300 episodes on the static world (Fig. 1; epsilon annealed over
+/// 150, learning from step 200) with seeds 0 and 1 (run side by side), scored on
+/// `standard` with epsilon 0.1. Measured (this build): seeds 0 and 1 reach 0.788
+/// and 0.333, a mean of 0.561 with a standard error of 0.227 (sample standard
+/// deviation 0.321 over 2); the floor is that mean minus one standard error,
+/// 0.333 (with two seeds, the lower of the two).
 #[test]
 fn drqn_learns_the_static_world() {
-    const THRESHOLD: f64 = 0.3;
+    const THRESHOLD: f64 = 0.333;
     use rayon::prelude::*;
     let config = short(300);
     let rates: Vec<f64> = [0u64, 1]
@@ -143,6 +145,9 @@ fn divergence_stops_a_recurrent_run_and_the_config_is_checked() {
         r#"{"network": {"recurrent": {"units": 0}}}"#,
         r#"{"network": {"recurrent": {"train_len": 0}}}"#,
         r#"{"network": {"recurrent": {"unit": 8}}}"#,
+        // the code's replay options are not implemented by the recurrent learner
+        r#"{"network": {"recurrent": {}}, "history_storage": "code"}"#,
+        r#"{"network": {"recurrent": {}}, "replay": {"shrink_batches": true}}"#,
     ] {
         assert!(Config::from_json(bad).is_err(), "{bad}");
     }

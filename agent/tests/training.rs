@@ -358,18 +358,17 @@ fn success_over_seeds_0_to_8(
         .collect()
 }
 
-/// Learning regression: `best` (Table IV with average:4 history, proportional
-/// replay 0.5, L2 1e-4) trained for the full 1000 episodes on the static world
-/// with seeds 0..8, scored on `standard` with epsilon 0.1.
+/// Learning regression: `best` (the report's best agent as the authors' code ran
+/// it: average:4 history, proportional replay 0.5, L2 1e-4, with the code's
+/// optimiser, history storage, batches and episode rules; see `agent::preset`)
+/// trained for the full 1000 episodes on the static world (Fig. 1) with seeds
+/// 0..8, scored on `standard` with epsilon 0.1.
 ///
-/// The report gives 0.91 +- 0.12 (IV-A). This implementation reaches about
-/// 0.48 +- 0.26 over seeds 0..10 (0.42 over these eight), so the floor here is
-/// 0.3: above an untrained network (0.09 on average over five seeds, 0.27 at
-/// most) with room for the seed-to-seed spread (about 0.09 on a mean of eight),
-/// but not the report's figure, which this implementation does not reproduce (see
-/// "Against the report" in the crate documentation for the measurements: the
-/// bar of 0.8 the task asks for depends on the report's unpublished world and on
-/// how its penalty was scaled, and is not met by Table IV's `best` here).
+/// Measured (this build): 0.970, 0.970, 0.970, 0.000, 0.970, 0.788, 0.939 and
+/// 0.667 for seeds 0..8, a mean of 0.784 with a standard error of 0.119 (sample
+/// standard deviation 0.336 over 8; seed 3 never finds the target). The floor is
+/// that mean minus one standard error, 0.665. The report gives 0.91 +- 0.12
+/// (IV-A); Table IV's text-literal agent (`text`) stays near 0.46 here.
 #[test]
 fn best_learns_the_static_world() {
     let config = preset("best").unwrap();
@@ -381,7 +380,7 @@ fn best_learns_the_static_world() {
     }
     let rates: Vec<f64> = runs.iter().map(|r| r.2).collect();
     let mean = rates.iter().sum::<f64>() / rates.len() as f64;
-    assert!(mean >= 0.3, "mean success {mean:.3} from {rates:?}");
+    assert!(mean >= 0.665, "mean success {mean:.3} from {rates:?}");
 }
 
 /// Layout `w12` of `bench-suite/runs/2026-12-12/static-layouts` (drawn by its
@@ -405,15 +404,18 @@ fn short_path_world() -> World {
 }
 
 /// Learning regression at the report's level: on a world with a short path
-/// (above), Table IV's `best` with seeds 0..8 reaches 0.84 on average over a
+/// (above), Table IV's best agent read from the text (`text`, which was `best`
+/// before issue #11) with seeds 0..8 reaches 0.84 on average over a
 /// 33-start set drawn as `standard` (20 seeds: 0.83 +- 0.07; the report, on its
 /// own world: 0.91 +- 0.12). The floor, 0.75, is the report's figure less
 /// about one of its standard deviations. Our static world's longer path (91
-/// cells) keeps `best` near 0.46 there; RESULTS.md, "Static-world geometry".
+/// cells) keeps `text` near 0.46 there; RESULTS.md, "Static-world geometry".
+/// (The test is about the text's agent and the world's geometry, so it runs
+/// `text`, not the code-faithful `best`.)
 #[test]
-fn best_reaches_the_reports_level_on_a_short_path_world() {
+fn text_reaches_the_reports_level_on_a_short_path_world() {
     use worldgen::testset::{StartFilter, WorldSource};
-    let config = preset("best").unwrap();
+    let config = preset("text").unwrap();
     let world = short_path_world();
     // the world of the stored run folders, pixel for pixel
     assert_eq!(

@@ -222,8 +222,16 @@ fn run(cli: Cli) -> Result<()> {
         Command::Experiment(a) => experiment_cmd(a),
         Command::List => {
             println!("agents (presets; or pass a JSON config file):");
+            println!("  best            the report's best agent as the authors' code ran it (the default)");
+            println!(
+                "  text            the same agent as the report's text describes it (Table IV)"
+            );
+            println!("  clean           the code's optimiser and episode rules, textbook replay semantics");
+            println!("  (the table presets below are variants of the code-faithful best)");
             for p in agent::preset_names() {
-                println!("  {p}");
+                if !["best", "text", "clean"].contains(p) {
+                    println!("  {p}");
+                }
             }
             println!("reference policies (scored like agents, nothing trained):");
             println!("  random          a uniformly random move every step");
