@@ -783,18 +783,21 @@ mod tests {
             agent::preset("best").unwrap(),
             agent::preset("text").unwrap(),
         );
-        let json = |c: &agent::Config| serde_json::to_value(c).unwrap();
         for d in differences() {
-            // the two bases hold the code's and the text's value of every difference
-            let at = |c: &agent::Config| {
-                let mut v = json(c);
-                for p in d.path {
-                    v = v[*p].clone();
-                }
-                v
-            };
-            assert_eq!(at(&code), d.code, "best: {}", d.name);
-            assert_eq!(at(&text), d.text, "text: {}", d.name);
+            // the two bases hold the code's and the text's value of every
+            // difference: setting it changes nothing
+            assert_eq!(
+                with_field(&code, d.path, &d.code).unwrap(),
+                code,
+                "best: {}",
+                d.name
+            );
+            assert_eq!(
+                with_field(&text, d.path, &d.text).unwrap(),
+                text,
+                "text: {}",
+                d.name
+            );
             let back = with_field(&code, d.path, &d.text).unwrap();
             assert_ne!(back, code, "{}", d.name);
             assert_eq!(
