@@ -344,6 +344,13 @@ pub struct Arm {
 impl Arm {
     /// Checks the config and prepares the run folder: a new folder gets
     /// `config.json` and `version.json`; an existing one must hold the same config.
+    ///
+    /// The config is fitted to the training worlds first: fresh worlds are met
+    /// in order, and on random kinds (fresh or fixed) the code's start box
+    /// (`env.start_rule: "code-box"`, preset `best`'s, made for Fig. 1's 70 x 70
+    /// map) becomes `"uniform"` (every valid start; the code's sampler is
+    /// uniform within its box), since a random world need not have a valid
+    /// start in that box. `config.json` records the config as run.
     pub fn new(
         label: String,
         config: agent::Config,
@@ -354,6 +361,11 @@ impl Arm {
         let mut config = config;
         if matches!(train, TrainWorlds::Fresh { .. }) {
             config.world_order = agent::WorldOrder::InOrder;
+        }
+        if matches!(train, TrainWorlds::Fresh { .. } | TrainWorlds::Fixed { .. })
+            && config.env.start_rule == worldgen::task::StartRule::CodeBox
+        {
+            config.env.start_rule = worldgen::task::StartRule::Uniform;
         }
         config
             .validate()
@@ -503,6 +515,34 @@ pub fn execute<'a>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn random_worlds_replace_the_code_start_box_by_uniform_starts() {
+        use worldgen::task::StartRule;
+        let dir = std::env::temp_dir().join(format!("bench-arm-{}", std::process::id()));
+        let best = agent::preset("best").unwrap();
+        assert_eq!(best.env.start_rule, StartRule::CodeBox);
+        let arm = |train: TrainWorlds, sub: &str| {
+            Arm::new(
+                "best".into(),
+                best.clone(),
+                train,
+                Vec::new(),
+                dir.join(sub),
+            )
+            .unwrap()
+        };
+        assert_eq!(arm(TrainWorlds::Static, "s").config, best);
+        for (t, sub) in [("fresh", "f"), ("3", "x")] {
+            let a = arm(TrainWorlds::parse("one-corner", t).unwrap(), sub);
+            assert_eq!(a.config.env.start_rule, StartRule::Uniform, "{t}");
+            let mut back = a.config.clone();
+            back.env.start_rule = StartRule::CodeBox;
+            back.world_order = best.world_order;
+            assert_eq!(back, best, "{t}: nothing else changes");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn seeds_parse_as_ranges_and_lists() {
