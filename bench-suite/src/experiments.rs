@@ -496,6 +496,10 @@ fn is_table3(name: &str) -> bool {
     name == "table3" || name.starts_with("table3-")
 }
 
+/// Learning curves drawn in one figure at most (a legend of more leaves too
+/// little room for the chart).
+const CURVES_PER_FIGURE: usize = 8;
+
 /// Success threshold on each of `above` and `below` for Table III's "learned to
 /// reach the target from area 1 and 2".
 pub const BOTH_AREAS_THRESHOLD: f64 = 0.5;
@@ -587,13 +591,18 @@ pub fn run(name: &str, root: &Path, common: &Common) -> Result<()> {
         &bars,
     )?;
     write_file(&root.join(format!("{name}.png")), &png)?;
-    // every arm's learning curve on its first test set
+    // every arm's learning curve on its first test set, at most CURVES_PER_FIGURE
+    // arms a figure (NAME-curves.png, NAME-curves-2.png, ...)
     let series: Vec<plots::Series> = report
         .arms
         .iter()
         .zip(&rows)
         .map(|((_, s), r)| plots::Series {
-            label: r.row.clone(),
+            label: if r.row.chars().count() > 48 {
+                r.arm.clone()
+            } else {
+                r.row.clone()
+            },
             points: s
                 .curve
                 .iter()
@@ -603,16 +612,24 @@ pub fn run(name: &str, root: &Path, common: &Common) -> Result<()> {
             band: None,
         })
         .collect();
-    if series.iter().any(|s| !s.points.is_empty()) {
+    for (k, part) in series.chunks(CURVES_PER_FIGURE).enumerate() {
+        if part.iter().all(|s| s.points.is_empty()) {
+            continue;
+        }
+        let file = if k == 0 {
+            format!("{name}-curves.png")
+        } else {
+            format!("{name}-curves-{}.png", k + 1)
+        };
         let png = plots::multi_line(
             &format!("{name}: success during training (mean over seeds)"),
             "episode",
             "success",
-            &series,
+            part,
             false,
             Some((0.0, 1.0)),
         )?;
-        write_file(&root.join(format!("{name}-curves.png")), &png)?;
+        write_file(&root.join(file), &png)?;
     }
     print!("{md}");
     Ok(())
