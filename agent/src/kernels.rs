@@ -15,17 +15,19 @@
 //! float operations (ReLU, square root, division, the GRU's `exp`) are
 //! element-wise and correctly rounded, so the same holds for them.
 //!
-//! Terms with an exactly zero factor may be skipped ([`NonZeros`]); which ones
+//! Terms with an exactly zero factor may be skipped (`NonZeros`); which ones
 //! depends only on the data, never on the path.
 //!
 //! # Run-time dispatch
-//! The network entry points (forward and backward passes, the RMSProp update)
-//! wrap their bodies in [`dispatch`], which runs them inside a function compiled
-//! for the active path's target features; the kernels below are
-//! `#[inline(always)]`, so they are compiled for those features too. The
-//! portable path is the same code compiled for the build's baseline: on x86-64
-//! without FMA, `f32::mul_add` is a call to the C library's exact `fmaf` (same
-//! bits, much slower); on aarch64 it is the native `fmla`.
+//! A network's forward pass, its backward pass and the optimiser's update each
+//! check the active path once ([`active_path`]) and run their whole body inside
+//! a function compiled for that path's target features (`with_simd!`), handing
+//! a zero-sized token of the instruction set (`Simd`: AVX-512, AVX2 + FMA, or
+//! the portable one-lane `Scalar`) down to the kernels below, which are
+//! `#[inline(always)]` and so compiled for those features too. The portable
+//! path is the same code compiled for the build's baseline: on x86-64 without
+//! FMA, `f32::mul_add` is a call to the C library's exact `fmaf` (same bits,
+//! about 20 times slower); on aarch64 it is the native `fmla`.
 
 use std::cell::Cell;
 use std::sync::atomic::{AtomicU8, Ordering};
@@ -817,9 +819,9 @@ pub(crate) fn relu_mask(d: &mut [f32], a: &[f32]) {
     }
 }
 
-/// Layers with at least this many outputs are computed sample by sample over the
-/// non-zero inputs ([`NonZeros`]), vectorised across outputs; narrower ones (the
-/// Q-value layer) over all inputs, vectorised across samples ([`narrow`]).
+/// Layers with at least this many outputs are computed two samples at a time
+/// over each sample's non-zero inputs, vectorised across outputs; narrower ones
+/// (the Q-value layer) over all inputs, eight samples at a time.
 pub const WIDE: usize = 8;
 
 /// A narrow layer: `out[b][j] = bias[j] + sum_i x[b][i] * W[i][j]` in
