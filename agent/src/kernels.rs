@@ -366,6 +366,35 @@ pub(crate) mod x86 {
         }
     }
 
+    /// The 4-lane (SSE + FMA) Q-value vectors, the same for both x86 tokens.
+    macro_rules! v4_sse {
+        () => {
+            type V4 = __m128;
+            #[inline(always)]
+            fn splat4(self, v: f32) -> __m128 {
+                // SAFETY: SSE is part of x86-64
+                unsafe { _mm_set1_ps(v) }
+            }
+            #[inline(always)]
+            fn load4(self, src: &[f32]) -> __m128 {
+                let src = &src[..4];
+                // SAFETY: 4 values in bounds
+                unsafe { _mm_loadu_ps(src.as_ptr()) }
+            }
+            #[inline(always)]
+            fn store4(self, dst: &mut [f32], v: __m128) {
+                let dst = &mut dst[..4];
+                // SAFETY: 4 values in bounds
+                unsafe { _mm_storeu_ps(dst.as_mut_ptr(), v) }
+            }
+            #[inline(always)]
+            fn fma4(self, a: __m128, b: __m128, c: __m128) -> __m128 {
+                // SAFETY: the token exists only where FMA runs
+                unsafe { _mm_fmadd_ps(a, b, c) }
+            }
+        };
+    }
+
     impl Simd for Avx512 {
         type V = __m512;
         const LANES: usize = 16;
@@ -409,29 +438,7 @@ pub(crate) mod x86 {
                 _mm512_mask_compressstoreu_epi32(idx.as_mut_ptr().cast(), bits as u16, at);
             }
         }
-        type V4 = __m128;
-        #[inline(always)]
-        fn splat4(self, v: f32) -> __m128 {
-            // SAFETY: SSE is part of x86-64
-            unsafe { _mm_set1_ps(v) }
-        }
-        #[inline(always)]
-        fn load4(self, src: &[f32]) -> __m128 {
-            let src = &src[..4];
-            // SAFETY: 4 values in bounds
-            unsafe { _mm_loadu_ps(src.as_ptr()) }
-        }
-        #[inline(always)]
-        fn store4(self, dst: &mut [f32], v: __m128) {
-            let dst = &mut dst[..4];
-            // SAFETY: 4 values in bounds
-            unsafe { _mm_storeu_ps(dst.as_mut_ptr(), v) }
-        }
-        #[inline(always)]
-        fn fma4(self, a: __m128, b: __m128, c: __m128) -> __m128 {
-            // SAFETY: the token exists only where FMA runs
-            unsafe { _mm_fmadd_ps(a, b, c) }
-        }
+        v4_sse!();
     }
 
     impl Simd for Avx2 {
@@ -467,29 +474,7 @@ pub(crate) mod x86 {
                 _mm256_movemask_ps(ne) as u32
             }
         }
-        type V4 = __m128;
-        #[inline(always)]
-        fn splat4(self, v: f32) -> __m128 {
-            // SAFETY: SSE is part of x86-64
-            unsafe { _mm_set1_ps(v) }
-        }
-        #[inline(always)]
-        fn load4(self, src: &[f32]) -> __m128 {
-            let src = &src[..4];
-            // SAFETY: 4 values in bounds
-            unsafe { _mm_loadu_ps(src.as_ptr()) }
-        }
-        #[inline(always)]
-        fn store4(self, dst: &mut [f32], v: __m128) {
-            let dst = &mut dst[..4];
-            // SAFETY: 4 values in bounds
-            unsafe { _mm_storeu_ps(dst.as_mut_ptr(), v) }
-        }
-        #[inline(always)]
-        fn fma4(self, a: __m128, b: __m128, c: __m128) -> __m128 {
-            // SAFETY: the token exists only where FMA runs
-            unsafe { _mm_fmadd_ps(a, b, c) }
-        }
+        v4_sse!();
     }
 }
 

@@ -226,57 +226,59 @@ pub fn with_field(
 /// not use), as a pair from each base.
 fn ablation() -> Result<Vec<ArmDef>> {
     use Reference::*;
-    let code = agent::preset("best")?;
-    let text = agent::preset("text")?;
-    let mut v = vec![ArmDef {
-        label: "best".into(),
-        row: "code-faithful best".into(),
-        config: code.clone(),
-        train: TrainWorlds::Static,
-        reference: Pm(0.91, 0.12),
-    }];
-    for d in differences() {
+    // (base label, row, config, arm prefix, whose value a switch sets)
+    let bases = [
+        (
+            "best",
+            "code-faithful best",
+            agent::preset("best")?,
+            "code",
+            "text",
+        ),
+        (
+            "text",
+            "text-literal (Table IV and the text)",
+            agent::preset("text")?,
+            "text",
+            "code",
+        ),
+    ];
+    let mut v = Vec::new();
+    for (label, row, config, side, switched_to) in bases {
         v.push(ArmDef {
-            label: format!("ablation-code-minus-{}", d.name),
-            row: format!("best, {} as the text ({}: {})", d.name, d.what, d.text),
-            config: with_field(&code, d.path, &d.text)?,
+            label: label.into(),
+            row: row.into(),
+            config: config.clone(),
             train: TrainWorlds::Static,
-            reference: Text("best: 0.91 ± 0.12"),
+            reference: Pm(0.91, 0.12),
         });
-    }
-    for (history, rule) in [("normed-sum", "code"), ("sum", "text")] {
-        v.push(ArmDef {
-            label: format!("ablation-code-history-{history}"),
-            row: format!("best with the {history} history (the {rule}'s sum rule)"),
-            config: with_field(&code, &["history"], &serde_json::json!(history))?,
-            train: TrainWorlds::Static,
-            reference: Text("normed sum: 0.90 ± 0.14"),
-        });
-    }
-    v.push(ArmDef {
-        label: "text".into(),
-        row: "text-literal (Table IV and the text)".into(),
-        config: text.clone(),
-        train: TrainWorlds::Static,
-        reference: Pm(0.91, 0.12),
-    });
-    for d in differences() {
-        v.push(ArmDef {
-            label: format!("ablation-text-plus-{}", d.name),
-            row: format!("text, {} as the code ({}: {})", d.name, d.what, d.code),
-            config: with_field(&text, d.path, &d.code)?,
-            train: TrainWorlds::Static,
-            reference: Text("best: 0.91 ± 0.12"),
-        });
-    }
-    for (history, rule) in [("normed-sum", "code"), ("sum", "text")] {
-        v.push(ArmDef {
-            label: format!("ablation-text-history-{history}"),
-            row: format!("text with the {history} history (the {rule}'s sum rule)"),
-            config: with_field(&text, &["history"], &serde_json::json!(history))?,
-            train: TrainWorlds::Static,
-            reference: Text("normed sum: 0.90 ± 0.14"),
-        });
+        let switch = if side == "code" { "minus" } else { "plus" };
+        for d in differences() {
+            let value = if switched_to == "text" {
+                &d.text
+            } else {
+                &d.code
+            };
+            v.push(ArmDef {
+                label: format!("ablation-{side}-{switch}-{}", d.name),
+                row: format!(
+                    "{label}, {} as the {switched_to} ({}: {value})",
+                    d.name, d.what
+                ),
+                config: with_field(&config, d.path, value)?,
+                train: TrainWorlds::Static,
+                reference: Text("best: 0.91 ± 0.12"),
+            });
+        }
+        for (history, rule) in [("normed-sum", "code"), ("sum", "text")] {
+            v.push(ArmDef {
+                label: format!("ablation-{side}-history-{history}"),
+                row: format!("{label} with the {history} history (the {rule}'s sum rule)"),
+                config: with_field(&config, &["history"], &serde_json::json!(history))?,
+                train: TrainWorlds::Static,
+                reference: Text("normed sum: 0.90 ± 0.14"),
+            });
+        }
     }
     Ok(v)
 }
