@@ -275,6 +275,16 @@ pub enum Truncation {
     Bootstrap,
 }
 
+/// What [`DqnConfig::learning_starts`] counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StartCount {
+    /// Environment steps since the run began (the text).
+    EnvSteps,
+    /// Transitions filed in the replay memory (the code).
+    Stored,
+}
+
 /// Q-learning parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -283,9 +293,16 @@ pub struct DqnConfig {
     pub gamma: f32,
     /// Transitions per minibatch (default 32).
     pub batch_size: usize,
-    /// Environment steps (counted over the whole run) before the first learning
-    /// step (default 1000).
+    /// Count (over the whole run) that must reach this before the first learning
+    /// step (default 1000); what is counted is [`DqnConfig::learning_starts_count`].
     pub learning_starts: u64,
+    /// What `learning_starts` counts: `"env-steps"` (default; the text's "steps
+    /// to start learning") or `"stored"` (the code's: transitions filed in the
+    /// replay, `len_pos + len_oth >= start_learn` in
+    /// `DeepQAgentGpuPropReplay.py`; with proportional replay an episode is
+    /// filed at its end, so learning waits for the end of the episode that
+    /// crosses the count). The same for uniform replay, which files every step.
+    pub learning_starts_count: StartCount,
     /// A learning step after every this many environment steps (default 1).
     pub learn_every: u32,
     /// The target network is a copy of the online network, refreshed after every
@@ -305,12 +322,25 @@ pub struct DqnConfig {
     pub n_step: u32,
 }
 
+impl DqnConfig {
+    /// True when a learning step is due after `env_steps` environment steps
+    /// with `stored` transitions filed in the replay memory.
+    pub fn learning_due(&self, env_steps: u64, stored: usize) -> bool {
+        let count = match self.learning_starts_count {
+            StartCount::EnvSteps => env_steps,
+            StartCount::Stored => stored as u64,
+        };
+        count >= self.learning_starts && env_steps.is_multiple_of(self.learn_every as u64)
+    }
+}
+
 impl Default for DqnConfig {
     fn default() -> Self {
         DqnConfig {
             gamma: 0.95,
             batch_size: 32,
             learning_starts: 1000,
+            learning_starts_count: StartCount::EnvSteps,
             learn_every: 1,
             target_update: 250,
             double_dqn: false,

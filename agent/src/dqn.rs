@@ -84,8 +84,9 @@ pub fn td_loss(kind: LossKind, delta: f32, d: f32) -> (f32, f32) {
 /// Protocol per episode: [`Agent::begin_episode`] with the first observation, then
 /// [`Agent::step`] with each non-final reward and observation, then
 /// [`Agent::end_episode`] with the last. Every call after the first stores one
-/// transition and, from `dqn.learning_starts` environment steps on, runs a
-/// learning step on every `dqn.learn_every`-th.
+/// transition and, once `dqn.learning_starts` environment steps (or stored
+/// transitions, see [`crate::StartCount`]) are reached, runs a learning step on
+/// every `dqn.learn_every`-th.
 #[derive(Clone, Debug)]
 pub struct Agent {
     config: Config,
@@ -436,9 +437,7 @@ impl Agent {
         }
         self.env_steps += 1;
         let d = &self.config.dqn;
-        if self.env_steps >= d.learning_starts
-            && self.env_steps.is_multiple_of(d.learn_every as u64)
-        {
+        if d.learning_due(self.env_steps, self.replay.len()) {
             self.learn()?;
         }
         Ok(())
@@ -724,6 +723,60 @@ mod tests {
         seen.sort_by(|a, b| a.partial_cmp(b).unwrap());
         seen.dedup();
         seen
+    }
+
+    /// The learning steps an agent has run after each call of two 6-step
+    /// episodes (the first ends at the target) with `learning_starts` 8.
+    fn learn_steps_per_call(kind: ReplayKind, count: crate::StartCount) -> Vec<u64> {
+        let mut c = Config::default();
+        c.replay.kind = kind;
+        c.replay.shrink_batches = true;
+        c.dqn.learning_starts = 8;
+        c.dqn.learning_starts_count = count;
+        let view = |t: usize| {
+            let mut v = vec![0.0f32; 49];
+            v[t] = 0.5;
+            v
+        };
+        let mut agent = Agent::new(&c, 5).unwrap();
+        let mut seen = Vec::new();
+        for reached in [true, false] {
+            agent.begin_episode(&view(0), 1.0).unwrap();
+            for t in 1..6 {
+                agent.step(0.0, &view(t)).unwrap();
+                seen.push(agent.learn_steps());
+            }
+            let end = EpisodeEnd {
+                terminated: reached,
+                truncated: !reached,
+                reached_target: reached,
+            };
+            agent
+                .end_episode(reached as u8 as f32, &view(6), end)
+                .unwrap();
+            seen.push(agent.learn_steps());
+        }
+        seen
+    }
+
+    #[test]
+    fn learning_starts_counts_env_steps_or_filed_transitions() {
+        use crate::StartCount::{EnvSteps, Stored};
+        // counting environment steps: the 8th step learns (6 transitions are
+        // filed by then), then every step
+        let by_steps = vec![0, 0, 0, 0, 0, 0, 0, 1, 2, 3, 4, 5];
+        assert_eq!(
+            learn_steps_per_call(ReplayKind::Proportional, EnvSteps),
+            by_steps
+        );
+        // the code's rule with proportional replay: 6 transitions are filed when
+        // the first episode ends, 12 when the second does, so only the last
+        // call learns
+        assert_eq!(
+            learn_steps_per_call(ReplayKind::Proportional, Stored),
+            vec![0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1]
+        );
+        assert_eq!(learn_steps_per_call(ReplayKind::Uniform, Stored), by_steps);
     }
 
     /// One 4-step episode (epsilon 1, so the agent's own random actions),

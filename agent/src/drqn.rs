@@ -5,7 +5,8 @@
 //! and its own actions only) and the same config: epsilon-greedy acting, TD
 //! targets from a target network refreshed every `dqn.target_update` learning
 //! steps, `loss.kind`, the L2 penalty on the weights, RMSProp, a learning step
-//! every `dqn.learn_every` environment steps from `dqn.learning_starts` on, and
+//! every `dqn.learn_every` environment steps from `dqn.learning_starts` on
+//! (environment steps or stored transitions, [`crate::StartCount`]), and
 //! divergence detection. What differs:
 //!
 //! * Acting: a [`GruNetwork`] step per environment step, the hidden state carried
@@ -367,9 +368,8 @@ impl DrqnAgent {
         }
         self.env_steps += 1;
         let d = &self.config.dqn;
-        if self.env_steps >= d.learning_starts
-            && self.env_steps.is_multiple_of(d.learn_every as u64)
-        {
+        let (rewarding, other) = self.replay.lens();
+        if d.learning_due(self.env_steps, rewarding + other) {
             self.learn()?;
         }
         Ok(())

@@ -122,8 +122,8 @@ mod runner;
 pub use checkpoint::Checkpoint;
 pub use config::{
     Config, ConvLayer, DqnConfig, EpsilonSchedule, History, HistoryStorage, L2Form, LossConfig,
-    LossKind, NetworkConfig, RecurrentConfig, ReplayConfig, ReplayKind, RmsPropConfig, Truncation,
-    WorldOrder,
+    LossKind, NetworkConfig, RecurrentConfig, ReplayConfig, ReplayKind, RmsPropConfig, StartCount,
+    Truncation, WorldOrder,
 };
 pub use dqn::{add_l2_gradient, argmax, td_loss, Agent, AgentEpisodeStats, Divergence, EpisodeEnd};
 pub use drqn::{add_l2_gradient_gru, DrqnAgent, EpisodeReplay};

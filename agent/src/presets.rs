@@ -9,24 +9,24 @@
 //!   `Config::default()`: `optimizer.lr` 0.001 (Table IV says 0.0001),
 //!   `optimizer.eps_inside_sqrt` true (Lasagne's `sqrt(v + eps)`),
 //!   `history_storage` `code`, `replay.shrink_batches` true,
-//!   `dqn.truncation` `bootstrap` (the step limit's last transition keeps its next
+//!   `dqn.learning_starts_count` `stored` (learning waits for 1000 transitions
+//!   filed in the replay, so with proportional replay for the end of the episode
+//!   that crosses 1000), `dqn.truncation` `bootstrap` (the step limit's last transition keeps its next
 //!   state), `env.out_of_bounds` `code-box`, `env.start_rule` `code-box` and
 //!   `env.observation` `image-max`. Everything else already is the code's value:
 //!   one hidden layer of 64 ReLU, MSE, L2 1e-4 on the squared weights (biases
 //!   excluded), rho 0.9, eps 1e-6, gamma 0.95, batch 32, 100 000 transitions,
 //!   learning from step 1000 on every step, target copy every 250 learning steps,
 //!   epsilon 1 to 0.1 over the first half (500) of 1000 episodes, 500 steps, a
-//!   7-pixel view. (One difference is left: the code starts learning once 1000
-//!   transitions are *filed* in its replay, this crate after 1000 environment
-//!   steps; with proportional replay the code's first learning step therefore
-//!   waits for the end of the episode that crosses 1000.) What `bench-suite run
-//!   --agent best` trains.
+//!   7-pixel view. What `bench-suite run --agent best` trains.
 //! * `text`: the report's text read literally (Table IV, II and III):
 //!   `Config::default()`, which was `best` before issue #11.
 //! * `clean`: `best` with textbook replay semantics, the one to build on: the
 //!   code's optimiser (lr 0.001, eps inside the square root) and episode rules
 //!   (out-of-bounds box, start box, observation scale, truncation bootstrap),
-//!   but `history_storage` `true` and `replay.shrink_batches` false.
+//!   but `history_storage` `true`, `replay.shrink_batches` false and
+//!   `dqn.learning_starts_count` `env-steps` (the three rules tied to the code's
+//!   filing of whole episodes).
 //!
 //! The report's table presets below are variants of the code-faithful `best`
 //! ([`preset`]); [`preset_on`] with [`Base::Text`] builds them on `text`
@@ -57,8 +57,8 @@
 //!   refreshed every 100 learning steps (400 environment steps, close to the
 //!   MLP's 250 at one learning step per environment step). The recurrent learner
 //!   is not in the code and implements neither `history_storage` `code` nor
-//!   `replay.shrink_batches`, so on the code's base it has `clean`'s `true` and
-//!   full batches.
+//!   `replay.shrink_batches`, so on the code's base it has `clean`'s `true`, full
+//!   batches and learning from environment step 1000.
 //! * `best-l2-norm`, `replay-l2-norm`: `best` and `replay-l2` with the penalty
 //!   taken as the norm `l2 * ||w||` rather than its square (the report's words
 //!   read literally; see [`crate::L2Form`]).
@@ -69,7 +69,9 @@
 //!   its 5x5x8 = 200 features and the 16 history features feed the 64-neuron
 //!   hidden layer.
 
-use crate::config::{Config, ConvLayer, History, HistoryStorage, ReplayKind, Truncation};
+use crate::config::{
+    Config, ConvLayer, History, HistoryStorage, ReplayKind, StartCount, Truncation,
+};
 use crate::Error;
 use worldgen::task::{ObservationScale, OutOfBounds, StartRule};
 
@@ -125,6 +127,7 @@ fn code_best() -> Config {
     let mut c = clean();
     c.history_storage = HistoryStorage::Code;
     c.replay.shrink_batches = true;
+    c.dqn.learning_starts_count = StartCount::Stored;
     c
 }
 
@@ -240,6 +243,7 @@ pub fn preset_on(name: &str, base: Base) -> Result<Config, Error> {
             // not implemented by the recurrent learner (see the module doc)
             c.history_storage = HistoryStorage::True;
             c.replay.shrink_batches = false;
+            c.dqn.learning_starts_count = StartCount::EnvSteps;
             c.dqn.learn_every = 4;
             c.dqn.target_update = 100;
             c
@@ -338,6 +342,7 @@ mod tests {
         want.optimizer.eps_inside_sqrt = true;
         want.history_storage = HistoryStorage::Code;
         want.replay.shrink_batches = true;
+        want.dqn.learning_starts_count = StartCount::Stored;
         want.dqn.truncation = Truncation::Bootstrap;
         want.env.out_of_bounds = OutOfBounds::CodeBox;
         want.env.start_rule = StartRule::CodeBox;
@@ -359,13 +364,16 @@ mod tests {
         let mut clean = preset("clean").unwrap();
         assert_eq!(clean.history_storage, HistoryStorage::True);
         assert!(!clean.replay.shrink_batches);
+        assert_eq!(clean.dqn.learning_starts_count, StartCount::EnvSteps);
         clean.history_storage = HistoryStorage::Code;
         clean.replay.shrink_batches = true;
+        clean.dqn.learning_starts_count = StartCount::Stored;
         assert_eq!(clean, best);
         // the recurrent preset has what its learner implements
         let d = preset("drqn").unwrap();
         assert_eq!(d.history_storage, HistoryStorage::True);
         assert!(!d.replay.shrink_batches);
+        assert_eq!(d.dqn.learning_starts_count, StartCount::EnvSteps);
         assert_eq!(d.optimizer, best.optimizer);
     }
 

@@ -12,6 +12,7 @@ use crate::output::{read_seeds, write_file, write_json};
 use crate::results::{iqm_ci, pm, Summary};
 use crate::sweep::{self, Arm, TrainWorlds};
 use crate::{plots, Common};
+use agent::Base;
 use anyhow::{bail, Result};
 use serde::Serialize;
 use std::path::Path;
@@ -73,18 +74,18 @@ struct ArmDef {
     reference: Reference,
 }
 
-fn arm(label: &str, row: &str, reference: Reference) -> Result<ArmDef> {
+fn arm(label: &str, row: &str, reference: Reference, base: Base) -> Result<ArmDef> {
     Ok(ArmDef {
         label: label.into(),
         row: row.into(),
-        config: agent::preset(label)?,
+        config: agent::preset_on(label, base)?,
         train: TrainWorlds::Static,
         reference,
     })
 }
 
-fn with_l2(l2: f32) -> Result<agent::Config> {
-    let mut c = agent::preset("best")?;
+fn with_l2(l2: f32, base: Base) -> Result<agent::Config> {
+    let mut c = agent::preset_on("best", base)?;
     c.loss.l2 = l2;
     Ok(c)
 }
@@ -92,15 +93,15 @@ fn with_l2(l2: f32) -> Result<agent::Config> {
 /// Preset `label` with its L2 factor divided by the batch size: the same balance
 /// of TD gradient and penalty as a TD loss summed (not averaged, as II-A writes
 /// it) over the minibatch with the report's factor, up to RMSProp's epsilon.
-fn batch_sum(label: &str, row: &str, reference: Reference) -> Result<ArmDef> {
-    let mut a = arm(label, row, reference)?;
+fn batch_sum(label: &str, row: &str, reference: Reference, base: Base) -> Result<ArmDef> {
+    let mut a = arm(label, row, reference, base)?;
     a.config.loss.l2 /= a.config.dqn.batch_size as f32;
     a.label = format!("{label}-batch-sum");
     Ok(a)
 }
 
-fn with_portion(p: f32) -> Result<agent::Config> {
-    let mut c = agent::preset("best")?;
+fn with_portion(p: f32, base: Base) -> Result<agent::Config> {
+    let mut c = agent::preset_on("best", base)?;
     c.replay.portion = p;
     Ok(c)
 }
@@ -121,9 +122,9 @@ pub struct Difference {
     pub code: serde_json::Value,
 }
 
-/// Every difference the ablation switches, in the issue's order. (The target's
-/// shape is a property of the world, not of the config: the ablation trains on
-/// Fig. 1 with its plus target throughout.)
+/// Every config difference the ablation switches, in the issue's order. (The
+/// target's shape is a property of the world, not of the config: the ablation's
+/// target arms train on Fig. 1 with a line target, [`TrainWorlds::StaticTarget`].)
 pub fn differences() -> Vec<Difference> {
     use serde_json::json;
     let d = |name, what, path, text, code| Difference {
@@ -189,6 +190,13 @@ pub fn differences() -> Vec<Difference> {
             &["replay", "shrink_batches"],
             json!(false),
             json!(true),
+        ),
+        d(
+            "learning-starts",
+            "learning from environment step 1000 (text) or once 1000 transitions are filed",
+            &["dqn", "learning_starts_count"],
+            json!("env-steps"),
+            json!("stored"),
         ),
     ]
 }
@@ -270,6 +278,17 @@ fn ablation() -> Result<Vec<ArmDef>> {
                 reference: Text("best: 0.91 ± 0.12"),
             });
         }
+        // Fig. 1 and the code draw a plus; a line of 3 path pixels was this
+        // project's guess from the text's "target pixels" before issue #11
+        v.push(ArmDef {
+            label: format!("ablation-{side}-target-line"),
+            row: format!("{label} on Fig. 1 with a line target (3 path pixels; Fig. 1 and the code: a plus of 5)"),
+            config: config.clone(),
+            train: TrainWorlds::StaticTarget {
+                target: worldgen::TargetShape::Line,
+            },
+            reference: Text("best: 0.91 ± 0.12"),
+        });
         for (history, rule) in [("normed-sum", "code"), ("sum", "text")] {
             v.push(ArmDef {
                 label: format!("ablation-{side}-history-{history}"),
@@ -287,63 +306,82 @@ fn fresh(kind: Kind, any_angle: bool) -> TrainWorlds {
     TrainWorlds::Fresh { kind, any_angle }
 }
 
-fn defs(name: &str) -> Result<Vec<ArmDef>> {
+fn defs(name: &str, base: Base) -> Result<Vec<ArmDef>> {
     use Reference::*;
-    Ok(match name {
+    let v = match name {
+        "ablation" if base == Base::Text => {
+            bail!("the ablation holds both bases; run it without --base")
+        }
         "ablation" => ablation()?,
         "table1" => vec![
             arm(
                 "replay-ah",
                 "replay + a.h., w/o regularization",
                 Pm(0.03, 0.10),
+                base,
             )?,
             arm(
                 "replay-ah-l2",
                 "replay + a.h., with regularization",
                 Pm(0.50, 0.12),
+                base,
             )?,
-            arm("replay", "replay, w/o regularization", Pm(0.46, 0.14))?,
-            arm("replay-l2", "replay, with regularization", Pm(0.63, 0.16))?,
-            arm("prop", "prop. replay, w/o regularization", Pm(0.38, 0.16))?,
+            arm("replay", "replay, w/o regularization", Pm(0.46, 0.14), base)?,
+            arm(
+                "replay-l2",
+                "replay, with regularization",
+                Pm(0.63, 0.16),
+                base,
+            )?,
+            arm(
+                "prop",
+                "prop. replay, w/o regularization",
+                Pm(0.38, 0.16),
+                base,
+            )?,
             arm(
                 "prop-l2",
                 "prop. replay, with regularization",
                 Pm(0.72, 0.17),
+                base,
             )?,
             arm(
                 "prop-ah",
                 "prop. replay + a.h., w/o regularization",
                 Pm(0.67, 0.15),
+                base,
             )?,
             arm(
                 "best",
                 "prop. replay + a.h., with regularization (best)",
                 Pm(0.91, 0.12),
+                base,
             )?,
         ],
         "table2" => vec![
-            arm("prop-l2", "no a.h.", Pm(0.72, 0.17))?,
-            arm("history-last-4", "last 4 actions", Pm(0.37, 0.09))?,
-            arm("history-last-32", "last 32 actions", Pm(0.70, 0.26))?,
-            arm("best", "average (granularity 4)", Pm(0.89, 0.12))?,
+            arm("prop-l2", "no a.h.", Pm(0.72, 0.17), base)?,
+            arm("history-last-4", "last 4 actions", Pm(0.37, 0.09), base)?,
+            arm("history-last-32", "last 32 actions", Pm(0.70, 0.26), base)?,
+            arm("best", "average (granularity 4)", Pm(0.89, 0.12), base)?,
             arm(
                 "history-average-32",
                 "average (granularity 32)",
                 Pm(0.89, 0.14),
+                base,
             )?,
-            arm("history-sum", "normed sum", Pm(0.90, 0.14))?,
+            arm("history-sum", "normed sum", Pm(0.90, 0.14), base)?,
         ],
         "table3" => vec![
-            arm("replay-l2", "replay", Percent(20.0))?,
-            arm("replay-ah-l2", "replay + a.h.", Percent(60.0))?,
-            arm("prop-l2", "prop. replay", Percent(35.0))?,
-            arm("best", "prop. replay + a.h.", Percent(100.0))?,
+            arm("replay-l2", "replay", Percent(20.0), base)?,
+            arm("replay-ah-l2", "replay + a.h.", Percent(60.0), base)?,
+            arm("prop-l2", "prop. replay", Percent(35.0), base)?,
+            arm("best", "prop. replay + a.h.", Percent(100.0), base)?,
         ],
         "table3-batch-sum" => vec![
-            batch_sum("replay-l2", "replay", Percent(20.0))?,
-            batch_sum("replay-ah-l2", "replay + a.h.", Percent(60.0))?,
-            batch_sum("prop-l2", "prop. replay", Percent(35.0))?,
-            batch_sum("best", "prop. replay + a.h.", Percent(100.0))?,
+            batch_sum("replay-l2", "replay", Percent(20.0), base)?,
+            batch_sum("replay-ah-l2", "replay + a.h.", Percent(60.0), base)?,
+            batch_sum("prop-l2", "prop. replay", Percent(35.0), base)?,
+            batch_sum("best", "prop. replay + a.h.", Percent(100.0), base)?,
         ],
         "regularization" => {
             let mut v = Vec::new();
@@ -362,7 +400,7 @@ fn defs(name: &str) -> Result<Vec<ArmDef>> {
                 v.push(ArmDef {
                     label: label.into(),
                     row: format!("L2 {l2:e}"),
-                    config: with_l2(l2)?,
+                    config: with_l2(l2, base)?,
                     train: TrainWorlds::Static,
                     reference,
                 });
@@ -384,7 +422,7 @@ fn defs(name: &str) -> Result<Vec<ArmDef>> {
                 v.push(ArmDef {
                     label: label.into(),
                     row: format!("portion {p}"),
-                    config: with_portion(p)?,
+                    config: with_portion(p, base)?,
                     train: TrainWorlds::Static,
                     reference,
                 });
@@ -408,7 +446,7 @@ fn defs(name: &str) -> Result<Vec<ArmDef>> {
                 v.push(ArmDef {
                     label: label.into(),
                     row: format!("{preset}, {}", fresh(kind, any).describe()),
-                    config: agent::preset(preset)?,
+                    config: agent::preset_on(preset, base)?,
                     train: fresh(kind, any),
                     reference,
                 });
@@ -417,18 +455,25 @@ fn defs(name: &str) -> Result<Vec<ArmDef>> {
         }
         "variants" => {
             let mut v = vec![
-                arm("best", "best (reference)", Pm(0.91, 0.12))?,
+                arm("best", "best (reference)", Pm(0.91, 0.12), base)?,
                 arm(
                     "double-dqn",
                     "Double DQN",
                     Text("no better than best (V-C)"),
+                    base,
                 )?,
                 arm(
                     "huber",
                     "error clipping (Huber)",
                     Text("no better than best (V-C)"),
+                    base,
                 )?,
-                arm("large", "2 x 128 hidden units", Text("no better (IV-D)"))?,
+                arm(
+                    "large",
+                    "2 x 128 hidden units",
+                    Text("no better (IV-D)"),
+                    base,
+                )?,
             ];
             for (label, row) in [
                 ("best", "best, no shaping"),
@@ -439,7 +484,7 @@ fn defs(name: &str) -> Result<Vec<ArmDef>> {
                 v.push(ArmDef {
                     label: format!("{label}@one-corner"),
                     row: format!("{row}, one-corner worlds"),
-                    config: agent::preset(label)?,
+                    config: agent::preset_on(label, base)?,
                     train: fresh(Kind::OneCorner, false),
                     reference: if label == "best" {
                         About(0.35)
@@ -451,24 +496,52 @@ fn defs(name: &str) -> Result<Vec<ArmDef>> {
             v
         }
         "l2-form" => vec![
-            arm("replay-l2", "replay, L2 1e-4 × sum(w²)", Pm(0.63, 0.16))?,
-            arm("replay-l2-norm", "replay, L2 1e-4 × ‖w‖", Pm(0.63, 0.16))?,
+            arm(
+                "replay-l2",
+                "replay, L2 1e-4 × sum(w²)",
+                Pm(0.63, 0.16),
+                base,
+            )?,
+            arm(
+                "replay-l2-norm",
+                "replay, L2 1e-4 × ‖w‖",
+                Pm(0.63, 0.16),
+                base,
+            )?,
             arm(
                 "best",
                 "prop. replay + a.h., L2 1e-4 × sum(w²)",
                 Pm(0.91, 0.12),
+                base,
             )?,
             arm(
                 "best-l2-norm",
                 "prop. replay + a.h., L2 1e-4 × ‖w‖",
                 Pm(0.91, 0.12),
+                base,
             )?,
         ],
         other => bail!(
             "unknown experiment '{other}'; use one of: {}",
             LIST.map(|(n, _)| n).join(", ")
         ),
+    };
+    Ok(match base {
+        Base::Code => v,
+        Base::Text => v.into_iter().map(on_text).collect(),
     })
+}
+
+/// An arm of a table built on the text-literal base: its folder and label say
+/// so (`best` is the preset `text`, the ablation's text base; `x` is `text-x`;
+/// `best@k` is `text@k`).
+fn on_text(mut d: ArmDef) -> ArmDef {
+    d.label = match d.label.split_once('@') {
+        Some(("best", world)) => format!("text@{world}"),
+        _ if d.label == "best" => "text".into(),
+        _ => format!("text-{}", d.label),
+    };
+    d
 }
 
 #[derive(Serialize)]
@@ -506,9 +579,11 @@ const CURVES_PER_FIGURE: usize = 8;
 /// reach the target from area 1 and 2".
 pub const BOTH_AREAS_THRESHOLD: f64 = 0.5;
 
-/// Runs experiment `name` with its arms under `root`.
-pub fn run(name: &str, root: &Path, common: &Common) -> Result<()> {
-    let defs = defs(name)?;
+/// Runs experiment `name` with its arms under `root`, its table presets built
+/// on `base` (the code-faithful `best`, or the text-literal `text`: then the
+/// arms' folders and the table's files carry `text`).
+pub fn run(name: &str, base: Base, root: &Path, common: &Common) -> Result<()> {
+    let defs = defs(name, base)?;
     let seeds = sweep::parse_seeds(&common.seeds)?;
     let shard = common
         .shard
@@ -540,8 +615,15 @@ pub fn run(name: &str, root: &Path, common: &Common) -> Result<()> {
     for ((arm, summary), d) in report.arms.iter().zip(&defs) {
         rows.push(make_row(arm, summary, d)?);
     }
+    let (stem, on) = match base {
+        Base::Code => (name.to_string(), ""),
+        Base::Text => (
+            format!("{name}-text"),
+            " (built on the text-literal `text`, not the code-faithful `best`)",
+        ),
+    };
     let mut md = format!(
-        "### {name}\n\n{}\n\n",
+        "### {stem}\n\n{}{on}\n\n",
         LIST.iter().find(|(n, _)| *n == name).map_or("", |(_, w)| w)
     );
     md += &table(name, &rows);
@@ -555,8 +637,8 @@ pub fn run(name: &str, root: &Path, common: &Common) -> Result<()> {
         rows.iter().map(|r| r.seeds).sum::<usize>(),
         summed
     );
-    write_file(&root.join(format!("{name}.md")), md.as_bytes())?;
-    write_json(&root.join(format!("{name}.json")), &rows)?;
+    write_file(&root.join(format!("{stem}.md")), md.as_bytes())?;
+    write_json(&root.join(format!("{stem}.json")), &rows)?;
     let bars: Vec<plots::Bar> = rows
         .iter()
         .map(|r| {
@@ -588,11 +670,11 @@ pub fn run(name: &str, root: &Path, common: &Common) -> Result<()> {
         "success (mean ± std over seeds)"
     };
     let png = plots::bar_chart(
-        &format!("{name}: ours (bars) and the report (markers)"),
+        &format!("{stem}: ours (bars) and the report (markers)"),
         y,
         &bars,
     )?;
-    write_file(&root.join(format!("{name}.png")), &png)?;
+    write_file(&root.join(format!("{stem}.png")), &png)?;
     // every arm's learning curve on its first test set, at most CURVES_PER_FIGURE
     // arms a figure (NAME-curves.png, NAME-curves-2.png, ...)
     let series: Vec<plots::Series> = report
@@ -619,12 +701,12 @@ pub fn run(name: &str, root: &Path, common: &Common) -> Result<()> {
             continue;
         }
         let file = if k == 0 {
-            format!("{name}-curves.png")
+            format!("{stem}-curves.png")
         } else {
-            format!("{name}-curves-{}.png", k + 1)
+            format!("{stem}-curves-{}.png", k + 1)
         };
         let png = plots::multi_line(
-            &format!("{name}: success during training (mean over seeds)"),
+            &format!("{stem}: success during training (mean over seeds)"),
             "episode",
             "success",
             part,
@@ -643,7 +725,7 @@ fn make_row(arm: &Arm, s: &Summary, d: &ArmDef) -> Result<Row> {
         .first()
         .map_or(String::new(), |s| s.set.name.clone());
     let t = s.sets.get(&set_name);
-    let (both, above, below) = if arm.train == TrainWorlds::Static {
+    let (both, above, below) = if arm.train.is_static() {
         let seeds = read_seeds(&arm.dir)?;
         let mut n = 0;
         let mut a = Vec::new();
@@ -755,39 +837,67 @@ fn table(name: &str, rows: &[Row]) -> String {
 mod tests {
     use super::*;
 
+    /// Every (experiment, base) pair the command accepts.
+    fn every_def() -> Vec<(&'static str, Base, Vec<ArmDef>)> {
+        let mut v = Vec::new();
+        for (name, _) in LIST {
+            for base in [Base::Code, Base::Text] {
+                if name == "ablation" && base == Base::Text {
+                    continue;
+                }
+                v.push((name, base, defs(name, base).unwrap()));
+            }
+        }
+        v
+    }
+
     #[test]
     fn every_experiment_has_arms_and_an_unknown_one_is_refused() {
-        for (name, _) in LIST {
-            let d = defs(name).unwrap();
+        for (name, base, d) in every_def() {
             assert!(!d.is_empty(), "{name}");
             let mut labels: Vec<_> = d.iter().map(|a| &a.label).collect();
             labels.sort();
             labels.dedup();
-            assert_eq!(labels.len(), d.len(), "{name} has two arms with one folder");
+            assert_eq!(
+                labels.len(),
+                d.len(),
+                "{name} {base:?} has two arms with one folder"
+            );
         }
-        assert!(defs("table9").is_err());
+        assert!(defs("table9", Base::Code).is_err());
+        assert!(defs("ablation", Base::Text).is_err());
     }
 
     #[test]
     fn shared_arms_have_identical_configs() {
         // `best` appears in several experiments; its folder is shared, so the
-        // config must be the same everywhere
+        // config must be the same everywhere; so must `text`'s, the base of
+        // the tables on the text (and of the ablation's text side)
         let best = agent::preset("best").unwrap();
-        for (name, _) in LIST {
-            for a in defs(name).unwrap() {
-                if a.label == "best" {
-                    assert_eq!(a.config, best, "{name}");
-                    assert_eq!(a.train, TrainWorlds::Static);
-                }
+        let text = agent::preset("text").unwrap();
+        for (name, _, d) in every_def() {
+            for a in d {
+                let want = match a.label.as_str() {
+                    "best" => &best,
+                    "text" => &text,
+                    _ => continue,
+                };
+                assert_eq!(&a.config, want, "{name}");
+                assert_eq!(a.train, TrainWorlds::Static);
             }
         }
-        assert_eq!(with_l2(1e-4).unwrap(), best);
-        assert_eq!(with_portion(0.5).unwrap(), best);
-        // and so must every other folder that two experiments share
+        assert_eq!(with_l2(1e-4, Base::Code).unwrap(), best);
+        assert_eq!(with_portion(0.5, Base::Code).unwrap(), best);
+        assert_eq!(with_l2(1e-4, Base::Text).unwrap(), text);
+        // and so must every other folder that two experiments share, on
+        // either base: no label of one base names a config of the other
         let mut seen: std::collections::BTreeMap<String, agent::Config> =
             std::collections::BTreeMap::new();
-        for (name, _) in LIST {
-            for a in defs(name).unwrap() {
+        for (name, base, d) in every_def() {
+            for a in d {
+                if base == Base::Text {
+                    assert!(a.label.starts_with("text"), "{name}: {}", a.label);
+                }
                 if let Some(c) = seen.get(&a.label) {
                     assert_eq!(c, &a.config, "{name}: folder {} differs", a.label);
                 }
@@ -828,13 +938,27 @@ mod tests {
         }
         assert!(with_field(&code, &["optimizer", "lr_typo"], &serde_json::json!(1)).is_err());
         assert!(with_field(&code, &["optimizer", "lr"], &serde_json::json!("fast")).is_err());
-        let arms = defs("ablation").unwrap();
-        assert_eq!(arms.len(), 2 * (1 + differences().len() + 2));
+        let arms = defs("ablation", Base::Code).unwrap();
+        assert_eq!(arms.len(), 2 * (1 + differences().len() + 1 + 2));
+        // the target arms: their base's config on the line-target world
+        for (label, base) in [("code", &code), ("text", &text)] {
+            let a = arms
+                .iter()
+                .find(|a| a.label == format!("ablation-{label}-target-line"))
+                .unwrap();
+            assert_eq!(&a.config, base);
+            assert_eq!(
+                a.train,
+                TrainWorlds::StaticTarget {
+                    target: worldgen::TargetShape::Line
+                }
+            );
+        }
     }
 
     #[test]
     fn batch_sum_arms_change_only_the_l2_factor() {
-        for a in defs("table3-batch-sum").unwrap() {
+        for a in defs("table3-batch-sum", Base::Code).unwrap() {
             let base = a.label.strip_suffix("-batch-sum").unwrap();
             let mut want = agent::preset(base).unwrap();
             assert_eq!(want.loss.l2, 1e-4, "{base}");

@@ -204,7 +204,7 @@ pub fn run_job(
         }
         None => None,
     };
-    if arm.score_train_worlds && arm.train != TrainWorlds::Static {
+    if arm.score_train_worlds && !arm.train.is_static() {
         // the first worlds of a fixed set; the last (most recently met) of fresh ones
         let k = worlds.len().min(TRAIN_SET_WORLDS);
         let pick = match arm.train {
@@ -341,7 +341,9 @@ fn run_reference(arm: &Arm, r: Reference, seed: u64) -> Result<SeedResult> {
 /// start rule of III-B, row-major), or `None` for arms that train on many worlds.
 fn every_start_set(train: &TrainWorlds, seed: u64) -> Result<Option<LoadedSet>> {
     let source = match train {
-        TrainWorlds::Static => WorldSource::Spec(worldgen::WorldSpec::static_world()),
+        TrainWorlds::Static | TrainWorlds::StaticTarget { .. } => {
+            WorldSource::Spec(train.specs(seed, 1)[0].clone())
+        }
         TrainWorlds::File { path, .. } => WorldSource::File(path.clone()),
         _ => return Ok(None),
     };

@@ -173,6 +173,12 @@ struct ExperimentArgs {
     /// arm two experiments have in common is trained once (default `results/experiments`).
     #[arg(long, default_value = "results/experiments", value_name = "DIR")]
     out: PathBuf,
+    /// What the table presets are variants of: `code` (the code-faithful
+    /// `best`, default) or `text` (the text-literal `text`; the arms' folders
+    /// and the table's files then carry `text`). Not for the ablation, which
+    /// holds both, nor generalization (name the presets with --variants).
+    #[arg(long, default_value = "code", value_name = "BASE")]
+    base: String,
     #[command(flatten)]
     common: Common,
 }
@@ -259,7 +265,15 @@ fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
                 "--kind, --any-angle and --variants belong to the generalization experiment only"
             );
         }
-        return experiments::run(&a.name, &a.out, &a.common);
+        let base = match a.base.as_str() {
+            "code" => agent::Base::Code,
+            "text" => agent::Base::Text,
+            other => bail!("--base '{other}': use code or text"),
+        };
+        return experiments::run(&a.name, base, &a.out, &a.common);
+    }
+    if a.base != "code" {
+        bail!("--base belongs to the table experiments; for generalization name the presets with --variants (for example --variants text)");
     }
     let Some(kind) = a.kind else {
         bail!(

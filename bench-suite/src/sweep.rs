@@ -25,6 +25,13 @@ use worldgen::{Kind, WorldParams, WorldSpec};
 pub enum TrainWorlds {
     /// The static world of Fig. 1.
     Static,
+    /// Fig. 1 with its target drawn in another shape (the ablation's
+    /// target-shape arm; `Plus` is [`TrainWorlds::Static`]). Scored on the four
+    /// static sets of that world, which hold Fig. 1's starts.
+    StaticTarget {
+        /// The target's shape.
+        target: worldgen::TargetShape,
+    },
     /// A new world of `kind` every episode: episode `i` of the run with seed `s`
     /// plays world seed `s * 2^32 + i` (all in the training range, below 2^63;
     /// the arm sets the config's `world_order` to `in-order`), so no episode
@@ -99,6 +106,9 @@ impl TrainWorlds {
     pub fn describe(&self) -> String {
         match self {
             TrainWorlds::Static => "the static world".into(),
+            TrainWorlds::StaticTarget { target } => {
+                format!("the static world with a {target} target")
+            }
             TrainWorlds::Fresh { kind, any_angle } => {
                 format!(
                     "{}{} (a new world every episode)",
@@ -145,6 +155,7 @@ impl TrainWorlds {
         };
         match *self {
             TrainWorlds::Static => vec![WorldSpec::static_world()],
+            TrainWorlds::StaticTarget { target } => vec![WorldSpec::static_with(target)],
             TrainWorlds::Fresh { kind, any_angle } => (0..episodes as u64)
                 .map(|e| {
                     spec(
@@ -161,10 +172,17 @@ impl TrainWorlds {
         }
     }
 
+    /// True for Fig. 1's one world, with either target.
+    pub fn is_static(&self) -> bool {
+        matches!(self, TrainWorlds::Static | TrainWorlds::StaticTarget { .. })
+    }
+
     /// Name of the built-in held-out test set of this kind.
     pub fn heldout_set(&self) -> Option<String> {
         match self {
-            TrainWorlds::Static | TrainWorlds::File { .. } => None,
+            TrainWorlds::Static | TrainWorlds::StaticTarget { .. } | TrainWorlds::File { .. } => {
+                None
+            }
             TrainWorlds::Fresh { kind, any_angle }
             | TrainWorlds::Fixed {
                 kind, any_angle, ..
@@ -196,7 +214,14 @@ pub fn default_sets(train: &TrainWorlds) -> Result<Vec<LoadedSet>> {
     names
         .iter()
         .map(|n| {
-            let set = TestSet::builtin(n, GeneratedSize::default(), &WorldParams::default())?;
+            let params = match train {
+                TrainWorlds::StaticTarget { target } => WorldParams {
+                    target: *target,
+                    ..WorldParams::default()
+                },
+                _ => WorldParams::default(),
+            };
+            let set = TestSet::builtin(n, GeneratedSize::default(), &params)?;
             LoadedSet::new(set)
         })
         .collect()

@@ -411,9 +411,19 @@ impl WorldSpec {
         })
     }
 
-    /// The spec of the static world.
+    /// The spec of the static world (Fig. 1).
     pub fn static_world() -> WorldSpec {
-        WorldSpec::new(Kind::Static, 0, &WorldParams::default()).expect("defaults are valid")
+        WorldSpec::static_with(TargetShape::Plus)
+    }
+
+    /// Fig. 1's world with its target drawn as `target` (`Plus` is Fig. 1
+    /// itself, [`WorldSpec::static_world`]).
+    pub fn static_with(target: TargetShape) -> WorldSpec {
+        let params = WorldParams {
+            target,
+            ..WorldParams::default()
+        };
+        WorldSpec::new(Kind::Static, 0, &params).expect("the static world takes either target")
     }
 
     /// The kind.

@@ -10,7 +10,7 @@
 //! two ranges are disjoint by construction.
 
 use crate::path::{distances_to_target, is_valid_start, Layout};
-use crate::spec::{Kind, WorldParams, WorldSpec};
+use crate::spec::{Kind, TargetShape, WorldParams, WorldSpec};
 use crate::world::World;
 use crate::SpecError;
 use glam::IVec2;
@@ -199,13 +199,14 @@ impl TestSet {
         size: GeneratedSize,
         params: &WorldParams,
     ) -> Result<TestSet, TestSetError> {
+        let target = params.target;
         let static_world = || {
-            let spec = WorldSpec::static_world();
+            let spec = WorldSpec::static_with(target);
             let world = spec.generate();
             vec![(WorldSource::Spec(spec), world)]
         };
         match name {
-            "standard" => Ok(TestSet::standard()),
+            "standard" => Ok(TestSet::standard_with(target)),
             "corner" => TestSet::from_worlds(
                 "corner",
                 "static world, every start whose route along the path turns the corner",
@@ -255,7 +256,14 @@ impl TestSet {
     /// pixel, and here also until the start is new) from a fixed ChaCha8 stream
     /// (seed 0, stream 10). The report's own 33 starts are not known.
     pub fn standard() -> TestSet {
-        let spec = WorldSpec::static_world();
+        TestSet::standard_with(TargetShape::Plus)
+    }
+
+    /// [`TestSet::standard`] on Fig. 1 with the target drawn as `target` (the
+    /// same rule and stream; with a line target the valid starts, and so the
+    /// starts drawn, are the same as with Fig. 1's plus).
+    pub fn standard_with(target: TargetShape) -> TestSet {
+        let spec = WorldSpec::static_with(target);
         let world = spec.generate();
         let layout = Layout::from_world(&world).expect("the static world is a line");
         let dist = distances_to_target(&world);

@@ -149,3 +149,33 @@ fn corner_starts_are_those_whose_route_turns_the_corner() {
     assert!(want.contains(&glam::IVec2::new(39, 20)));
     assert!(!want.contains(&glam::IVec2::new(15, 50)));
 }
+
+/// The target-shape arm of the ablation trains on Fig. 1 with a line target and
+/// is scored on the static sets of that world: they must be the same starts as
+/// Fig. 1's, on the other world, so that only the target differs.
+#[test]
+fn static_sets_with_a_line_target_have_fig1_starts_on_the_line_world() {
+    let line = WorldSpec::static_with(worldgen::TargetShape::Line);
+    let world = line.generate();
+    assert_eq!(world.targets().len(), 3);
+    assert_ne!(
+        world.sha256(),
+        WorldSpec::static_world().generate().sha256()
+    );
+    for name in ["standard", "corner", "above", "below"] {
+        let params = worldgen::WorldParams {
+            target: worldgen::TargetShape::Line,
+            ..worldgen::WorldParams::default()
+        };
+        let set =
+            worldgen::TestSet::builtin(name, worldgen::testset::GeneratedSize::default(), &params)
+                .unwrap();
+        assert_eq!(set.worlds.len(), 1, "{name}");
+        assert_eq!(set.worlds[0].sha256, world.sha256(), "{name}");
+        let starts: Vec<glam::IVec2> = set.starts.iter().map(|s| s.point()).collect();
+        assert_eq!(starts, starts_of(name), "{name}");
+        assert!(starts
+            .iter()
+            .all(|p| worldgen::is_valid_start(&world, *p, 7)));
+    }
+}
