@@ -20,7 +20,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use std::collections::HashMap;
 use std::sync::Arc;
-use worldgen::task::{Action, Env, Outcome, Step, StartSampler};
+use worldgen::task::{Action, Env, Outcome, StartSampler, Step};
 use worldgen::{World, WorldSpec, TEST_SEED_BASE};
 
 /// Most prepared levels kept in memory; the cache is emptied when it is full
@@ -45,10 +45,12 @@ pub struct Prepared {
 impl Prepared {
     fn new(world: World, seed: Option<u64>, setup: &Setup) -> Result<Prepared> {
         let env = Env::new(&world, setup.config)?;
-        let sampler = StartSampler::from_config(&world, &setup.config, setup.expansion)
-            .map_err(|e| match seed {
-                Some(s) => Error::arg(format!("world seed {s}: {e}")),
-                None => Error::from(e),
+        let sampler =
+            StartSampler::from_config(&world, &setup.config, setup.expansion).map_err(|e| {
+                match seed {
+                    Some(s) => Error::arg(format!("world seed {s}: {e}")),
+                    None => Error::from(e),
+                }
             })?;
         let dist = worldgen::distances_to_target(&world);
         Ok(Prepared {
@@ -131,9 +133,7 @@ impl Worlds {
                 };
                 self.generated(start + i, true)
             }
-            WorldSource::Fresh { .. } => {
-                self.generated(fresh_seed(seed, episode as u64), false)
-            }
+            WorldSource::Fresh { .. } => self.generated(fresh_seed(seed, episode as u64), false),
             WorldSource::One { .. } => unreachable!("handled above"),
         }
     }
@@ -236,6 +236,12 @@ impl Core {
         &self.worlds.setup
     }
 
+    /// The world of lane `i`'s episode, or before its first reset the one world
+    /// of an environment that has only one.
+    pub fn world(&self, i: usize) -> Option<&Arc<Prepared>> {
+        self.lanes[i].world.as_ref().or(self.worlds.one.as_ref())
+    }
+
     /// True once lane `i` has been reset with a seed.
     pub fn seeded(&self, i: usize) -> bool {
         self.lanes[i].seeded
@@ -258,10 +264,7 @@ impl Core {
             Some((x, y)) => IVec2::new(x, y),
             None => world.sampler.sample(episode, &mut lane.rng),
         };
-        let same = lane
-            .world
-            .as_ref()
-            .is_some_and(|w| Arc::ptr_eq(w, &world));
+        let same = lane.world.as_ref().is_some_and(|w| Arc::ptr_eq(w, &world));
         if !same || lane.env.is_none() {
             lane.env = Some(world.env.clone());
         }

@@ -104,7 +104,7 @@ impl LoadedSet {
                 )));
             }
         }
-        if set.view % 2 == 0 || set.view > crate::options::MAX_VIEW {
+        if set.view.is_multiple_of(2) || set.view > crate::options::MAX_VIEW {
             return Err(Error::arg(format!(
                 "test set {}: view {} must be odd and at most {}",
                 set.name,
@@ -119,8 +119,11 @@ impl LoadedSet {
     /// folder when not found as written.
     pub fn from_file(path: &str) -> Result<LoadedSet> {
         let bytes = read_file(path)?;
-        let text = String::from_utf8(bytes)
-            .map_err(|_| Error::arg(format!("{path}: not a test set (the file is not UTF-8 text)")))?;
+        let text = String::from_utf8(bytes).map_err(|_| {
+            Error::arg(format!(
+                "{path}: not a test set (the file is not UTF-8 text)"
+            ))
+        })?;
         let set: TestSet = serde_json::from_str(&text).map_err(|e| {
             Error::arg(format!(
                 "{path}: not a test set ({e}); make one with `worldgen testset`"
@@ -161,7 +164,9 @@ impl LoadedSet {
             .iter()
             .map(|w| match &w.source {
                 WorldSource::Spec(s) => Ok(s.generate()),
-                WorldSource::File(f) => Err(Error::arg(format!("built-in set {name} names a file {f}"))),
+                WorldSource::File(f) => {
+                    Err(Error::arg(format!("built-in set {name} names a file {f}")))
+                }
             })
             .collect::<Result<Vec<_>>>()?;
         LoadedSet::new(set, worlds)
@@ -196,7 +201,10 @@ impl LoadedSet {
     /// The gray levels of world `i`.
     fn world<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyAny>> {
         let w = self.worlds.get(i).ok_or_else(|| {
-            Error::arg(format!("world {i} does not exist ({} worlds)", self.worlds.len()))
+            Error::arg(format!(
+                "world {i} does not exist ({} worlds)",
+                self.worlds.len()
+            ))
         })?;
         Ok(world_levels(py, w).into_any())
     }
@@ -204,7 +212,10 @@ impl LoadedSet {
     /// Seed of world `i` (`None` for a world from a file).
     fn world_seed(&self, i: usize) -> PyResult<Option<u64>> {
         let w = self.set.worlds.get(i).ok_or_else(|| {
-            Error::arg(format!("world {i} does not exist ({} worlds)", self.worlds.len()))
+            Error::arg(format!(
+                "world {i} does not exist ({} worlds)",
+                self.worlds.len()
+            ))
         })?;
         Ok(match &w.source {
             WorldSource::Spec(s) => Some(s.seed()),
@@ -227,7 +238,10 @@ impl LoadedSet {
     /// `(height, width)` int64.
     fn distances<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyAny>> {
         let w = self.worlds.get(i).ok_or_else(|| {
-            Error::arg(format!("world {i} does not exist ({} worlds)", self.worlds.len()))
+            Error::arg(format!(
+                "world {i} does not exist ({} worlds)",
+                self.worlds.len()
+            ))
         })?;
         let d: Vec<i64> = worldgen::distances_to_target(w)
             .into_iter()

@@ -8,7 +8,7 @@ use crate::core::{action, outcome_code, outcome_name, Core, Lane, OUTCOMES};
 use crate::error::{Error, Result};
 use crate::options::{from_json, py_to_json, EnvOptions, Setup};
 use numpy::ndarray::{Dim, Dimension, IntoDimension};
-use numpy::{Element, IntoPyArray, PyArray, PyArrayMethods, PyReadonlyArray1};
+use numpy::{Element, PyArray, PyArrayMethods, PyReadonlyArray1};
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -141,14 +141,22 @@ fn info<'py>(py: Python<'py>, lane: &Lane) -> PyResult<Bound<'py, PyDict>> {
 }
 
 /// The world's gray levels as a `(height, width)` uint8 array.
-pub fn world_levels<'py>(py: Python<'py>, w: &worldgen::World) -> Bound<'py, PyArray<u8, Dim<[usize; 2]>>> {
+pub fn world_levels<'py>(
+    py: Python<'py>,
+    w: &worldgen::World,
+) -> Bound<'py, PyArray<u8, Dim<[usize; 2]>>> {
     let levels: Vec<u8> = w.cells().iter().map(|&c| w.level_of(c)).collect();
     array(py, [w.height() as usize, w.width() as usize], &levels)
 }
 
 /// An RGB picture of lane's world, `scale` pixels per cell: the world's gray
 /// levels, the view's border in green, the agent in red.
-fn render_rgb<'py>(py: Python<'py>, lane: &Lane, scale: usize, view: usize) -> Result<Bound<'py, PyAny>> {
+fn render_rgb<'py>(
+    py: Python<'py>,
+    lane: &Lane,
+    scale: usize,
+    view: usize,
+) -> Result<Bound<'py, PyAny>> {
     let Some(world) = lane.world.as_ref() else {
         return Err(Error::arg("nothing to render before the first reset()"));
     };
@@ -204,7 +212,9 @@ fn check_scale(scale: usize) -> Result<usize> {
     if (1..=64).contains(&scale) {
         Ok(scale)
     } else {
-        Err(Error::arg(format!("render scale {scale} must be in 1..=64")))
+        Err(Error::arg(format!(
+            "render scale {scale} must be in 1..=64"
+        )))
     }
 }
 
@@ -256,34 +266,43 @@ impl Env {
         let lane = &self.core.lanes[0];
         let (view, memory) = lane.observation();
         let obs = observation(py, self.layout, view, memory)?;
-        Ok(PyTuple::new(py, [obs, info(py, lane)?.into_any()])?)
+        PyTuple::new(py, [obs, info(py, lane)?.into_any()])
     }
 
     /// One step with `action` (0 up, 1 down, 2 left, 3 right). Returns
     /// `(observation, reward, terminated, truncated, info)`.
-    fn step<'py>(&mut self, py: Python<'py>, action: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
         let a = crate::core::action(extract_action(action)?)?;
         let s = self.core.step(0, a)?;
         let lane = &self.core.lanes[0];
         let (view, memory) = lane.observation();
         let obs = observation(py, self.layout, view, memory)?;
-        Ok(PyTuple::new(
+        PyTuple::new(
             py,
             [
                 obs,
                 f64::from(s.reward).into_pyobject(py)?.into_any(),
-                pyo3::types::PyBool::new(py, s.terminated).to_owned().into_any(),
-                pyo3::types::PyBool::new(py, s.truncated).to_owned().into_any(),
+                pyo3::types::PyBool::new(py, s.terminated)
+                    .to_owned()
+                    .into_any(),
+                pyo3::types::PyBool::new(py, s.truncated)
+                    .to_owned()
+                    .into_any(),
                 info(py, lane)?.into_any(),
             ],
-        )?)
+        )
     }
 
     /// The current world's gray levels, `(height, width)` uint8; `None` before
     /// the first reset of an environment whose world changes.
     fn world<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyAny>> {
-        let lane = &self.core.lanes[0];
-        lane.world.as_ref().map(|w| world_levels(py, &w.world).into_any())
+        self.core
+            .world(0)
+            .map(|w| world_levels(py, &w.world).into_any())
     }
 
     /// Position `(x, y)` of the agent.
@@ -295,7 +314,12 @@ impl Env {
     /// An RGB picture, `(height * scale, width * scale, 3)` uint8.
     #[pyo3(signature = (scale=4))]
     fn render_rgb<'py>(&self, py: Python<'py>, scale: usize) -> PyResult<Bound<'py, PyAny>> {
-        Ok(render_rgb(py, &self.core.lanes[0], check_scale(scale)?, self.layout.view)?)
+        Ok(render_rgb(
+            py,
+            &self.core.lanes[0],
+            check_scale(scale)?,
+            self.layout.view,
+        )?)
     }
 
     /// The world as text with the agent as `A`.
@@ -355,7 +379,8 @@ impl VecEnv {
             self.views.extend_from_slice(view);
             self.histories.extend_from_slice(&memory[..l.history]);
             if l.trace {
-                self.traces.extend_from_slice(&memory[l.history..l.history + vv]);
+                self.traces
+                    .extend_from_slice(&memory[l.history..l.history + vv]);
             }
             seeds.push(lane.world_seed().unwrap_or(0));
             has_seed.push(lane.world_seed().is_some());
@@ -429,11 +454,17 @@ impl VecEnv {
     /// Begins an episode in every environment; `seeds` (one per environment)
     /// restart their streams. Returns `(observations, infos)`.
     #[pyo3(signature = (seeds=None))]
-    fn reset<'py>(&mut self, py: Python<'py>, seeds: Option<Vec<u64>>) -> PyResult<Bound<'py, PyTuple>> {
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seeds: Option<Vec<u64>>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
         let n = self.n();
         if let Some(s) = &seeds {
             if s.len() != n {
-                return Err(Error::arg(format!("{} seeds given for {n} environments", s.len())).into());
+                return Err(
+                    Error::arg(format!("{} seeds given for {n} environments", s.len())).into(),
+                );
             }
         }
         for i in 0..n {
@@ -447,13 +478,19 @@ impl VecEnv {
     /// instead (its action ignored, reward 0, not terminated or truncated):
     /// Gymnasium's next-step autoreset. Returns `(observations, rewards,
     /// terminations, truncations, infos)`.
-    fn step<'py>(&mut self, py: Python<'py>, actions: PyReadonlyArray1<'py, i64>) -> PyResult<Bound<'py, PyTuple>> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray1<'py, i64>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
         let n = self.n();
         let acts = actions
             .as_slice()
             .map_err(|_| Error::arg("actions must be a contiguous array"))?;
         if acts.len() != n {
-            return Err(Error::arg(format!("{} actions given for {n} environments", acts.len())).into());
+            return Err(
+                Error::arg(format!("{} actions given for {n} environments", acts.len())).into(),
+            );
         }
         let mut parsed = Vec::with_capacity(n);
         for &a in acts {
@@ -477,14 +514,27 @@ impl VecEnv {
 
     /// The gray levels of environment `i`'s current world.
     fn world<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Option<Bound<'py, PyAny>>> {
-        let lane = self.lane(i)?;
-        Ok(lane.world.as_ref().map(|w| world_levels(py, &w.world).into_any()))
+        self.lane(i)?;
+        Ok(self
+            .core
+            .world(i)
+            .map(|w| world_levels(py, &w.world).into_any()))
     }
 
     /// An RGB picture of environment `i`.
     #[pyo3(signature = (i=0, scale=4))]
-    fn render_rgb<'py>(&self, py: Python<'py>, i: usize, scale: usize) -> PyResult<Bound<'py, PyAny>> {
-        Ok(render_rgb(py, self.lane(i)?, check_scale(scale)?, self.layout.view)?)
+    fn render_rgb<'py>(
+        &self,
+        py: Python<'py>,
+        i: usize,
+        scale: usize,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        Ok(render_rgb(
+            py,
+            self.lane(i)?,
+            check_scale(scale)?,
+            self.layout.view,
+        )?)
     }
 
     /// Environment `i`'s world as text with the agent as `A`.
@@ -496,10 +546,12 @@ impl VecEnv {
 
 impl VecEnv {
     fn lane(&self, i: usize) -> Result<&Lane> {
-        self.core
-            .lanes
-            .get(i)
-            .ok_or_else(|| Error::arg(format!("environment {i} does not exist ({} environments)", self.n())))
+        self.core.lanes.get(i).ok_or_else(|| {
+            Error::arg(format!(
+                "environment {i} does not exist ({} environments)",
+                self.n()
+            ))
+        })
     }
 }
 
@@ -507,9 +559,4 @@ impl VecEnv {
 #[pyfunction]
 pub fn outcomes() -> Vec<&'static str> {
     OUTCOMES.to_vec()
-}
-
-/// Converts a list of u8 into a numpy array (helper for other modules).
-pub fn bytes_array<'py>(py: Python<'py>, v: Vec<u8>) -> Bound<'py, PyAny> {
-    v.into_pyarray(py).into_any()
 }

@@ -62,8 +62,11 @@ struct Episode {
     outcome: Outcome,
 }
 
+/// Builds a reference policy for a world and a view side.
+type MakePolicy = fn(&World, u32) -> Box<dyn Policy>;
+
 /// A reference policy by name.
-fn reference(name: &str) -> Option<fn(&World, u32) -> Box<dyn Policy>> {
+fn reference(name: &str) -> Option<MakePolicy> {
     match name {
         "random" => Some(|_, _| Box::new(RandomPolicy)),
         "oracle" => Some(|w, _| Box::new(OraclePolicy::new(w))),
@@ -83,9 +86,9 @@ struct Lane {
 /// Asks a Python policy for its action on `obs`.
 fn ask(policy: &Bound<'_, PyAny>, obs: Bound<'_, PyAny>) -> Result<Action> {
     let a = policy.call1((obs,))?;
-    action(extract_action(&a).map_err(|e| {
-        Error::arg(format!("the policy returned an unusable action: {e}"))
-    })?)
+    extract_action(&a)
+        .and_then(action)
+        .map_err(|e| Error::arg(format!("the policy returned an unusable action: {e}")))
 }
 
 /// Actions of a batched Python policy for `n` observations.
@@ -105,7 +108,10 @@ fn ask_batch(policy: &Bound<'_, PyAny>, obs: Bound<'_, PyAny>, n: usize) -> Resu
         )));
     }
     raw.into_iter()
-        .map(|a| action(a).map_err(|e| Error::arg(format!("the policy returned an unusable action: {e}"))))
+        .map(|a| {
+            action(a)
+                .map_err(|e| Error::arg(format!("the policy returned an unusable action: {e}")))
+        })
         .collect()
 }
 
@@ -225,7 +231,7 @@ fn play_python(
 /// Plays every start of `set` once with the reference policy `make`, as
 /// bench-suite does.
 fn play_reference(
-    make: fn(&World, u32) -> Box<dyn Policy>,
+    make: MakePolicy,
     set: &LoadedSet,
     config: EnvConfig,
     seed: u64,
@@ -304,7 +310,17 @@ pub fn score<'py>(
             history: agent.history.features(),
             trace: agent.visit_trace,
         };
-        play_python(py, policy, testset, config, &memory, layout, epsilon as f32, seed, batched)?
+        play_python(
+            py,
+            policy,
+            testset,
+            config,
+            &memory,
+            layout,
+            epsilon as f32,
+            seed,
+            batched,
+        )?
     };
     let s = SetScore::from_episodes(episodes.iter().map(|e| (e.success, e.steps)));
     let d = PyDict::new(py);

@@ -57,9 +57,12 @@ pub fn py_to_json(obj: &Bound<'_, PyAny>, at: &str) -> Result<Value> {
     if let Ok(d) = obj.cast::<PyDict>() {
         let mut map = serde_json::Map::new();
         for (k, v) in d.iter() {
-            let key: String = k
-                .extract()
-                .map_err(|_| Error::arg(format!("{at}: keys must be strings, got {}", k.repr().map(|r| r.to_string()).unwrap_or_default())))?;
+            let key: String = k.extract().map_err(|_| {
+                Error::arg(format!(
+                    "{at}: keys must be strings, got {}",
+                    k.repr().map(|r| r.to_string()).unwrap_or_default()
+                ))
+            })?;
             let inner = format!("{at}.{key}");
             map.insert(key, py_to_json(&v, &inner)?);
         }
@@ -81,7 +84,7 @@ pub fn py_to_json(obj: &Bound<'_, PyAny>, at: &str) -> Result<Value> {
 fn is_numpy_bool(obj: &Bound<'_, PyAny>) -> bool {
     obj.get_type()
         .name()
-        .map(|n| n.to_string() == "bool" || n.to_string() == "bool_")
+        .map(|n| n == "bool" || n == "bool_")
         .unwrap_or(false)
 }
 
@@ -316,9 +319,8 @@ impl Setup {
                 ));
             }
             let bytes = crate::error::read_file(path)?;
-            let world = worldgen::World::from_png(&bytes, None).map_err(|e| {
-                Error::arg(format!("{path}: {e}"))
-            })?;
+            let world = worldgen::World::from_png(&bytes, None)
+                .map_err(|e| Error::arg(format!("{path}: {e}")))?;
             WorldSource::One { world, seed: None }
         } else if let Some(seed) = o.world_seed {
             WorldSource::One {

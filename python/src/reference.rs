@@ -33,12 +33,16 @@ pub fn rust_episode<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let setup = setup_from(options)?;
     let WorldSource::One { world, .. } = &setup.source else {
-        return Err(Error::arg("rust_episode needs one world: give world_seed or world_file").into());
+        return Err(
+            Error::arg("rust_episode needs one world: give world_seed or world_file").into(),
+        );
     };
     let mut env = Env::new(world, setup.config).map_err(Error::from)?;
     let mut memory = setup.memory();
     memory.reset();
-    let obs = env.reset(IVec2::new(start.0, start.1)).map_err(Error::from)?;
+    let obs = env
+        .reset(IVec2::new(start.0, start.1))
+        .map_err(Error::from)?;
     let mut views = vec![obs.to_vec()];
     let mut mem = vec![memory.features().to_vec()];
     let (mut rewards, mut term, mut trunc, mut outcomes, mut positions) =
