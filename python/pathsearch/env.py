@@ -89,7 +89,7 @@ class PathSearchEnv(gymnasium.Env):
                 f"render_mode {render_mode!r} is not one of {self.metadata['render_modes']}"
             )
         self.render_mode = render_mode
-        self.render_scale = render_scale
+        self.render_scale = check_render_scale(render_scale)
         self.options = env_options(
             kind,
             num_levels=num_levels,
@@ -166,6 +166,16 @@ class PathSearchEnv(gymnasium.Env):
 def _position(start: Any) -> Tuple[int, int]:
     try:
         x, y = start
-        return int(x), int(y)
+        x, y = int(x), int(y)
     except (TypeError, ValueError):
         raise ValueError(f"start must be a position (x, y), got {start!r}") from None
+    if not (-(2**31) <= x < 2**31 and -(2**31) <= y < 2**31):
+        raise ValueError(f"start ({x}, {y}) is outside the map")
+    return x, y
+
+
+def check_render_scale(scale: Any) -> int:
+    """The render scale as an int in 1..64, else ValueError."""
+    if isinstance(scale, bool) or not isinstance(scale, (int, np.integer)) or not 1 <= scale <= 64:
+        raise ValueError(f"render_scale must be an integer in 1..64, got {scale!r}")
+    return int(scale)

@@ -17,6 +17,7 @@ from gymnasium.vector.utils import batch_space
 
 from . import _core
 from ._options import check_seed, env_options, spaces
+from .env import check_render_scale
 
 try:  # Gymnasium >= 1.1
     from gymnasium.vector import AutoresetMode
@@ -73,7 +74,7 @@ class VectorEnv(gymnasium.vector.VectorEnv):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
             raise ValueError(f"num_envs must be an integer, got {num_envs!r}")
         self.render_mode = render_mode
-        self.render_scale = render_scale
+        self.render_scale = check_render_scale(render_scale)
         self.options = env_options(
             kind,
             num_levels=num_levels,
@@ -148,4 +149,6 @@ class VectorEnv(gymnasium.vector.VectorEnv):
 
     def world(self, i: int = 0) -> Optional[np.ndarray]:
         """The gray levels of environment ``i``'s current world."""
-        return self._core.world(i)
+        if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= i < self.num_envs:
+            raise ValueError(f"environment {i!r} does not exist ({self.num_envs} environments)")
+        return self._core.world(int(i))

@@ -343,6 +343,12 @@ pub fn extract_action(a: &Bound<'_, PyAny>) -> Result<i64> {
     )))
 }
 
+/// Most environments of a [`VecEnv`].
+pub const MAX_ENVS: usize = 1 << 16;
+/// Most environments of a [`VecEnv`] with the visit trace (the agent's trace
+/// keeps a 512 x 512 grid of visit stamps, 1 MiB, per environment).
+pub const MAX_TRACED_ENVS: usize = 4096;
+
 /// N environments stepped in one call, with numpy arrays in and out.
 #[pyclass(module = "pathsearch._core")]
 pub struct VecEnv {
@@ -422,10 +428,18 @@ impl VecEnv {
     /// `pathsearch.VectorEnv`.
     #[new]
     fn new(options: &Bound<'_, PyDict>, num_envs: usize) -> PyResult<VecEnv> {
-        if !(1..=1 << 20).contains(&num_envs) {
-            return Err(Error::arg(format!("num_envs {num_envs} must be in 1..=1048576")).into());
+        if !(1..=MAX_ENVS).contains(&num_envs) {
+            return Err(
+                Error::arg(format!("num_envs {num_envs} must be in 1..={MAX_ENVS}")).into(),
+            );
         }
         let setup = setup_from(options)?;
+        if setup.agent.visit_trace && num_envs > MAX_TRACED_ENVS {
+            return Err(Error::arg(format!(
+                "num_envs {num_envs}: with visit_trace each environment keeps a 1 MiB grid of visits; at most {MAX_TRACED_ENVS} environments"
+            ))
+            .into());
+        }
         let layout = Layout::of(&setup);
         Ok(VecEnv {
             core: Core::new(setup, num_envs)?,

@@ -152,19 +152,20 @@ fn play_python(
     let reset = policy
         .getattr_opt(intern!(py, "reset"))?
         .filter(|r| r.is_callable());
-    let mut lanes = Vec::with_capacity(set.set.starts.len());
-    for (i, st) in set.set.starts.iter().enumerate() {
+    let lane = |i: usize| -> Result<Lane> {
+        let st = &set.set.starts[i];
         let mut env = envs[st.world].clone();
         env.reset(st.point())?;
         let mut m = memory.clone();
         m.reset();
-        lanes.push(Lane {
+        Ok(Lane {
             env,
             memory: m,
             rng: agent::rng::stream(seed, agent::rng::EVAL + i as u64),
             done: None,
-        });
-    }
+        })
+    };
+    let n = set.set.starts.len();
     let act = |lane: &mut Lane, chosen: Action| {
         let explore = lane.rng.random::<f32>() < epsilon;
         let a = if explore {
@@ -183,14 +184,16 @@ fn play_python(
         }
     };
     if batched {
+        // every start advances together, as agent::Evaluator runs them
+        let mut lanes = (0..n).map(lane).collect::<Result<Vec<_>>>()?;
         if let Some(r) = &reset {
             let infos = PyList::empty(py);
-            for k in 0..lanes.len() {
+            for k in 0..n {
                 infos.append(start_info(py, set, k)?)?;
             }
             r.call1((infos,))?;
         }
-        let mut running: Vec<usize> = (0..lanes.len()).collect();
+        let mut running: Vec<usize> = (0..n).collect();
         let (mut views, mut hist, mut trace) = (Vec::new(), Vec::new(), Vec::new());
         while !running.is_empty() {
             views.clear();
@@ -210,22 +213,27 @@ fn play_python(
             }
             running.retain(|&i| lanes[i].done.is_none());
         }
+        Ok(lanes
+            .into_iter()
+            .map(|l| l.done.expect("every lane finished"))
+            .collect())
     } else {
-        for (k, lane) in lanes.iter_mut().enumerate() {
+        // one start after the other, each with its own stream: the same episodes
+        let mut out = Vec::with_capacity(n);
+        for k in 0..n {
+            let mut l = lane(k)?;
             if let Some(r) = &reset {
                 r.call1((start_info(py, set, k)?,))?;
             }
-            while lane.done.is_none() {
-                let obs = observation(py, layout, lane.env.observation(), lane.memory.features())?;
+            while l.done.is_none() {
+                let obs = observation(py, layout, l.env.observation(), l.memory.features())?;
                 let a = ask(policy, obs)?;
-                act(lane, a);
+                act(&mut l, a);
             }
+            out.push(l.done.expect("the loop ran to the end"));
         }
+        Ok(out)
     }
-    Ok(lanes
-        .into_iter()
-        .map(|l| l.done.expect("every lane finished"))
-        .collect())
 }
 
 /// Plays every start of `set` once with the reference policy `make`, as

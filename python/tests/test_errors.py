@@ -60,6 +60,7 @@ BAD_KWARGS = [
     ({"kind": "one-corner", "world_seed": 3, "world_file": "x.png"}, "not both"),
     ({"kind": "one-corner", "expansion_episodes": 1.5}, "invalid type"),
     ({"kind": "static", "render_mode": "human"}, "render_mode"),
+    ({"kind": "static", "render_scale": 0}, "render_scale"),
 ]
 
 
@@ -163,6 +164,8 @@ def test_bad_actions() -> None:
     raises(ValueError, "the episode is over", lambda: env.step(2))
     raises(ValueError, "outside the map", lambda: env.reset(options={"start": (70, 3)}))
     raises(ValueError, "start must be a position", lambda: env.reset(options={"start": 5}))
+    raises(ValueError, "outside the map", lambda: env.reset(options={"start": (2**40, 3)}))
+    raises(ValueError, "outside the map", lambda: env.reset(options={"start": (-1, 3)}))
     raises(ValueError, "unknown reset options", lambda: env.reset(options={"world": 5}))
     for seed in (-1, 2**64, 1.5, "a"):
         raises(ValueError, "seed", lambda: env.reset(seed=seed))
@@ -179,6 +182,10 @@ def test_bad_vector_actions_and_seeds() -> None:
     raises(ValueError, "2 seeds given for 3", lambda: envs.reset(seed=[1, 2]))
     raises(ValueError, "seed", lambda: envs.reset(seed=[1, -2, 3]))
     raises(ValueError, "num_envs 0", lambda: pathsearch.VectorEnv(0, "static"))
+    raises(ValueError, "num_envs 100000", lambda: pathsearch.VectorEnv(100_000, "static"))
+    raises(ValueError, "at most 4096", lambda: pathsearch.VectorEnv(5000, "static", visit_trace=True))
+    raises(ValueError, "environment 3 does not exist", lambda: envs.world(3))
+    raises(ValueError, "environment -1 does not exist", lambda: envs.world(-1))
     envs.step(np.array([0, 1, 2], np.int8))  # any integer dtype is fine
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 from pathlib import Path
 from typing import Any, Dict
@@ -18,12 +19,34 @@ STATIC_SETS = ["standard", "corner", "above", "below"]
 
 
 def bench_suite(bins: Dict[str, Path], out: Path, agent: str, seeds: str, testset: Path) -> Dict[str, Any]:
+    """The per-set summary of ``bench-suite run``, with each set's per-seed
+    scores (from the seed files) under ``per_seed``."""
     subprocess.run(
         [str(bins["bench-suite"]), "run", "--agent", agent, "--seeds", seeds, "--testset", str(testset),
          "--out", str(out), "--quiet", "--threads", "2"],
         check=True, capture_output=True,
     )
-    return json.loads((out / "summary.json").read_text())["sets"]
+    sets = json.loads((out / "summary.json").read_text())["sets"]
+    files = sorted((out / "seeds").glob("*.json"), key=lambda f: int(f.stem))
+    for name, summary in sets.items():
+        summary["per_seed"] = [json.loads(f.read_text())["final_scores"][name] for f in files]
+    return sets
+
+
+def same_summary(got: Dict[str, Any], want: Dict[str, Any], what: Any) -> None:
+    """Per-seed scores to the bit; the summary to 1e-12 (bench-suite computes
+    it from its seed files read back by serde_json, whose default float parser
+    may be one unit in the last place off; Python's json reads them exactly,
+    and from those values the summary is ours to the bit)."""
+    assert len(got["per_seed"]) == len(want["per_seed"])
+    for g, w in zip(got["per_seed"], want["per_seed"]):
+        for k in ("success", "steps_success", "steps_all", "starts"):
+            assert g[k] == w[k], (what, k, g[k], w[k])
+    for k in FIELDS:
+        if want[k] is None or isinstance(want[k], int):
+            assert got[k] == want[k], (what, k)
+        else:
+            assert math.isclose(got[k], want[k], rel_tol=1e-12, abs_tol=1e-15), (what, k, got[k], want[k])
 
 
 @pytest.mark.parametrize("agent,seeds,extra", [
@@ -39,8 +62,7 @@ def test_reference_policies_score_as_bench_suite_run(agent: str, seeds: range, e
     for name in want:
         got = pathsearch.evaluate(agent, f if name == extra else name, epsilon=0.0, seed=seeds)
         assert got["set"] == name and got["seeds"] == list(seeds)
-        for k in FIELDS:
-            assert got[k] == want[name][k], (agent, name, k, got[k], want[name][k])
+        same_summary(got, want[name], (agent, name))
     if agent == "random":  # a statistic that can differ between seeds
         assert want["standard"]["success_std"] > 0
 
@@ -77,8 +99,7 @@ def test_a_python_callable_scores_as_the_rust_policy_it_mirrors(bins: Dict[str, 
     for name in ("corner", "multi-corner"):
         ts = pathsearch.load_testset(f if name == "multi-corner" else name)
         got = pathsearch.evaluate(PythonOracle(ts), ts, epsilon=0.0, seed=[0, 1, 2])
-        for k in FIELDS:
-            assert got[k] == want[name][k], (name, k)
+        same_summary(got, want[name], name)
         np.testing.assert_array_equal(got["per_seed"][0]["steps"], ts.starts["distance"])
     # with exploration it is worse, and the same on every call
     ts = pathsearch.load_testset("corner")
@@ -105,8 +126,8 @@ def brightest(obs: Any) -> Any:
 
 def test_batched_and_one_by_one_give_the_same_episodes() -> None:
     for kw in ({}, {"history": "average:4", "visit_trace": True}):
-        one = pathsearch.evaluate(brightest, "above", seed=[3, 4], **kw)
-        many = pathsearch.evaluate(brightest, "above", seed=[3, 4], batched=True, **kw)
+        one = pathsearch.evaluate(brightest, "below", seed=[3, 4], **kw)
+        many = pathsearch.evaluate(brightest, "below", seed=[3, 4], batched=True, **kw)
         for a, b in zip(one["per_seed"], many["per_seed"]):
             np.testing.assert_array_equal(a["steps"], b["steps"])
             np.testing.assert_array_equal(a["outcomes"], b["outcomes"])
