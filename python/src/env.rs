@@ -354,9 +354,6 @@ pub const MAX_TRACED_ENVS: usize = 4096;
 pub struct VecEnv {
     core: Core,
     layout: Layout,
-    views: Vec<f32>,
-    histories: Vec<f32>,
-    traces: Vec<f32>,
 }
 
 impl VecEnv {
@@ -365,50 +362,81 @@ impl VecEnv {
     }
 
     /// Observations, infos, and (after a step) rewards and flags as a tuple.
+    /// Every array is new and written in place, one pass over the lanes.
     fn outputs<'py>(
         &mut self,
         py: Python<'py>,
         step: Option<(&[f64], &[bool], &[bool])>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let (n, l) = (self.n(), self.layout);
-        let vv = l.view * l.view;
-        self.views.clear();
-        self.histories.clear();
-        self.traces.clear();
-        let mut seeds = Vec::with_capacity(n);
-        let mut has_seed = Vec::with_capacity(n);
-        let mut pos = Vec::with_capacity(2 * n);
-        let mut dist = Vec::with_capacity(n);
-        let mut outcome = Vec::with_capacity(n);
-        for lane in &self.core.lanes {
-            let (view, memory) = lane.observation();
-            self.views.extend_from_slice(view);
-            self.histories.extend_from_slice(&memory[..l.history]);
-            if l.trace {
-                self.traces
-                    .extend_from_slice(&memory[l.history..l.history + vv]);
+        let (v, vv, k) = (l.view, l.view * l.view, l.history);
+        let views = empty::<f32, _, _>(py, [n, v, v]);
+        let histories = empty::<f32, _, _>(py, [n, k]);
+        let traces = empty::<f32, _, _>(py, [n, if l.trace { v } else { 0 }, v]);
+        let seeds = empty::<u64, _, _>(py, [n]);
+        let has_seed = empty::<bool, _, _>(py, [n]);
+        let pos = empty::<i64, _, _>(py, [n, 2]);
+        let dist = empty::<i64, _, _>(py, [n]);
+        let outcome = empty::<i8, _, _>(py, [n]);
+        // SAFETY: the arrays were just made, C-contiguous, and are not shared with
+        // Python until this function returns; each slice is the only reference to
+        // its array while it is written, and every element is written below.
+        unsafe {
+            let (ov, oh, ot) = (
+                views.as_slice_mut().map_err(not_contiguous)?,
+                histories.as_slice_mut().map_err(not_contiguous)?,
+                traces.as_slice_mut().map_err(not_contiguous)?,
+            );
+            let (os, oq, op, od, oo) = (
+                seeds.as_slice_mut().map_err(not_contiguous)?,
+                has_seed.as_slice_mut().map_err(not_contiguous)?,
+                pos.as_slice_mut().map_err(not_contiguous)?,
+                dist.as_slice_mut().map_err(not_contiguous)?,
+                outcome.as_slice_mut().map_err(not_contiguous)?,
+            );
+            for (i, lane) in self.core.lanes.iter().enumerate() {
+                let (view, memory) = lane.observation();
+                ov[i * vv..(i + 1) * vv].copy_from_slice(view);
+                oh[i * k..(i + 1) * k].copy_from_slice(&memory[..k]);
+                if l.trace {
+                    ot[i * vv..(i + 1) * vv].copy_from_slice(&memory[k..k + vv]);
+                }
+                let seed = lane.world_seed();
+                os[i] = seed.unwrap_or(0);
+                oq[i] = seed.is_some();
+                let p = lane.position();
+                op[2 * i] = i64::from(p.x);
+                op[2 * i + 1] = i64::from(p.y);
+                od[i] = lane.distance().map_or(-1i64, i64::from);
+                oo[i] = outcome_code(lane.outcome);
             }
-            seeds.push(lane.world_seed().unwrap_or(0));
-            has_seed.push(lane.world_seed().is_some());
-            let p = lane.position();
-            pos.extend_from_slice(&[i64::from(p.x), i64::from(p.y)]);
-            dist.push(lane.distance().map_or(-1i64, i64::from));
-            outcome.push(outcome_code(lane.outcome));
         }
-        let obs = observation_batch(py, l, n, &self.views, &self.histories, &self.traces)?;
-        let infos = PyDict::new(py);
+        let obs = if l.bare() {
+            views.into_any()
+        } else {
+            let d = PyDict::new(py);
+            d.set_item(intern!(py, "view"), views)?;
+            if k > 0 {
+                d.set_item(intern!(py, "history"), histories)?;
+            }
+            if l.trace {
+                d.set_item(intern!(py, "trace"), traces)?;
+            }
+            d.into_any()
+        };
         let all = vec![true; n];
-        infos.set_item(intern!(py, "world_seed"), array(py, [n], &seeds))?;
-        infos.set_item(intern!(py, "_world_seed"), array(py, [n], &has_seed))?;
-        infos.set_item(intern!(py, "position"), array(py, [n, 2], &pos))?;
+        let infos = PyDict::new(py);
+        infos.set_item(intern!(py, "world_seed"), seeds)?;
+        infos.set_item(intern!(py, "_world_seed"), has_seed)?;
+        infos.set_item(intern!(py, "position"), pos)?;
         infos.set_item(intern!(py, "_position"), array(py, [n], &all))?;
-        infos.set_item(intern!(py, "distance"), array(py, [n], &dist))?;
+        infos.set_item(intern!(py, "distance"), dist)?;
         infos.set_item(intern!(py, "_distance"), array(py, [n], &all))?;
-        infos.set_item(intern!(py, "outcome"), array(py, [n], &outcome))?;
+        infos.set_item(intern!(py, "outcome"), outcome)?;
         infos.set_item(intern!(py, "_outcome"), array(py, [n], &all))?;
         match step {
-            None => Ok(PyTuple::new(py, [obs, infos.into_any()])?),
-            Some((rewards, terminated, truncated)) => Ok(PyTuple::new(
+            None => PyTuple::new(py, [obs, infos.into_any()]),
+            Some((rewards, terminated, truncated)) => PyTuple::new(
                 py,
                 [
                     obs,
@@ -417,9 +445,27 @@ impl VecEnv {
                     array(py, [n], truncated).into_any(),
                     infos.into_any(),
                 ],
-            )?),
+            ),
         }
     }
+}
+
+/// The error of an array that is not contiguous (never for a new array).
+fn not_contiguous(_: numpy::AsSliceError) -> PyErr {
+    Error::arg("internal: a new array is not contiguous").into()
+}
+
+/// A new C-contiguous array of shape `dims`, not yet initialised: the caller
+/// must write every element before Python sees it.
+fn empty<'py, T, D, Sh>(py: Python<'py>, dims: Sh) -> Bound<'py, PyArray<T, D>>
+where
+    T: Element,
+    D: Dimension,
+    Sh: IntoDimension<Dim = D>,
+{
+    // SAFETY: callers fill every element before the array is handed to Python
+    // (see `VecEnv::outputs`).
+    unsafe { PyArray::<T, D>::new(py, dims, false) }
 }
 
 #[pymethods]
@@ -444,9 +490,6 @@ impl VecEnv {
         Ok(VecEnv {
             core: Core::new(setup, num_envs)?,
             layout,
-            views: Vec::new(),
-            histories: Vec::new(),
-            traces: Vec::new(),
         })
     }
 
