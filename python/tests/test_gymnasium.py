@@ -122,3 +122,21 @@ def test_vector_dict_observations_batch() -> None:
     assert obs in envs.observation_space
     # before the first move the trace marks the start cell only, the history is empty
     assert (obs["trace"].sum(axis=(1, 2)) == 1).all() and not obs["history"].any()
+
+
+def test_every_task_rule_of_the_rust_config_is_a_keyword() -> None:
+    import json
+
+    defaults = json.loads(pathsearch._core.default_rules())
+    assert set(defaults) == set(pathsearch.RULES) | {"max_steps"}
+    assert pathsearch.PathSearchEnv("static").rules == defaults
+    rules = {
+        "view": 5,
+        "max_steps": 77,
+        "target_reward": 2.0,
+        "shaping": {"on_path": 0.25, "view_sum": 0.5, "failure": -1.0},
+        "out_of_bounds": "code-box",
+        "start_rule": "code-box",
+        "observation": "image-max",
+    }
+    assert pathsearch.PathSearchEnv("static", **rules).rules == rules
