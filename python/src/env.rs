@@ -396,7 +396,12 @@ impl VecEnv {
             );
             for (i, lane) in self.core.lanes.iter().enumerate() {
                 let (view, memory) = lane.observation();
-                ov[i * vv..(i + 1) * vv].copy_from_slice(view);
+                let out = &mut ov[i * vv..(i + 1) * vv];
+                if view.len() == vv {
+                    out.copy_from_slice(view);
+                } else {
+                    out.fill(0.0); // a lane whose first reset failed: no view yet
+                }
                 oh[i * k..(i + 1) * k].copy_from_slice(&memory[..k]);
                 if l.trace {
                     ot[i * vv..(i + 1) * vv].copy_from_slice(&memory[k..k + vv]);

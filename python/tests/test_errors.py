@@ -205,3 +205,18 @@ def test_bad_evaluate_arguments(tmp_path: Path) -> None:
         raise KeyError("from the policy")
 
     raises(KeyError, "from the policy", lambda: pathsearch.evaluate(boom, "standard"))
+
+
+def test_a_fresh_world_without_a_start_in_the_code_box_is_a_value_error_not_a_panic() -> None:
+    # multi-corner's fresh world of reset seed 16, episode 0 (world seed 16 << 32)
+    # has no valid start in the code's start box [15, 54]^2
+    env = pathsearch.PathSearchEnv("multi-corner", start_rule="code-box")
+    raises(ValueError, "world seed 68719476736: no valid start lies in the code's start box", lambda: env.reset(seed=16))
+    raises(ValueError, "call reset() before step()", lambda: env.step(0))
+    env.reset(seed=17)  # another seed is fine
+    envs = pathsearch.VectorEnv(3, "multi-corner", start_rule="code-box")
+    raises(ValueError, "no valid start lies in the code's start box", lambda: envs.reset(seed=15))
+    # the autoreset of that lane meets the same world again: the same error
+    raises(ValueError, "no valid start lies in the code's start box", lambda: envs.step(np.zeros(3, np.int64)))
+    obs, _ = envs.reset(seed=20)
+    assert envs.step(np.zeros(3, np.int64))[0].shape == obs.shape == (3, 7, 7)
