@@ -99,12 +99,12 @@ pub fn from_json<T: for<'de> Deserialize<'de>>(value: Value, what: &str) -> Resu
 pub struct EnvOptions {
     /// Kind of world: `static`, `one-corner`, `rotated` or `multi-corner`.
     pub kind: String,
-    /// Number of training worlds (levels), seeds `start_level ..
+    /// Number of training worlds (levels, a count), seeds `start_level ..
     /// start_level + num_levels`; 0 draws a new world every episode (Procgen's
     /// meaning). Default 0.
     #[serde(default)]
     pub num_levels: u64,
-    /// Seed of the first level. Default 0.
+    /// Seed of the first level (a world seed). Default 0.
     #[serde(default)]
     pub start_level: u64,
     /// One fixed world of this seed (any `u64`, held-out seeds included).
@@ -113,7 +113,8 @@ pub struct EnvOptions {
     /// One fixed world read from this PNG file.
     #[serde(default)]
     pub world_file: Option<String>,
-    /// `multi-corner`: fewest and most corners, both included (default 2..6).
+    /// `multi-corner`: fewest and most corners (counts), both included
+    /// (default 2..6).
     #[serde(default)]
     pub corners: Option<(u32, u32)>,
     /// `rotated`: turn by a seeded angle in [0, 360) degrees.
@@ -132,7 +133,8 @@ pub struct EnvOptions {
     /// `last:N`, `sum`, `normed-sum` or `average:N`.
     #[serde(default = "default_history")]
     pub history: String,
-    /// A `view x view` channel of the cells in view visited in the episode.
+    /// A `view x view` channel (cells, 0 or 1) of the cells in view visited in
+    /// the episode.
     #[serde(default)]
     pub visit_trace: bool,
     /// Episodes over which expansive sampling grows the start area (default 250,
@@ -342,11 +344,7 @@ impl Setup {
                 count: o.num_levels,
             }
         };
-        let mut rules = o.rules;
-        if !rules.is_object() {
-            return Err(Error::arg("rules must be a dict of task-rule options"));
-        }
-        let config = env_config(std::mem::take(&mut rules))?;
+        let config = env_config(o.rules)?;
         let agent = agent_config(&o.history, o.visit_trace, config, o.expansion_episodes)?;
         Ok(Setup {
             source,
