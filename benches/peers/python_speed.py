@@ -5,8 +5,10 @@ numpy reference (``numpy_env.py``), and optionally MiniGrid, in one run.
 Everything runs on one core (``os.sched_setaffinity``) with random actions
 drawn beforehand (so drawing them is not timed), on the static world (Fig. 1)
 with starts uniform over the valid starts in both implementations
-(``start_rule="uniform"``), resetting whenever an episode ends. Each figure is
-the best of ``--repeats`` timed runs.
+(``start_rule="uniform"``), resetting whenever an episode ends. Time is the
+process's CPU time (``time.process_time``), so time the core spends on other
+jobs is not counted; the runs of all environments are interleaved, round after
+round, and each figure is the best of ``--repeats`` rounds.
 
     python benches/peers/python_speed.py [--out FILE.json] [--core 0]
 
@@ -22,8 +24,9 @@ import os
 import platform
 import sys
 import time
-from typing import Any, Callable, Dict, List
+from typing import Any, Callable, Dict, List, Tuple
 
+import gymnasium
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -33,32 +36,25 @@ import pathsearch  # noqa: E402
 
 
 def run_single(env: Any, actions: List[int]) -> float:
-    """Seconds to take ``len(actions)`` steps in ``env``, resetting on episode ends."""
+    """CPU seconds to take ``len(actions)`` steps in ``env``, resetting on episode ends."""
     env.reset(seed=0)
     step, reset = env.step, env.reset
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for a in actions:
         _, _, term, trunc, _ = step(a)
         if term or trunc:
             reset()
-    return time.perf_counter() - t0
+    return time.process_time() - t0
 
 
 def run_vector(env: Any, actions: np.ndarray) -> float:
-    """Seconds to take ``actions.shape[0]`` vector steps (autoreset inside)."""
+    """CPU seconds to take ``actions.shape[0]`` vector steps (autoreset inside)."""
     env.reset(seed=0)
     step = env.step
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for a in actions:
         step(a)
-    return time.perf_counter() - t0
-
-
-def best_rate(make: Callable[[], Any], run: Callable[[Any, Any], float], actions: Any, steps: int, repeats: int) -> float:
-    """Best steps per second over ``repeats`` runs (one warm-up run first)."""
-    env = make()
-    run(env, actions[: max(1, len(actions) // 10)])
-    return max(steps / run(env, actions) for _ in range(repeats))
+    return time.process_time() - t0
 
 
 def machine() -> Dict[str, Any]:
@@ -93,10 +89,10 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--out", help="write the figures as JSON here")
     p.add_argument("--core", type=int, default=0, help="the core to run on (default 0)")
-    p.add_argument("--steps", type=int, default=200_000, help="steps per timed run of a single env")
-    p.add_argument("--vector-steps", type=int, default=40_000, help="vector steps per timed run")
+    p.add_argument("--steps", type=int, default=100_000, help="steps per timed run of a single env")
+    p.add_argument("--vector-steps", type=int, default=10_000, help="vector steps per timed run")
     p.add_argument("--num-envs", type=int, default=256)
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--repeats", type=int, default=7, help="rounds; each figure is the best round")
     args = p.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {args.core})
@@ -105,44 +101,53 @@ def main() -> None:
     actions = rng.integers(0, 4, size=args.steps).tolist()
     vactions = rng.integers(0, 4, size=(args.vector_steps, args.num_envs), dtype=np.int64)
     world = pathsearch.generate_world("static", 0)
-    rates: Dict[str, float] = {}
-
-    def single(name: str, make: Callable[[], Any]) -> None:
-        rates[name] = best_rate(make, run_single, actions, args.steps, args.repeats)
-        print(f"{name:45s} {rates[name] / 1e6:8.3f} M steps/s", flush=True)
-
-    def vector(name: str, make: Callable[[], Any]) -> None:
-        n = args.vector_steps * args.num_envs
-        rates[name] = best_rate(make, run_vector, vactions, n, args.repeats)
-        print(f"{name:45s} {rates[name] / 1e6:8.3f} M steps/s", flush=True)
-
-    import gymnasium
-
-    single("numpy reference, view", lambda: NumpyPathEnv(world))
-    single("numpy reference, view + average:4", lambda: NumpyPathEnv(world, history="average:4"))
-    single("pathsearch PathSearchEnv, view", lambda: pathsearch.PathSearchEnv("static", start_rule="uniform"))
-    single(
-        "pathsearch PathSearchEnv, view + average:4",
-        lambda: pathsearch.PathSearchEnv("static", start_rule="uniform", history="average:4"),
-    )
-    single(
-        "pathsearch gymnasium.make (wrappers), view",
-        lambda: gymnasium.make("pathsearch/Static-v0", start_rule="uniform"),
-    )
-    vector(
-        f"pathsearch VectorEnv x{args.num_envs}, view",
-        lambda: pathsearch.VectorEnv(args.num_envs, "static", start_rule="uniform"),
-    )
-    vector(
-        f"pathsearch VectorEnv x{args.num_envs}, view + average:4",
-        lambda: pathsearch.VectorEnv(args.num_envs, "static", start_rule="uniform", history="average:4"),
-    )
+    n = args.num_envs
+    cases: List[Tuple[str, Callable[[], Any], bool]] = [
+        ("numpy reference, view", lambda: NumpyPathEnv(world), False),
+        ("numpy reference, view + average:4", lambda: NumpyPathEnv(world, history="average:4"), False),
+        ("pathsearch PathSearchEnv, view", lambda: pathsearch.PathSearchEnv("static", start_rule="uniform"), False),
+        (
+            "pathsearch PathSearchEnv, view + average:4",
+            lambda: pathsearch.PathSearchEnv("static", start_rule="uniform", history="average:4"),
+            False,
+        ),
+        (
+            "pathsearch gymnasium.make (wrappers), view",
+            lambda: gymnasium.make("pathsearch/Static-v0", start_rule="uniform"),
+            False,
+        ),
+        (f"pathsearch VectorEnv x{n}, view", lambda: pathsearch.VectorEnv(n, "static", start_rule="uniform"), True),
+        (
+            f"pathsearch VectorEnv x{n}, view + average:4",
+            lambda: pathsearch.VectorEnv(n, "static", start_rule="uniform", history="average:4"),
+            True,
+        ),
+    ]
     try:
         import minigrid  # noqa: F401
 
-        single("minigrid MiniGrid-Empty-8x8-v0 (gymnasium.make)", lambda: gymnasium.make("MiniGrid-Empty-8x8-v0"))
+        cases.append(
+            ("minigrid MiniGrid-Empty-8x8-v0 (gymnasium.make)", lambda: gymnasium.make("MiniGrid-Empty-8x8-v0"), False)
+        )
     except ImportError:
         print("minigrid: not installed, skipped")
+    envs = [(name, make(), vec) for name, make, vec in cases]
+    for name, env, vec in envs:  # warm-up
+        if vec:
+            run_vector(env, vactions[:100])
+        else:
+            run_single(env, actions[:1000])
+    rates: Dict[str, float] = {name: 0.0 for name, _, _ in envs}
+    for _ in range(args.repeats):
+        for name, env, vec in envs:
+            if vec:
+                rate = args.vector_steps * n / run_vector(env, vactions)
+            else:
+                steps = len(actions) if not name.startswith("minigrid") else len(actions) // 20
+                rate = steps / run_single(env, actions[:steps])
+            rates[name] = max(rates[name], rate)
+    for name, rate in rates.items():
+        print(f"{name:50s} {rate / 1e6:8.3f} M steps/s")
 
     base, base_h = rates["numpy reference, view"], rates["numpy reference, view + average:4"]
     ratios = {
