@@ -639,6 +639,13 @@ pub fn run(name: &str, base: Base, root: &Path, common: &Common) -> Result<()> {
     );
     write_file(&root.join(format!("{stem}.md")), md.as_bytes())?;
     write_json(&root.join(format!("{stem}.json")), &rows)?;
+    write_file(
+        &root.join(format!("{stem}-scores.csv")),
+        &crate::tidy::experiment_scores(report.arms.iter().map(|(a, _)| {
+            let folder = a.dir.file_name().map(|f| f.to_string_lossy().into_owned());
+            (folder.unwrap_or_else(|| a.label.clone()), a.dir.as_path())
+        }))?,
+    )?;
     let bars: Vec<plots::Bar> = rows
         .iter()
         .map(|r| {

@@ -148,6 +148,19 @@ pub fn run(world: &str, variants: &[String], root: &Path, common: &Common) -> Re
     );
     write_file(&base.join("generalization.md"), md.as_bytes())?;
     write_json(&base.join("generalization.json"), &rows)?;
+    write_file(
+        &base.join("generalization-scores.csv"),
+        &crate::tidy::experiment_scores(report.arms.iter().zip(&labels).map(
+            |((a, _), (v, tw))| {
+                let name = if tw == "-" {
+                    v.clone()
+                } else {
+                    format!("{v}/{tw}")
+                };
+                (name, a.dir.as_path())
+            },
+        ))?,
+    )?;
     let png = plot(world, episodes, variants, &rows)?;
     write_file(&base.join("generalization.png"), &png)?;
     print!("{md}");

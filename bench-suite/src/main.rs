@@ -20,6 +20,7 @@ mod progress;
 mod results;
 mod stats;
 mod sweep;
+mod tidy;
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
@@ -65,6 +66,21 @@ enum Command {
     Experiment(ExperimentArgs),
     /// List the agent presets and the experiments.
     List,
+    /// Print a preset's full config as JSON (a file `--agent` accepts).
+    #[command(
+        after_help = "Examples:\n  bench-suite show best\n  bench-suite show prop-ah --base text > prop-ah-text.json"
+    )]
+    Show(ShowArgs),
+}
+
+#[derive(Args, Debug)]
+struct ShowArgs {
+    /// A preset name (see `bench-suite list`).
+    preset: String,
+    /// Build a table preset on `code` (the code-faithful `best`, default) or
+    /// `text` (the text-literal `text`), as `experiment --base` does.
+    #[arg(long, default_value = "code", value_name = "BASE")]
+    base: String,
 }
 
 /// Options shared by `run` and `experiment`.
@@ -114,19 +130,22 @@ fn set_kernels(name: Option<&str>) -> Result<()> {
 #[derive(Args, Debug)]
 struct RunArgs {
     /// A preset name, a reference policy (random, oracle, follow; see
-    /// `bench-suite list`) or a JSON config file.
+    /// `bench-suite list`), a JSON config file, or a run folder's
+    /// `config.json` (reruns that run: its agent, training worlds and test
+    /// sets).
     #[arg(long, default_value = "best", value_name = "NAME|FILE.json")]
     agent: String,
     /// Training world: static, one-corner, rotated, rotated-any-angle,
-    /// multi-corner, or a PNG file (scored only on the --testset files).
-    #[arg(long, default_value = "static", value_name = "KIND")]
-    world: String,
+    /// multi-corner, or a PNG file (scored only on the --testset files)
+    /// [default: static].
+    #[arg(long, value_name = "KIND")]
+    world: Option<String>,
     /// For random kinds: `fresh` (a new world every episode, played in order; no
     /// episode meets a world twice and no two seeds share a world) or N (the
     /// training worlds of seeds 0..N, the same for every seed, one drawn per
-    /// episode).
-    #[arg(long, default_value = "fresh", value_name = "N|fresh")]
-    train_worlds: String,
+    /// episode) [default: fresh].
+    #[arg(long, value_name = "N|fresh")]
+    train_worlds: Option<String>,
     /// Extra test set files (JSON from `worldgen testset`) to score on.
     #[arg(long, value_name = "FILE.json")]
     testset: Vec<PathBuf>,
@@ -226,6 +245,12 @@ fn run(cli: Cli) -> Result<()> {
         Command::Run(a) => run_cmd(a),
         Command::Merge(a) => output::merge(&a.dirs, &a.out),
         Command::Experiment(a) => experiment_cmd(a),
+        Command::Show(a) => {
+            let base = parse_base(&a.base)?;
+            let config = agent::preset_on(&a.preset, base)?;
+            println!("{}", config.to_json());
+            Ok(())
+        }
         Command::List => {
             println!("agents (presets; or pass a JSON config file):");
             println!("  best            the report's best agent as the authors' code ran it (the default)");
@@ -258,6 +283,15 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
+/// `--base code|text`.
+fn parse_base(base: &str) -> Result<agent::Base> {
+    match base {
+        "code" => Ok(agent::Base::Code),
+        "text" => Ok(agent::Base::Text),
+        other => bail!("--base '{other}': use code or text"),
+    }
+}
+
 fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
     if a.name != "generalization" {
         if a.kind.is_some() || a.any_angle || !a.variants.is_empty() {
@@ -265,12 +299,7 @@ fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
                 "--kind, --any-angle and --variants belong to the generalization experiment only"
             );
         }
-        let base = match a.base.as_str() {
-            "code" => agent::Base::Code,
-            "text" => agent::Base::Text,
-            other => bail!("--base '{other}': use code or text"),
-        };
-        return experiments::run(&a.name, base, &a.out, &a.common);
+        return experiments::run(&a.name, parse_base(&a.base)?, &a.out, &a.common);
     }
     if a.base != "code" {
         bail!("--base belongs to the table experiments; for generalization name the presets with --variants (for example --variants text)");
@@ -301,17 +330,35 @@ fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
 }
 
 fn run_cmd(a: RunArgs) -> Result<()> {
-    let (label, mut config) = sweep::load_agent(&a.agent)?;
+    let rerun = sweep::read_run_config_file(&a.agent)?;
+    let (label, mut config, train) = match &rerun {
+        Some(rc) => {
+            if a.world.is_some() || a.train_worlds.is_some() {
+                bail!("--agent {}: a run's config.json names its training worlds; leave out --world and --train-worlds", a.agent);
+            }
+            (rc.agent.clone(), rc.config.clone(), rc.train.clone())
+        }
+        None => {
+            let (label, config) = sweep::load_agent(&a.agent)?;
+            let train = sweep::TrainWorlds::parse(
+                a.world.as_deref().unwrap_or("static"),
+                a.train_worlds.as_deref().unwrap_or("fresh"),
+            )?;
+            (label, config, train)
+        }
+    };
     if let Some(e) = a.common.episodes {
         if e == 0 {
             bail!("--episodes must be at least 1");
         }
         config.episodes = e;
     }
-    let train = sweep::TrainWorlds::parse(&a.world, &a.train_worlds)?;
     let mut sets = sweep::default_sets(&train)?;
     for f in &a.testset {
         sets.push(sweep::load_testset(f).with_context(|| format!("test set {}", f.display()))?);
+    }
+    if let Some(rc) = &rerun {
+        sweep::check_rerun_sets(rc, &sets).with_context(|| format!("--agent {}", a.agent))?;
     }
     if sets.is_empty() {
         bail!("a world from a file has no built-in test set; pass --testset FILE.json (from `worldgen testset --from-dir DIR`)");

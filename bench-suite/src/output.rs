@@ -4,6 +4,7 @@
 use crate::plots;
 use crate::results::{SeedResult, Summary};
 use crate::sweep::RunConfig;
+use crate::tidy;
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -119,14 +120,25 @@ fn read_run_config(dir: &Path) -> Result<RunConfig> {
 }
 
 /// Summarises a run folder from its seed files: writes `summary.json`,
-/// `summary.csv`, `report.md` and the figures, and returns the summary.
+/// `summary.csv`, the tidy `scores.csv` and `train.csv` ([`crate::tidy`]),
+/// `report.md` and the figures, and returns the summary.
 pub fn finish_run(dir: &Path, label: &str) -> Result<Summary> {
     let results = read_seeds(dir)?;
     let summary = Summary::new(label, &results);
-    write_json(&dir.join("summary.json"), &summary)?;
-    write_file(&dir.join("summary.csv"), summary.to_csv().as_bytes())?;
-    let figures = draw_figures(dir, &summary, &results)?;
     let rc = read_run_config(dir)?;
+    write_json(&dir.join("summary.json"), &summary)?;
+    write_file(&dir.join("summary.csv"), &summary.to_csv()?)?;
+    write_file(
+        &dir.join("scores.csv"),
+        &tidy::to_csv(&tidy::score_rows(label, &results))?,
+    )?;
+    let eps = &rc.config.epsilon;
+    let episodes = rc.config.episodes;
+    write_file(
+        &dir.join("train.csv"),
+        &tidy::to_csv(&tidy::train_rows(label, &results, |e| eps.at(e, episodes)))?,
+    )?;
+    let figures = draw_figures(dir, &summary, &results)?;
     let mut md = format!(
         "# {label}\n\nTrained on {} for {} episodes; {} seeds ({}).\n\n",
         rc.train.describe(),

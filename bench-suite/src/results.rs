@@ -322,28 +322,42 @@ impl Summary {
         }
     }
 
-    /// `summary.csv`: one row per test set.
-    pub fn to_csv(&self) -> String {
-        let mut s = String::from(
-            "agent,set,seeds,starts,success_mean,success_std,success_iqm,success_iqm_lo,success_iqm_hi,steps_mean,steps_all_mean\n",
-        );
-        for (name, t) in &self.sets {
-            s += &format!(
-                "{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{:.2}\n",
-                self.agent,
-                name,
-                self.seeds.len(),
-                t.starts,
-                t.success_mean,
-                t.success_std,
-                t.success_iqm,
-                t.success_iqm_lo,
-                t.success_iqm_hi,
-                t.steps_mean.map_or(String::new(), |v| format!("{v:.2}")),
-                t.steps_all_mean
-            );
+    /// `summary.csv`: one row per test set, written with the `csv` crate (an
+    /// agent or set name with a comma or quote is quoted), values at full
+    /// precision, an empty cell where no episode succeeded.
+    pub fn to_csv(&self) -> anyhow::Result<Vec<u8>> {
+        #[derive(Serialize)]
+        struct Row<'a> {
+            agent: &'a str,
+            set: &'a str,
+            seeds: usize,
+            starts: usize,
+            success_mean: f64,
+            success_std: f64,
+            success_iqm: f64,
+            success_iqm_lo: f64,
+            success_iqm_hi: f64,
+            steps_mean: Option<f64>,
+            steps_all_mean: f64,
         }
-        s
+        let rows: Vec<Row> = self
+            .sets
+            .iter()
+            .map(|(name, t)| Row {
+                agent: &self.agent,
+                set: name,
+                seeds: self.seeds.len(),
+                starts: t.starts,
+                success_mean: t.success_mean,
+                success_std: t.success_std,
+                success_iqm: t.success_iqm,
+                success_iqm_lo: t.success_iqm_lo,
+                success_iqm_hi: t.success_iqm_hi,
+                steps_mean: t.steps_mean,
+                steps_all_mean: t.steps_all_mean,
+            })
+            .collect();
+        crate::tidy::to_csv(&rows)
     }
 
     /// The table printed after a run and put in `report.md`.
@@ -383,10 +397,10 @@ pub fn iqm_ci(v: f64, lo: f64, hi: f64) -> String {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn seed(seed: u64, success: f64, steps: Option<f64>) -> SeedResult {
+    pub(crate) fn seed(seed: u64, success: f64, steps: Option<f64>) -> SeedResult {
         SeedResult {
             seed,
             diverged: seed == 2,
@@ -469,12 +483,12 @@ mod tests {
         let mut rev = rs.to_vec();
         rev.reverse();
         assert_eq!(Summary::new("best", &rev), s);
-        assert!(s
-            .to_csv()
+        let csv = String::from_utf8(s.to_csv().unwrap()).unwrap();
+        assert!(csv
             .lines()
             .nth(1)
             .unwrap()
-            .starts_with("best,standard,3,33,0.5000"));
+            .starts_with("best,standard,3,33,0.5,"));
         assert!(s.to_markdown().contains("0.50 ± 0.41"));
     }
 }

@@ -260,6 +260,56 @@ impl Reference {
     }
 }
 
+/// The run config in `name` when it is a run folder's `config.json` (a JSON
+/// object with the fields `agent` and `config`), `None` for anything else.
+pub fn read_run_config_file(name: &str) -> Result<Option<RunConfig>> {
+    if !name.ends_with(".json") || !Path::new(name).is_file() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(name)
+        .with_context(|| format!("cannot read agent config {name}"))?;
+    let value: serde_json::Value = match serde_json::from_str(&text) {
+        Ok(v) => v,
+        Err(_) => return Ok(None), // load_agent reports the parse error
+    };
+    if value.get("agent").is_none() || value.get("config").is_none() {
+        return Ok(None);
+    }
+    let rc: RunConfig = serde_json::from_value(value)
+        .with_context(|| format!("{name} looks like a run's config.json but is not one"))?;
+    rc.config
+        .validate()
+        .with_context(|| format!("agent config in {name}"))?;
+    Ok(Some(rc))
+}
+
+/// Checks that a rerun of `rc` is scored on exactly its test sets (names and
+/// sha256, in order): the built-in sets of its training worlds plus the
+/// `--testset` files given again.
+pub fn check_rerun_sets(rc: &RunConfig, sets: &[LoadedSet]) -> Result<()> {
+    let have: Vec<(String, String)> = sets
+        .iter()
+        .map(|s| (s.set.name.clone(), s.sha256.clone()))
+        .collect();
+    for (name, sha) in &rc.test_sets {
+        if !have.iter().any(|(n, h)| n == name && h == sha) {
+            bail!("the run was scored on test set {name} (sha256 {sha}); pass its file again with --testset");
+        }
+    }
+    if have != rc.test_sets {
+        let extra: Vec<&str> = have
+            .iter()
+            .filter(|h| !rc.test_sets.contains(h))
+            .map(|(n, _)| n.as_str())
+            .collect();
+        bail!(
+            "the run was not scored on {}; pass only its own test sets (in its order)",
+            extra.join(", ")
+        );
+    }
+    Ok(())
+}
+
 /// An agent config by preset name or JSON file, with its label (the preset name
 /// or the file stem).
 pub fn load_agent(name: &str) -> Result<(String, agent::Config)> {

@@ -472,6 +472,28 @@ fn generalization_scores_every_point_on_held_out_and_training_worlds() {
     ] {
         assert!(base.join(f).is_file(), "{f} missing");
     }
+    // the experiment's tidy scores: every arm's final rows, named VARIANT/POINT
+    let (h, scores) = read_csv(&base.join("generalization-scores.csv"));
+    let (agent, fin) = (column(&h, "agent"), column(&h, "final"));
+    let mut named: Vec<&str> = scores
+        .iter()
+        .filter(|r| r[fin] == "true")
+        .map(|r| r[agent].as_str())
+        .collect();
+    named.dedup();
+    assert_eq!(
+        named,
+        [
+            "best/1",
+            "best/10",
+            "best/100",
+            "best/1000",
+            "best/fresh",
+            "random",
+            "oracle",
+            "follow"
+        ]
+    );
     let rows = json(&base.join("generalization.json"));
     let rows = rows.as_array().unwrap();
     let names: Vec<String> = rows
@@ -704,4 +726,129 @@ fn a_run_on_one_world_maps_success_from_every_valid_start() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(json(&d.join("m/seeds/0.json")).get("start_map").is_none());
     assert!(!d.join("m/start_map.png").exists());
+}
+
+/// Reads a CSV file as (header, rows of cells) with the csv crate.
+fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut rd = csv::Reader::from_path(p).unwrap();
+    let header = rd.headers().unwrap().iter().map(String::from).collect();
+    let rows = rd
+        .records()
+        .map(|r| r.unwrap().iter().map(String::from).collect())
+        .collect();
+    (header, rows)
+}
+
+fn column(header: &[String], name: &str) -> usize {
+    header.iter().position(|h| h == name).unwrap()
+}
+
+#[test]
+fn a_run_writes_tidy_tables_and_its_config_json_reruns_it() {
+    let d = temp_dir("rerun");
+    let (r1, r2) = (d.join("r1"), d.join("r2"));
+    let o = bench(&[
+        "run",
+        "--agent",
+        "best",
+        "--seeds",
+        "0..2",
+        "--episodes",
+        "30",
+        "--out",
+        r1.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    // scores.csv: a final row per (seed, set) with the run's own step count
+    let (h, rows) = read_csv(&r1.join("scores.csv"));
+    let (seed, set, fin, steps) = (
+        column(&h, "seed"),
+        column(&h, "test_set"),
+        column(&h, "final"),
+        column(&h, "env_steps"),
+    );
+    for s in 0..2u64 {
+        let seed_file = json(&r1.join(format!("seeds/{s}.json")));
+        let finals: Vec<&Vec<String>> = rows
+            .iter()
+            .filter(|r| r[seed] == s.to_string() && r[fin] == "true")
+            .collect();
+        let mut sets: Vec<&str> = finals.iter().map(|r| r[set].as_str()).collect();
+        sets.sort();
+        assert_eq!(sets, ["above", "below", "corner", "standard"]);
+        for r in finals {
+            assert_eq!(r[steps], seed_file["env_steps"].to_string());
+        }
+    }
+    // train.csv: 3 blocks of 10 episodes per seed, ending at the run's steps
+    let (h, rows) = read_csv(&r1.join("train.csv"));
+    assert_eq!(rows.len(), 6);
+    let (seed, episode, steps) = (
+        column(&h, "seed"),
+        column(&h, "episode"),
+        column(&h, "env_steps"),
+    );
+    for s in 0..2u64 {
+        let last = rows
+            .iter()
+            .filter(|r| r[seed] == s.to_string())
+            .next_back()
+            .unwrap();
+        assert_eq!(last[episode], "30");
+        let seed_file = json(&r1.join(format!("seeds/{s}.json")));
+        assert_eq!(last[steps], seed_file["env_steps"].to_string());
+    }
+
+    // the run's config.json reruns it: same config, same results
+    let cfg = r1.join("config.json");
+    let o = bench(&[
+        "run",
+        "--agent",
+        cfg.to_str().unwrap(),
+        "--seeds",
+        "0..2",
+        "--out",
+        r2.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(json(&r2.join("config.json")), json(&cfg));
+    for s in 0..2 {
+        let strip = |p: PathBuf| {
+            let mut v = json(&p);
+            v.as_object_mut().unwrap().remove("wall_s");
+            v
+        };
+        assert_eq!(
+            strip(r1.join(format!("seeds/{s}.json"))),
+            strip(r2.join(format!("seeds/{s}.json")))
+        );
+    }
+    // ... and names its own training worlds
+    check_refused(
+        &[
+            "run",
+            "--agent",
+            cfg.to_str().unwrap(),
+            "--world",
+            "one-corner",
+            "--out",
+            d.join("r3").to_str().unwrap(),
+        ],
+        "names its training worlds",
+        Some(&d.join("r3")),
+    );
+
+    // `show` prints a preset's config, which `--agent` takes back
+    let o = bench(&["show", "best"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut shown: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    shown["episodes"] = serde_json::json!(30);
+    assert_eq!(shown, json(&cfg)["config"]);
+    let o = bench(&["show", "prop", "--base", "text"]);
+    let text_prop: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(text_prop["optimizer"]["lr"], serde_json::json!(0.0001));
+    check_refused(&["show", "bset"], "bset", None);
 }
