@@ -791,11 +791,7 @@ fn a_run_writes_tidy_tables_and_its_config_json_reruns_it() {
         column(&h, "env_steps"),
     );
     for s in 0..2u64 {
-        let last = rows
-            .iter()
-            .filter(|r| r[seed] == s.to_string())
-            .next_back()
-            .unwrap();
+        let last = rows.iter().rfind(|r| r[seed] == s.to_string()).unwrap();
         assert_eq!(last[episode], "30");
         let seed_file = json(&r1.join(format!("seeds/{s}.json")));
         assert_eq!(last[steps], seed_file["env_steps"].to_string());
