@@ -536,6 +536,9 @@ fn defs(name: &str, base: Base) -> Result<Vec<ArmDef>> {
 /// so (`best` is the preset `text`, the ablation's text base; `x` is `text-x`;
 /// `best@k` is `text@k`).
 fn on_text(mut d: ArmDef) -> ArmDef {
+    if let Some(rest) = d.row.strip_prefix("best") {
+        d.row = format!("text{rest}");
+    }
     d.label = match d.label.split_once('@') {
         Some(("best", world)) => format!("text@{world}"),
         _ if d.label == "best" => "text".into(),

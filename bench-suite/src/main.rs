@@ -35,6 +35,8 @@ Examples:
   bench-suite run --agent best --shard 0/4 --out results/best-shard-0
   bench-suite merge results/best-shard-*/ --out results/best
   bench-suite experiment table1
+  bench-suite experiment table1 --base text
+  bench-suite show best
   bench-suite list";
 
 /// Trains agents of a preset or a config file over many seeds and scores them on
