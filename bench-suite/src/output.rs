@@ -23,15 +23,24 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
     write_atomic(path, bytes).with_context(|| format!("cannot write {}", path.display()))
 }
 
-/// The build that produced a result.
+/// The build that produced a result, as embedded at build time (`build.rs`),
+/// so that it is the same from whatever folder the binary runs in.
 #[derive(Serialize)]
 pub struct VersionInfo {
     /// bench-suite's crate version.
     pub version: &'static str,
-    /// `git describe --always --dirty` of the working tree, when git is there.
-    pub git: Option<String>,
-    /// `release` or `debug`.
+    /// `git describe --always --dirty` of the source tree the binary was built
+    /// from; null when it was not a git checkout.
+    pub git: Option<&'static str>,
+    /// The full commit hash the binary was built from; null outside git.
+    pub commit: Option<&'static str>,
+    /// True when tracked files differed from that commit at build time (the
+    /// binary holds uncommitted changes); null outside git.
+    pub dirty: Option<bool>,
+    /// cargo's profile of the build (`release`, `debug`).
     pub profile: &'static str,
+    /// True when built with debug assertions (the `dev` and `test` profiles).
+    pub debug_assertions: bool,
     /// Target architecture and operating system, e.g. `x86_64-linux`.
     pub target: String,
     /// The kernel path the networks ran on (`avx512`, `avx2-fma` or `portable`;
@@ -41,22 +50,20 @@ pub struct VersionInfo {
     pub created: String,
 }
 
+/// A build-time value of `build.rs`, `None` when empty.
+fn embedded(v: &'static str) -> Option<&'static str> {
+    (!v.is_empty()).then_some(v)
+}
+
 /// Version information of this build.
 pub fn version_info() -> VersionInfo {
-    let git = std::process::Command::new("git")
-        .args(["describe", "--always", "--dirty"])
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
     VersionInfo {
         version: env!("CARGO_PKG_VERSION"),
-        git,
-        profile: if cfg!(debug_assertions) {
-            "debug"
-        } else {
-            "release"
-        },
+        git: embedded(env!("PATHSEARCH_GIT_DESCRIBE")),
+        commit: embedded(env!("PATHSEARCH_GIT_COMMIT")),
+        dirty: embedded(env!("PATHSEARCH_GIT_DIRTY")).map(|d| d == "true"),
+        profile: env!("PATHSEARCH_BUILD_PROFILE"),
+        debug_assertions: cfg!(debug_assertions),
         target: format!("{}-{}", std::env::consts::ARCH, std::env::consts::OS),
         kernels: agent::kernels::active_path().name(),
         created: utc_stamp(),

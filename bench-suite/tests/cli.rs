@@ -848,3 +848,53 @@ fn a_run_writes_tidy_tables_and_its_config_json_reruns_it() {
     assert_eq!(text_prop["optimizer"]["lr"], serde_json::json!(0.0001));
     check_refused(&["show", "bset"], "bset", None);
 }
+
+/// `version.json` names the commit the binary was built from, also when the run
+/// starts in a folder outside the repository (it used to record the git state
+/// of the current folder: null outside a repository, another one's inside).
+#[test]
+fn version_json_names_the_build_commit_from_any_folder() {
+    let d = temp_dir("provenance");
+    let out = d.join("r");
+    let o = Command::new(env!("CARGO_BIN_EXE_bench-suite"))
+        .args([
+            "run",
+            "--seeds",
+            "0..1",
+            "--episodes",
+            "5",
+            "--quiet",
+            "--out",
+            "r",
+        ])
+        .current_dir(&d)
+        .stdin(Stdio::null())
+        .output()
+        .expect("the binary runs");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = json(&out.join("version.json"));
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
+    let head = Command::new("git")
+        .arg("-C")
+        .arg(repo)
+        .args(["rev-parse", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
+    match head {
+        // built from a git checkout: its HEAD at build time, which is HEAD now
+        // (cargo rebuilds the binary when HEAD moves)
+        Some(h) => {
+            assert_eq!(v["commit"], h.as_str(), "{v}");
+            assert!(v["git"].as_str().unwrap().len() >= 7, "{v}");
+            assert!(v["dirty"].is_boolean(), "{v}");
+        }
+        None => assert!(v["commit"].is_null() && v["dirty"].is_null(), "{v}"),
+    }
+    assert!(
+        ["debug", "release"].contains(&v["profile"].as_str().unwrap()),
+        "{v}"
+    );
+    assert_eq!(v["debug_assertions"], cfg!(debug_assertions), "{v}");
+}
