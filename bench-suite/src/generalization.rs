@@ -112,17 +112,11 @@ pub fn run(world: &str, variants: &[String], root: &Path, common: &Common) -> Re
             labels.push((v.clone(), tw));
         }
     }
-    for r in ["random", "oracle", "follow"] {
+    for r in sweep::Reference::ALL {
         let train = TrainWorlds::parse(world, "1")?;
         let sets = sweep::default_sets(&train)?;
-        arms.push(Arm::new(
-            r.into(),
-            agent::Config::default(),
-            train,
-            sets,
-            base.join(r),
-        )?);
-        labels.push((r.to_string(), "-".to_string()));
+        arms.push(Arm::reference(r, train, sets, base.join(r.name()))?);
+        labels.push((r.name().to_string(), "-".to_string()));
     }
     let report = sweep::execute(&arms, &seeds, shard, common.threads, common.quiet)?;
     let threads = common.threads.unwrap_or_else(rayon::current_num_threads);

@@ -333,20 +333,30 @@ fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
 
 fn run_cmd(a: RunArgs) -> Result<()> {
     let rerun = sweep::read_run_config_file(&a.agent)?;
-    let (label, mut config, train) = match &rerun {
+    let (label, mut config, reference, train) = match &rerun {
         Some(rc) => {
             if a.world.is_some() || a.train_worlds.is_some() {
                 bail!("--agent {}: a run's config.json names its training worlds; leave out --world and --train-worlds", a.agent);
             }
-            (rc.agent.clone(), rc.config.clone(), rc.train.clone())
+            (
+                rc.agent.clone(),
+                rc.config.clone(),
+                rc.reference,
+                rc.train.clone(),
+            )
         }
         None => {
-            let (label, config) = sweep::load_agent(&a.agent)?;
+            let (label, config, reference) = match sweep::parse_agent_arg(&a.agent)? {
+                sweep::AgentArg::Preset(l, c) | sweep::AgentArg::File(l, c) => (l, c, None),
+                sweep::AgentArg::Reference(r) => {
+                    (r.name().to_string(), agent::Config::default(), Some(r))
+                }
+            };
             let train = sweep::TrainWorlds::parse(
                 a.world.as_deref().unwrap_or("static"),
                 a.train_worlds.as_deref().unwrap_or("fresh"),
             )?;
-            (label, config, train)
+            (label, config, reference, train)
         }
     };
     if let Some(e) = a.common.episodes {
@@ -375,7 +385,10 @@ fn run_cmd(a: RunArgs) -> Result<()> {
     let out = a.out.unwrap_or_else(|| {
         PathBuf::from("results").join(format!("{label}-{}", output::utc_stamp()))
     });
-    let mut arm = sweep::Arm::new(label, config, train, sets, out)?;
+    let mut arm = match reference {
+        Some(r) => sweep::Arm::reference(r, train, sets, out)?,
+        None => sweep::Arm::new(label, config, train, sets, out)?,
+    };
     arm.save_checkpoints = a.checkpoints;
     let threads = a.common.threads;
     let arms = [arm];

@@ -249,6 +249,18 @@ pub enum Reference {
 }
 
 impl Reference {
+    /// Every reference policy.
+    pub const ALL: [Reference; 3] = [Reference::Random, Reference::Oracle, Reference::Follow];
+
+    /// Its name: `random`, `oracle` or `follow`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Reference::Random => "random",
+            Reference::Oracle => "oracle",
+            Reference::Follow => "follow",
+        }
+    }
+
     /// The reference policy called `name`, if any.
     pub fn parse(name: &str) -> Option<Reference> {
         match name {
@@ -310,10 +322,27 @@ pub fn check_rerun_sets(rc: &RunConfig, sets: &[LoadedSet]) -> Result<()> {
     Ok(())
 }
 
-/// An agent config by preset name or JSON file, with its label (the preset name
-/// or the file stem).
-pub fn load_agent(name: &str) -> Result<(String, agent::Config)> {
-    if name.ends_with(".json") || Path::new(name).is_file() {
+/// What `--agent` names, decided from its spelling alone: a path is a path, a
+/// name is a name ([`parse_agent_arg`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum AgentArg {
+    /// A preset of [`agent::preset`], with its name as label.
+    Preset(String, agent::Config),
+    /// A scripted reference policy, named `random`, `oracle` or `follow`.
+    Reference(Reference),
+    /// A JSON config file (labelled by its file stem).
+    File(String, agent::Config),
+}
+
+/// Parses `--agent`: a value with a path separator or ending in `.json` is a
+/// file (and nothing else: `random.json` is a training config, never the
+/// random policy); any other value is a preset or reference name, never a file
+/// (a file `./best` does not replace the preset `best`). A bare name that is
+/// also a file in the current folder is refused as ambiguous, with how to write
+/// either.
+pub fn parse_agent_arg(name: &str) -> Result<AgentArg> {
+    let looks_like_path = name.ends_with(".json") || name.contains(['/', '\\']);
+    if looks_like_path {
         let text = std::fs::read_to_string(name)
             .with_context(|| format!("cannot read agent config {name}"))?;
         let config =
@@ -321,14 +350,24 @@ pub fn load_agent(name: &str) -> Result<(String, agent::Config)> {
         let label = Path::new(name)
             .file_stem()
             .map_or("agent".into(), |s| s.to_string_lossy().into_owned());
-        return Ok((label, config));
+        return Ok(AgentArg::File(label, config));
     }
-    if Reference::parse(name).is_some() {
-        // the rules of the default config; nothing is trained
-        return Ok((name.to_string(), agent::Config::default()));
+    let known = Reference::parse(name).is_some() || agent::preset(name).is_ok();
+    if known && Path::new(name).exists() {
+        bail!(
+            "--agent {name}: both a preset name and a file in this folder; write ./{name} for the file, or run from another folder for the preset"
+        );
     }
-    let config = agent::preset(name)?;
-    Ok((name.to_string(), config))
+    if let Some(r) = Reference::parse(name) {
+        return Ok(AgentArg::Reference(r));
+    }
+    match agent::preset(name) {
+        Ok(config) => Ok(AgentArg::Preset(name.to_string(), config)),
+        Err(e) if Path::new(name).is_file() => Err(anyhow::Error::new(e).context(format!(
+            "--agent {name}: not a preset; for the file write ./{name}"
+        ))),
+        Err(e) => Err(e.into()),
+    }
 }
 
 /// Parses `A..B`, `A..=B` or `a,b,c` into ascending, distinct seeds.
@@ -433,6 +472,36 @@ impl Arm {
         sets: Vec<LoadedSet>,
         dir: PathBuf,
     ) -> Result<Arm> {
+        Arm::build(label, config, None, train, sets, dir)
+    }
+
+    /// An arm that scores the scripted policy `r` (labelled by its name) under
+    /// the rules of the default config; nothing is trained. The only way to make
+    /// one: a learner's label never turns it into a reference.
+    pub fn reference(
+        r: Reference,
+        train: TrainWorlds,
+        sets: Vec<LoadedSet>,
+        dir: PathBuf,
+    ) -> Result<Arm> {
+        Arm::build(
+            r.name().to_string(),
+            agent::Config::default(),
+            Some(r),
+            train,
+            sets,
+            dir,
+        )
+    }
+
+    fn build(
+        label: String,
+        config: agent::Config,
+        reference: Option<Reference>,
+        train: TrainWorlds,
+        sets: Vec<LoadedSet>,
+        dir: PathBuf,
+    ) -> Result<Arm> {
         let mut config = config;
         if matches!(train, TrainWorlds::Fresh { .. }) {
             config.world_order = agent::WorldOrder::InOrder;
@@ -445,7 +514,6 @@ impl Arm {
         config
             .validate()
             .with_context(|| format!("agent {label}"))?;
-        let reference = Reference::parse(&label);
         let arm = Arm {
             label,
             config,

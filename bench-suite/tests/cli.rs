@@ -898,3 +898,71 @@ fn version_json_names_the_build_commit_from_any_folder() {
     );
     assert_eq!(v["debug_assertions"], cfg!(debug_assertions), "{v}");
 }
+
+/// A training config named like a reference policy is a training config: it
+/// used to run the random policy and train nothing.
+#[test]
+fn a_config_file_named_random_json_trains_an_agent() {
+    let d = temp_dir("named-random");
+    let cfg = d.join("random.json");
+    let o = bench(&["show", "best"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::write(&cfg, &o.stdout).unwrap();
+    let out = d.join("r");
+    let o = bench(&[
+        "run",
+        "--agent",
+        cfg.to_str().unwrap(),
+        "--seeds",
+        "0..1",
+        "--episodes",
+        "5",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rc = json(&out.join("config.json"));
+    assert!(rc["reference"].is_null(), "{rc}");
+    assert_eq!(rc["agent"], "random");
+    let seed = json(&out.join("seeds/0.json"));
+    assert!(seed["env_steps"].as_u64().unwrap() > 0, "nothing trained");
+}
+
+/// A file in the current folder never replaces a preset of the same name, and
+/// a bare name that is both is refused with how to write either.
+#[test]
+fn presets_are_never_shadowed_by_files() {
+    let d = temp_dir("shadow");
+    std::fs::write(d.join("best"), "{\"episodes\": 3}").unwrap();
+    let run_in = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_bench-suite"))
+            .args(args)
+            .current_dir(&d)
+            .stdin(Stdio::null())
+            .output()
+            .unwrap()
+    };
+    let o = run_in(&["run", "--agent", "best", "--seeds", "0..1", "--out", "x"]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(
+        e.contains("both a preset name and a file") && e.contains("./best"),
+        "{e}"
+    );
+    assert!(!d.join("x").exists());
+    // the file, spelled as a path, is read as a config
+    let o = run_in(&[
+        "run", "--agent", "./best", "--seeds", "0..1", "--quiet", "--out", "y",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(json(&d.join("y/config.json"))["config"]["episodes"], 3);
+    // a file that is not a preset name, spelled bare, is not guessed either
+    std::fs::write(d.join("mine"), "{}").unwrap();
+    let o = run_in(&["run", "--agent", "mine", "--out", "z"]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("./mine"), "{e}");
+    assert!(!d.join("z").exists());
+}
