@@ -156,14 +156,8 @@ impl TrainWorlds {
         match *self {
             TrainWorlds::Static => vec![WorldSpec::static_world()],
             TrainWorlds::StaticTarget { target } => vec![WorldSpec::static_with(target)],
-            TrainWorlds::Fresh { kind, any_angle } => (0..episodes as u64)
-                .map(|e| {
-                    spec(
-                        kind,
-                        any_angle,
-                        ((seed << 32) | e) & (worldgen::TEST_SEED_BASE - 1),
-                    )
-                })
+            TrainWorlds::Fresh { kind, any_angle } => (0..episodes)
+                .map(|e| spec(kind, any_angle, fresh_world_seed(seed, e)))
                 .collect(),
             TrainWorlds::Fixed { kind, any_angle, n } => {
                 (0..n as u64).map(|s| spec(kind, any_angle, s)).collect()
@@ -399,7 +393,23 @@ pub fn parse_seeds(s: &str) -> Result<Vec<u64>> {
     };
     seeds.sort_unstable();
     seeds.dedup();
+    if let Some(&big) = seeds.iter().find(|&&x| x > MAX_RUN_SEED) {
+        bail!("--seeds '{s}': seed {big} is above the largest run seed {MAX_RUN_SEED} (2^31 - 1), which keeps every run's fresh training worlds its own");
+    }
     Ok(seeds)
+}
+
+/// The largest run seed, 2^31 - 1: run seed `s` trains on fresh world seeds
+/// `s * 2^32 + i` ([`fresh_world_seed`]), which for `s < 2^31` and any episode
+/// `i < 2^32` are distinct for distinct `(s, i)` and stay in the training range
+/// below 2^63 ([`worldgen::TEST_SEED_BASE`]).
+pub const MAX_RUN_SEED: u64 = (1 << 31) - 1;
+
+/// The world seed of episode `episode` of run seed `seed` on fresh worlds:
+/// `seed * 2^32 + episode`, injective on seeds up to [`MAX_RUN_SEED`].
+pub fn fresh_world_seed(seed: u64, episode: u32) -> u64 {
+    debug_assert!(seed <= MAX_RUN_SEED, "run seed {seed} above MAX_RUN_SEED");
+    ((seed << 32) | u64::from(episode)) & (worldgen::TEST_SEED_BASE - 1)
 }
 
 /// Parses `i/n` with `0 <= i < n`.
@@ -695,6 +705,32 @@ mod tests {
         assert!(parse_seeds("5..5").is_err());
         assert!(parse_seeds("a..b").is_err());
         assert!(parse_seeds("1,x").is_err());
+    }
+
+    /// Seeds s and s + 2^31 used to get the same fresh training worlds (the
+    /// world seed `s << 32` was cut to 63 bits): such seeds are refused now.
+    #[test]
+    fn run_seeds_that_would_share_fresh_worlds_are_refused() {
+        assert_eq!(parse_seeds("2147483647").unwrap(), vec![MAX_RUN_SEED]);
+        for bad in ["2147483648", "0,2147483648", "2147483640..2147483650"] {
+            let e = parse_seeds(bad).unwrap_err().to_string();
+            assert!(e.contains("largest run seed 2147483647"), "{bad}: {e}");
+        }
+    }
+
+    proptest::proptest! {
+        /// Distinct (run seed, episode) pairs within the accepted range never
+        /// share a fresh world, and every world seed is a training seed.
+        #[test]
+        fn fresh_world_seeds_are_distinct_and_below_the_test_range(
+            s1 in 0..=MAX_RUN_SEED, e1: u32, s2 in 0..=MAX_RUN_SEED, e2: u32,
+        ) {
+            let (a, b) = (fresh_world_seed(s1, e1), fresh_world_seed(s2, e2));
+            proptest::prop_assert!(a < worldgen::TEST_SEED_BASE && b < worldgen::TEST_SEED_BASE);
+            proptest::prop_assert_eq!(a == b, (s1, e1) == (s2, e2));
+            // neighbours too: the same seed, the next episode; the next seed
+            proptest::prop_assert_ne!(fresh_world_seed(s1, e1), fresh_world_seed((s1 + 1) & MAX_RUN_SEED, e1));
+        }
     }
 
     #[test]
