@@ -9,11 +9,11 @@
 //! once and resumed by the others.
 
 use crate::output::{read_seeds, write_file, write_json};
-use crate::results::{iqm_ci, pm, Summary};
+use crate::results::{iqm_ci, pm, SeedResult, Summary};
 use crate::sweep::{self, Arm, TrainWorlds};
 use crate::{plots, Common};
 use agent::Base;
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::path::Path;
 use worldgen::Kind;
@@ -729,6 +729,36 @@ pub fn run(name: &str, base: Base, root: &Path, common: &Common) -> Result<()> {
     Ok(())
 }
 
+/// Table III's columns over the seeds of the run in `dir`: the share of agents
+/// with at least [`BOTH_AREAS_THRESHOLD`] success on both `above` and `below`,
+/// and the mean success on each. A seed without one of those sets is an error
+/// (it used to count as 0).
+fn both_areas(seeds: &[SeedResult], dir: &Path) -> Result<(f64, f64, f64)> {
+    if seeds.is_empty() {
+        bail!("{} holds no seed results", dir.display());
+    }
+    let (mut n, mut a, mut b) = (0, 0.0, 0.0);
+    for r in seeds {
+        let area = |name: &str| {
+            r.final_scores.get(name).map(|x| x.success).with_context(|| {
+                format!(
+                    "seed {} of {} has no final score on the test set {name}, which the both-areas column (Table III) needs; rerun it into a new --out",
+                    r.seed,
+                    dir.display()
+                )
+            })
+        };
+        let (sa, sb) = (area("above")?, area("below")?);
+        a += sa;
+        b += sb;
+        if sa >= BOTH_AREAS_THRESHOLD && sb >= BOTH_AREAS_THRESHOLD {
+            n += 1;
+        }
+    }
+    let k = seeds.len() as f64;
+    Ok((n as f64 / k, a / k, b / k))
+}
+
 fn make_row(arm: &Arm, s: &Summary, d: &ArmDef) -> Result<Row> {
     let set_name = arm
         .sets
@@ -736,27 +766,8 @@ fn make_row(arm: &Arm, s: &Summary, d: &ArmDef) -> Result<Row> {
         .map_or(String::new(), |s| s.set.name.clone());
     let t = s.sets.get(&set_name);
     let (both, above, below) = if arm.train.is_static() {
-        let seeds = read_seeds(&arm.dir)?;
-        let mut n = 0;
-        let mut a = Vec::new();
-        let mut b = Vec::new();
-        for r in &seeds {
-            let (sa, sb) = (
-                r.final_scores.get("above").map_or(0.0, |x| x.success),
-                r.final_scores.get("below").map_or(0.0, |x| x.success),
-            );
-            a.push(sa);
-            b.push(sb);
-            if sa >= BOTH_AREAS_THRESHOLD && sb >= BOTH_AREAS_THRESHOLD {
-                n += 1;
-            }
-        }
-        let k = seeds.len().max(1) as f64;
-        (
-            Some(n as f64 / k),
-            Some(a.iter().sum::<f64>() / k),
-            Some(b.iter().sum::<f64>() / k),
-        )
+        let (both, above, below) = both_areas(&read_seeds(&arm.dir)?, &arm.dir)?;
+        (Some(both), Some(above), Some(below))
     } else {
         (None, None, None)
     };
@@ -846,6 +857,36 @@ fn table(name: &str, rows: &[Row]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A seed with only `above` used to count as 0 on `below` in Table III.
+    #[test]
+    fn table3_refuses_a_seed_without_an_area_set() {
+        use crate::results::{tests::seed, SetScore};
+        let with = |r: &mut SeedResult, set: &str, success: f64| {
+            let sc = SetScore {
+                success,
+                steps_success: None,
+                steps_all: 10.0,
+                starts: 10,
+            };
+            r.final_scores.insert(set.to_string(), sc);
+        };
+        let dir = Path::new("runs/x");
+        let (mut a, mut b) = (seed(0, 0.5, None), seed(1, 0.5, None));
+        with(&mut a, "above", 1.0);
+        with(&mut a, "below", 0.9);
+        with(&mut b, "above", 0.2);
+        with(&mut b, "below", 1.0);
+        let (both, above, below) = both_areas(&[a.clone(), b.clone()], dir).unwrap();
+        assert_eq!((both, above, below), (0.5, 0.6, 0.95));
+        b.final_scores.remove("below");
+        let e = format!("{:#}", both_areas(&[a, b], dir).unwrap_err());
+        assert!(
+            e.contains("seed 1 of runs/x has no final score on the test set below"),
+            "{e}"
+        );
+        assert!(both_areas(&[], dir).is_err());
+    }
 
     /// Every (experiment, base) pair the command accepts.
     fn every_def() -> Vec<(&'static str, Base, Vec<ArmDef>)> {

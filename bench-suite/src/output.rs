@@ -161,7 +161,7 @@ pub fn finish_run(dir: &Path, label: &str) -> Result<Summary> {
     if let Some(line) = every_start_line(&results) {
         md += &line;
     }
-    md += "Success is the share of a test set's starts from which an agent reached the target (evaluation with the config's epsilon); mean ± std are over seeds (population std, as the report); IQM is the interquartile mean over seeds with a 95% stratified bootstrap interval (2000 resamples, as rliable); steps are the mean length of successful episodes (the report's statistic) and of all episodes.\n\n";
+    md += "Success is the share of a test set's starts from which an agent reached the target (evaluation with the config's epsilon); mean ± std are over seeds (population std, as the report); IQM is the interquartile mean over seeds with a 95% percentile bootstrap interval over the seeds of that test set (2000 resamples; one stratum, so a plain bootstrap); steps are the mean length of successful episodes (the report's statistic) and of all episodes.\n\n";
     for (file, caption) in &figures {
         md += &format!("![{caption}]({file})\n\n");
     }

@@ -8,7 +8,7 @@
 //! * `summary.json`, `summary.csv`, `report.md` and the figures, rewritten from
 //!   the seed files after every run or merge.
 
-use crate::stats::{iqm, mean_std, stratified_bootstrap_ci};
+use crate::stats::{bootstrap_ci, iqm, mean_std};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -192,9 +192,9 @@ pub struct SetSummary {
     pub success_std: f64,
     /// Interquartile mean over seeds of the per-seed success rate.
     pub success_iqm: f64,
-    /// 95% stratified bootstrap interval of the IQM, lower end.
+    /// 95% percentile bootstrap interval (over this set's seeds) of the IQM, lower end.
     pub success_iqm_lo: f64,
-    /// 95% stratified bootstrap interval of the IQM, upper end.
+    /// 95% percentile bootstrap interval (over this set's seeds) of the IQM, upper end.
     pub success_iqm_hi: f64,
     /// Mean over seeds of the mean steps of successful episodes (`null` if none).
     pub steps_mean: Option<f64>,
@@ -263,8 +263,8 @@ impl Summary {
                 .collect();
             let success: Vec<f64> = scores.iter().map(|s| s.success).collect();
             let (m, sd) = mean_std(&success);
-            let (lo, hi) =
-                stratified_bootstrap_ci(std::slice::from_ref(&success), iqm, BOOTSTRAP_SEED);
+            // one test set: a plain bootstrap over its runs (one stratum)
+            let (lo, hi) = bootstrap_ci(&success, iqm, BOOTSTRAP_SEED);
             let steps: Vec<f64> = scores.iter().filter_map(|s| s.steps_success).collect();
             let steps_all: Vec<f64> = scores.iter().map(|s| s.steps_all).collect();
             sets.insert(

@@ -5,6 +5,8 @@
 //! * `iqm`: interquartile mean, the mean of the middle 50% (scipy's
 //!   `trim_mean(x, 0.25)`: `floor(0.25 n)` values cut from each end), as rliable
 //!   reports it.
+//! * `bootstrap_ci`: the 95% percentile bootstrap interval over the runs of one
+//!   test set (a plain bootstrap: one stratum), as each test set's row reports.
 //! * `stratified_bootstrap_ci`: rliable's 95% stratified bootstrap interval: runs
 //!   are resampled with replacement within each task (here: each test set or world
 //!   group), the statistic is recomputed on the pooled resample, and the 2.5th and
@@ -37,6 +39,12 @@ pub fn iqm(xs: &[f64]) -> f64 {
     let cut = (v.len() as f64 * 0.25).floor() as usize;
     let mid = &v[cut..v.len() - cut];
     mid.iter().sum::<f64>() / mid.len() as f64
+}
+
+/// 95% percentile interval of `stat` under a plain (one-stratum) bootstrap of
+/// the runs `xs`: what a single test set's interval is.
+pub fn bootstrap_ci(xs: &[f64], stat: fn(&[f64]) -> f64, seed: u64) -> (f64, f64) {
+    stratified_bootstrap_ci(std::slice::from_ref(&xs.to_vec()), stat, seed)
 }
 
 /// 95% percentile interval of `stat` under a stratified bootstrap of `tasks`
