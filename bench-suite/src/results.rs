@@ -400,6 +400,23 @@ pub fn iqm_ci(v: f64, lo: f64, hi: f64) -> String {
 pub(crate) mod tests {
     use super::*;
 
+    /// Seed files are read back bit for bit: serde_json's default float parser
+    /// is off by one ulp on some shortest representations (3 of 1,104 values of
+    /// a merge changed), so the workspace enables `float_roundtrip`.
+    #[test]
+    fn floats_round_trip_through_json_bit_for_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut bad = 0;
+        for _ in 0..200_000 {
+            // successes, step means and wall times: values in [0, 1000)
+            let x: f64 = rng.random::<f64>() * 10f64.powi(rng.random_range(-3..4));
+            let back: f64 = serde_json::from_str(&serde_json::to_string(&x).unwrap()).unwrap();
+            bad += usize::from(back.to_bits() != x.to_bits());
+        }
+        assert_eq!(bad, 0, "{bad} of 200000 floats changed through JSON");
+    }
+
     pub(crate) fn seed(seed: u64, success: f64, steps: Option<f64>) -> SeedResult {
         SeedResult {
             seed,
