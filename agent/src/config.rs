@@ -588,6 +588,23 @@ impl From<History> for String {
     }
 }
 
+/// The largest number of hidden layers a config may ask for.
+pub const MAX_LAYERS: usize = 16;
+/// The widest hidden layer a config may ask for (neurons).
+pub const MAX_WIDTH: usize = 4096;
+/// The largest minibatch (transitions per learning step).
+pub const MAX_BATCH: usize = 65_536;
+/// The largest replay capacity (transitions; about 250 bytes each for `best`).
+pub const MAX_CAPACITY: usize = 10_000_000;
+/// The longest action history (`history: last:N` or `average:N`, actions).
+pub const MAX_HISTORY: usize = 1024;
+/// The most training episodes of one run.
+pub const MAX_EPISODES: u32 = 10_000_000;
+/// The widest view (cells per side).
+pub const MAX_VIEW: u32 = 63;
+/// The longest episode (steps).
+pub const MAX_STEPS: u32 = 1_000_000;
+
 impl Config {
     /// Parses a JSON config (unknown fields refused, missing ones defaulted) and
     /// validates it.
@@ -660,6 +677,13 @@ impl Config {
         if self.network.hidden.contains(&0) {
             return err("network.hidden: every layer needs at least 1 neuron");
         }
+        if self.network.hidden.len() > MAX_LAYERS
+            || self.network.hidden.iter().any(|&h| h > MAX_WIDTH)
+        {
+            return Err(Error::Config(format!(
+                "network.hidden: at most {MAX_LAYERS} layers of at most {MAX_WIDTH} neurons"
+            )));
+        }
         FrontEnd::check(self.env.view as usize, &self.network.conv)
             .map_err(|m| Error::Config(format!("network.conv: {m}")))?;
         if let Some(r) = &self.network.recurrent {
@@ -696,8 +720,10 @@ impl Config {
         if !unit(d.gamma) {
             return err("dqn.gamma must be in [0, 1]");
         }
-        if d.batch_size == 0 {
-            return err("dqn.batch_size must be at least 1");
+        if d.batch_size == 0 || d.batch_size > MAX_BATCH {
+            return Err(Error::Config(format!(
+                "dqn.batch_size must be in 1..={MAX_BATCH}"
+            )));
         }
         if d.learn_every == 0 {
             return err("dqn.learn_every must be at least 1");
@@ -723,6 +749,11 @@ impl Config {
         if r.capacity < min_cap {
             return err("replay.capacity must be at least 1 (2 for proportional)");
         }
+        if r.capacity > MAX_CAPACITY {
+            return Err(Error::Config(format!(
+                "replay.capacity must be at most {MAX_CAPACITY}"
+            )));
+        }
         if !unit(r.portion) {
             return err("replay.portion must be in [0, 1]");
         }
@@ -734,6 +765,13 @@ impl Config {
         if let History::Last(0) | History::Average(0) = self.history {
             return err("history: N must be at least 1");
         }
+        if let History::Last(n) | History::Average(n) = self.history {
+            if n > MAX_HISTORY {
+                return Err(Error::Config(format!(
+                    "history: N must be at most {MAX_HISTORY}"
+                )));
+            }
+        }
         let e = &self.epsilon;
         if !unit(e.start) || !unit(e.end) {
             return err("epsilon.start and epsilon.end must be in [0, 1]");
@@ -741,28 +779,86 @@ impl Config {
         if !(e.anneal_fraction >= 0.0 && e.anneal_fraction.is_finite()) {
             return err("epsilon.anneal_fraction must be >= 0");
         }
-        if self.episodes == 0 {
-            return err("episodes must be at least 1");
+        if self.episodes == 0 || self.episodes > MAX_EPISODES {
+            return Err(Error::Config(format!(
+                "episodes must be in 1..={MAX_EPISODES}"
+            )));
         }
-        if self.env.view.is_multiple_of(2) {
-            return err("env.view must be odd");
+        if self.env.view.is_multiple_of(2) || self.env.view > MAX_VIEW {
+            return Err(Error::Config(format!(
+                "env.view must be odd and at most {MAX_VIEW}"
+            )));
         }
-        if self.env.max_steps == 0 {
-            return err("env.max_steps must be at least 1");
+        if self.env.max_steps == 0 || self.env.max_steps > MAX_STEPS {
+            return Err(Error::Config(format!(
+                "env.max_steps must be in 1..={MAX_STEPS}"
+            )));
         }
         if !unit(self.eval_epsilon) {
             return err("eval_epsilon must be in [0, 1]");
         }
-        if self.divergence_q.is_nan() || self.divergence_q <= 0.0 {
-            return err("divergence_q must be positive");
+        if !(self.divergence_q > 0.0 && self.divergence_q.is_finite()) {
+            return err("divergence_q must be positive and finite");
         }
-        Ok(())
+        // every value must survive its own JSON (a float that overflowed to
+        // infinity, such as 1e39 read into an f32, would be written as null, and
+        // the run folder could never be resumed)
+        let json = serde_json::to_string(self).map_err(|e| Error::Config(e.to_string()))?;
+        match serde_json::from_str::<Config>(&json) {
+            Ok(back) if back == *self => Ok(()),
+            _ => err("a value does not round-trip through JSON (a number too large for f32?); use finite values"),
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Sizes beyond the documented caps used to abort on allocation after the
+    /// run folder was made; a float beyond f32 became infinity and was written
+    /// as null. Each is refused up front with the field's name.
+    #[test]
+    fn sizes_beyond_the_caps_and_overflowing_floats_are_refused() {
+        let check = |json: &str, needle: &str| {
+            let e = Config::from_json(json).unwrap_err().to_string();
+            assert!(e.contains(needle), "{json}: {e}");
+        };
+        check(r#"{"network": {"hidden": [100000]}}"#, "network.hidden");
+        check(
+            r#"{"network": {"hidden": [4,4,4,4,4,4,4,4,4,4,4,4,4,4,4,4,4]}}"#,
+            "16 layers",
+        );
+        check(r#"{"dqn": {"batch_size": 100000000}}"#, "dqn.batch_size");
+        check(
+            r#"{"replay": {"capacity": 100000000000}}"#,
+            "replay.capacity",
+        );
+        check(
+            r#"{"history": "last:1000000"}"#,
+            "history: N must be at most 1024",
+        );
+        check(r#"{"episodes": 4000000000}"#, "episodes");
+        check(r#"{"env": {"max_steps": 4000000000}}"#, "env.max_steps");
+        check(
+            r#"{"divergence_q": 1e39}"#,
+            "number out of range at line 1 column 21",
+        );
+        check(r#"{"optimizer": {"lr": 1e39}}"#, "number out of range");
+        // at the caps: accepted
+        for ok in [
+            r#"{"network": {"hidden": [4096]}}"#,
+            r#"{"history": "last:1024"}"#,
+            r#"{"dqn": {"batch_size": 65536}}"#,
+        ] {
+            assert!(Config::from_json(ok).is_ok(), "{ok}");
+        }
+        // every preset round-trips, so the final JSON check refuses none
+        for name in crate::presets::PRESETS {
+            let c = crate::preset(name).unwrap();
+            assert_eq!(Config::from_json(&c.to_json()).unwrap(), c, "{name}");
+        }
+    }
 
     #[test]
     fn the_code_options_default_to_the_text_and_read_their_spellings() {
