@@ -97,8 +97,8 @@ impl TrainWorlds {
         let n: u32 = train_worlds
             .parse()
             .ok()
-            .filter(|&n| n >= 1)
-            .with_context(|| format!("--train-worlds '{train_worlds}' must be 'fresh' or a whole number of worlds >= 1"))?;
+            .filter(|&n| (1..=MAX_TRAIN_WORLDS).contains(&n))
+            .with_context(|| format!("--train-worlds '{train_worlds}' must be 'fresh' or a whole number of worlds in 1..={MAX_TRAIN_WORLDS}"))?;
         Ok(TrainWorlds::Fixed { kind, any_angle, n })
     }
 
@@ -399,6 +399,11 @@ pub fn parse_seeds(s: &str) -> Result<Vec<u64>> {
     Ok(seeds)
 }
 
+/// The most training worlds a run holds in memory (`--train-worlds N`, or the
+/// episodes of a run on fresh worlds, which are generated when it starts):
+/// about 5 KB each on a 70 x 70 map.
+pub const MAX_TRAIN_WORLDS: u32 = 100_000;
+
 /// The largest run seed, 2^31 - 1: run seed `s` trains on fresh world seeds
 /// `s * 2^32 + i` ([`fresh_world_seed`]), which for `s < 2^31` and any episode
 /// `i < 2^32` are distinct for distinct `(s, i)` and stay in the training range
@@ -524,6 +529,12 @@ impl Arm {
         config
             .validate()
             .with_context(|| format!("agent {label}"))?;
+        if matches!(train, TrainWorlds::Fresh { .. }) && config.episodes > MAX_TRAIN_WORLDS {
+            bail!(
+                "agent {label}: {} episodes on fresh worlds; at most {MAX_TRAIN_WORLDS} (each episode's world is generated when the run starts)",
+                config.episodes
+            );
+        }
         let arm = Arm {
             label,
             config,
@@ -758,6 +769,11 @@ mod tests {
         assert!(TrainWorlds::parse("one-corner-any-angle", "fresh").is_err());
         assert!(TrainWorlds::parse("maze", "fresh").is_err());
         assert!(TrainWorlds::parse("one-corner", "0").is_err());
+        assert!(TrainWorlds::parse("one-corner", "100000").is_ok());
+        let e = TrainWorlds::parse("one-corner", "100001")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("1..=100000"), "{e}");
     }
 
     #[test]
