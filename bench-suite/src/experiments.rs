@@ -677,14 +677,19 @@ pub fn run(name: &str, base: Base, root: &Path, common: &Common) -> Result<()> {
     let y = if is_table3(name) {
         "share of agents reaching the target from both areas"
     } else {
-        "success (mean ± std over seeds)"
+        "success: mean over seeds"
     };
-    let png = plots::bar_chart(
-        &format!("{stem}: ours (bars) and the report (markers)"),
-        y,
-        &bars,
-    )?;
-    write_file(&root.join(format!("{stem}.png")), &png)?;
+    let seeds_n = rows.iter().map(|r| r.seeds).max().unwrap_or(0);
+    let error_label =
+        format!("± std over {seeds_n} seeds (population std, as the report; cut at 0 and 1)");
+    // the title promises the report's markers only where the report gives a value
+    let has_reference = bars.iter().any(|b| b.reference.is_some());
+    let title = if has_reference {
+        format!("{stem}: ours (bars) and the report (markers)")
+    } else {
+        format!("{stem}: ours (the report gives no values, only words)")
+    };
+    plots::bar_chart(&title, y, &error_label, &bars)?.save(&root.join(format!("{stem}.png")))?;
     // every arm's learning curve on its first test set, at most CURVES_PER_FIGURE
     // arms a figure (NAME-curves.png, NAME-curves-2.png, ...)
     let series: Vec<plots::Series> = report
@@ -703,7 +708,7 @@ pub fn run(name: &str, base: Base, root: &Path, common: &Common) -> Result<()> {
                 .filter(|c| c.set == r.test_set)
                 .map(|c| (f64::from(c.episode), c.success_mean))
                 .collect(),
-            band: None,
+            ..Default::default()
         })
         .collect();
     for (k, part) in series.chunks(CURVES_PER_FIGURE).enumerate() {
@@ -715,15 +720,15 @@ pub fn run(name: &str, base: Base, root: &Path, common: &Common) -> Result<()> {
         } else {
             format!("{stem}-curves-{}.png", k + 1)
         };
-        let png = plots::multi_line(
+        plots::multi_line(
             &format!("{stem}: success during training (mean over seeds)"),
             "episode",
             "success",
             part,
             false,
             Some((0.0, 1.0)),
-        )?;
-        write_file(&root.join(file), &png)?;
+        )?
+        .save(&root.join(file))?;
     }
     print!("{md}");
     Ok(())

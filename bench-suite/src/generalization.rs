@@ -161,8 +161,7 @@ pub fn run(world: &str, variants: &[String], root: &Path, common: &Common) -> Re
             },
         ))?,
     )?;
-    let png = plot(world, episodes, variants, &rows)?;
-    write_file(&base.join("generalization.png"), &png)?;
+    plot(world, episodes, variants, &rows)?.save(&base.join("generalization.png"))?;
     print!("{md}");
     println!("figure: {}", base.join("generalization.png").display());
     Ok(())
@@ -216,10 +215,14 @@ fn table(rows: &[Row]) -> String {
     s
 }
 
-/// Held-out IQM (with its 95% band) and train-world IQM against the number of
-/// training worlds, one pair of lines per variant; `fresh` is drawn at
-/// x = episodes (the number of distinct worlds it met).
-fn plot(world: &str, episodes: u32, variants: &[String], rows: &[Row]) -> Result<Vec<u8>> {
+/// Held-out IQM and train-world IQM (each with its 95% stratified bootstrap
+/// band) against the number of training worlds, one colour per variant
+/// (held-out solid, training worlds dashed); `fresh` is a triangle at
+/// x = episodes (the number of distinct worlds it met), with its own legend
+/// entry; the reference policies are horizontal lines of their own colour
+/// and dash pattern each (follow long dashes, random short dashes, oracle
+/// dots, drawn in that order so that equal lines all show).
+fn plot(world: &str, episodes: u32, variants: &[String], rows: &[Row]) -> Result<plots::Figure> {
     let x = |tw: &str| -> f64 {
         if tw == "fresh" {
             f64::from(episodes)
@@ -228,67 +231,93 @@ fn plot(world: &str, episodes: u32, variants: &[String], rows: &[Row]) -> Result
         }
     };
     let x_max = f64::from(episodes).max(1000.0);
+    let seeds = rows.iter().map(|r| r.seeds).max().unwrap_or(0);
+    let band_label = format!("bands: 95% bootstrap CI of the IQM over {seeds} seeds");
     let mut series = Vec::new();
-    for v in variants {
+    let iqm = |s: Option<&SetSummary>| s.map_or(f64::NAN, |h| h.success_iqm);
+    let band = |fixed: &[&Row], pick: fn(&Row) -> Option<&SetSummary>| {
+        fixed
+            .iter()
+            .map(|r| {
+                let h = pick(r);
+                (
+                    x(&r.train_worlds),
+                    h.map_or(f64::NAN, |h| h.success_iqm_lo),
+                    h.map_or(f64::NAN, |h| h.success_iqm_hi),
+                )
+            })
+            .collect()
+    };
+    for (i, v) in variants.iter().enumerate() {
         let mine: Vec<&Row> = rows.iter().filter(|r| &r.variant == v).collect();
         let fixed: Vec<&Row> = mine
             .iter()
             .copied()
             .filter(|r| r.train_worlds != "fresh")
             .collect();
-        let held = |r: &Row| r.heldout.as_ref().map_or(f64::NAN, |h| h.success_iqm);
-        let train = |r: &Row| r.train.as_ref().map_or(f64::NAN, |h| h.success_iqm);
         series.push(plots::Series {
             label: format!("{v}: held-out"),
             points: fixed
                 .iter()
-                .map(|r| (x(&r.train_worlds), held(r)))
+                .map(|r| (x(&r.train_worlds), iqm(r.heldout.as_ref())))
                 .collect(),
-            band: Some(
-                fixed
-                    .iter()
-                    .map(|r| {
-                        let h = r.heldout.as_ref();
-                        (
-                            x(&r.train_worlds),
-                            h.map_or(f64::NAN, |h| h.success_iqm_lo),
-                            h.map_or(f64::NAN, |h| h.success_iqm_hi),
-                        )
-                    })
-                    .collect(),
-            ),
+            band: Some(band(&fixed, |r| r.heldout.as_ref())),
+            band_label: (i == 0).then(|| band_label.clone()),
+            color: Some(i),
+            stroke: plots::Stroke::Solid,
         });
         series.push(plots::Series {
             label: format!("{v}: training worlds"),
             points: fixed
                 .iter()
-                .map(|r| (x(&r.train_worlds), train(r)))
+                .map(|r| (x(&r.train_worlds), iqm(r.train.as_ref())))
                 .collect(),
-            band: None,
+            band: Some(band(&fixed, |r| r.train.as_ref())),
+            band_label: None,
+            color: Some(i),
+            stroke: plots::Stroke::Dashed,
         });
         if let Some(r) = mine.iter().find(|r| r.train_worlds == "fresh") {
             series.push(plots::Series {
-                label: format!("{v}: fresh world every episode, held-out"),
-                points: vec![(x("fresh"), held(r))],
-                band: None,
+                label: format!("{v}: a fresh world every episode ({episodes} worlds), held-out"),
+                points: vec![(x("fresh"), iqm(r.heldout.as_ref()))],
+                color: Some(i),
+                stroke: plots::Stroke::Marker,
+                ..Default::default()
             });
         }
     }
-    for r in rows.iter().filter(|r| r.train_worlds == "-") {
+    // follow, random, then oracle (dotted) on top, so equal lines all show
+    let rank = |v: &str| match v {
+        "follow" => 0,
+        "oracle" => 2,
+        _ => 1,
+    };
+    let mut refs: Vec<&Row> = rows.iter().filter(|r| r.train_worlds == "-").collect();
+    refs.sort_by_key(|r| rank(&r.variant));
+    for (k, r) in refs.into_iter().enumerate() {
         if let Some(h) = &r.heldout {
+            let stroke = match r.variant.as_str() {
+                "follow" => plots::Stroke::LongDash,
+                "oracle" => plots::Stroke::Dotted,
+                _ => plots::Stroke::Dashed,
+            };
             series.push(plots::Series {
                 label: format!("{} (reference policy)", r.variant),
                 points: vec![(1.0, h.success_iqm), (x_max, h.success_iqm)],
-                band: None,
+                color: Some(variants.len() + k),
+                stroke,
+                ..Default::default()
             });
         }
     }
     plots::multi_line(
         &format!("generalization on {world}: IQM success over seeds"),
         "training worlds (log scale)",
-        "success (IQM; band: 95% CI)",
+        "success (IQM over seeds)",
         &series,
         true,
-        Some((0.0, 1.0)),
+        // a little above 1, so lines at 1 do not hide in the frame
+        Some((0.0, 1.04)),
     )
 }

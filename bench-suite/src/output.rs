@@ -138,7 +138,7 @@ pub fn finish_run(dir: &Path, label: &str) -> Result<Summary> {
         &dir.join("train.csv"),
         &tidy::to_csv(&tidy::train_rows(label, &results, |e| eps.at(e, episodes)))?,
     )?;
-    let figures = draw_figures(dir, &summary, &results)?;
+    let (figures, no_curve) = draw_figures(dir, &summary, &results, rc.reference.is_some())?;
     let mut md = format!(
         "# {label}\n\nTrained on {} for {} episodes; {} seeds ({}).\n\n",
         rc.train.describe(),
@@ -155,6 +155,7 @@ pub fn finish_run(dir: &Path, label: &str) -> Result<Summary> {
         md += &line;
     }
     md += "Success is the share of a test set's starts from which an agent reached the target (evaluation with the config's epsilon); mean ± std are over seeds (population std, as the report); IQM is the interquartile mean over seeds with a 95% stratified bootstrap interval (2000 resamples, as rliable); steps are the mean length of successful episodes (the report's statistic) and of all episodes.\n\n";
+    md += no_curve.as_deref().unwrap_or("");
     for (file, caption) in &figures {
         md += &format!("![{caption}]({file})\n\n");
     }
@@ -231,55 +232,74 @@ fn start_rates(
     Some((world, starts, rates, maps.len()))
 }
 
+/// Seed of the bootstrap bands of the learning curve.
+const CURVE_BOOTSTRAP_SEED: u64 = 0x5EED_C0DE;
+
+/// Draws the run's figures (each as PNG and SVG) and returns their files and
+/// captions for report.md; a reference policy (`reference`) gets no
+/// learning curve, and the returned note says so.
 fn draw_figures(
     dir: &Path,
     summary: &Summary,
     results: &[SeedResult],
-) -> Result<Vec<(String, String)>> {
+    reference: bool,
+) -> Result<(Vec<(String, String)>, Option<String>)> {
     let mut figures = Vec::new();
+    let mut note = None;
     // Fig. 4: learning curve on `standard`, else the first test set
     let first = summary
         .sets
         .keys()
         .find(|k| *k == "standard")
         .or(summary.sets.keys().next());
-    if let Some(set) = first {
-        let pts: Vec<_> = summary.curve.iter().filter(|c| &c.set == set).collect();
-        if !pts.is_empty() {
+    if let (Some(set), true) = (first, reference) {
+        note = Some(format!(
+            "No learning curve: {} is a reference policy; it does not learn, so it has one score per seed, not a curve (its scores on {set} are above).\n\n",
+            summary.agent
+        ));
+    } else if let Some(set) = first {
+        // per checkpoint, every seed's success and steps (successful episodes)
+        let mut per: std::collections::BTreeMap<u32, (Vec<f64>, Vec<f64>)> = Default::default();
+        for r in results {
+            for c in &r.curve {
+                if let Some(sc) = c.sets.get(set) {
+                    let e = per.entry(c.episode).or_default();
+                    e.0.push(sc.success);
+                    e.1.extend(sc.steps_success);
+                }
+            }
+        }
+        if !per.is_empty() {
+            let n = summary.seeds.len();
+            let succ: Vec<(f64, Vec<f64>)> = per
+                .iter()
+                .map(|(e, v)| (f64::from(*e), v.0.clone()))
+                .collect();
+            let steps: Vec<(f64, Vec<f64>)> = per
+                .iter()
+                .map(|(e, v)| (f64::from(*e), v.1.clone()))
+                .collect();
+            let (points, band) = plots::bootstrap_mean(&succ, CURVE_BOOTSTRAP_SEED);
             let success = plots::Series {
-                label: format!("success on {set}"),
-                points: pts
-                    .iter()
-                    .map(|c| (c.episode as f64, c.success_mean))
-                    .collect(),
-                band: Some(
-                    pts.iter()
-                        .map(|c| {
-                            (
-                                c.episode as f64,
-                                (c.success_mean - c.success_std).max(0.0),
-                                (c.success_mean + c.success_std).min(1.0),
-                            )
-                        })
-                        .collect(),
-                ),
+                label: format!("success on {set}: mean over {n} seeds"),
+                points,
+                band: Some(band),
+                band_label: Some(plots::bootstrap_label(n)),
+                ..Default::default()
             };
+            let (points, band) = plots::bootstrap_mean(&steps, CURVE_BOOTSTRAP_SEED);
             let steps = plots::Series {
-                label: "steps (successful episodes)".into(),
-                points: pts
-                    .iter()
-                    .filter_map(|c| c.steps_mean.map(|s| (c.episode as f64, s)))
-                    .collect(),
-                band: None,
+                label: "steps of successful episodes: mean over seeds".into(),
+                points,
+                band: Some(band),
+                band_label: Some("95% bootstrap CI".into()),
+                color: Some(1),
+                ..Default::default()
             };
-            let title = format!(
-                "{}: mean over {} seeds (band: ± std)",
-                summary.agent,
-                summary.seeds.len()
-            );
-            let right = (!steps.points.is_empty()).then_some(&steps);
-            let png = plots::learning_curve(&title, &success, right)?;
-            write_file(&dir.join("learning_curve.png"), &png)?;
+            let title = format!("{}: learning curve on {set}", summary.agent);
+            let lower = (!steps.points.is_empty()).then_some(&steps);
+            plots::learning_curve(&title, &success, lower)?
+                .save(&dir.join("learning_curve.png"))?;
             figures.push((
                 "learning_curve.png".into(),
                 "learning curve (Fig. 4)".into(),
@@ -287,27 +307,40 @@ fn draw_figures(
         }
     }
     // Fig. 5: the lowest seed's example episode
-    if let Some(ex) = results
-        .iter()
-        .find_map(|r| r.example.as_ref().filter(|e| !e.path.is_empty()))
-    {
+    if let Some((seed, ex)) = results.iter().find_map(|r| {
+        r.example
+            .as_ref()
+            .filter(|e| !e.path.is_empty())
+            .map(|e| (r.seed, e))
+    }) {
         if let Some(world) = world_of(&ex.world, dir) {
             let path: Vec<glam::IVec2> = ex
                 .path
                 .iter()
                 .map(|p| glam::IVec2::new(p[0], p[1]))
                 .collect();
-            let views = [path[0], *path.last().expect("a path has a start")];
-            let png = plots::path_figure(&world, &path, &views, 7, 8)?;
-            write_file(&dir.join("path.png"), &png)?;
+            let steps = path.len() - 1;
+            let caption = format!(
+                "{}, seed {seed}, test set {}, start {}: {} after {steps} step{}",
+                summary.agent,
+                ex.set,
+                ex.start,
+                if ex.success {
+                    "reached the target"
+                } else {
+                    "failed"
+                },
+                if steps == 1 { "" } else { "s" }
+            );
+            plots::path_figure(&world, &path, 10, 7, 8, &caption)?.save(&dir.join("path.png"))?;
             figures.push((
                 "path.png".into(),
                 format!("path from a {} start (Fig. 5a)", ex.set),
             ));
             let actions: Vec<usize> = ex.actions.iter().map(|&a| a as usize).collect();
             if !ex.q.is_empty() {
-                let png = plots::qvalue_figure(&ex.q, &actions)?;
-                write_file(&dir.join("qvalues.png"), &png)?;
+                let title = format!("Q-values along that path (seed {seed})");
+                plots::qvalue_figure(&title, &ex.q, &actions)?.save(&dir.join("qvalues.png"))?;
                 figures.push((
                     "qvalues.png".into(),
                     "Q-values along that path (Fig. 5b)".into(),
@@ -322,14 +355,14 @@ fn draw_figures(
             starts.len(),
             if n == 1 { "" } else { "s" }
         );
-        let png = plots::start_map_figure(&world, &starts, &rates, &title, 8)?;
-        write_file(&dir.join("start_map.png"), &png)?;
+        plots::start_map_figure(&world, &starts, &rates, &title, 8)?
+            .save(&dir.join("start_map.png"))?;
         figures.push((
             "start_map.png".into(),
             "success from every valid start of the training world".into(),
         ));
     }
-    Ok(figures)
+    Ok((figures, note))
 }
 
 /// Joins shard folders: every seed file is copied into `out` (a seed present in two

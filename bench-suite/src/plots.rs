@@ -1,50 +1,110 @@
-//! Figures for the benchmark report, rendered in memory as PNG bytes.
+//! Figures for the benchmark report, drawn once as SVG (plotters'
+//! `SVGBackend`) and rasterized to PNG from that same SVG (resvg), so both
+//! files show exactly the same drawing.
 //!
-//! * [`learning_curve`]: Fig. 4, success (left axis) and optionally steps
-//!   (right axis) against the training episode, each a line with an optional
-//!   shaded band.
+//! * [`learning_curve`]: Fig. 4, success (top panel) and steps (bottom
+//!   panel) against the training episode, each a mean line with its band.
 //! * [`multi_line`]: several [`Series`] on one chart, optionally with a
 //!   logarithmic x axis (configuration comparisons, generalization curves).
-//! * [`path_figure`]: Fig. 5a, a world with the agent's path over it, a green
-//!   start dot, a red end dot and dotted view windows.
+//! * [`path_figure`]: Fig. 5a, the world with the agent's path over it, start
+//!   and end markers, dotted view windows and step numbers every k-th step.
+//! * [`qvalue_figure`]: Fig. 5b, the four Q-values at each step as lines, the
+//!   chosen action as small dots, and a strip of the actions' rank order.
 //! * [`start_map_figure`]: the world with every start coloured by its success
-//!   rate (red 0, yellow 0.5, green 1): where on the map an agent fails.
-//! * [`qvalue_figure`]: Fig. 5b, the four Q-values at each step (top) and the
-//!   same values sorted descending (bottom).
+//!   rate (viridis), with axes and a colour bar.
 //! * [`bar_chart`]: one horizontal [`Bar`] per configuration with an error bar
 //!   and an optional marker for the report's value.
 //!
-//! Every function returns the bytes of an RGB PNG and never touches the file
-//! system; the caller decides where the bytes go. Text uses the bundled DejaVu
-//! Sans, registered once as `"sans-serif"` (the machine has no system fonts).
-//! Values that are not finite are skipped (a line breaks there); inputs with
-//! nothing drawable give an `Err`. Each function's doc says which is which.
-//! Lines and bands are clipped to the plotting area by this module, because
-//! plotters itself draws out-of-range values over the axes and margins.
+//! Every function returns a [`Figure`] (SVG text and PNG bytes) and never
+//! touches the file system; [`Figure::save`] writes both atomically. Text is
+//! laid out with the bundled DejaVu Sans (registered as `"sans-serif"`; the
+//! machine has no system fonts) and is real `<text>` in the SVG; the PNG
+//! renders it with the same font, shaped and kerned by resvg. (plotters' own
+//! bitmap text drops each glyph's left side bearing, which spaced letters
+//! unevenly: "su ccess".) Lines use the Okabe-Ito palette ([`OKABE_ITO`]),
+//! maps viridis ([`map_color`]). Values that are not finite are skipped (a
+//! line breaks there); values beyond an axis range are drawn at its edge;
+//! inputs with nothing drawable give an `Err`.
 
+use std::path::Path;
 use std::sync::OnceLock;
 
 use anyhow::{bail, ensure, Context, Result};
 use glam::IVec2;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
-use plotters::coord::{CoordTranslate, Shift};
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
+use resvg::{tiny_skia, usvg};
 use serde::{Deserialize, Serialize};
+
+/// A drawn figure: the same drawing as SVG text and as an RGB PNG.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Figure {
+    /// The SVG document (text as `<text>` elements in `sans-serif`).
+    pub svg: String,
+    /// The PNG bytes, rasterized from `svg`.
+    pub png: Vec<u8>,
+    /// Width and height in pixels (of both).
+    pub size: (u32, u32),
+}
+
+impl Figure {
+    /// Writes the PNG to `png_path` and the SVG beside it (same name, `.svg`),
+    /// each atomically (temporary file and rename).
+    pub fn save(&self, png_path: &Path) -> Result<()> {
+        let svg_path = png_path.with_extension("svg");
+        for (p, bytes) in [(png_path, &self.png[..]), (&svg_path, self.svg.as_bytes())] {
+            worldgen::fsutil::write_atomic(p, bytes)
+                .with_context(|| format!("cannot write {}", p.display()))?;
+        }
+        Ok(())
+    }
+}
+
+/// How a [`Series`] is drawn.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Stroke {
+    /// A solid line.
+    #[default]
+    Solid,
+    /// A dashed line (10 px dashes, 6 px gaps).
+    Dashed,
+    /// A dotted line (2 px dots, 4 px gaps).
+    Dotted,
+    /// A line of long dashes (20 px dashes, 5 px gaps).
+    LongDash,
+    /// No line: a hollow triangle at each point.
+    Marker,
+}
 
 /// One line of a chart, with an optional shaded band around it.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Series {
-    /// Legend label.
+    /// Legend label of the line.
     pub label: String,
     /// `(x, y)` points; drawn in x order, breaking the line at non-finite y.
     pub points: Vec<(f64, f64)>,
-    /// Optional band as `(x, lo, hi)`, e.g. mean ± standard deviation; drawn
+    /// Optional band as `(x, lo, hi)`, e.g. a 95% bootstrap interval; drawn
     /// in x order, breaking at non-finite bounds (`lo > hi` is swapped).
     pub band: Option<Vec<(f64, f64, f64)>>,
+    /// Legend label of the band (its own entry, saying what the band is);
+    /// `None` gives the band no entry of its own.
+    #[serde(default)]
+    pub band_label: Option<String>,
+    /// Index into the line colours ([`line_color`]); `None` takes the
+    /// series' position in the chart.
+    #[serde(default)]
+    pub color: Option<usize>,
+    /// Line style.
+    #[serde(default)]
+    pub stroke: Stroke,
 }
 
-/// One bar of [`bar_chart`]: a measured value, its interval and, optionally,
+/// One bar of [`bar_chart`]: a measured value, its error bar and, optionally,
 /// the value the report gives for the same configuration.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Bar {
@@ -60,6 +120,73 @@ pub struct Bar {
     pub reference: Option<f64>,
 }
 
+/// The Okabe-Ito colour-blind-safe palette (Okabe & Ito 2008, "Color
+/// Universal Design"), in its published order, as 8-bit sRGB.
+pub const OKABE_ITO: [(&str, RGBColor); 8] = [
+    ("black", RGBColor(0x00, 0x00, 0x00)),
+    ("orange", RGBColor(0xE6, 0x9F, 0x00)),
+    ("sky blue", RGBColor(0x56, 0xB4, 0xE9)),
+    ("bluish green", RGBColor(0x00, 0x9E, 0x73)),
+    ("yellow", RGBColor(0xF0, 0xE4, 0x42)),
+    ("blue", RGBColor(0x00, 0x72, 0xB2)),
+    ("vermillion", RGBColor(0xD5, 0x5E, 0x00)),
+    ("reddish purple", RGBColor(0xCC, 0x79, 0xA7)),
+];
+
+/// The order lines take colours from [`OKABE_ITO`]: blue, orange, bluish
+/// green, vermillion, reddish purple, sky blue, black, yellow (the yellow,
+/// weakest on white, last).
+const LINE_ORDER: [usize; 8] = [5, 1, 3, 6, 7, 2, 0, 4];
+
+/// The colour of line `i` (cycling through the 8 Okabe-Ito colours).
+pub fn line_color(i: usize) -> RGBColor {
+    OKABE_ITO[LINE_ORDER[i % LINE_ORDER.len()]].1
+}
+
+/// The viridis colour of a rate in [0, 1] (clamped; not finite is 0), from
+/// the `colorous` crate's table of matplotlib's viridis.
+pub fn map_color(rate: f64) -> RGBColor {
+    let r = if rate.is_finite() {
+        rate.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let c = colorous::VIRIDIS.eval_continuous(r);
+    RGBColor(c.r, c.g, c.b)
+}
+
+/// Mean over seeds at each x with a 95% bootstrap interval of that mean
+/// (2000 resamples of the seeds with replacement, [`crate::stats`], each x
+/// seeded with `seed + index`): returns the line and its band. Non-finite
+/// values are left out; an x with no value is skipped.
+pub fn bootstrap_mean(per_x: &[(f64, Vec<f64>)], seed: u64) -> (Vec<Pt>, Vec<(f64, f64, f64)>) {
+    let mean = |v: &[f64]| crate::stats::mean_std(v).0;
+    let mut line = Vec::new();
+    let mut band = Vec::new();
+    for (i, (x, values)) in per_x.iter().enumerate() {
+        let v: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
+        if v.is_empty() {
+            continue;
+        }
+        let (lo, hi) = crate::stats::stratified_bootstrap_ci(
+            std::slice::from_ref(&v),
+            mean,
+            seed.wrapping_add(i as u64),
+        );
+        line.push((*x, mean(&v)));
+        band.push((*x, lo, hi));
+    }
+    (line, band)
+}
+
+/// The legend label of a band from [`bootstrap_mean`] over `n` seeds.
+pub fn bootstrap_label(n: usize) -> String {
+    format!(
+        "95% bootstrap CI of the mean over {n} seed{}",
+        if n == 1 { "" } else { "s" }
+    )
+}
+
 const FONT: &str = "sans-serif";
 const TITLE_FONT: u32 = 22;
 const LABEL_FONT: u32 = 15;
@@ -70,39 +197,34 @@ const LEGEND_GAP: i32 = 26;
 const SWATCH_W: i32 = 28;
 const TITLE_H: u32 = 36;
 const LINE_WIDTH: u32 = 2;
-const BAND_ALPHA: f64 = 0.2;
+const BAND_ALPHA: f64 = 0.25;
 const CHART_SIZE: (u32, u32) = (900, 500);
-const QVALUE_SIZE: (u32, u32) = (900, 760);
+const CURVE_SIZE: (u32, u32) = (900, 640);
+const QVALUE_SIZE: (u32, u32) = (900, 560);
 const MAX_PIXELS: u64 = 64 * 1024 * 1024;
 const MAX_BARS: usize = 100;
+/// Margin around a chart and the sizes of its label areas, in pixels.
+const MARGIN: u32 = 12;
+const X_AREA: u32 = 48;
+const Y_AREA: u32 = 78;
 
 const GRID_BOLD: RGBColor = RGBColor(215, 215, 215);
 const GRID_LIGHT: RGBColor = RGBColor(240, 240, 240);
-/// Line colours, in the order series are given (the "tab10" palette).
-const PALETTE: [RGBColor; 10] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
-    RGBColor(188, 189, 34),
-    RGBColor(23, 190, 207),
-];
-/// Sorted Q-values: best (darkest) to worst (lightest).
-const RANK_COLORS: [RGBColor; 4] = [
-    RGBColor(8, 48, 107),
-    RGBColor(33, 113, 181),
-    RGBColor(107, 174, 214),
-    RGBColor(166, 206, 227),
-];
-const PATH_COLOR: RGBColor = RGBColor(30, 144, 255);
-const VIEW_COLOR: RGBColor = RGBColor(255, 215, 0);
-const START_COLOR: RGBColor = RGBColor(0, 200, 0);
-const END_COLOR: RGBColor = RGBColor(230, 0, 0);
 const REFERENCE_COLOR: RGBColor = RGBColor(20, 20, 20);
+const MUTED: RGBColor = RGBColor(110, 110, 110);
+/// Map figures: background, path and target cells.
+const MAP_BACKGROUND: RGBColor = RGBColor(0, 0, 0);
+const MAP_PATH: RGBColor = RGBColor(150, 150, 150);
+const MAP_TARGET: RGBColor = RGBColor(255, 255, 255);
+const START_MAP_BACKGROUND: RGBColor = RGBColor(235, 235, 235);
+const START_MAP_TARGET: RGBColor = RGBColor(0, 0, 0);
+/// Fig. 5a colours (Okabe-Ito: orange path, sky blue views, bluish green
+/// start, vermillion end).
+const PATH_COLOR: RGBColor = OKABE_ITO[1].1;
+const VIEW_COLOR: RGBColor = OKABE_ITO[2].1;
+const START_COLOR: RGBColor = OKABE_ITO[3].1;
+const END_COLOR: RGBColor = OKABE_ITO[6].1;
+/// The agent's actions by index (`worldgen::task::Action`).
 const ACTION_NAMES: [&str; 4] = ["up", "down", "left", "right"];
 
 /// Starts a mesh with the module's fonts and grid colours.
@@ -120,96 +242,95 @@ macro_rules! styled_mesh {
     }};
 }
 
-type Root<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
-type Pt = (f64, f64);
+type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+/// A point `(x, y)`.
+pub type Pt = (f64, f64);
 
-/// Fig. 4: success against training episode on the left axis (fixed range
-/// 0..1) and, when `right` is given, steps on a secondary right axis whose
-/// range starts at 0 (or below, for negative values) and fits the data.
-///
-/// Each series is a line with its band shaded; the legend sits above the
-/// chart and marks the right series "(right axis)". The figure is 900 x 500.
+/// Fig. 4: two panels over a shared episode axis, 900 x 640: `success` on
+/// top (axis fixed to 0..1) and, when given, `steps` below (axis from 0, or
+/// below for negative values, fitted to the data). Each series is a line
+/// with its band shaded; the legend above the panels gives each line and
+/// band its entry ([`Series::band_label`]).
 ///
 /// Degenerate input: a series with no finite point (empty, or all NaN) is an
 /// `Err`; a single point is drawn as a dot; a single x value gets an x range
-/// of ± 0.5 (or ± 10 %) around it; success values or bands outside 0..1 are
-/// clipped at the axis.
-pub fn learning_curve(title: &str, left: &Series, right: Option<&Series>) -> Result<Vec<u8>> {
-    let l = Prepared::new(left, &|_| true);
+/// of ± 0.5 (or ± 10 %) around it; values beyond an axis are drawn at its
+/// edge.
+pub fn learning_curve(title: &str, success: &Series, steps: Option<&Series>) -> Result<Figure> {
+    let top = Prepared::new(success, &|_| true);
     ensure!(
-        !l.is_empty(),
+        !top.is_empty(),
         "learning_curve: series {:?} has no finite point",
-        left.label
+        success.label
     );
-    let r = match right {
+    let bottom = match steps {
         Some(s) => {
             let p = Prepared::new(s, &|_| true);
             ensure!(
                 !p.is_empty(),
-                "learning_curve: right series {:?} has no finite point",
+                "learning_curve: steps series {:?} has no finite point",
                 s.label
             );
-            Some(p)
+            Some((s, p))
         }
         None => None,
     };
-    let (x0, x1) = union(l.x_extent(), r.as_ref().and_then(Prepared::x_extent))
+    let (x0, x1) = union(top.x_extent(), bottom.as_ref().and_then(|b| b.1.x_extent()))
         .context("learning_curve: no finite x")?;
-    let (x0, x1) = linear_axis(x0, x1, 0.0)?;
-    let steps = match &r {
-        Some(p) => {
-            let (lo, hi) = p.y_extent().context("learning_curve: no finite steps")?;
-            zero_based_axis(lo, hi)?
-        }
-        None => (0.0, 1.0),
-    };
-    let l = l.limited((0.0, 1.0));
-    let r = r.map(|p| p.limited(steps));
-    let (c_left, c_right) = (PALETTE[0], PALETTE[1]);
-    let mut items = vec![LegendItem::line(&left.label, c_left, l.has_band())];
-    if let (Some(s), Some(p)) = (right, &r) {
-        let label = format!("{} (right axis)", s.label);
-        items.push(LegendItem::line(&label, c_right, p.has_band()));
+    let x = linear_axis(x0, x1, 0.0)?;
+    let mut items = legend_items(success, 0, &top);
+    if let Some((s, p)) = &bottom {
+        items.extend(legend_items(s, 1, p));
     }
-    let (w, h) = CHART_SIZE;
+    let top_chart = LineChart {
+        x_label: if bottom.is_some() { "" } else { "episode" },
+        y_label: "success",
+        y: (0.0, 1.0),
+        series: vec![(top.limited((0.0, 1.0)), line_color(0), Stroke::Solid)],
+        marks: Vec::new(),
+        x_fmt: None,
+        hide_x_labels: bottom.is_some(),
+    };
+    let bottom_chart = match &bottom {
+        Some((_, p)) => {
+            let (lo, hi) = p.y_extent().context("learning_curve: no finite steps")?;
+            let y = zero_based_axis(lo, hi)?;
+            Some(LineChart {
+                x_label: "episode",
+                y_label: "steps",
+                y,
+                series: vec![(p.limited(y), line_color(1), Stroke::Solid)],
+                hide_x_labels: false,
+                ..top_chart.clone()
+            })
+        }
+        None => None,
+    };
+    let (w, h) = if bottom.is_some() {
+        CURVE_SIZE
+    } else {
+        CHART_SIZE
+    };
     render(w, h, |root| {
         let area = header(root, title, &items)?;
-        let mut chart = ChartBuilder::on(&area)
-            .margin(12)
-            .x_label_area_size(48)
-            .y_label_area_size(70)
-            .right_y_label_area_size(if r.is_some() { 78 } else { 0 })
-            .build_cartesian_2d(x0..x1, 0.0..1.0)?
-            .set_secondary_coord(x0..x1, steps.0..steps.1);
-        styled_mesh!(chart)
-            .x_desc("episode")
-            .y_desc("success")
-            .draw()?;
-        if r.is_some() {
-            chart
-                .configure_secondary_axes()
-                .label_style((FONT, LABEL_FONT))
-                .axis_desc_style((FONT, DESC_FONT))
-                .y_label_formatter(&tick_label)
-                .y_desc("steps")
-                .draw()?;
+        match &bottom_chart {
+            Some(b) => {
+                let (_, ah) = area.dim_in_pixel();
+                let (upper, lower) = area.split_vertically(ah * 11 / 20);
+                draw_line_chart(&upper, x.0..x.1, &top_chart)?;
+                draw_line_chart(&lower, x.0..x.1, b)
+            }
+            None => draw_line_chart(&area, x.0..x.1, &top_chart),
         }
-        draw_bands(root, chart.plotting_area(), &l, c_left)?;
-        if let Some(p) = &r {
-            draw_bands(root, chart.secondary_plotting_area(), p, c_right)?;
-        }
-        draw_lines(root, chart.plotting_area(), &l, c_left)?;
-        if let Some(p) = &r {
-            draw_lines(root, chart.secondary_plotting_area(), p, c_right)?;
-        }
-        Ok(())
     })
 }
 
 /// Several lines with their bands and a legend above the chart, 900 x 500.
 /// With `log_x` the x axis is logarithmic (e.g. number of training worlds);
-/// `y_range` fixes the y axis (lines and bands are clipped to it), otherwise
-/// it fits the data with 5 % padding.
+/// `y_range` fixes the y axis (values beyond it are drawn at its edge),
+/// otherwise it fits the data with 5 % padding. Each series takes the
+/// colour [`Series::color`] (default: its position) and stroke
+/// [`Series::stroke`].
 ///
 /// Degenerate input: no series, no finite point in any series, a `y_range`
 /// that is not finite and increasing, or (with `log_x`) no point with x > 0
@@ -224,7 +345,7 @@ pub fn multi_line(
     series: &[Series],
     log_x: bool,
     y_range: Option<(f64, f64)>,
-) -> Result<Vec<u8>> {
+) -> Result<Figure> {
     ensure!(!series.is_empty(), "multi_line: no series to draw");
     if let Some((lo, hi)) = y_range {
         ensure!(
@@ -246,123 +367,247 @@ pub fn multi_line(
         Some(r) => r,
         None => linear_axis(lo, hi, 0.05)?,
     };
-    let colored: Vec<(&Prepared, RGBColor)> = prepared
-        .iter()
-        .enumerate()
-        .map(|(i, p)| (p, PALETTE[i % PALETTE.len()]))
-        .collect();
-    let items: Vec<LegendItem> = series
-        .iter()
-        .zip(&colored)
-        .map(|(s, &(p, c))| LegendItem::line(&s.label, c, p.has_band()))
-        .collect();
+    let mut items = Vec::new();
+    for (i, (s, p)) in series.iter().zip(&prepared).enumerate() {
+        items.extend(legend_items(s, i, p));
+    }
     let spec = LineChart {
         x_label,
         y_label,
         y,
-        series: colored,
+        series: series
+            .iter()
+            .zip(&prepared)
+            .enumerate()
+            .map(|(i, (s, p))| (p.limited(y), line_color(s.color.unwrap_or(i)), s.stroke))
+            .collect(),
         marks: Vec::new(),
         x_fmt: None,
+        hide_x_labels: false,
     };
-    let (w, h) = CHART_SIZE;
+    // 900 x 500 up to two legend rows; the chart keeps its height beyond
+    let w = CHART_SIZE.0;
+    let h = (CHART_SIZE.1 - TITLE_H - 6 - 2 * LEGEND_ROW) + header_height("x", &items, w)?;
+    let h = h.max(CHART_SIZE.1);
     render(w, h, |root| {
         let area = header(root, title, &items)?;
         if log_x {
             let (a, b) = log_axis(x0, x1)?;
-            draw_line_chart(root, &area, (a..b).log_scale(), &spec)
+            draw_line_chart(&area, (a..b).log_scale(), &spec)
         } else {
             let (a, b) = linear_axis(x0, x1, 0.0)?;
-            draw_line_chart(root, &area, a..b, &spec)
+            draw_line_chart(&area, a..b, &spec)
         }
     })
 }
 
-/// Fig. 5a: `world` drawn as an image, each pixel a `scale` x `scale` block
-/// in its gray level, with the agent's `path` as a blue line through the
-/// block centres, a green dot at `path[0]`, a red dot at its last position,
-/// and a dotted yellow outline of the `view` x `view` window centred on each
-/// position in `views_at` (for an even `view`, the window starts `view / 2`
-/// before the position). The image is `width * scale` x `height * scale`,
-/// with no axes or margins.
+/// The size of a map figure's chart around a `ww` x `wh` world at `scale`
+/// pixels a cell: the plotting area is exactly the map.
+fn map_chart_size(ww: u32, wh: u32, scale: u32) -> Result<(u32, u32)> {
+    let big = || format!("the map ({ww} x {wh}) at scale {scale} is too large");
+    let w = ww.checked_mul(scale).with_context(big)?;
+    let h = wh.checked_mul(scale).with_context(big)?;
+    let w = w.checked_add(2 * MARGIN + Y_AREA - 20).with_context(big)?;
+    let h = h.checked_add(2 * MARGIN + X_AREA).with_context(big)?;
+    pixel_bytes(w, h)?;
+    Ok((w, h))
+}
+
+/// Draws the cells of `world` (other than the background, drawn as one
+/// rectangle) as rectangles in map coordinates, merging runs of equal cells
+/// in a row; `color` gives each cell's colour (`None`: background).
+fn draw_cells(
+    plot: &MapPlot<'_>,
+    world: &worldgen::World,
+    background: RGBColor,
+    color: &dyn Fn(worldgen::Cell) -> Option<RGBColor>,
+) -> Result<()> {
+    let (ww, wh) = (f64::from(world.width()), f64::from(world.height()));
+    plot.draw(&Rectangle::new([(0.0, 0.0), (ww, wh)], background.filled()))?;
+    if world.width() == 0 {
+        return Ok(());
+    }
+    for (y, row) in world.cells().chunks(world.width() as usize).enumerate() {
+        let mut x = 0;
+        while x < row.len() {
+            let mut end = x + 1;
+            while end < row.len() && row[end] == row[x] {
+                end += 1;
+            }
+            if let Some(c) = color(row[x]) {
+                let (y0, y1) = (wh - y as f64, wh - y as f64 - 1.0);
+                let r = [(x as f64, y0), (end as f64, y1)];
+                plot.draw(&Rectangle::new(r, c.filled()))?;
+            }
+            x = end;
+        }
+    }
+    Ok(())
+}
+
+/// A chart whose plotting area is the map (x right, y down, 1 unit a cell),
+/// with pixel axes labelled "x" and "y".
+fn map_chart<'a, 'b>(
+    area: &'a Area<'b>,
+    world: &worldgen::World,
+) -> Result<ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>> {
+    let (ww, wh) = (f64::from(world.width()), f64::from(world.height()));
+    let mut chart = ChartBuilder::on(area)
+        .margin(MARGIN)
+        .x_label_area_size(X_AREA)
+        .y_label_area_size(Y_AREA - 20)
+        .build_cartesian_2d(0.0..ww.max(1.0), 0.0..wh.max(1.0))?;
+    // y grows downwards, as in the world's pixels
+    let flip = move |v: &f64| fmt_tick(wh - v);
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .label_style((FONT, LABEL_FONT))
+        .axis_desc_style((FONT, DESC_FONT))
+        .x_label_formatter(&tick_label)
+        .y_label_formatter(&flip)
+        .x_desc("x (pixels)")
+        .y_desc("y (pixels)")
+        .draw()?;
+    Ok(chart)
+}
+
+/// The centre of cell `p` in map-chart coordinates, kept inside the map.
+fn cell_centre(p: IVec2, world: &worldgen::World) -> Pt {
+    let (ww, wh) = (f64::from(world.width()), f64::from(world.height()));
+    let x = (f64::from(p.x) + 0.5).clamp(0.0, ww);
+    let y = (f64::from(p.y) + 0.5).clamp(0.0, wh);
+    (x, wh - y)
+}
+
+/// Fig. 5a: `world` (background black, path gray, target white; `scale`
+/// pixels a cell, with pixel axes) with the agent's `path` as an orange line
+/// through the cell centres, a bluish green circle at the start, a
+/// vermillion square at the end, and at step 0, every `every`-th step and
+/// the last step a dotted sky blue outline of the `view` x `view` window
+/// centred there (for an even `view`, the window starts `view / 2` before
+/// the position) and the step number. A legend sits above the map and
+/// `caption` (e.g. seed, test set, outcome and steps) below it.
 ///
-/// Degenerate input: `scale == 0` or an image over 64 Mi pixels is an `Err`.
-/// An empty path draws no line and no dots; a one-position path draws only
-/// the start dot (it covers the end dot). Positions off the map (one step
-/// off, after the agent left it, or further) are clipped, so a path ending
-/// one step off the map shows half its red dot at the map's edge.
-/// `view == 0` draws no windows.
+/// Degenerate input: `scale == 0` or an image over 64 Mi pixels is an
+/// `Err`. An empty path draws no line and no markers; positions off the map
+/// are drawn at its edge. `view == 0` draws no windows; `every == 0` marks
+/// only the first and last step.
 pub fn path_figure(
     world: &worldgen::World,
     path: &[IVec2],
-    views_at: &[IVec2],
+    every: usize,
     view: u32,
     scale: u32,
-) -> Result<Vec<u8>> {
+    caption: &str,
+) -> Result<Figure> {
     ensure!(scale >= 1, "path_figure: scale must be at least 1");
-    let (ww, wh) = (world.width(), world.height());
-    let w = ww
-        .checked_mul(scale)
-        .with_context(|| format!("path_figure: {ww} x scale {scale} overflows"))?;
-    let h = wh
-        .checked_mul(scale)
-        .with_context(|| format!("path_figure: {wh} x scale {scale} overflows"))?;
-    let mut buf = vec![0u8; pixel_bytes(w, h)?];
-    let (s, row_bytes) = (scale as usize, w as usize * 3);
-    if ww > 0 {
-        for (y, cells) in world.cells().chunks(ww as usize).enumerate() {
-            let first = y * s * row_bytes;
-            let (row, rest) = buf[first..first + s * row_bytes].split_at_mut(row_bytes);
-            for (x, cell) in cells.iter().enumerate() {
-                row[x * s * 3..(x + 1) * s * 3].fill(world.level_of(*cell));
-            }
-            for copy in rest.chunks_mut(row_bytes) {
-                copy.copy_from_slice(row);
-            }
+    let (cw, ch) = map_chart_size(world.width(), world.height(), scale)?;
+    let mut items = vec![
+        LegendItem::new("path", PATH_COLOR, Swatch::Line(Stroke::Solid)),
+        LegendItem::new("start", START_COLOR, Swatch::Circle),
+        LegendItem::new("end", END_COLOR, Swatch::Square),
+    ];
+    if view > 0 {
+        let label = if every > 0 {
+            format!("{view} x {view} view every {every} steps")
+        } else {
+            format!("{view} x {view} view")
+        };
+        items.push(LegendItem::new(
+            &label,
+            VIEW_COLOR,
+            Swatch::Line(Stroke::Dotted),
+        ));
+    }
+    let legend_h = legend_height(&items, cw)?;
+    let caption_h = if caption.is_empty() { 0 } else { 30 };
+    let h = ch + legend_h + caption_h;
+    let mut marked: Vec<usize> = (0..path.len())
+        .filter(|&t| t == 0 || (every > 0 && t % every == 0))
+        .collect();
+    if let Some(last) = path.len().checked_sub(1) {
+        if marked.last() != Some(&last) {
+            marked.push(last);
         }
     }
-    render_on(buf, w, h, |root| {
-        for &p in views_at {
-            dotted_square(root, p, view, scale, (w, h))?;
-        }
-        let sf = f64::from(scale);
-        let centre = |p: IVec2| {
-            (
-                f64::from(p.x) * sf + (sf - 1.0) / 2.0,
-                f64::from(p.y) * sf + (sf - 1.0) / 2.0,
-            )
+    let wh = f64::from(world.height());
+    render(cw, h, |root| {
+        let area = header(root, "", &items)?;
+        let (map_area, cap_area) = area.split_vertically(ch);
+        let chart = map_chart(&map_area, world)?;
+        let plot = chart.plotting_area();
+        let level = |c: worldgen::Cell| match c {
+            worldgen::Cell::Background => None,
+            worldgen::Cell::Path => Some(MAP_PATH),
+            worldgen::Cell::Target => Some(MAP_TARGET),
         };
-        let bounds = Rect {
-            x0: -sf,
-            y0: -sf,
-            x1: f64::from(w) + sf,
-            y1: f64::from(h) + sf,
-        };
-        let pts: Vec<Pt> = path.iter().map(|&p| centre(p)).collect();
-        let style = PATH_COLOR.stroke_width((scale / 3).max(1));
-        for part in clip_polyline(&pts, bounds) {
-            draw_polyline(root, &part, style)?;
-        }
-        let radius = f64::from(scale.clamp(3, 40));
-        let dot_area = bounds.grow(radius);
-        for (p, color) in [(path.last(), END_COLOR), (path.first(), START_COLOR)] {
-            if let Some(&p) = p {
-                let c = centre(p);
-                if dot_area.contains(c) {
-                    let c = px(c);
-                    root.draw(&Circle::new(c, radius as i32, color.filled()))?;
-                    root.draw(&Circle::new(c, radius as i32, BLACK.stroke_width(1)))?;
-                }
+        draw_cells(plot, world, MAP_BACKGROUND, &level)?;
+        let half = i64::from(view / 2);
+        let (ww, whi) = (i64::from(world.width()), i64::from(world.height()));
+        for &t in &marked {
+            if view == 0 {
+                break;
             }
+            let p = path[t];
+            let (l, tp) = (i64::from(p.x) - half, i64::from(p.y) - half);
+            let (r, b) = (l + i64::from(view), tp + i64::from(view));
+            let cx = |v: i64| v.clamp(0, ww) as f64;
+            let cy = |v: i64| wh - v.clamp(0, whi) as f64;
+            let square = [
+                (cx(l), cy(tp)),
+                (cx(r), cy(tp)),
+                (cx(r), cy(b)),
+                (cx(l), cy(b)),
+                (cx(l), cy(tp)),
+            ];
+            plot.draw(&DashedPathElement::new(
+                square,
+                3,
+                3,
+                VIEW_COLOR.stroke_width(2),
+            ))?;
+        }
+        let pts: Vec<Pt> = path.iter().map(|&p| cell_centre(p, world)).collect();
+        let style = PATH_COLOR.stroke_width((scale * 3 / 8).clamp(1, 5));
+        if pts.len() >= 2 {
+            plot.draw(&PathElement::new(pts.clone(), style))?;
+        }
+        // map_coordinate gives pixels of the whole figure: markers go on `root`
+        let r = (scale as i32).clamp(3, 12) / 2 + 2;
+        if let (Some(&first), Some(&last)) = (pts.first(), pts.last()) {
+            let (ex, ey) = plot.map_coordinate(&last);
+            let sq = [(ex - r, ey - r), (ex + r, ey + r)];
+            root.draw(&Rectangle::new(sq, END_COLOR.filled()))?;
+            root.draw(&Rectangle::new(sq, WHITE.stroke_width(1)))?;
+            let c = plot.map_coordinate(&first);
+            root.draw(&Circle::new(c, r, START_COLOR.filled()))?;
+            root.draw(&Circle::new(c, r, WHITE.stroke_width(1)))?;
+        }
+        let font = (FONT, LABEL_FONT).into_font().color(&WHITE);
+        for &t in &marked {
+            let (px, py) = plot.map_coordinate(&pts[t]);
+            let style = font.pos(Pos::new(HPos::Left, VPos::Bottom));
+            root.draw(&Text::new(t.to_string(), (px + r + 2, py - r - 1), style))?;
+        }
+        if !caption.is_empty() {
+            let (w, _) = cap_area.dim_in_pixel();
+            let style = (FONT, LEGEND_FONT)
+                .into_font()
+                .color(&BLACK)
+                .pos(Pos::new(HPos::Center, VPos::Top));
+            cap_area.draw(&Text::new(caption.to_string(), (w as i32 / 2, 4), style))?;
         }
         Ok(())
     })
 }
 
-/// Success from every start, over the world: each start cell filled with
-/// [`success_color`] of its rate (0 red, 0.5 yellow, 1 green), other
-/// background cells black, path cells gray (a gray centre also marks a path
-/// cell that is a start), target cells white. Cells are `scale` pixels wide;
-/// a title and a colour bar take a strip across the top.
+/// Success from every start over the world: each start cell filled with the
+/// viridis colour ([`map_color`]) of its rate, other cells light gray
+/// (background), gray (path) or black (target); a gray centre marks a start
+/// on the path. Cells are `scale` pixels wide, with pixel axes; a colour bar
+/// labelled "success rate" stands right of the map, `title` and a legend of
+/// the cell colours above it.
 ///
 /// Degenerate input: `scale == 0`, `starts` and `rates` of different lengths,
 /// no starts, a start off the map, or an image over 64 Mi pixels is an `Err`;
@@ -373,7 +618,7 @@ pub fn start_map_figure(
     rates: &[f64],
     title: &str,
     scale: u32,
-) -> Result<Vec<u8>> {
+) -> Result<Figure> {
     ensure!(scale >= 1, "start_map_figure: scale must be at least 1");
     ensure!(
         starts.len() == rates.len(),
@@ -385,119 +630,82 @@ pub fn start_map_figure(
     if let Some(p) = starts.iter().find(|&&p| !world.contains(p)) {
         bail!("start_map_figure: start ({}, {}) is off the map", p.x, p.y);
     }
-    const HEAD: u32 = 96;
-    let (ww, wh) = (world.width(), world.height());
-    let map_w = ww
-        .checked_mul(scale)
-        .context("start_map_figure: the map is too large")?;
-    let w = map_w.max(420);
-    let map_h = wh
-        .checked_mul(scale)
-        .context("start_map_figure: the map is too large")?;
-    let h = map_h
-        .checked_add(HEAD)
-        .context("start_map_figure: the map is too large")?;
-    pixel_bytes(w, h)?;
-    let s = scale as i32;
-    let x0 = (w - map_w) as i32 / 2;
-    let y0 = HEAD as i32;
-    let cell = |p: IVec2, inset: i32| {
-        [
-            (x0 + p.x * s + inset, y0 + p.y * s + inset),
-            (x0 + (p.x + 1) * s - inset, y0 + (p.y + 1) * s - inset),
-        ]
-    };
+    const BAR_W: u32 = 120;
+    let (cw, ch) = map_chart_size(world.width(), world.height(), scale)?;
+    let items = [
+        LegendItem::new("background", START_MAP_BACKGROUND, Swatch::Square),
+        LegendItem::new("path", MAP_PATH, Swatch::Square),
+        LegendItem::new("target", START_MAP_TARGET, Swatch::Square),
+    ];
+    let w = (cw + BAR_W).max(480);
+    let head = header_height(title, &items, w)?;
+    let h = ch + head;
+    let x_off = (w - cw - BAR_W) as i32 / 2;
     render(w, h, |root| {
-        let style = (FONT, LEGEND_FONT + 2)
-            .into_font()
-            .color(&BLACK)
-            .pos(Pos::new(HPos::Center, VPos::Top));
-        root.draw(&Text::new(title.to_string(), (w as i32 / 2, 8), style))?;
-        // colour bar 0 .. 1
-        let (bx, bw, by) = (w as i32 / 2 - 150, 300, 40);
-        for i in 0..bw {
-            let c = success_color(f64::from(i) / f64::from(bw - 1));
-            root.draw(&Rectangle::new(
-                [(bx + i, by), (bx + i + 1, by + 16)],
-                c.filled(),
-            ))?;
-        }
-        root.draw(&Rectangle::new(
-            [(bx, by), (bx + bw, by + 16)],
-            BLACK.stroke_width(1),
-        ))?;
-        let label = (FONT, LABEL_FONT)
-            .into_font()
-            .color(&BLACK)
-            .pos(Pos::new(HPos::Center, VPos::Top));
-        for (v, t) in [(0.0, "0"), (0.5, "0.5"), (1.0, "1")] {
-            let x = bx + (v * f64::from(bw)) as i32;
-            root.draw(&Text::new(t.to_string(), (x, by + 20), label.clone()))?;
-        }
-        root.draw(&Rectangle::new(
-            [(x0, y0), (x0 + map_w as i32, y0 + map_h as i32)],
-            RGBColor(0, 0, 0).filled(),
-        ))?;
-        for p in world.points() {
-            let c = world.get(p);
-            if c != worldgen::Cell::Background {
-                let l = world.level_of(c);
-                root.draw(&Rectangle::new(cell(p, 0), RGBColor(l, l, l).filled()))?;
-            }
-        }
+        let area = header(root, title, &items)?;
+        let area = area.margin(0, 0, x_off, 0);
+        let (map_area, bar_area) = area.split_horizontally(cw);
+        let chart = map_chart(&map_area, world)?;
+        let plot = chart.plotting_area();
+        let level = |c: worldgen::Cell| match c {
+            worldgen::Cell::Background => None,
+            worldgen::Cell::Path => Some(MAP_PATH),
+            worldgen::Cell::Target => Some(START_MAP_TARGET),
+        };
+        draw_cells(plot, world, START_MAP_BACKGROUND, &level)?;
+        let wh = f64::from(world.height());
         for (&p, &r) in starts.iter().zip(rates) {
             if !r.is_finite() {
                 continue;
             }
-            root.draw(&Rectangle::new(cell(p, 0), success_color(r).filled()))?;
-            if world.get(p) == worldgen::Cell::Path && s >= 3 {
-                root.draw(&Rectangle::new(
-                    cell(p, s / 3),
-                    RGBColor(128, 128, 128).filled(),
-                ))?;
+            let (x, y) = (f64::from(p.x), wh - f64::from(p.y));
+            plot.draw(&Rectangle::new(
+                [(x, y), (x + 1.0, y - 1.0)],
+                map_color(r).filled(),
+            ))?;
+            if world.get(p) == worldgen::Cell::Path && scale >= 3 {
+                let (a, b) = (1.0 / 3.0, 2.0 / 3.0);
+                let inner = [(x + a, y - a), (x + b, y - b)];
+                plot.draw(&Rectangle::new(inner, RGBColor(128, 128, 128).filled()))?;
             }
+        }
+        let mut bar = ChartBuilder::on(&bar_area)
+            .margin(MARGIN)
+            .margin_left(16)
+            .x_label_area_size(X_AREA)
+            .right_y_label_area_size(70)
+            .build_cartesian_2d(0.0..1.0, 0.0..1.0)?
+            .set_secondary_coord(0.0..1.0, 0.0..1.0);
+        bar.configure_mesh().disable_mesh().disable_axes().draw()?;
+        bar.configure_secondary_axes()
+            .label_style((FONT, LABEL_FONT))
+            .axis_desc_style((FONT, DESC_FONT))
+            .y_desc("success rate")
+            .y_label_formatter(&tick_label)
+            .draw()?;
+        const STEPS: usize = 128;
+        for i in 0..STEPS {
+            let (a, b) = (i as f64 / STEPS as f64, (i + 1) as f64 / STEPS as f64);
+            let c = map_color((a + b) / 2.0);
+            bar.plotting_area()
+                .draw(&Rectangle::new([(0.0, a), (1.0, b)], c.filled()))?;
         }
         Ok(())
     })
 }
 
-/// The colour of a success rate: red (0) through yellow (0.5) to green (1),
-/// clamped to [0, 1].
-pub fn success_color(rate: f64) -> RGBColor {
-    const STOPS: [(f64, [f64; 3]); 3] = [
-        (0.0, [215.0, 48.0, 39.0]),
-        (0.5, [254.0, 224.0, 139.0]),
-        (1.0, [26.0, 152.0, 80.0]),
-    ];
-    let r = if rate.is_finite() {
-        rate.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let (a, b) = if r <= 0.5 {
-        (STOPS[0], STOPS[1])
-    } else {
-        (STOPS[1], STOPS[2])
-    };
-    let t = (r - a.0) / (b.0 - a.0);
-    let mix = |i: usize| (a.1[i] + (b.1[i] - a.1[i]) * t).round() as u8;
-    RGBColor(mix(0), mix(1), mix(2))
-}
-
-/// Fig. 5b, 900 x 760, two panels from `split_evenly((2, 1))`. Top: the four
-/// Q-values of `q` (up, down, left, right, by index as in `worldgen`'s
-/// actions) against the step index (0-based), with a black ring on the value
-/// of the chosen action `actions[t]`. Bottom: at each step the four values
-/// sorted descending (best to 4th), with the same rings, so a step where the
-/// chosen action is not the best (a random action) stands out.
+/// Fig. 5b, 900 x 560: the four Q-values of `q` (up, down, left, right: the
+/// agent's action order) against the step index (0-based) as Okabe-Ito
+/// lines, with a small dot on the chosen action's line at each step
+/// (`actions[t]`); below, a strip shows at each step the actions' rank
+/// order (best on top, as the report's Fig. 5b), the chosen one ringed.
 ///
 /// Degenerate input: no steps, no finite Q-value, more actions than steps, or
 /// an action index above 3 is an `Err`. Fewer actions than steps is allowed
-/// (e.g. no action at the final state): only the given steps are ringed.
-/// Non-finite Q-values are skipped (lines break; sorting ranks only the
-/// finite ones). A single step is drawn as dots; all-equal values get a y
-/// range of ± 0.5 (or ± 10 %).
-pub fn qvalue_figure(q: &[[f32; 4]], actions: &[usize]) -> Result<Vec<u8>> {
+/// (e.g. no action at the final state). Non-finite Q-values are skipped
+/// (lines break; ranks order only the finite ones). A single step is drawn
+/// as dots; all-equal values get a y range of ± 0.5 (or ± 10 %).
+pub fn qvalue_figure(title: &str, q: &[[f32; 4]], actions: &[usize]) -> Result<Figure> {
     ensure!(!q.is_empty(), "qvalue_figure: no steps");
     ensure!(
         actions.len() <= q.len(),
@@ -511,102 +719,110 @@ pub fn qvalue_figure(q: &[[f32; 4]], actions: &[usize]) -> Result<Vec<u8>> {
     let (lo, hi) = extent(q.iter().flatten().map(|&v| f64::from(v)))
         .context("qvalue_figure: no finite Q-value")?;
     let y = linear_axis(lo, hi, 0.05)?;
-    let (x0, x1) = linear_axis(0.0, (q.len() - 1) as f64, 0.0)?;
-    let column = |label: &str, f: &dyn Fn(&[f32; 4]) -> f64| {
-        let points = q.iter().enumerate().map(|(t, v)| (t as f64, f(v)));
-        let s = Series {
-            label: label.to_string(),
-            points: points.collect(),
-            band: None,
-        };
-        Prepared::new(&s, &|_| true)
-    };
-    let by_action: Vec<Prepared> = (0..4)
-        .map(|a| column(ACTION_NAMES[a], &|v| f64::from(v[a])))
-        .collect();
-    let rank_names = ["best", "2nd", "3rd", "4th"];
-    let by_rank: Vec<Prepared> = (0..4)
-        .map(|k| {
-            column(rank_names[k], &|v| {
-                let mut s: Vec<f64> = v
+    let (x0, x1) = linear_axis(-0.5, q.len() as f64 - 0.5, 0.0)?;
+    let lines: Vec<(Prepared, RGBColor, Stroke)> = (0..4)
+        .map(|a| {
+            let s = Series {
+                points: q
                     .iter()
-                    .map(|&x| f64::from(x))
-                    .filter(|x| x.is_finite())
-                    .collect();
-                s.sort_by(|a, b| b.total_cmp(a));
-                s.get(k).copied().unwrap_or(f64::NAN)
-            })
+                    .enumerate()
+                    .map(|(t, v)| (t as f64, f64::from(v[a])))
+                    .collect(),
+                ..Series::default()
+            };
+            (Prepared::new(&s, &|_| true), line_color(a), Stroke::Solid)
         })
         .collect();
-    let marks: Vec<Pt> = actions
+    let marks: Vec<(Pt, RGBColor)> = actions
         .iter()
         .enumerate()
-        .map(|(t, &a)| (t as f64, f64::from(q[t][a])))
-        .filter(|p| p.1.is_finite())
+        .map(|(t, &a)| ((t as f64, f64::from(q[t][a])), line_color(a)))
+        .filter(|(p, _)| p.1.is_finite())
         .collect();
-    let legend = |names: &[&str], colors: &[RGBColor]| {
-        let mut items: Vec<LegendItem> = names
-            .iter()
-            .zip(colors)
-            .map(|(n, &c)| LegendItem::line(n, c, false))
-            .collect();
-        items.push(LegendItem {
-            label: "chosen action".to_string(),
-            color: BLACK,
-            swatch: Swatch::Ring,
-        });
-        items
-    };
-    let top_items = legend(&ACTION_NAMES, &PALETTE[..4]);
-    let bottom_items = legend(&rank_names, &RANK_COLORS);
+    let mut items: Vec<LegendItem> = (0..4)
+        .map(|a| LegendItem::new(ACTION_NAMES[a], line_color(a), Swatch::Line(Stroke::Solid)))
+        .collect();
+    items.push(LegendItem::new(
+        "chosen action (dot on its line, ring in the rank strip)",
+        MUTED,
+        Swatch::Circle,
+    ));
     let step_fmt = |v: &f64| {
-        if (v - v.round()).abs() < 1e-9 {
+        if (v - v.round()).abs() < 1e-9 && *v >= 0.0 {
             format!("{}", v.round())
         } else {
             String::new()
         }
     };
-    let top = LineChart {
-        x_label: "step",
+    let chart = LineChart {
+        x_label: "",
         y_label: "Q-value",
         y,
-        series: by_action.iter().zip(PALETTE).collect(),
-        marks: marks.clone(),
-        x_fmt: Some(&step_fmt),
-    };
-    let bottom = LineChart {
-        y_label: "sorted Q-value",
-        series: by_rank.iter().zip(RANK_COLORS).collect(),
+        series: lines,
         marks,
-        ..top.clone()
+        x_fmt: Some(&step_fmt),
+        hide_x_labels: true,
     };
     let (w, h) = QVALUE_SIZE;
     render(w, h, |root| {
-        let panels = root.split_evenly((2, 1));
-        let area = header(&panels[0], "Q-values at each step", &top_items)?;
-        draw_line_chart(root, &area, x0..x1, &top)?;
-        let area = header(
-            &panels[1],
-            "Q-values sorted descending at each step",
-            &bottom_items,
-        )?;
-        draw_line_chart(root, &area, x0..x1, &bottom)
+        let area = header(root, title, &items)?;
+        let (_, ah) = area.dim_in_pixel();
+        let (upper, lower) = area.split_vertically(ah.saturating_sub(130));
+        draw_line_chart(&upper, x0..x1, &chart)?;
+        let mut strip = ChartBuilder::on(&lower)
+            .margin(MARGIN)
+            .margin_right(2 * MARGIN)
+            .x_label_area_size(X_AREA)
+            .y_label_area_size(Y_AREA)
+            .build_cartesian_2d(x0..x1, 0.5..4.5)?;
+        strip
+            .configure_mesh()
+            .disable_y_mesh()
+            .bold_line_style(GRID_BOLD)
+            .light_line_style(GRID_LIGHT)
+            .max_light_lines(4)
+            .label_style((FONT, LABEL_FONT))
+            .axis_desc_style((FONT, DESC_FONT))
+            .x_label_formatter(&step_fmt)
+            .y_labels(4)
+            .y_label_formatter(&|v: &f64| match v.round() as i64 {
+                4 => "best".to_string(),
+                1 => "worst".to_string(),
+                _ => String::new(),
+            })
+            .x_desc("step")
+            .y_desc("rank")
+            .draw()?;
+        let plot = strip.plotting_area();
+        for (t, v) in q.iter().enumerate() {
+            let mut order: Vec<usize> = (0..4).filter(|&a| v[a].is_finite()).collect();
+            order.sort_by(|&a, &b| v[b].total_cmp(&v[a]));
+            for (rank, &a) in order.iter().enumerate() {
+                let c = (t as f64, 4.0 - rank as f64);
+                plot.draw(&Circle::new(c, 3, line_color(a).filled()))?;
+                if actions.get(t) == Some(&a) {
+                    plot.draw(&Circle::new(c, 6, BLACK.stroke_width(1)))?;
+                }
+            }
+        }
+        Ok(())
     })
 }
 
 /// One horizontal bar per configuration (first bar at the top), 900 pixels
 /// wide and 40 pixels per bar tall (at least 300), with a black error bar
-/// from `lo` to `hi` and, where `reference` is `Some`, a dark diamond at the
-/// report's value (legend entry "report"). The value axis, labelled
-/// `y_label`, always includes 0; labels are written left of the bars, in a
-/// smaller font if long and cut with "…" if still longer than 40 % of the
-/// width.
+/// from `lo` to `hi` (legend entry `error_label`, which says what the error
+/// bars are; drawn only when some bar has one) and, where `reference` is
+/// `Some`, a dark diamond at the report's value (legend entry "report").
+/// The value axis, labelled `y_label`, always includes 0; labels are
+/// written left of the bars, in a smaller font if long and cut with "…" if
+/// still longer than 40 % of the width.
 ///
 /// Degenerate input: no bars or more than 100 is an `Err`. A non-finite
 /// `value` draws no bar and "n/a" instead; non-finite `lo` or `hi` draws no
 /// error bar (`lo > hi` is swapped); a non-finite reference draws no diamond.
 /// All-zero or all-NaN values give a 0..0.5 axis.
-pub fn bar_chart(title: &str, y_label: &str, bars: &[Bar]) -> Result<Vec<u8>> {
+pub fn bar_chart(title: &str, y_label: &str, error_label: &str, bars: &[Bar]) -> Result<Figure> {
     ensure!(!bars.is_empty(), "bar_chart: no bars to draw");
     ensure!(
         bars.len() <= MAX_BARS,
@@ -628,32 +844,21 @@ pub fn bar_chart(title: &str, y_label: &str, bars: &[Bar]) -> Result<Vec<u8>> {
     for l in &labels {
         label_w = label_w.max(label_font.box_size(l)?.0);
     }
-    let bar_color = PALETTE[0];
-    let mut items = vec![
-        LegendItem {
-            label: "measured".to_string(),
-            color: bar_color,
-            swatch: Swatch::Bar,
-        },
-        LegendItem {
-            label: "interval".to_string(),
-            color: BLACK,
-            swatch: Swatch::ErrorBar,
-        },
-    ];
+    let bar_color = line_color(0);
+    let mut items = vec![LegendItem::new("measured", bar_color, Swatch::Bar)];
+    let has_error = |b: &Bar| b.lo.is_finite() && b.hi.is_finite() && b.lo != b.hi;
+    if bars.iter().any(has_error) {
+        items.push(LegendItem::new(error_label, BLACK, Swatch::ErrorBar));
+    }
     if bars.iter().any(|b| b.reference.is_some_and(f64::is_finite)) {
-        items.push(LegendItem {
-            label: "report".to_string(),
-            color: REFERENCE_COLOR,
-            swatch: Swatch::Diamond,
-        });
+        items.push(LegendItem::new("report", REFERENCE_COLOR, Swatch::Diamond));
     }
     render(w, h, |root| {
         let area = header(root, title, &items)?;
         let mut chart = ChartBuilder::on(&area)
-            .margin(12)
+            .margin(MARGIN)
             .margin_right(28)
-            .x_label_area_size(48)
+            .x_label_area_size(X_AREA)
             .y_label_area_size(label_w + 16)
             .build_cartesian_2d(x0..x1, -0.5..(n as f64 - 0.5))?;
         styled_mesh!(chart)
@@ -681,11 +886,11 @@ pub fn bar_chart(title: &str, y_label: &str, bars: &[Bar]) -> Result<Vec<u8>> {
                 let (zx, zy) = plot.map_coordinate(&(0.0, yc));
                 let style = (FONT, LABEL_FONT)
                     .into_font()
-                    .color(&PALETTE[7])
+                    .color(&MUTED)
                     .pos(Pos::new(HPos::Left, VPos::Center));
                 root.draw(&Text::new("n/a", (zx + 6, zy), style))?;
             }
-            if b.lo.is_finite() && b.hi.is_finite() {
+            if has_error(b) {
                 let (a, c) = (b.lo.min(b.hi), b.lo.max(b.hi));
                 plot.draw(&PathElement::new([(a, yc), (c, yc)], error_style))?;
                 for x in [a, c] {
@@ -704,8 +909,8 @@ pub fn bar_chart(title: &str, y_label: &str, bars: &[Bar]) -> Result<Vec<u8>> {
 // ---------------------------------------------------------------------------
 // Rendering and encoding.
 
-/// Registers DejaVu Sans as "sans-serif" once; every later call reports the
-/// first call's outcome.
+/// Registers DejaVu Sans as "sans-serif" for plotters' text layout once;
+/// every later call reports the first call's outcome.
 fn ensure_font() -> Result<()> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
@@ -715,7 +920,22 @@ fn ensure_font() -> Result<()> {
     Ok(())
 }
 
-/// Bytes of a `w` x `h` RGB buffer, refusing empty and oversized images.
+/// resvg's options, with DejaVu Sans as its only font and as "sans-serif".
+fn svg_options() -> &'static usvg::Options<'static> {
+    static OPTIONS: OnceLock<usvg::Options<'static>> = OnceLock::new();
+    OPTIONS.get_or_init(|| {
+        let mut opt = usvg::Options {
+            font_family: "DejaVu Sans".to_string(),
+            ..usvg::Options::default()
+        };
+        let db = opt.fontdb_mut();
+        db.load_font_data(dejavu::sans::regular().to_vec());
+        db.set_sans_serif_family("DejaVu Sans");
+        opt
+    })
+}
+
+/// Checks a `w` x `h` figure is neither empty nor over the size limit.
 fn pixel_bytes(w: u32, h: u32) -> Result<usize> {
     ensure!(w > 0 && h > 0, "figure size {w}x{h} is empty");
     let n = u64::from(w) * u64::from(h);
@@ -726,29 +946,41 @@ fn pixel_bytes(w: u32, h: u32) -> Result<usize> {
     Ok(n as usize * 3)
 }
 
-/// Draws on a white `w` x `h` image and returns it as PNG bytes.
-fn render(w: u32, h: u32, draw: impl FnOnce(&Root<'_>) -> Result<()>) -> Result<Vec<u8>> {
-    let buf = vec![255u8; pixel_bytes(w, h)?];
-    render_on(buf, w, h, draw)
-}
-
-/// Draws on the RGB image `buf` (of `w` x `h`) and returns it as PNG bytes.
-fn render_on(
-    mut buf: Vec<u8>,
-    w: u32,
-    h: u32,
-    draw: impl FnOnce(&Root<'_>) -> Result<()>,
-) -> Result<Vec<u8>> {
+/// Draws on a white `w` x `h` SVG canvas and rasterizes the result.
+fn render(w: u32, h: u32, draw: impl FnOnce(&Area<'_>) -> Result<()>) -> Result<Figure> {
+    pixel_bytes(w, h)?;
     ensure_font()?;
+    let mut svg = String::new();
     {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+        root.fill(&WHITE)?;
         draw(&root)?;
         root.present().context("finishing the figure")?;
     }
+    let png = rasterize(&svg, w, h)?;
+    Ok(Figure {
+        svg,
+        png,
+        size: (w, h),
+    })
+}
+
+/// The SVG `svg` of `w` x `h` pixels as an RGB PNG, on white.
+fn rasterize(svg: &str, w: u32, h: u32) -> Result<Vec<u8>> {
+    let tree = usvg::Tree::from_str(svg, svg_options()).context("reading the figure's SVG")?;
+    let mut pixmap = tiny_skia::Pixmap::new(w, h).context("allocating the figure")?;
+    pixmap.fill(tiny_skia::Color::WHITE);
+    resvg::render(&tree, tiny_skia::Transform::default(), &mut pixmap.as_mut());
+    // opaque on white, so the premultiplied RGBA is plain RGB plus 255
+    let rgb: Vec<u8> = pixmap
+        .data()
+        .chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
     use image::ImageEncoder;
     let mut out = Vec::new();
     image::codecs::png::PngEncoder::new(&mut out)
-        .write_image(&buf, w, h, image::ExtendedColorType::Rgb8)
+        .write_image(&rgb, w, h, image::ExtendedColorType::Rgb8)
         .context("encoding the figure as PNG")?;
     Ok(out)
 }
@@ -856,6 +1088,7 @@ fn tick_label(v: &f64) -> String {
 
 /// A series reduced to what can be drawn: runs of consecutive finite points
 /// and band entries, in x order.
+#[derive(Clone)]
 struct Prepared {
     runs: Vec<Vec<Pt>>,
     bands: Vec<Vec<(f64, f64, f64)>>,
@@ -892,12 +1125,10 @@ impl Prepared {
         self.runs.is_empty() && self.bands.is_empty()
     }
 
-    /// The series with y values limited to 1000 spans beyond the axis range
-    /// `lo..hi`: far enough that clipped lines keep their direction, near
-    /// enough that plotters' pixel arithmetic does not overflow.
+    /// The series with y values limited to the axis range `lo..hi` (drawn
+    /// at its edge), so nothing is drawn over the axes or margins.
     fn limited(&self, (lo, hi): (f64, f64)) -> Prepared {
-        let m = (hi - lo) * 1000.0;
-        let c = |y: f64| y.clamp(lo - m, hi + m);
+        let c = |y: f64| y.clamp(lo, hi);
         Prepared {
             runs: self
                 .runs
@@ -951,307 +1182,96 @@ struct LineChart<'s> {
     x_label: &'s str,
     y_label: &'s str,
     y: (f64, f64),
-    series: Vec<(&'s Prepared, RGBColor)>,
-    /// Points ringed in black (chosen actions).
-    marks: Vec<Pt>,
+    /// Lines (already limited to `y`), their colours and strokes.
+    series: Vec<(Prepared, RGBColor, Stroke)>,
+    /// Small dots (chosen actions), in their colours.
+    marks: Vec<(Pt, RGBColor)>,
     /// x tick labels, instead of [`fmt_tick`].
     x_fmt: Option<&'s dyn Fn(&f64) -> String>,
+    /// No x tick labels (a panel above another that has them).
+    hide_x_labels: bool,
 }
 
-/// Draws a chart with axes, bands, lines and marks into `area`; `root` is the
-/// whole image, on which clipped elements are drawn in pixel coordinates.
-fn draw_line_chart<XS>(root: &Root<'_>, area: &Root<'_>, x: XS, spec: &LineChart) -> Result<()>
+type MapPlot<'a> = DrawingArea<SVGBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Draws a chart with axes, bands, lines and marks into `area`.
+fn draw_line_chart<XS>(area: &Area<'_>, x: XS, spec: &LineChart) -> Result<()>
 where
     XS: AsRangedCoord<Value = f64>,
     XS::CoordDescType: ValueFormatter<f64>,
 {
     let mut chart = ChartBuilder::on(area)
-        .margin(12)
-        .x_label_area_size(48)
-        .y_label_area_size(78)
+        .margin(MARGIN)
+        .margin_right(2 * MARGIN)
+        .x_label_area_size(if spec.hide_x_labels { 8 } else { X_AREA })
+        .y_label_area_size(Y_AREA)
         .build_cartesian_2d(x, spec.y.0..spec.y.1)?;
+    let hide = |_: &f64| String::new();
     let mut mesh = styled_mesh!(chart);
     mesh.x_desc(spec.x_label).y_desc(spec.y_label);
     if let Some(f) = spec.x_fmt {
         mesh.x_label_formatter(f);
     }
+    if spec.hide_x_labels {
+        mesh.x_label_formatter(&hide);
+    }
     mesh.draw()?;
     let plot = chart.plotting_area();
-    let series: Vec<(Prepared, RGBColor)> = spec
-        .series
-        .iter()
-        .map(|&(p, c)| (p.limited(spec.y), c))
-        .collect();
-    for (p, c) in &series {
-        draw_bands(root, plot, p, *c)?;
-    }
-    for (p, c) in &series {
-        draw_lines(root, plot, p, *c)?;
-    }
-    let r = Rect::of(plot);
-    for &m in &spec.marks {
-        let c = to_f(plot.map_coordinate(&m));
-        if r.contains(c) {
-            root.draw(&Circle::new(px(c), 6, BLACK.stroke_width(2)))?;
-        }
-    }
-    Ok(())
-}
-
-/// Fills the bands of `s`, clipped to the plotting area `plot`.
-fn draw_bands<CT>(
-    root: &Root<'_>,
-    plot: &DrawingArea<BitMapBackend<'_>, CT>,
-    s: &Prepared,
-    color: RGBColor,
-) -> Result<()>
-where
-    CT: CoordTranslate<From = Pt>,
-{
-    let r = Rect::of(plot);
-    let map = |x: f64, y: f64| to_f(plot.map_coordinate(&(x, y)));
-    for band in &s.bands {
-        if let [(x, lo, hi)] = band[..] {
-            if let Some((a, b)) = clip_segment(map(x, lo), map(x, hi), r) {
-                draw_polyline(root, &[a, b], color.mix(0.5).stroke_width(LINE_WIDTH))?;
+    for (p, c, _) in &spec.series {
+        for band in &p.bands {
+            if let [(x, lo, hi)] = band[..] {
+                plot.draw(&PathElement::new(
+                    [(x, lo), (x, hi)],
+                    c.mix(0.5).stroke_width(LINE_WIDTH),
+                ))?;
+                continue;
             }
-            continue;
-        }
-        let mut poly: Vec<Pt> = band.iter().map(|&(x, _, hi)| map(x, hi)).collect();
-        poly.extend(band.iter().rev().map(|&(x, lo, _)| map(x, lo)));
-        let clipped: Vec<(i32, i32)> = clip_polygon(&poly, r).into_iter().map(px).collect();
-        if clipped.len() >= 3 {
-            root.draw(&Polygon::new(clipped, color.mix(BAND_ALPHA).filled()))?;
+            let mut poly: Vec<Pt> = band.iter().map(|&(x, _, hi)| (x, hi)).collect();
+            poly.extend(band.iter().rev().map(|&(x, lo, _)| (x, lo)));
+            plot.draw(&Polygon::new(poly, c.mix(BAND_ALPHA).filled()))?;
         }
     }
-    Ok(())
-}
-
-/// Draws the lines of `s` (dots for isolated points), clipped to `plot`.
-fn draw_lines<CT>(
-    root: &Root<'_>,
-    plot: &DrawingArea<BitMapBackend<'_>, CT>,
-    s: &Prepared,
-    color: RGBColor,
-) -> Result<()>
-where
-    CT: CoordTranslate<From = Pt>,
-{
-    let r = Rect::of(plot);
-    for run in &s.runs {
-        let pts: Vec<Pt> = run.iter().map(|p| to_f(plot.map_coordinate(p))).collect();
-        if let [p] = pts[..] {
-            if r.contains(p) {
-                root.draw(&Circle::new(px(p), 4, color.filled()))?;
-            }
-            continue;
-        }
-        for part in clip_polyline(&pts, r) {
-            draw_polyline(root, &part, color.stroke_width(LINE_WIDTH))?;
-        }
-    }
-    Ok(())
-}
-
-/// Draws a polyline in pixel coordinates, dropping repeated pixels (plotters
-/// turns a zero-length segment of a wide line into a spike to the origin).
-fn draw_polyline(root: &Root<'_>, pts: &[Pt], style: ShapeStyle) -> Result<()> {
-    let mut px_pts: Vec<(i32, i32)> = pts.iter().map(|&p| px(p)).collect();
-    px_pts.dedup();
-    if px_pts.len() >= 2 {
-        root.draw(&PathElement::new(px_pts, style))?;
-    }
-    Ok(())
-}
-
-// ---------------------------------------------------------------------------
-// Pixel geometry and clipping.
-
-/// A rectangle in pixel coordinates, edges included.
-#[derive(Clone, Copy, Debug)]
-struct Rect {
-    x0: f64,
-    y0: f64,
-    x1: f64,
-    y1: f64,
-}
-
-impl Rect {
-    /// The pixel rectangle of a drawing area.
-    fn of<CT: CoordTranslate>(area: &DrawingArea<BitMapBackend<'_>, CT>) -> Rect {
-        let (xr, yr) = area.get_pixel_range();
-        Rect {
-            x0: f64::from(xr.start),
-            y0: f64::from(yr.start),
-            x1: f64::from(xr.end),
-            y1: f64::from(yr.end),
-        }
-    }
-
-    fn contains(&self, p: Pt) -> bool {
-        (self.x0..=self.x1).contains(&p.0) && (self.y0..=self.y1).contains(&p.1)
-    }
-
-    fn grow(self, d: f64) -> Rect {
-        Rect {
-            x0: self.x0 - d,
-            y0: self.y0 - d,
-            x1: self.x1 + d,
-            y1: self.y1 + d,
-        }
-    }
-}
-
-fn to_f((x, y): (i32, i32)) -> Pt {
-    (f64::from(x), f64::from(y))
-}
-
-fn px((x, y): Pt) -> (i32, i32) {
-    (x.round() as i32, y.round() as i32)
-}
-
-/// The part of segment `a`-`b` inside `r` (Liang-Barsky), if any.
-fn clip_segment(a: Pt, b: Pt, r: Rect) -> Option<(Pt, Pt)> {
-    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-    let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for (p, q) in [
-        (-dx, a.0 - r.x0),
-        (dx, r.x1 - a.0),
-        (-dy, a.1 - r.y0),
-        (dy, r.y1 - a.1),
-    ] {
-        if p == 0.0 {
-            if q < 0.0 {
-                return None;
-            }
-        } else {
-            let t = q / p;
-            if p < 0.0 {
-                t0 = t0.max(t);
-            } else {
-                t1 = t1.min(t);
-            }
-            if t0 > t1 {
-                return None;
-            }
-        }
-    }
-    Some((
-        (a.0 + t0 * dx, a.1 + t0 * dy),
-        (a.0 + t1 * dx, a.1 + t1 * dy),
-    ))
-}
-
-/// The visible pieces of a polyline inside `r`.
-fn clip_polyline(pts: &[Pt], r: Rect) -> Vec<Vec<Pt>> {
-    let near = |a: Pt, b: Pt| (a.0 - b.0).abs() < 1e-6 && (a.1 - b.1).abs() < 1e-6;
-    let mut out = Vec::new();
-    let mut cur: Vec<Pt> = Vec::new();
-    for w in pts.windows(2) {
-        match clip_segment(w[0], w[1], r) {
-            Some((a, b)) => {
-                if !cur.last().is_some_and(|&l| near(l, a)) {
-                    if cur.len() >= 2 {
-                        out.push(std::mem::take(&mut cur));
-                    }
-                    cur.clear();
-                    cur.push(a);
+    for (p, c, stroke) in &spec.series {
+        let style = c.stroke_width(LINE_WIDTH);
+        for run in &p.runs {
+            if *stroke == Stroke::Marker {
+                for &pt in run {
+                    let tri = triangle(9);
+                    let shape = EmptyElement::at(pt)
+                        + Polygon::new(tri.clone(), c.filled())
+                        + PathElement::new(closed(tri), BLACK.stroke_width(1));
+                    plot.draw(&shape)?;
                 }
-                cur.push(b);
+                continue;
             }
-            None => {
-                if cur.len() >= 2 {
-                    out.push(std::mem::take(&mut cur));
+            if let [pt] = run[..] {
+                plot.draw(&Circle::new(pt, 4, c.filled()))?;
+                continue;
+            }
+            match dash(*stroke) {
+                None => plot.draw(&PathElement::new(run.clone(), style))?,
+                Some((d, g)) => {
+                    plot.draw(&DashedPathElement::new(run.iter().copied(), d, g, style))?
                 }
-                cur.clear();
             }
         }
     }
-    if cur.len() >= 2 {
-        out.push(cur);
-    }
-    out
-}
-
-/// A polygon clipped to `r` (Sutherland-Hodgman; `r` is convex, the polygon
-/// need not be).
-fn clip_polygon(poly: &[Pt], r: Rect) -> Vec<Pt> {
-    let at_x = |a: Pt, b: Pt, x: f64| (x, a.1 + (b.1 - a.1) * (x - a.0) / (b.0 - a.0));
-    let at_y = |a: Pt, b: Pt, y: f64| (a.0 + (b.0 - a.0) * (y - a.1) / (b.1 - a.1), y);
-    let p = clip_half(poly, |q| q.0 >= r.x0, |a, b| at_x(a, b, r.x0));
-    let p = clip_half(&p, |q| q.0 <= r.x1, |a, b| at_x(a, b, r.x1));
-    let p = clip_half(&p, |q| q.1 >= r.y0, |a, b| at_y(a, b, r.y0));
-    clip_half(&p, |q| q.1 <= r.y1, |a, b| at_y(a, b, r.y1))
-}
-
-/// One Sutherland-Hodgman step: keeps the part of `poly` where `inside`.
-fn clip_half(poly: &[Pt], inside: impl Fn(Pt) -> bool, cut: impl Fn(Pt, Pt) -> Pt) -> Vec<Pt> {
-    let mut out = Vec::with_capacity(poly.len() + 4);
-    for (i, &cur) in poly.iter().enumerate() {
-        let prev = poly[(i + poly.len() - 1) % poly.len()];
-        match (inside(prev), inside(cur)) {
-            (true, true) => out.push(cur),
-            (true, false) => out.push(cut(prev, cur)),
-            (false, true) => {
-                out.push(cut(prev, cur));
-                out.push(cur);
-            }
-            (false, false) => {}
-        }
-    }
-    out
-}
-
-/// A dotted outline of the `view` x `view` window around cell `p`, in an
-/// image of `size` pixels where a cell is `scale` pixels wide.
-fn dotted_square(root: &Root<'_>, p: IVec2, view: u32, scale: u32, size: (u32, u32)) -> Result<()> {
-    if view == 0 {
-        return Ok(());
-    }
-    let s = i64::from(scale);
-    let half = i64::from(view / 2);
-    let left = (i64::from(p.x) - half) * s;
-    let top = (i64::from(p.y) - half) * s;
-    let side = i64::from(view) * s;
-    let (right, bottom) = (left + side - 1, top + side - 1);
-    let t = if scale >= 6 { 2 } else { 1 };
-    let dash = (s / 2).max(2);
-    let (w, h) = (i64::from(size.0), i64::from(size.1));
-    let fill = |x0: i64, y0: i64, x1: i64, y1: i64| -> Result<()> {
-        let c = |v: i64, lim: i64| v.clamp(-1, lim + 1) as i32;
-        let r = [(c(x0, w), c(y0, h)), (c(x1 + 1, w), c(y1 + 1, h))];
-        root.draw(&Rectangle::new(r, VIEW_COLOR.filled()))?;
-        Ok(())
-    };
-    for y in [top, bottom - t + 1] {
-        if y + t > 0 && y < h {
-            for (a, b) in dashes(left, right, dash, w) {
-                fill(a, y, b, y + t - 1)?;
-            }
-        }
-    }
-    for x in [left, right - t + 1] {
-        if x + t > 0 && x < w {
-            for (a, b) in dashes(top, bottom, dash, h) {
-                fill(x, a, x + t - 1, b)?;
-            }
+    for &(m, c) in &spec.marks {
+        if (spec.y.0..=spec.y.1).contains(&m.1) {
+            plot.draw(&Circle::new(m, 3, c.filled()))?;
         }
     }
     Ok(())
 }
 
-/// Dashes of length `dash` with gaps of `dash` along `from..=to`, only those
-/// meeting `0..limit`.
-fn dashes(from: i64, to: i64, dash: i64, limit: i64) -> Vec<(i64, i64)> {
-    let period = 2 * dash;
-    let skip = if from < 0 { -from / period } else { 0 };
-    let mut out = Vec::new();
-    let mut a = from + skip * period;
-    while a <= to && a < limit {
-        out.push((a, (a + dash - 1).min(to)));
-        a += period;
+/// Dash and gap lengths (pixels) of a dashed stroke; `None` for solid lines.
+fn dash(stroke: Stroke) -> Option<(i32, i32)> {
+    match stroke {
+        Stroke::Solid | Stroke::Marker => None,
+        Stroke::Dashed => Some((10, 6)),
+        Stroke::Dotted => Some((2, 4)),
+        Stroke::LongDash => Some((20, 5)),
     }
-    out
 }
 
 // ---------------------------------------------------------------------------
@@ -1259,10 +1279,12 @@ fn dashes(from: i64, to: i64, dash: i64, limit: i64) -> Vec<(i64, i64)> {
 
 #[derive(Clone, Copy, Debug)]
 enum Swatch {
-    Line,
-    LineBand,
-    Ring,
+    Line(Stroke),
+    Band,
+    Circle,
+    Square,
     Diamond,
+    Triangle,
     Bar,
     ErrorBar,
 }
@@ -1274,8 +1296,7 @@ struct LegendItem {
 }
 
 impl LegendItem {
-    fn line(label: &str, color: RGBColor, band: bool) -> LegendItem {
-        let swatch = if band { Swatch::LineBand } else { Swatch::Line };
+    fn new(label: &str, color: RGBColor, swatch: Swatch) -> LegendItem {
         LegendItem {
             label: label.to_string(),
             color,
@@ -1284,25 +1305,58 @@ impl LegendItem {
     }
 }
 
-/// Draws `title` and a legend (centred rows, wrapped to the width) across
-/// the top of `area`; returns the area left below them.
-fn header<'a>(area: &Root<'a>, title: &str, items: &[LegendItem]) -> Result<Root<'a>> {
-    let (w, h) = area.dim_in_pixel();
+/// The legend entries of series `s` at position `i`: its line (or marker)
+/// and, when it has a band with a label, the band.
+fn legend_items(s: &Series, i: usize, p: &Prepared) -> Vec<LegendItem> {
+    let c = line_color(s.color.unwrap_or(i));
+    let swatch = match s.stroke {
+        Stroke::Marker => Swatch::Triangle,
+        st => Swatch::Line(st),
+    };
+    let mut items = vec![LegendItem::new(&s.label, c, swatch)];
+    if let (true, Some(b)) = (p.has_band(), &s.band_label) {
+        items.push(LegendItem::new(b, c, Swatch::Band));
+    }
+    items
+}
+
+/// Rows of the legend and each item's width, for a figure `w` wide.
+fn legend_rows(items: &[LegendItem], w: u32) -> Result<(Vec<Vec<usize>>, Vec<i32>)> {
+    ensure_font()?;
     let font = (FONT, LEGEND_FONT).into_font();
     let mut widths = Vec::with_capacity(items.len());
     for it in items {
         let (tw, _) = font.box_size(&it.label)?;
         widths.push(SWATCH_W + 8 + tw as i32);
     }
-    let rows = wrap(&widths, w as i32 - 20);
+    Ok((wrap(&widths, w as i32 - 20), widths))
+}
+
+/// Height of the legend alone (with its padding) in a figure `w` wide.
+fn legend_height(items: &[LegendItem], w: u32) -> Result<u32> {
+    header_height("", items, w)
+}
+
+/// Height of the title and legend strip of [`header`] in a figure `w` wide.
+fn header_height(title: &str, items: &[LegendItem], w: u32) -> Result<u32> {
+    let (rows, _) = legend_rows(items, w)?;
     let title_h = if title.is_empty() { 0 } else { TITLE_H };
     let top = title_h + rows.len() as u32 * LEGEND_ROW;
-    let top = if top > 0 { top + 6 } else { 0 };
+    Ok(if top > 0 { top + 6 } else { 0 })
+}
+
+/// Draws `title` and a legend (centred rows, wrapped to the width) across
+/// the top of `area`; returns the area left below them.
+fn header<'a>(area: &Area<'a>, title: &str, items: &[LegendItem]) -> Result<Area<'a>> {
+    let (w, h) = area.dim_in_pixel();
+    let (rows, widths) = legend_rows(items, w)?;
+    let top = header_height(title, items, w)?;
     ensure!(
         top <= h / 2,
         "the title and legend ({} rows) leave too little room for the chart",
         rows.len()
     );
+    let title_h = if title.is_empty() { 0 } else { TITLE_H };
     let (head, rest) = area.split_vertically(top);
     if !title.is_empty() {
         let style = (FONT, TITLE_FONT)
@@ -1311,6 +1365,7 @@ fn header<'a>(area: &Root<'a>, title: &str, items: &[LegendItem]) -> Result<Root
             .pos(Pos::new(HPos::Center, VPos::Top));
         head.draw(&Text::new(title.to_string(), (w as i32 / 2, 10), style))?;
     }
+    let font = (FONT, LEGEND_FONT).into_font();
     for (r, row) in rows.iter().enumerate() {
         let total =
             row.iter().map(|&i| widths[i]).sum::<i32>() + LEGEND_GAP * (row.len() as i32 - 1);
@@ -1351,24 +1406,40 @@ fn wrap(widths: &[i32], max: i32) -> Vec<Vec<usize>> {
 
 /// A legend swatch starting at `x`, centred on `yc`.
 fn draw_swatch(
-    area: &Root<'_>,
+    area: &Area<'_>,
     swatch: Swatch,
     color: RGBColor,
     (x, yc): (i32, i32),
 ) -> Result<()> {
     let line = [(x, yc), (x + SWATCH_W, yc)];
+    let style = color.stroke_width(LINE_WIDTH);
     match swatch {
-        Swatch::Line => area.draw(&PathElement::new(line, color.stroke_width(LINE_WIDTH)))?,
-        Swatch::LineBand => {
+        Swatch::Line(stroke) => match dash(stroke) {
+            None => area.draw(&PathElement::new(line, style))?,
+            Some((d, g)) => area.draw(&DashedPathElement::new(line, d.min(8), g, style))?,
+        },
+        Swatch::Band => {
             let r = [(x, yc - 7), (x + SWATCH_W, yc + 7)];
             area.draw(&Rectangle::new(r, color.mix(BAND_ALPHA).filled()))?;
-            area.draw(&PathElement::new(line, color.stroke_width(LINE_WIDTH)))?;
         }
-        Swatch::Ring => {
+        Swatch::Circle => {
             let c = (x + SWATCH_W / 2, yc);
-            area.draw(&Circle::new(c, 6, color.stroke_width(2)))?;
+            area.draw(&Circle::new(c, 6, color.filled()))?;
+        }
+        Swatch::Square => {
+            let (cx, r) = (x + SWATCH_W / 2, 6);
+            let sq = [(cx - r, yc - r), (cx + r, yc + r)];
+            area.draw(&Rectangle::new(sq, color.filled()))?;
+            area.draw(&Rectangle::new(sq, MUTED.stroke_width(1)))?;
         }
         Swatch::Diamond => diamond(area, (x + SWATCH_W / 2, yc), 8, color)?,
+        Swatch::Triangle => {
+            let tri = triangle(8);
+            let shape = EmptyElement::at((x + SWATCH_W / 2, yc))
+                + Polygon::new(tri.clone(), color.filled())
+                + PathElement::new(closed(tri), BLACK.stroke_width(1));
+            area.draw(&shape)?;
+        }
         Swatch::Bar => {
             let r = [(x + 4, yc - 7), (x + SWATCH_W - 4, yc + 7)];
             area.draw(&Rectangle::new(r, color.filled()))?;
@@ -1385,8 +1456,21 @@ fn draw_swatch(
     Ok(())
 }
 
+/// The corners of an upward triangle of "radius" `r` around (0, 0), pixels.
+fn triangle(r: i32) -> Vec<(i32, i32)> {
+    vec![(0, -r), (r * 7 / 8, r / 2), (-r * 7 / 8, r / 2)]
+}
+
+/// `pts` with the first point repeated at the end (a closed outline).
+fn closed(mut pts: Vec<(i32, i32)>) -> Vec<(i32, i32)> {
+    if let Some(&p) = pts.first() {
+        pts.push(p);
+    }
+    pts
+}
+
 /// A filled diamond of half-diagonal `r` with a white outline, centred on `c`.
-fn diamond(area: &Root<'_>, c: (i32, i32), r: i32, color: RGBColor) -> Result<()> {
+fn diamond(area: &Area<'_>, c: (i32, i32), r: i32, color: RGBColor) -> Result<()> {
     let pts = vec![
         (c.0, c.1 - r),
         (c.0 + r, c.1),
@@ -1433,10 +1517,39 @@ mod tests {
     use super::*;
     use worldgen::{Cell, World};
 
-    fn decode(png: &[u8]) -> image::RgbImage {
-        image::load_from_memory(png)
+    fn decode(fig: &Figure) -> image::RgbImage {
+        image::load_from_memory(&fig.png)
             .expect("the figure is a valid PNG")
             .to_rgb8()
+    }
+
+    /// The figure is a PNG and an SVG of `size`, and the SVG holds `texts`.
+    fn check_figure(fig: &Figure, size: (u32, u32), texts: &[&str]) -> image::RgbImage {
+        let img = decode(fig);
+        assert_eq!(img.dimensions(), size, "PNG size");
+        assert_eq!(fig.size, size);
+        let head = format!("<svg width=\"{}\" height=\"{}\"", size.0, size.1);
+        assert!(fig.svg.starts_with(&head), "{}", &fig.svg[..80]);
+        usvg::Tree::from_str(&fig.svg, svg_options()).expect("the SVG parses");
+        let found = svg_texts(&fig.svg);
+        for t in texts {
+            assert!(
+                found.iter().any(|f| f == t),
+                "SVG lacks text {t:?}: {found:?}"
+            );
+        }
+        img
+    }
+
+    /// The contents of the SVG's `<text>` elements, trimmed.
+    fn svg_texts(svg: &str) -> Vec<String> {
+        svg.split("<text")
+            .skip(1)
+            .filter_map(|t| {
+                let body = &t[t.find('>')? + 1..t.find("</text>")?];
+                Some(body.trim().to_string())
+            })
+            .collect()
     }
 
     fn near(p: &image::Rgb<u8>, c: RGBColor, tol: i32) -> bool {
@@ -1452,64 +1565,152 @@ mod tests {
         Series {
             label: label.to_string(),
             points,
-            band: None,
+            ..Series::default()
         }
     }
 
-    /// A rising success curve with a band, and a falling steps curve.
-    fn curves() -> (Series, Series) {
-        let xs: Vec<f64> = (0..=50).map(|i| f64::from(i) * 20.0).collect();
-        let succ: Vec<(f64, f64)> = xs
-            .iter()
-            .map(|&x| (x, 0.9 * (1.0 - (-x / 200.0).exp())))
+    /// 20 seeds' success and steps at 11 checkpoints, as a run has them.
+    fn seeds_per_checkpoint() -> (Vec<(f64, Vec<f64>)>, Vec<(f64, Vec<f64>)>) {
+        let xs = (0..=10).map(|i| f64::from(i) * 100.0);
+        let succ = xs
+            .clone()
+            .map(|x| {
+                let v = (0..20)
+                    .map(|s| (0.9 * (1.0 - (-x / 200.0).exp()) + 0.01 * f64::from(s % 7)).min(1.0))
+                    .collect();
+                (x, v)
+            })
             .collect();
-        let band = succ.iter().map(|&(x, y)| (x, y - 0.12, y + 0.12)).collect();
         let steps = xs
-            .iter()
-            .map(|&x| (x, 45.0 + 400.0 * (-x / 150.0).exp()))
+            .map(|x| {
+                let v = (0..20)
+                    .map(|s| 45.0 + 400.0 * (-x / 150.0).exp() + f64::from(s))
+                    .collect();
+                (x, v)
+            })
             .collect();
-        let mut left = series("success", succ);
-        left.band = Some(band);
-        (left, series("steps", steps))
+        (succ, steps)
+    }
+
+    fn curves() -> (Series, Series) {
+        let (succ, steps) = seeds_per_checkpoint();
+        let (points, band) = bootstrap_mean(&succ, 1);
+        let left = Series {
+            label: "success on standard".into(),
+            points,
+            band: Some(band),
+            band_label: Some(bootstrap_label(20)),
+            ..Series::default()
+        };
+        let (points, band) = bootstrap_mean(&steps, 1);
+        let right = Series {
+            label: "steps".into(),
+            points,
+            band: Some(band),
+            color: Some(1),
+            ..Series::default()
+        };
+        (left, right)
     }
 
     #[test]
-    fn learning_curve_draws_both_series_and_text() {
-        let (left, right) = curves();
-        let img = decode(&learning_curve("best agent", &left, Some(&right)).unwrap());
-        assert_eq!(img.dimensions(), CHART_SIZE);
-        assert!(count(&img, PALETTE[0], 20) > 300, "success line missing");
-        assert!(count(&img, PALETTE[1], 20) > 300, "steps line missing");
-        // band fill: the line colour at 20 % over white
-        let band = RGBColor(210, 228, 240);
-        assert!(count(&img, band, 6) > 2000, "success band missing");
-        // the title is text in the top rows
-        let dark = (0..img.width())
-            .flat_map(|x| (0..30).map(move |y| (x, y)))
-            .filter(|&(x, y)| img.get_pixel(x, y)[0] < 100)
-            .count();
-        assert!(dark > 50, "title text missing ({dark} dark pixels)");
+    fn okabe_ito_matches_its_published_values() {
+        let check = |name: &str, hex: u32| {
+            let (_, c) = OKABE_ITO.iter().find(|(n, _)| *n == name).unwrap();
+            let want = RGBColor((hex >> 16) as u8, (hex >> 8) as u8, hex as u8);
+            assert_eq!(*c, want, "{name}");
+        };
+        check("black", 0x000000);
+        check("orange", 0xE69F00);
+        check("sky blue", 0x56B4E9);
+        check("bluish green", 0x009E73);
+        check("yellow", 0xF0E442);
+        check("blue", 0x0072B2);
+        check("vermillion", 0xD55E00);
+        check("reddish purple", 0xCC79A7);
+        // the first lines are blue, orange, bluish green; colours cycle
+        assert_eq!(line_color(0), OKABE_ITO[5].1);
+        assert_eq!(line_color(1), OKABE_ITO[1].1);
+        assert_eq!(line_color(2), OKABE_ITO[3].1);
+        assert_eq!(line_color(8), line_color(0));
     }
 
     #[test]
-    fn learning_curve_clips_values_outside_success_range() {
-        // a band up to 5 and down to -5 must stay inside the plotting area:
-        // the top 60 rows (title and legend) have no band-coloured pixels
-        // away from the centred legend swatch.
-        let pts: Vec<(f64, f64)> = (0..20).map(|i| (f64::from(i), 0.5)).collect();
-        let mut s = series("s", pts.clone());
-        s.band = Some(pts.iter().map(|&(x, _)| (x, -5.0, 5.0)).collect());
-        let img = decode(&learning_curve("", &s, None).unwrap());
-        let band = RGBColor(210, 228, 240);
-        for y in 0..img.height() {
-            for x in 0..60 {
-                assert!(
-                    !near(img.get_pixel(x, y), band, 6),
-                    "band leaked to ({x}, {y})"
-                );
-            }
+    fn map_colour_is_matplotlib_viridis() {
+        // matplotlib's viridis: #440154 at 0, #21918c at 0.5, #fde725 at 1
+        let check = |rate: f64, hex: u32, tol: i32| {
+            let c = map_color(rate);
+            let want = [(hex >> 16) as u8, (hex >> 8) as u8, hex as u8];
+            let got = image::Rgb([c.0, c.1, c.2]);
+            let w = RGBColor(want[0], want[1], want[2]);
+            assert!(near(&got, w, tol), "{rate}: {c:?} vs {hex:06x}");
+        };
+        check(0.0, 0x440154, 0);
+        check(0.5, 0x21918c, 2);
+        check(1.0, 0xfde725, 0);
+        check(-3.0, 0x440154, 0);
+        check(7.0, 0xfde725, 0);
+        check(f64::NAN, 0x440154, 0);
+    }
+
+    #[test]
+    fn bootstrap_band_contains_the_mean_and_is_deterministic() {
+        let (succ, _) = seeds_per_checkpoint();
+        let (line, band) = bootstrap_mean(&succ, 9);
+        assert_eq!(line.len(), succ.len());
+        for ((x, m), (bx, lo, hi)) in line.iter().zip(&band) {
+            assert_eq!(x, bx);
+            assert!(lo <= m && m <= hi, "{x}: {lo} {m} {hi}");
         }
-        assert!(count(&img, band, 6) > 10_000);
+        // a spread-out checkpoint has a band of some width, narrower than the data
+        let (_, lo, hi) = band[5];
+        let (dmin, dmax) = extent(succ[5].1.iter().copied()).unwrap();
+        assert!(hi - lo > 0.0 && hi - lo < dmax - dmin);
+        assert_eq!(bootstrap_mean(&succ, 9), (line, band));
+        // NaN seeds are left out; a checkpoint with none is skipped
+        let (line, _) = bootstrap_mean(&[(0.0, vec![f64::NAN]), (1.0, vec![0.5, f64::NAN])], 1);
+        assert_eq!(line, vec![(1.0, 0.5)]);
+        assert_eq!(
+            bootstrap_label(1),
+            "95% bootstrap CI of the mean over 1 seed"
+        );
+    }
+
+    #[test]
+    fn learning_curve_has_two_panels_bands_and_labelled_legend() {
+        let (left, right) = curves();
+        let fig = learning_curve("best agent", &left, Some(&right)).unwrap();
+        let img = check_figure(
+            &fig,
+            CURVE_SIZE,
+            &[
+                "best agent",
+                "success on standard",
+                "95% bootstrap CI of the mean over 20 seeds",
+                "success",
+                "steps",
+                "episode",
+            ],
+        );
+        assert!(count(&img, line_color(0), 20) > 300, "success line missing");
+        assert!(count(&img, line_color(1), 20) > 300, "steps line missing");
+        // success is in the upper half, steps in the lower half
+        let rows_with = |c: RGBColor| -> Vec<u32> {
+            (0..img.height())
+                .filter(|&y| y > 100)
+                .filter(|&y| (100..img.width()).any(|x| near(img.get_pixel(x, y), c, 10)))
+                .collect()
+        };
+        let s = rows_with(line_color(0));
+        let t = rows_with(line_color(1));
+        assert!(*s.iter().max().unwrap() < 400 && *t.iter().min().unwrap() > 60);
+        assert!(
+            t.iter().filter(|&&y| y > 400).count() > 50,
+            "steps panel below"
+        );
+        // without steps: one panel of the chart size
+        let one = learning_curve("", &left, None).unwrap();
+        check_figure(&one, CHART_SIZE, &["episode"]);
     }
 
     #[test]
@@ -1521,13 +1722,10 @@ mod tests {
         let one = series("one", vec![(5.0, 0.5)]);
         assert!(learning_curve("t", &one, Some(&empty)).is_err());
         let img = decode(&learning_curve("t", &one, Some(&one)).unwrap());
-        assert!(count(&img, PALETTE[0], 10) > 10, "a single point is a dot");
-        let flat = series(
-            "flat",
-            vec![(0.0, 1.0), (1.0, 1.0), (2.0, f64::NAN), (3.0, 1.0)],
+        assert!(
+            count(&img, line_color(0), 10) > 10,
+            "a single point is a dot"
         );
-        let steps = series("steps", vec![(0.0, 0.0), (3.0, 0.0)]);
-        learning_curve("t", &flat, Some(&steps)).unwrap();
         let wild = series(
             "wild",
             vec![
@@ -1538,37 +1736,94 @@ mod tests {
             ],
         );
         learning_curve("t", &wild, Some(&wild)).unwrap();
-        // values spanning the whole f64 range cannot get an axis
         let huge = series("huge", vec![(-f64::MAX, 0.5), (f64::MAX, 0.5)]);
         assert!(learning_curve("t", &huge, None).is_err());
-        let huge_steps = series("steps", vec![(0.0, -f64::MAX), (1.0, f64::MAX)]);
-        assert!(learning_curve("t", &one, Some(&huge_steps)).is_err());
     }
 
     #[test]
-    fn multi_line_log_x_and_clipping() {
+    fn figures_are_the_same_bytes_twice() {
+        let (left, right) = curves();
+        let a = learning_curve("t", &left, Some(&right)).unwrap();
+        let b = learning_curve("t", &left, Some(&right)).unwrap();
+        assert_eq!(a.svg, b.svg);
+        assert_eq!(a.png, b.png);
+        let world = line_world();
+        let path: Vec<IVec2> = (3..=10).map(|x| IVec2::new(x, 6)).collect();
+        let a = path_figure(&world, &path, 3, 5, 8, "c").unwrap();
+        let b = path_figure(&world, &path, 3, 5, 8, "c").unwrap();
+        assert_eq!(a.png, b.png);
+        assert_eq!(a.svg, b.svg);
+    }
+
+    #[test]
+    fn png_text_is_resvg_s_regression_su_ccess() {
+        // plotters' bitmap text drops each glyph's left side bearing, which
+        // spaced letters unevenly ("su ccess"); the PNG is now the SVG
+        // rasterized by resvg, which shapes and kerns the text itself
+        let fig = render(300, 60, |root| {
+            let style = (FONT, 40).into_font().color(&BLACK);
+            root.draw(&Text::new("success", (10, 10), style))?;
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(fig.png, rasterize(&fig.svg, 300, 60).unwrap());
+        assert_eq!(svg_texts(&fig.svg), ["success"]);
+        let img = decode(&fig);
+        let inked = (0..img.width())
+            .filter(|&x| (0..img.height()).any(|y| img.get_pixel(x, y)[0] < 128))
+            .count();
+        assert!(inked > 60, "the word is drawn ({inked} inked columns)");
+    }
+
+    #[test]
+    fn multi_line_draws_strokes_markers_and_grows_with_its_legend() {
         let xs = [1.0, 3.0, 10.0, 30.0, 100.0, 1000.0];
-        let train = series("train", xs.iter().map(|&x| (x, 0.95)).collect());
+        let train = Series {
+            stroke: Stroke::Dashed,
+            ..series("train", xs.iter().map(|&x| (x, 0.95)).collect())
+        };
         let mut held = series(
             "held-out",
-            xs.iter().map(|&x| (x, 0.2 + 0.1 * f64::log10(x))).collect(),
+            xs.iter().map(|&x| (x, 0.2 + 0.1 * x.log10())).collect(),
         );
         held.band = Some(xs.iter().map(|&x| (x, 0.0, 0.6 + 0.1 * x)).collect());
-        // a point at x = 0 cannot be shown on a log axis and is skipped
-        held.points.push((0.0, 0.3));
-        let png = multi_line(
-            "generalization",
-            "training worlds",
-            "success",
-            &[train, held],
-            true,
-            Some((0.0, 1.0)),
-        )
-        .unwrap();
-        let img = decode(&png);
-        assert_eq!(img.dimensions(), CHART_SIZE);
-        assert!(count(&img, PALETTE[0], 20) > 300);
-        assert!(count(&img, PALETTE[1], 20) > 300);
+        held.band_label = Some("95% band".into());
+        held.points.push((0.0, 0.3)); // skipped on a log axis
+        let fresh = Series {
+            stroke: Stroke::Marker,
+            color: Some(3),
+            ..series("fresh", vec![(1000.0, 0.5)])
+        };
+        let oracle = Series {
+            stroke: Stroke::Dotted,
+            color: Some(4),
+            ..series("oracle", vec![(1.0, 1.0), (1000.0, 1.0)])
+        };
+        let all = [train, held, fresh, oracle];
+        let fig = multi_line("g", "worlds", "success", &all, true, Some((0.0, 1.04))).unwrap();
+        assert_eq!(
+            fig.size, CHART_SIZE,
+            "a short legend keeps the standard size"
+        );
+        let img = check_figure(
+            &fig,
+            CHART_SIZE,
+            &["train", "held-out", "95% band", "fresh", "oracle"],
+        );
+        assert!(count(&img, line_color(0), 20) > 150, "dashed line");
+        assert!(count(&img, line_color(1), 20) > 300, "solid line");
+        assert!(count(&img, line_color(3), 20) > 40, "marker");
+        assert!(count(&img, line_color(4), 20) > 60, "dotted line");
+        let many: Vec<Series> = (0..12)
+            .map(|i| {
+                series(
+                    &format!("configuration number {i}"),
+                    vec![(0.0, 0.0), (1.0, 1.0)],
+                )
+            })
+            .collect();
+        let big = multi_line("t", "x", "y", &many, false, None).unwrap();
+        assert!(big.size.1 > CHART_SIZE.1, "{:?}", big.size);
     }
 
     #[test]
@@ -1582,29 +1837,9 @@ mod tests {
         let one = series("one", vec![(10.0, 3.0)]);
         multi_line("t", "x", "y", &[one.clone(), nan], true, None).unwrap();
         multi_line("", "", "", std::slice::from_ref(&one), false, None).unwrap();
-        assert!(multi_line(
-            "t",
-            "x",
-            "y",
-            std::slice::from_ref(&one),
-            false,
-            Some((1.0, 1.0))
-        )
-        .is_err());
-        assert!(multi_line(
-            "t",
-            "x",
-            "y",
-            std::slice::from_ref(&one),
-            false,
-            Some((0.0, f64::NAN))
-        )
-        .is_err());
-        // a legend too big for the figure is an error, not a squashed chart
-        let many: Vec<Series> = (0..200)
-            .map(|i| series(&format!("configuration {i}"), vec![(0.0, 0.0)]))
-            .collect();
-        assert!(multi_line("t", "x", "y", &many, false, None).is_err());
+        let bad = |r| multi_line("t", "x", "y", std::slice::from_ref(&one), false, Some(r));
+        assert!(bad((1.0, 1.0)).is_err());
+        assert!(bad((0.0, f64::NAN)).is_err());
     }
 
     /// A 20 x 12 world: a path along row 6 from x = 2 to 17, target at 17.
@@ -1617,105 +1852,139 @@ mod tests {
         w
     }
 
+    /// The pixel of cell `p`'s point `(dx, dy)` (in cells) in a map figure of
+    /// `world` whose map starts `top` pixels down.
+    fn map_pixel(
+        img: &image::RgbImage,
+        top: u32,
+        scale: u32,
+        p: IVec2,
+        d: (f64, f64),
+    ) -> image::Rgb<u8> {
+        let x0 = MARGIN + Y_AREA - 20;
+        let s = f64::from(scale);
+        let x = f64::from(x0) + (f64::from(p.x) + d.0) * s;
+        let y = f64::from(top + MARGIN) + (f64::from(p.y) + d.1) * s;
+        *img.get_pixel(x as u32, y as u32)
+    }
+
     #[test]
-    fn path_figure_shows_world_dots_and_views() {
+    fn path_figure_shows_map_path_markers_views_and_caption() {
         let world = line_world();
-        let scale = 8;
-        let path: Vec<IVec2> = (3..=10).map(|x| IVec2::new(x, 6)).collect();
-        let png = path_figure(&world, &path, &[IVec2::new(5, 6)], 5, scale).unwrap();
-        let img = decode(&png);
-        assert_eq!(img.dimensions(), (20 * scale, 12 * scale));
-        let block = |p: IVec2, c: RGBColor| {
-            let s = scale as i32;
-            (p.y * s..p.y * s + s)
-                .flat_map(|y| (p.x * s..p.x * s + s).map(move |x| (x, y)))
-                .filter(|&(x, y)| near(img.get_pixel(x as u32, y as u32), c, 0))
-                .count()
-        };
-        assert!(block(path[0], START_COLOR) > 20, "green start dot");
-        assert!(block(*path.last().unwrap(), END_COLOR) > 20, "red end dot");
-        assert_eq!(
-            block(IVec2::new(17, 6), RGBColor(255, 255, 255)),
-            64,
+        let scale = 10;
+        let path: Vec<IVec2> = (3..=12).map(|x| IVec2::new(x, 6)).collect();
+        let fig = path_figure(&world, &path, 5, 5, scale, "seed 3, success after 9 steps").unwrap();
+        let (cw, ch) = map_chart_size(20, 12, scale).unwrap();
+        let img = decode(&fig);
+        assert_eq!(img.width(), cw);
+        assert!(img.height() > ch);
+        check_figure(
+            &fig,
+            img.dimensions(),
+            &[
+                "path",
+                "start",
+                "end",
+                "5 x 5 view every 5 steps",
+                "0",
+                "5",
+                "9",
+                "seed 3, success after 9 steps",
+                "x (pixels)",
+            ],
+        );
+        let top = legend_height(
+            &[
+                LegendItem::new("path", PATH_COLOR, Swatch::Circle),
+                LegendItem::new("start", PATH_COLOR, Swatch::Circle),
+                LegendItem::new("end", PATH_COLOR, Swatch::Circle),
+                LegendItem::new("5 x 5 view every 5 steps", PATH_COLOR, Swatch::Circle),
+            ],
+            cw,
+        )
+        .unwrap();
+        let at = |p: IVec2, d| map_pixel(&img, top, scale, p, d);
+        assert!(
+            near(&at(IVec2::new(17, 6), (0.5, 0.5)), MAP_TARGET, 0),
             "white target"
         );
-        // the world's own path level (150 for a World::blank)
-        assert_eq!(
-            block(IVec2::new(14, 6), RGBColor(150, 150, 150)),
-            64,
+        assert!(
+            near(&at(IVec2::new(15, 6), (0.5, 0.5)), MAP_PATH, 0),
             "gray path"
         );
-        assert_eq!(block(IVec2::new(1, 1), BLACK), 64, "black background");
-        assert!(block(IVec2::new(7, 6), PATH_COLOR) > 5, "path line");
-        // the view window of (5, 6) spans cells 3..=7 and rows 4..=8: its
-        // outline crosses the top-left corner cell and not the inner cells
-        assert!(block(IVec2::new(3, 4), VIEW_COLOR) > 0, "view outline");
-        assert_eq!(block(IVec2::new(5, 5), VIEW_COLOR), 0);
+        assert!(
+            near(&at(IVec2::new(1, 1), (0.5, 0.5)), MAP_BACKGROUND, 0),
+            "black background"
+        );
+        assert!(
+            near(&at(path[0], (0.5, 0.5)), START_COLOR, 10),
+            "start circle"
+        );
+        assert!(near(&at(path[9], (0.5, 0.5)), END_COLOR, 10), "end square");
+        assert!(near(&at(path[7], (0.5, 0.5)), PATH_COLOR, 30), "path line");
+        assert!(count(&img, VIEW_COLOR, 30) > 100, "view outlines");
     }
 
     #[test]
     fn path_figure_degenerate_inputs() {
         let world = line_world();
-        assert!(path_figure(&world, &[], &[], 5, 0).is_err());
-        assert!(path_figure(&world, &[], &[], 5, 1 << 20).is_err());
-        let img = decode(&path_figure(&world, &[], &[], 0, 1).unwrap());
-        assert_eq!(img.dimensions(), (20, 12));
-        // off the map by one step, and absurdly far
+        assert!(path_figure(&world, &[], 0, 5, 0, "").is_err());
+        assert!(path_figure(&world, &[], 0, 5, 1 << 20, "").is_err());
+        path_figure(&world, &[], 0, 0, 1, "").unwrap();
         let off: Vec<IVec2> = (-1..=3).rev().map(|x| IVec2::new(x, 6)).collect();
+        path_figure(&world, &off, 2, 7, 6, "off the map").unwrap();
         let far = [
             IVec2::new(19, 11),
             IVec2::new(i32::MAX, i32::MIN),
             IVec2::new(-1, 12),
         ];
-        let img = decode(&path_figure(&world, &off, &off, 7, 6).unwrap());
-        assert!(count(&img, END_COLOR, 0) > 5, "half of the end dot shows");
-        path_figure(&world, &far, &far, 4, 3).unwrap();
-        path_figure(&world, &far, &[IVec2::ZERO], u32::MAX, 3).unwrap();
-        path_figure(&world, &[IVec2::new(3, 6)], &[], 5, 4).unwrap();
+        path_figure(&world, &far, 1, 4, 3, "").unwrap();
+        path_figure(&world, &far, 0, u32::MAX, 3, "").unwrap();
+        path_figure(&world, &[IVec2::new(3, 6)], 1, 5, 4, "").unwrap();
     }
 
     #[test]
-    fn start_map_colours_each_start_by_its_rate_over_the_world() {
+    fn start_map_colours_each_start_by_its_rate_with_axes_and_colour_bar() {
         let world = line_world();
-        let scale = 8;
+        let scale = 10;
         let starts = [IVec2::new(3, 6), IVec2::new(5, 4), IVec2::new(9, 8)];
-        let png = start_map_figure(&world, &starts, &[1.0, 0.0, f64::NAN], "t", scale).unwrap();
-        let img = decode(&png);
-        // at least 420 wide; the map is centred under a 96-pixel header
-        assert_eq!(img.dimensions(), (420, 96 + 12 * scale));
-        let x0 = (420 - 20 * scale as i32) / 2;
-        let at = |p: IVec2, dx: i32, dy: i32| {
-            *img.get_pixel((x0 + p.x * 8 + dx) as u32, (96 + p.y * 8 + dy) as u32)
+        let fig = start_map_figure(&world, &starts, &[1.0, 0.0, f64::NAN], "t", scale).unwrap();
+        let img = decode(&fig);
+        check_figure(
+            &fig,
+            img.dimensions(),
+            &["t", "success rate", "x (pixels)", "y (pixels)", "target"],
+        );
+        let (cw, ch) = map_chart_size(20, 12, scale).unwrap();
+        let w = img.width();
+        assert_eq!(w, (cw + 120).max(480));
+        let items = [
+            LegendItem::new("background", START_MAP_BACKGROUND, Swatch::Square),
+            LegendItem::new("path", MAP_PATH, Swatch::Square),
+            LegendItem::new("target", START_MAP_TARGET, Swatch::Square),
+        ];
+        let top = header_height("t", &items, w).unwrap();
+        assert_eq!(img.height(), ch + top);
+        let x_off = (w - cw - 120) / 2;
+        let at = |p: IVec2, d: (f64, f64)| {
+            let d = (d.0 + f64::from(x_off) / f64::from(scale), d.1);
+            map_pixel(&img, top, scale, p, d)
         };
-        // a path start: green border, gray centre; an off-path start: red all over
-        assert!(near(&at(starts[0], 0, 0), success_color(1.0), 0));
-        assert!(near(&at(starts[0], 4, 4), RGBColor(128, 128, 128), 0));
-        assert!(near(&at(starts[1], 0, 0), success_color(0.0), 0));
-        assert!(near(&at(starts[1], 4, 4), success_color(0.0), 0));
-        // no rate: the cell stays background; other cells keep the world's levels
-        assert!(near(&at(starts[2], 4, 4), BLACK, 0));
+        // a path start: viridis border, gray centre; an off-path start: viridis all over
+        assert!(near(&at(starts[0], (0.1, 0.1)), map_color(1.0), 0));
+        assert!(near(&at(starts[0], (0.5, 0.5)), RGBColor(128, 128, 128), 0));
+        assert!(near(&at(starts[1], (0.1, 0.1)), map_color(0.0), 0));
+        assert!(near(&at(starts[1], (0.5, 0.5)), map_color(0.0), 0));
+        // no rate: the cell stays background
+        assert!(near(&at(starts[2], (0.5, 0.5)), START_MAP_BACKGROUND, 0));
         assert!(near(
-            &at(IVec2::new(17, 6), 4, 4),
-            RGBColor(255, 255, 255),
+            &at(IVec2::new(17, 6), (0.5, 0.5)),
+            START_MAP_TARGET,
             0
         ));
-        assert!(near(
-            &at(IVec2::new(12, 6), 4, 4),
-            RGBColor(150, 150, 150),
-            0
-        ));
-        assert!(near(&at(IVec2::new(1, 1), 4, 4), BLACK, 0));
-    }
-
-    #[test]
-    fn success_colour_runs_red_yellow_green() {
-        let check = |rate: f64, want: RGBColor| assert_eq!(success_color(rate), want, "{rate}");
-        check(0.0, RGBColor(215, 48, 39));
-        check(0.5, RGBColor(254, 224, 139));
-        check(1.0, RGBColor(26, 152, 80));
-        check(-3.0, RGBColor(215, 48, 39));
-        check(7.0, RGBColor(26, 152, 80));
-        check(0.25, RGBColor(235, 136, 89));
+        assert!(near(&at(IVec2::new(12, 6), (0.5, 0.5)), MAP_PATH, 0));
+        // the colour bar shows the scale's ends
+        assert!(count(&img, map_color(0.02), 3) > 50 && count(&img, map_color(0.98), 3) > 50);
     }
 
     #[test]
@@ -1730,7 +1999,7 @@ mod tests {
     }
 
     #[test]
-    fn qvalue_figure_draws_panels() {
+    fn qvalue_figure_draws_four_lines_small_chosen_dots_and_rank_strip() {
         let q: Vec<[f32; 4]> = (0..30)
             .map(|t| {
                 let b = t as f32 / 30.0;
@@ -1738,27 +2007,34 @@ mod tests {
             })
             .collect();
         let actions: Vec<usize> = (0..30).map(|t| if t % 7 == 3 { 2 } else { 0 }).collect();
-        let img = decode(&qvalue_figure(&q, &actions).unwrap());
-        assert_eq!(img.dimensions(), QVALUE_SIZE);
-        for c in &PALETTE[..4] {
-            assert!(count(&img, *c, 20) > 100, "action line {c:?}");
+        let fig = qvalue_figure("Q", &q, &actions).unwrap();
+        let img = check_figure(
+            &fig,
+            QVALUE_SIZE,
+            &[
+                "up", "down", "left", "right", "step", "rank", "best", "worst",
+            ],
+        );
+        for a in 0..4 {
+            assert!(count(&img, line_color(a), 20) > 100, "action line {a}");
         }
-        assert!(count(&img, RANK_COLORS[0], 10) > 100, "best line");
+        // small dots: no ring of black around them in the top panel
+        assert!(fig.svg.matches("<circle").count() >= 30 + 4 * 30);
     }
 
     #[test]
     fn qvalue_figure_degenerate_inputs() {
-        assert!(qvalue_figure(&[], &[]).is_err());
-        assert!(qvalue_figure(&[[0.0; 4]], &[0, 1]).is_err());
-        assert!(qvalue_figure(&[[0.0; 4]], &[4]).is_err());
-        assert!(qvalue_figure(&[[f32::NAN; 4]], &[0]).is_err());
-        qvalue_figure(&[[0.5; 4]], &[1]).unwrap();
-        qvalue_figure(&[[1.0, f32::NAN, 0.0, f32::INFINITY], [0.0; 4]], &[1]).unwrap();
-        qvalue_figure(&[[f32::MAX, f32::MIN, 0.0, 1.0]; 3], &[]).unwrap();
+        assert!(qvalue_figure("", &[], &[]).is_err());
+        assert!(qvalue_figure("", &[[0.0; 4]], &[0, 1]).is_err());
+        assert!(qvalue_figure("", &[[0.0; 4]], &[4]).is_err());
+        assert!(qvalue_figure("", &[[f32::NAN; 4]], &[0]).is_err());
+        qvalue_figure("", &[[0.5; 4]], &[1]).unwrap();
+        qvalue_figure("", &[[1.0, f32::NAN, 0.0, f32::INFINITY], [0.0; 4]], &[1]).unwrap();
+        qvalue_figure("", &[[f32::MAX, f32::MIN, 0.0, 1.0]; 3], &[]).unwrap();
     }
 
     #[test]
-    fn bar_chart_draws_bars_and_references() {
+    fn bar_chart_says_what_its_error_bars_are_and_draws_references() {
         let bars: Vec<Bar> = [
             ("replay + a.h.", 0.03, 0.50),
             ("replay", 0.46, 0.63),
@@ -1778,18 +2054,39 @@ mod tests {
             reference: Some(r),
         })
         .collect();
-        let img = decode(&bar_chart("Table I", "success", &bars).unwrap());
-        assert_eq!(img.dimensions(), (900, 300));
-        assert!(count(&img, PALETTE[0], 0) > 4 * 500, "bars");
+        let fig = bar_chart("Table I", "success", "± std over 20 seeds", &bars).unwrap();
+        let img = check_figure(
+            &fig,
+            (900, 300),
+            &["Table I", "measured", "± std over 20 seeds", "report"],
+        );
+        assert!(count(&img, line_color(0), 0) > 4 * 500, "bars");
         assert!(
             count(&img, REFERENCE_COLOR, 0) > 4 * 60,
             "reference diamonds"
+        );
+        assert!(!svg_texts(&fig.svg).contains(&"interval".to_string()));
+        // no error bars and no references: neither legend entry
+        let plain: Vec<Bar> = bars
+            .iter()
+            .map(|b| Bar {
+                lo: b.value,
+                hi: b.value,
+                reference: None,
+                ..b.clone()
+            })
+            .collect();
+        let fig = bar_chart("t", "y", "± std", &plain).unwrap();
+        let texts = svg_texts(&fig.svg);
+        assert!(
+            !texts.iter().any(|t| t == "± std" || t == "report"),
+            "{texts:?}"
         );
     }
 
     #[test]
     fn bar_chart_degenerate_inputs() {
-        assert!(bar_chart("t", "y", &[]).is_err());
+        assert!(bar_chart("t", "y", "e", &[]).is_err());
         let bar = |v: f64, lo: f64, hi: f64, r: Option<f64>| Bar {
             label: "x".repeat(300),
             value: v,
@@ -1800,17 +2097,38 @@ mod tests {
         bar_chart(
             "t",
             "y",
+            "e",
             &[bar(f64::NAN, f64::NAN, f64::NAN, Some(f64::NAN))],
         )
         .unwrap();
-        bar_chart("t", "y", &[bar(0.0, 0.0, 0.0, None)]).unwrap();
+        bar_chart("t", "y", "e", &[bar(0.0, 0.0, 0.0, None)]).unwrap();
         bar_chart(
             "t",
             "y",
+            "e",
             &[bar(-2.0, 1.0, -3.0, Some(5.0)), bar(1.0, 0.5, 1.5, None)],
         )
         .unwrap();
         let many: Vec<Bar> = (0..101).map(|_| bar(1.0, 1.0, 1.0, None)).collect();
-        assert!(bar_chart("t", "y", &many).is_err());
+        assert!(bar_chart("t", "y", "e", &many).is_err());
+    }
+
+    #[test]
+    fn save_writes_the_png_and_the_svg_beside_it() {
+        let dir = std::env::temp_dir().join(format!("plots-save-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let fig = multi_line(
+            "t",
+            "x",
+            "y",
+            &[series("a", vec![(0.0, 1.0), (1.0, 2.0)])],
+            false,
+            None,
+        )
+        .unwrap();
+        fig.save(&dir.join("f.png")).unwrap();
+        assert_eq!(std::fs::read(dir.join("f.png")).unwrap(), fig.png);
+        assert_eq!(std::fs::read_to_string(dir.join("f.svg")).unwrap(), fig.svg);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
