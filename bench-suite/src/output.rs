@@ -232,6 +232,10 @@ fn start_rates(
     Some((world, starts, rates, maps.len()))
 }
 
+/// A run's figures as (file, caption) for report.md, and a note on a figure
+/// left out.
+type Figures = (Vec<(String, String)>, Option<String>);
+
 /// Seed of the bootstrap bands of the learning curve.
 const CURVE_BOOTSTRAP_SEED: u64 = 0x5EED_C0DE;
 
@@ -243,7 +247,7 @@ fn draw_figures(
     summary: &Summary,
     results: &[SeedResult],
     reference: bool,
-) -> Result<(Vec<(String, String)>, Option<String>)> {
+) -> Result<Figures> {
     let mut figures = Vec::new();
     let mut note = None;
     // Fig. 4: learning curve on `standard`, else the first test set

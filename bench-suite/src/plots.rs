@@ -1570,7 +1570,10 @@ mod tests {
     }
 
     /// 20 seeds' success and steps at 11 checkpoints, as a run has them.
-    fn seeds_per_checkpoint() -> (Vec<(f64, Vec<f64>)>, Vec<(f64, Vec<f64>)>) {
+    /// Per checkpoint episode, every seed's value.
+    type PerSeed = Vec<(f64, Vec<f64>)>;
+
+    fn seeds_per_checkpoint() -> (PerSeed, PerSeed) {
         let xs = (0..=10).map(|i| f64::from(i) * 100.0);
         let succ = xs
             .clone()

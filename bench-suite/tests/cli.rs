@@ -64,6 +64,7 @@ fn run_writes_the_documented_files_and_resume_skips_finished_seeds() {
         "summary.csv",
         "report.md",
         "learning_curve.png",
+        "learning_curve.svg",
     ] {
         assert!(out.join(f).exists(), "missing {f}");
     }
@@ -847,4 +848,32 @@ fn a_run_writes_tidy_tables_and_its_config_json_reruns_it() {
     let text_prop: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(text_prop["optimizer"]["lr"], serde_json::json!(0.0001));
     check_refused(&["show", "bset"], "bset", None);
+}
+
+#[test]
+fn a_reference_policy_gets_no_learning_curve_and_report_md_says_so() {
+    let d = temp_dir("refcurve");
+    let out = d.join("r");
+    let o = bench(&[
+        "run",
+        "--agent",
+        "follow",
+        "--seeds",
+        "0..1",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!out.join("learning_curve.png").exists());
+    assert!(!out.join("learning_curve.svg").exists());
+    // its other figures are drawn, each as PNG and SVG
+    for f in ["start_map.png", "start_map.svg"] {
+        assert!(out.join(f).exists(), "missing {f}");
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("No learning curve: follow is a reference policy"),
+        "{report}"
+    );
 }
