@@ -771,7 +771,7 @@ pub fn qvalue_figure(title: &str, q: &[[f32; 4]], actions: &[usize]) -> Result<F
         draw_line_chart(&upper, x0..x1, &chart)?;
         let mut strip = ChartBuilder::on(&lower)
             .margin(MARGIN)
-            .margin_right(2 * MARGIN)
+            .margin_right(3 * MARGIN)
             .x_label_area_size(X_AREA)
             .y_label_area_size(Y_AREA)
             .build_cartesian_2d(x0..x1, 0.5..4.5)?;
@@ -1202,7 +1202,7 @@ where
 {
     let mut chart = ChartBuilder::on(area)
         .margin(MARGIN)
-        .margin_right(2 * MARGIN)
+        .margin_right(3 * MARGIN)
         .x_label_area_size(if spec.hide_x_labels { 8 } else { X_AREA })
         .y_label_area_size(Y_AREA)
         .build_cartesian_2d(x, spec.y.0..spec.y.1)?;
