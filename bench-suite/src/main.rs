@@ -11,6 +11,8 @@
 //!
 //! A thin binary: `main` maps errors to exit codes, `run` does the work.
 
+mod compare;
+mod compare_plot;
 mod experiments;
 mod generalization;
 mod job;
@@ -37,6 +39,7 @@ Examples:
   bench-suite experiment table1
   bench-suite experiment table1 --base text
   bench-suite show best
+  bench-suite compare results/best results/text --out results/best-vs-text
   bench-suite list";
 
 /// Trains agents of a preset or a config file over many seeds and scores them on
@@ -66,6 +69,11 @@ enum Command {
         after_help = "Experiments: table1, table2, table3, regularization, portion, randomized, variants, l2-form, table3-batch-sum, generalization (see `bench-suite list`)\nExample:\n  bench-suite experiment table1 --out results/experiments"
     )]
     Experiment(ExperimentArgs),
+    /// Compare run folders as rliable does: IQM, mean, median and optimality
+    /// gap with 95% stratified bootstrap intervals, the probability of
+    /// improvement of every pair, and performance profiles.
+    #[command(after_help = COMPARE_HELP)]
+    Compare(CompareArgs),
     /// List the agent presets and the experiments.
     List,
     /// Print a preset's full config as JSON (a file `--agent` accepts).
@@ -73,6 +81,40 @@ enum Command {
         after_help = "Examples:\n  bench-suite show best\n  bench-suite show prop-ah --base text > prop-ah-text.json"
     )]
     Show(ShowArgs),
+}
+
+const COMPARE_HELP: &str = "\
+Runs are seeds, tasks are test sets (by default every set all folders share,
+except train-worlds), the score is a seed's final success rate on a set. One
+folder gives the aggregates and its profile; the probability of improvement
+needs two or more (at most 8). Runs trained for different numbers of episodes
+are compared with a warning.
+
+Examples:
+  bench-suite compare results/best results/text
+  bench-suite compare results/best results/text --sets corner,below
+  bench-suite compare results/experiments/ablation-code-minus-lr results/best --out results/lr";
+
+#[derive(Args, Debug)]
+struct CompareArgs {
+    /// Run folders (from `bench-suite run` or an experiment's arms), one
+    /// algorithm each.
+    #[arg(required = true, value_name = "DIR")]
+    dirs: Vec<PathBuf>,
+    /// Also write compare.md, compare.json, compare.csv, profiles.png and
+    /// profiles.svg to this folder.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// The test sets to compare over, comma-separated (default: every set all
+    /// folders share, except train-worlds).
+    #[arg(long, value_name = "A,B,..", value_delimiter = ',')]
+    sets: Vec<String>,
+    /// Bootstrap resamples per interval.
+    #[arg(long, default_value_t = stats::BOOTSTRAP_REPS, value_name = "N")]
+    reps: usize,
+    /// Seed of the bootstrap's ChaCha8 stream.
+    #[arg(long, default_value_t = 0, value_name = "SEED")]
+    seed: u64,
 }
 
 #[derive(Args, Debug)]
@@ -246,6 +288,7 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Run(a) => run_cmd(a),
         Command::Merge(a) => output::merge(&a.dirs, &a.out),
+        Command::Compare(a) => compare::run(&a.dirs, &a.sets, a.reps, a.seed, a.out.as_deref()),
         Command::Experiment(a) => experiment_cmd(a),
         Command::Show(a) => {
             let base = parse_base(&a.base)?;
