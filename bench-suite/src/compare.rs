@@ -1014,7 +1014,10 @@ mod tests {
             }
         );
         assert_eq!(
-            error_of(select_sets(&[a.clone()], &strings(&["corner", "corner"]))),
+            error_of(select_sets(
+                std::slice::from_ref(&a),
+                &strings(&["corner", "corner"])
+            )),
             CompareError::SetTwice("corner".into())
         );
         let mut holed = a.clone();
