@@ -18,7 +18,9 @@
 //!   ([`crate::compare_plot`] draws it).
 //!
 //! Every bootstrap starts from the ChaCha8 stream of the `--seed` (default 0):
-//! a folder's intervals, and a pair's, do not depend on the other folders.
+//! a folder's intervals, and a pair's, do not depend on the other folders nor
+//! on the order they are given in (a pair is resampled in the order of its
+//! folders' config sha256, then path).
 //! [`Comparison`] is a pure function of the loaded folders, the sets, the
 //! number of resamples and the seed; [`run`] reads the folders, prints the
 //! tables and writes the files.
@@ -496,6 +498,14 @@ impl Comparison {
         let mut poi = vec![vec![None; n]; n];
         for a in 0..n {
             for b in a + 1..n {
+                // resampled in a fixed order of the two folders, so that a pair's
+                // interval does not depend on the order they were given in
+                let key = |i: &Input| (i.config_sha256.clone(), i.dir.clone());
+                let (a, b) = if key(&inputs[a]) <= key(&inputs[b]) {
+                    (a, b)
+                } else {
+                    (b, a)
+                };
                 let (x, y) = (&matrices[a], &matrices[b]);
                 let both = |x: &[Vec<f64>], y: &[Vec<f64>]| {
                     vec![
@@ -746,20 +756,30 @@ pub fn run(
         eprintln!("bench-suite: warning: {w}");
     }
     let c = Comparison::new(&inputs, &sets, reps, seed)?;
-    print!("{}", c.to_markdown());
+    let mut report = c.to_markdown();
     if let Some(out) = out {
         let files = files(&c)?;
         std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
         for (name, bytes) in &files {
             write_file(&out.join(name), bytes)?;
         }
-        println!(
-            "\nwrote {} to {}",
-            files.iter().map(|f| f.0).collect::<Vec<_>>().join(", "),
-            out.display()
-        );
+        let names: Vec<&str> = files.iter().map(|f| f.0).collect();
+        report += &format!("\nwrote {} to {}\n", names.join(", "), out.display());
     }
-    Ok(())
+    print_stdout(&report)
+}
+
+/// Writes to stdout; a closed pipe (`compare ... | head`) is not an error.
+fn print_stdout(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    match stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+    {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => r.context("cannot write to stdout"),
+    }
 }
 
 #[cfg(test)]
@@ -918,6 +938,26 @@ mod tests {
         let alone = Comparison::new(&inputs[1..], &sets, 300, 1).unwrap();
         assert_eq!(both.aggregates[1], alone.aggregates[0]);
         assert_eq!(both.profiles[1], alone.profiles[0]);
+    }
+
+    #[test]
+    fn a_pair_s_poi_does_not_depend_on_the_order_of_the_inputs() {
+        let mut inputs = pair();
+        inputs.push(input(
+            "runs/c",
+            "c",
+            &[("standard", &[0.3, 0.9]), ("corner", &[0.4, 0.8])],
+        ));
+        inputs[1].config_sha256 = format!("{:064}", 1);
+        let sets = strings(&["standard", "corner"]);
+        let abc = Comparison::new(&inputs, &sets, 300, 2).unwrap();
+        inputs.reverse();
+        let cba = Comparison::new(&inputs, &sets, 300, 2).unwrap();
+        for x in ["a", "b", "c"] {
+            for y in ["a", "b", "c"] {
+                assert_eq!(abc.poi(x, y), cba.poi(x, y), "{x} {y}");
+            }
+        }
     }
 
     #[test]
