@@ -15,7 +15,7 @@
 //!   each task);
 //! * per folder, the performance profile (the share of run x task scores above
 //!   `tau`, for `tau` = 0, 0.01, ..., 1) with its 95% band
-//!   ([`crate::compare_plot`] draws it).
+//!   ([`crate::compare_plot`] draws it, and the probability of improvement).
 //!
 //! Every bootstrap starts from the ChaCha8 stream of the `--seed` (default 0):
 //! a folder's intervals, and a pair's, do not depend on the other folders nor
@@ -717,17 +717,23 @@ impl Comparison {
     }
 }
 
-/// The files of `--out`, name and bytes, in writing order.
+/// The files of `--out`, name and bytes, in writing order (`poi.png` and
+/// `poi.svg` only for two or more folders).
 pub fn files(c: &Comparison) -> Result<Vec<(&'static str, Vec<u8>)>> {
     let json = serde_json::to_string_pretty(c).context("serialising the comparison")? + "\n";
     let (png, svg) = compare_plot::profiles(c)?;
-    Ok(vec![
+    let mut files = vec![
         ("compare.md", c.to_markdown().into_bytes()),
         ("compare.json", json.into_bytes()),
         ("compare.csv", c.to_csv()?),
         ("profiles.png", png),
         ("profiles.svg", svg.into_bytes()),
-    ])
+    ];
+    if let Some((png, svg)) = compare_plot::poi(c)? {
+        files.push(("poi.png", png));
+        files.push(("poi.svg", svg.into_bytes()));
+    }
+    Ok(files)
 }
 
 /// `bench-suite compare`: reads the folders, prints the tables and, with

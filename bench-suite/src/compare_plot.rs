@@ -1,14 +1,20 @@
-//! The performance-profile figure of `bench-suite compare` (rliable's
-//! `plot_performance_profiles`): per run folder, the share of run x task scores
-//! above `tau` against `tau`, with its 95% stratified bootstrap band shaded.
+//! The figures of `bench-suite compare`:
 //!
-//! Drawn once on an RGB bitmap (returned as PNG bytes) and once as SVG text,
-//! from the same drawing code; never touches the file system. Lines use the
-//! Okabe-Ito palette (colour-blind safe) in input order. Text uses the bundled
-//! DejaVu Sans, registered as `"sans-serif"` (the machine has no system fonts;
-//! the SVG names the same family).
+//! * [`profiles`], the performance profiles (rliable's
+//!   `plot_performance_profiles`): per run folder, the share of run x task
+//!   scores above `tau` against `tau`, with its 95% stratified bootstrap band
+//!   shaded;
+//! * [`poi`], the probability of improvement (rliable's
+//!   `plot_probability_of_improvement`): one row per pair of folders, P(X > Y)
+//!   as a dot on its 95% interval, beside the line of no difference, 0.5.
+//!
+//! Each is drawn once on an RGB bitmap (returned as PNG bytes) and once as SVG
+//! text, from the same drawing code; nothing here touches the file system.
+//! Colours are the Okabe-Ito palette (colour-blind safe) in input order. Text
+//! uses the bundled DejaVu Sans, registered as `"sans-serif"` (the machine has
+//! no system fonts; the SVG names the same family).
 
-use crate::compare::Comparison;
+use crate::compare::{Comparison, Estimate};
 use anyhow::{anyhow, ensure, Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -50,12 +56,44 @@ pub fn profiles(c: &Comparison) -> Result<(Vec<u8>, String)> {
         c.profiles.len(),
         OKABE_ITO.len()
     );
+    render(SIZE, |r| draw(r, c), |r| draw(r, c))
+}
+
+/// The probability-of-improvement figure as (PNG bytes, SVG text); `None` for
+/// fewer than two folders. One row per pair (X given before Y), in X's colour.
+pub fn poi(c: &Comparison) -> Result<Option<(Vec<u8>, String)>> {
+    let rows = pairs(c).len() as u32;
+    if rows == 0 {
+        return Ok(None);
+    }
+    let size = (SIZE.0, 150 + 52 * rows);
+    render(size, |r| draw_poi(r, c), |r| draw_poi(r, c)).map(Some)
+}
+
+/// The rows of [`poi`]: (index of X, label of the row, P(X > Y)), X before Y.
+fn pairs(c: &Comparison) -> Vec<(usize, String, Estimate)> {
+    let mut v = Vec::new();
+    for (a, x) in c.inputs.iter().enumerate() {
+        for y in &c.inputs[a + 1..] {
+            if let Some(p) = c.poi(&x.label, &y.label) {
+                v.push((a, format!("P({} > {})", x.label, y.label), *p));
+            }
+        }
+    }
+    v
+}
+
+/// Draws a figure of `size` on a bitmap (encoded as PNG) and as SVG text.
+fn render(
+    (w, h): (u32, u32),
+    on_bitmap: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
+    on_svg: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<()>,
+) -> Result<(Vec<u8>, String)> {
     ensure_font()?;
-    let (w, h) = SIZE;
     let mut buf = vec![255u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        draw(&root, c)?;
+        on_bitmap(&root)?;
         root.present()
             .map_err(|e| anyhow!("drawing the figure: {e}"))?;
     }
@@ -67,11 +105,95 @@ pub fn profiles(c: &Comparison) -> Result<(Vec<u8>, String)> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-        draw(&root, c)?;
+        on_svg(&root)?;
         root.present()
             .map_err(|e| anyhow!("drawing the figure: {e}"))?;
     }
     Ok((png, svg))
+}
+
+/// One row per pair: its label above a horizontal bar over the interval and a
+/// dot at the estimate; a dashed line at 0.5.
+fn draw_poi<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Comparison) -> Result<()> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing the figure: {e}");
+    root.fill(&WHITE).map_err(err)?;
+    let rows = pairs(c);
+    let n = rows.len() as f64;
+    let (top, rest) = root.split_vertically(62);
+    top.draw(&Text::new(
+        format!(
+            "Probability of improvement over {} test set{}",
+            c.sets.len(),
+            if c.sets.len() == 1 { "" } else { "s" }
+        ),
+        (20, 10),
+        (FONT, 21).into_font().color(&BLACK),
+    ))
+    .map_err(err)?;
+    top.draw(&Text::new(
+        format!(
+            "dot: P(X > Y), the mean over sets of Mann-Whitney U / (n m); bar: {:.0}% stratified bootstrap interval ({} resamples)",
+            c.confidence * 100.0,
+            c.reps
+        ),
+        (20, 38),
+        (FONT, 14).into_font().color(&RGBColor(80, 80, 80)),
+    ))
+    .map_err(err)?;
+    let mut chart = ChartBuilder::on(&rest)
+        .margin(14)
+        .margin_top(4)
+        .x_label_area_size(48)
+        .y_label_area_size(10)
+        .build_cartesian_2d(0f64..1f64, 0f64..n)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_y_mesh()
+        .disable_y_axis()
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .light_line_style(RGBColor(240, 240, 240))
+        .max_light_lines(1)
+        .x_labels(11)
+        .x_label_formatter(&|v| format!("{v:.1}"))
+        .x_desc("P(X > Y): the chance that a seed of X scores above a seed of Y on a test set")
+        .draw()
+        .map_err(err)?;
+    chart
+        .draw_series(DashedLineSeries::new(
+            vec![(0.5, 0.0), (0.5, n)],
+            6,
+            4,
+            RGBColor(90, 90, 90).stroke_width(1),
+        ))
+        .map_err(err)?;
+    for (k, (x, label, p)) in rows.iter().enumerate() {
+        let colour = OKABE_ITO[*x];
+        let y = n - k as f64 - 0.62;
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(p.lo, y - 0.12), (p.hi, y + 0.12)],
+                colour.mix(0.45).filled(),
+            )))
+            .map_err(err)?;
+        chart
+            .draw_series(std::iter::once(Circle::new(
+                (p.estimate, y),
+                6,
+                colour.filled(),
+            )))
+            .map_err(err)?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!("{label} = {}", p.cell()),
+                (0.01, n - k as f64 - 0.12),
+                (FONT, 15).into_font().color(&BLACK),
+            )))
+            .map_err(err)?;
+    }
+    Ok(())
 }
 
 fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Comparison) -> Result<()> {

@@ -102,7 +102,8 @@ struct CompareArgs {
     #[arg(required = true, value_name = "DIR")]
     dirs: Vec<PathBuf>,
     /// Also write compare.md, compare.json, compare.csv, profiles.png and
-    /// profiles.svg to this folder.
+    /// profiles.svg (and, for two or more folders, poi.png and poi.svg) to
+    /// this folder.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// The test sets to compare over, comma-separated (default: every set all

@@ -130,9 +130,17 @@ fn compare_prints_the_tables_and_writes_every_file() {
         "compare.csv",
         "profiles.png",
         "profiles.svg",
+        "poi.png",
+        "poi.svg",
     ] {
         assert!(out.join(f).is_file(), "missing {f}");
     }
+    let poi = std::fs::read_to_string(out.join("poi.svg")).unwrap();
+    assert!(
+        // the SVG escapes ">"
+        poi.contains("P(good &gt; poor) = 1.000 [1.000, 1.000]"),
+        "{poi}"
+    );
     let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
     assert!(stdout.starts_with(&md), "compare.md is the printed report");
     let png = std::fs::read(out.join("profiles.png")).unwrap();
@@ -194,6 +202,8 @@ fn compare_output_is_the_same_bytes_twice() {
         "compare.csv",
         "profiles.png",
         "profiles.svg",
+        "poi.png",
+        "poi.svg",
     ] {
         assert_eq!(
             std::fs::read(o1.join(f)).unwrap(),
@@ -205,12 +215,16 @@ fn compare_output_is_the_same_bytes_twice() {
 
 #[test]
 fn one_folder_gives_aggregates_without_poi() {
-    let (_d, a, _b) = fixture("one");
+    let (d, a, _b) = fixture("one");
     let o = bench(&["compare", s(&a), "--reps", "200"]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let stdout = text(&o.stdout);
     assert!(stdout.contains("| good | ") && stdout.contains("needs at least two run folders"));
     assert!(!stdout.contains("P(row > column) |"));
+    let out = d.join("out");
+    let o = bench(&["compare", s(&a), "--reps", "200", "--out", s(&out)]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(out.join("profiles.png").is_file() && !out.join("poi.png").exists());
 }
 
 #[test]
