@@ -242,7 +242,8 @@ macro_rules! styled_mesh {
     }};
 }
 
-type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+/// The drawing area every figure is drawn on (SVG, rasterized by [`render`]).
+pub type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 /// A point `(x, y)`.
 pub type Pt = (f64, f64);
 
@@ -947,7 +948,9 @@ fn pixel_bytes(w: u32, h: u32) -> Result<usize> {
 }
 
 /// Draws on a white `w` x `h` SVG canvas and rasterizes the result.
-fn render(w: u32, h: u32, draw: impl FnOnce(&Area<'_>) -> Result<()>) -> Result<Figure> {
+/// Draws a figure of `w` x `h` pixels once, as SVG on white, and rasterizes
+/// that SVG to the PNG (resvg, the embedded DejaVu font).
+pub fn render(w: u32, h: u32, draw: impl FnOnce(&Area<'_>) -> Result<()>) -> Result<Figure> {
     pixel_bytes(w, h)?;
     ensure_font()?;
     let mut svg = String::new();
