@@ -10,6 +10,7 @@
 
 use crate::output::{read_seeds, write_file, write_json};
 use crate::results::{iqm_ci, pm, Summary};
+use crate::store::{Command, Recorded, Session, SummaryCache, TableFile};
 use crate::sweep::{self, Arm, TrainWorlds};
 use crate::{plots, Common};
 use agent::Base;
@@ -593,29 +594,132 @@ pub fn run(name: &str, base: Base, root: &Path, common: &Common) -> Result<()> {
         .as_deref()
         .map(sweep::parse_shard)
         .transpose()?;
+    let arms = make_arms(&defs, root, common.episodes)?;
+    let report = sweep::execute(&arms, &seeds, shard, common.threads, common.quiet)?;
+    let recorded = Recorded {
+        command: Command {
+            experiment: name.to_string(),
+            base: base_name(base).to_string(),
+            seeds: common.seeds.clone(),
+            episodes: common.episodes,
+            kind: None,
+            variants: Vec::new(),
+        },
+        session: Session {
+            ran: report.ran,
+            skipped: report.skipped,
+            elapsed_s: report.elapsed_s,
+            threads: common.threads.unwrap_or_else(rayon::current_num_threads),
+        },
+    };
+    let md = write_table(name, base, root, &defs, &report.arms, &recorded)?;
+    print!("{md}");
+    Ok(())
+}
+
+/// The name of a base in a recorded command (`code`, `text`).
+pub fn base_name(base: Base) -> &'static str {
+    match base {
+        Base::Code => "code",
+        Base::Text => "text",
+    }
+}
+
+/// The arms of `defs` under `root` (run folders made where missing).
+fn make_arms(defs: &[ArmDef], root: &Path, episodes: Option<u32>) -> Result<Vec<Arm>> {
     let mut arms = Vec::new();
-    for d in &defs {
+    for d in defs {
         let mut config = d.config.clone();
-        if let Some(e) = common.episodes {
+        if let Some(e) = episodes {
             if e == 0 {
                 bail!("--episodes must be at least 1");
             }
             config.episodes = e;
         }
         let sets = sweep::default_sets(&d.train)?;
-        let dir = root.join(d.label.replace('@', "-on-"));
         arms.push(Arm::new(
             d.label.clone(),
             config,
             d.train.clone(),
             sets,
-            dir,
+            arm_dir(root, d),
         )?);
     }
-    let report = sweep::execute(&arms, &seeds, shard, common.threads, common.quiet)?;
-    let threads = common.threads.unwrap_or_else(rayon::current_num_threads);
+    Ok(arms)
+}
+
+fn arm_dir(root: &Path, d: &ArmDef) -> std::path::PathBuf {
+    root.join(d.label.replace('@', "-on-"))
+}
+
+/// Redraws the table the command `recorded` wrote under `root` from the
+/// stored seeds, without training: every arm folder must exist and hold every
+/// seed of the command. Summaries already made in this redraw are taken from
+/// `cache` (arms shared between tables). Returns the table's Markdown.
+pub fn redraw(root: &Path, recorded: &Recorded, cache: &mut SummaryCache) -> Result<String> {
+    let c = &recorded.command;
+    let base = parse_recorded_base(c)?;
+    let defs = defs(&c.experiment, base)?;
+    let seeds = sweep::parse_seeds(&c.seeds)?;
+    for d in &defs {
+        crate::store::check_complete(&arm_dir(root, d), &seeds)?;
+    }
+    let arms = make_arms(&defs, root, c.episodes)?;
+    let mut summaries = Vec::new();
+    for arm in &arms {
+        summaries.push((arm, cache.summary(arm)?));
+    }
+    write_table(&c.experiment, base, root, &defs, &summaries, recorded)
+}
+
+fn parse_recorded_base(c: &Command) -> Result<Base> {
+    match c.base.as_str() {
+        "code" => Ok(Base::Code),
+        "text" => Ok(Base::Text),
+        other => bail!(
+            "table of {}: unknown base '{other}' (code or text)",
+            c.experiment
+        ),
+    }
+}
+
+/// The arms' run folders of the table the command `recorded` wrote under `root`.
+pub fn folders(root: &Path, recorded: &Recorded) -> Result<Vec<std::path::PathBuf>> {
+    let c = &recorded.command;
+    let defs = defs(&c.experiment, parse_recorded_base(c)?)?;
+    Ok(defs.iter().map(|d| arm_dir(root, d)).collect())
+}
+
+/// `--episodes` of experiment `name` on `base` as its first arm's folder `dir`
+/// records it: `None` when the arm trained its preset's own number.
+pub fn stored_episodes(name: &str, base: &str, dir: &Path) -> Result<Option<u32>> {
+    let base = match base {
+        "text" => Base::Text,
+        _ => Base::Code,
+    };
+    let defs = defs(name, base)?;
+    let rc = crate::output::read_run_config(dir)?;
+    let own = defs
+        .first()
+        .map_or(rc.config.episodes, |d| d.config.episodes);
+    Ok((rc.config.episodes != own).then_some(rc.config.episodes))
+}
+
+/// Writes a table's files (`STEM.md`, `STEM.json`, `STEM-scores.csv`,
+/// `STEM.png`, `STEM-curves*.png`) from its arms' summaries and returns its
+/// Markdown.
+fn write_table(
+    name: &str,
+    base: Base,
+    root: &Path,
+    defs: &[ArmDef],
+    arms: &[(&Arm, Summary)],
+    recorded: &Recorded,
+) -> Result<String> {
+    let session = &recorded.session;
+    let threads = session.threads;
     let mut rows = Vec::new();
-    for ((arm, summary), d) in report.arms.iter().zip(&defs) {
+    for ((arm, summary), d) in arms.iter().zip(defs) {
         rows.push(make_row(arm, summary, d)?);
     }
     let (stem, on) = match base {
@@ -630,21 +734,28 @@ pub fn run(name: &str, base: Base, root: &Path, common: &Common) -> Result<()> {
         LIST.iter().find(|(n, _)| *n == name).map_or("", |(_, w)| w)
     );
     md += &table(name, &rows);
-    let summed: f64 = report.arms.iter().map(|(_, s)| s.wall_s).sum();
+    let summed: f64 = arms.iter().map(|(_, s)| s.wall_s).sum();
     md += &format!(
         "\nSeeds {}; {} runs trained now in {:.0} s elapsed on {threads} threads ({} already done and reused); run time summed over all {} runs of the table: {:.0} s.\n",
-        common.seeds,
-        report.ran,
-        report.elapsed_s,
-        report.skipped,
+        recorded.command.seeds,
+        session.ran,
+        session.elapsed_s,
+        session.skipped,
         rows.iter().map(|r| r.seeds).sum::<usize>(),
         summed
     );
     write_file(&root.join(format!("{stem}.md")), md.as_bytes())?;
-    write_json(&root.join(format!("{stem}.json")), &rows)?;
+    write_json(
+        &root.join(format!("{stem}.json")),
+        &TableFile {
+            command: recorded.command.clone(),
+            session: recorded.session.clone(),
+            rows: &rows,
+        },
+    )?;
     write_file(
         &root.join(format!("{stem}-scores.csv")),
-        &crate::tidy::experiment_scores(report.arms.iter().map(|(a, _)| {
+        &crate::tidy::experiment_scores(arms.iter().map(|(a, _)| {
             let folder = a.dir.file_name().map(|f| f.to_string_lossy().into_owned());
             (folder.unwrap_or_else(|| a.label.clone()), a.dir.as_path())
         }))?,
@@ -687,8 +798,7 @@ pub fn run(name: &str, base: Base, root: &Path, common: &Common) -> Result<()> {
     write_file(&root.join(format!("{stem}.png")), &png)?;
     // every arm's learning curve on its first test set, at most CURVES_PER_FIGURE
     // arms a figure (NAME-curves.png, NAME-curves-2.png, ...)
-    let series: Vec<plots::Series> = report
-        .arms
+    let series: Vec<plots::Series> = arms
         .iter()
         .zip(&rows)
         .map(|((_, s), r)| plots::Series {
@@ -725,8 +835,7 @@ pub fn run(name: &str, base: Base, root: &Path, common: &Common) -> Result<()> {
         )?;
         write_file(&root.join(file), &png)?;
     }
-    print!("{md}");
-    Ok(())
+    Ok(md)
 }
 
 fn make_row(arm: &Arm, s: &Summary, d: &ArmDef) -> Result<Row> {

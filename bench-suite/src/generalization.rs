@@ -13,6 +13,7 @@
 use crate::job::TRAIN_WORLDS;
 use crate::output::{write_file, write_json};
 use crate::results::{iqm_ci, pm, SetSummary, Summary};
+use crate::store::{Command, Recorded, Session, SummaryCache, TableFile};
 use crate::sweep::{self, Arm, TrainWorlds};
 use crate::{plots, Common};
 use anyhow::{bail, Context, Result};
@@ -57,6 +58,95 @@ struct Row {
 /// Runs the experiment for `world` (a kind, or `rotated-any-angle`) with the
 /// presets `variants`.
 pub fn run(world: &str, variants: &[String], root: &Path, common: &Common) -> Result<()> {
+    let seeds = sweep::parse_seeds(&common.seeds)?;
+    let shard = common
+        .shard
+        .as_deref()
+        .map(sweep::parse_shard)
+        .transpose()?;
+    let plan = plan(world, variants, root, common.episodes, None)?;
+    let report = sweep::execute(&plan.arms, &seeds, shard, common.threads, common.quiet)?;
+    let recorded = Recorded {
+        command: Command {
+            experiment: "generalization".into(),
+            base: "code".into(),
+            seeds: common.seeds.clone(),
+            episodes: common.episodes,
+            kind: Some(world.to_string()),
+            variants: variants.to_vec(),
+        },
+        session: Session {
+            ran: report.ran,
+            skipped: report.skipped,
+            elapsed_s: report.elapsed_s,
+            threads: common.threads.unwrap_or_else(rayon::current_num_threads),
+        },
+    };
+    let md = write_table(&plan, &report.arms, &recorded)?;
+    print!("{md}");
+    println!("figure: {}", plan.base.join("generalization.png").display());
+    Ok(())
+}
+
+/// Redraws `ROOT/generalization-KIND/generalization.*` from the stored seeds of
+/// the command `recorded`, without training: every point's folder must exist
+/// and hold every seed. Returns the table's Markdown.
+pub fn redraw(root: &Path, recorded: &Recorded, cache: &mut SummaryCache) -> Result<String> {
+    let c = &recorded.command;
+    let Some(world) = c.kind.as_deref() else {
+        bail!("a generalization table without its kind; its JSON must record command.kind");
+    };
+    let seeds = sweep::parse_seeds(&c.seeds)?;
+    let plan = plan(world, &c.variants, root, c.episodes, Some(&seeds))?;
+    let mut summaries = Vec::new();
+    for arm in &plan.arms {
+        summaries.push((arm, cache.summary(arm)?));
+    }
+    write_table(&plan, &summaries, recorded)
+}
+
+/// The run folders of the generalization table the command `recorded` wrote
+/// under `root`.
+pub fn folders(root: &Path, recorded: &Recorded) -> Result<Vec<std::path::PathBuf>> {
+    let Some(world) = recorded.command.kind.as_deref() else {
+        bail!("a generalization table without its kind; its JSON must record command.kind");
+    };
+    let base = root.join(format!("generalization-{world}"));
+    let mut out = Vec::new();
+    for v in &recorded.command.variants {
+        for p in POINTS {
+            out.push(base.join(v).join(match p {
+                Some(n) => format!("n-{n}"),
+                None => "fresh".to_string(),
+            }));
+        }
+    }
+    for r in ["random", "oracle", "follow"] {
+        out.push(base.join(r));
+    }
+    Ok(out)
+}
+
+/// The arms of one generalization experiment and what its table needs.
+struct Plan {
+    world: String,
+    variants: Vec<String>,
+    heldout: String,
+    base: std::path::PathBuf,
+    episodes: u32,
+    arms: Vec<Arm>,
+    labels: Vec<(String, String)>,
+}
+
+/// Checks every argument, then makes the arms (their run folders where
+/// missing; with `complete`, every folder must exist and hold those seeds).
+fn plan(
+    world: &str,
+    variants: &[String],
+    root: &Path,
+    episodes: Option<u32>,
+    complete: Option<&[u64]>,
+) -> Result<Plan> {
     if variants.is_empty() {
         bail!("--variants needs at least one preset");
     }
@@ -64,12 +154,6 @@ pub fn run(world: &str, variants: &[String], root: &Path, common: &Common) -> Re
     if probe == TrainWorlds::Static {
         bail!("--kind static has one world; use one-corner, rotated, rotated-any-angle or multi-corner");
     }
-    let seeds = sweep::parse_seeds(&common.seeds)?;
-    let shard = common
-        .shard
-        .as_deref()
-        .map(sweep::parse_shard)
-        .transpose()?;
     let heldout = probe
         .heldout_set()
         .expect("a random kind has a held-out set");
@@ -81,7 +165,7 @@ pub fn run(world: &str, variants: &[String], root: &Path, common: &Common) -> Re
             bail!("--variants takes presets; the reference policies are always scored");
         }
         let mut config = agent::preset(v).with_context(|| "--variants")?;
-        if let Some(e) = common.episodes {
+        if let Some(e) = episodes {
             if e == 0 {
                 bail!("--episodes must be at least 1");
             }
@@ -90,49 +174,68 @@ pub fn run(world: &str, variants: &[String], root: &Path, common: &Common) -> Re
         config.validate().with_context(|| format!("agent {v}"))?;
         configs.push(config);
     }
-    let mut arms = Vec::new();
-    let mut labels = Vec::new();
+    let mut points = Vec::new();
     for (v, config) in variants.iter().zip(&configs) {
         for p in POINTS {
             let (tw, folder) = match p {
                 Some(n) => (n.to_string(), format!("n-{n}")),
                 None => ("fresh".to_string(), "fresh".to_string()),
             };
-            let train = TrainWorlds::parse(world, &tw)?;
-            let sets = sweep::default_sets(&train)?;
-            let mut arm = Arm::new(
-                v.clone(),
-                config.clone(),
-                train,
-                sets,
-                base.join(v).join(folder),
-            )?;
-            arm.score_train_worlds = true;
-            arms.push(arm);
-            labels.push((v.clone(), tw));
+            points.push((v.clone(), config.clone(), tw, base.join(v).join(folder)));
         }
     }
     for r in ["random", "oracle", "follow"] {
-        let train = TrainWorlds::parse(world, "1")?;
-        let sets = sweep::default_sets(&train)?;
-        arms.push(Arm::new(
-            r.into(),
+        points.push((
+            r.to_string(),
             agent::Config::default(),
-            train,
-            sets,
+            "-".to_string(),
             base.join(r),
-        )?);
-        labels.push((r.to_string(), "-".to_string()));
+        ));
     }
-    let report = sweep::execute(&arms, &seeds, shard, common.threads, common.quiet)?;
-    let threads = common.threads.unwrap_or_else(rayon::current_num_threads);
-    let rows: Vec<Row> = report
-        .arms
+    if let Some(seeds) = complete {
+        for (_, _, _, dir) in &points {
+            crate::store::check_complete(dir, seeds)?;
+        }
+    }
+    let mut arms = Vec::new();
+    let mut labels = Vec::new();
+    for (v, config, tw, dir) in points {
+        let reference = tw == "-";
+        let train = TrainWorlds::parse(world, if reference { "1" } else { &tw })?;
+        let sets = sweep::default_sets(&train)?;
+        let mut arm = Arm::new(v.clone(), config, train, sets, dir)?;
+        arm.score_train_worlds = !reference;
+        arms.push(arm);
+        labels.push((v, tw));
+    }
+    Ok(Plan {
+        world: world.to_string(),
+        variants: variants.to_vec(),
+        heldout,
+        base,
+        episodes: episodes.unwrap_or(agent::Config::default().episodes),
+        arms,
+        labels,
+    })
+}
+
+/// Writes `generalization.{md,json,png}` and `generalization-scores.csv` of a
+/// plan from its arms' summaries; returns the Markdown.
+fn write_table(plan: &Plan, arms: &[(&Arm, Summary)], recorded: &Recorded) -> Result<String> {
+    let (world, variants, heldout, base, episodes, labels) = (
+        plan.world.as_str(),
+        &plan.variants,
+        &plan.heldout,
+        &plan.base,
+        plan.episodes,
+        &plan.labels,
+    );
+    let threads = recorded.session.threads;
+    let rows: Vec<Row> = arms
         .iter()
-        .zip(&labels)
-        .map(|((_, s), (v, tw))| row(v, tw, s, &heldout))
+        .zip(labels)
+        .map(|((_, s), (v, tw))| row(v, tw, s, heldout))
         .collect();
-    let episodes = common.episodes.unwrap_or(agent::Config::default().episodes);
     let mut md = format!(
         "### generalization: {world}\n\nTrained on N {world} training worlds (seeds 0..N; `fresh`: a new world every episode) for {episodes} episodes, scored with epsilon 0.1 on the held-out set `{heldout}` (100 worlds from the test seed range x up to 10 starts whose route passes a corner) and on the run's training worlds (`train`: up to 100 of them, up to 1000 starts in all, same start rule). The report's figure for random worlds: {}.\n\n",
         report_figure(world)
@@ -140,32 +243,35 @@ pub fn run(world: &str, variants: &[String], root: &Path, common: &Common) -> Re
     md += &table(&rows);
     md += &format!(
         "\nSeeds {}; {} runs trained now in {:.0} s elapsed on {threads} threads ({} already done and reused); run time summed over all runs: {:.0} s.\n",
-        common.seeds,
-        report.ran,
-        report.elapsed_s,
-        report.skipped,
+        recorded.command.seeds,
+        recorded.session.ran,
+        recorded.session.elapsed_s,
+        recorded.session.skipped,
         rows.iter().map(|r| r.run_time_s).sum::<f64>()
     );
     write_file(&base.join("generalization.md"), md.as_bytes())?;
-    write_json(&base.join("generalization.json"), &rows)?;
+    write_json(
+        &base.join("generalization.json"),
+        &TableFile {
+            command: recorded.command.clone(),
+            session: recorded.session.clone(),
+            rows: &rows,
+        },
+    )?;
     write_file(
         &base.join("generalization-scores.csv"),
-        &crate::tidy::experiment_scores(report.arms.iter().zip(&labels).map(
-            |((a, _), (v, tw))| {
-                let name = if tw == "-" {
-                    v.clone()
-                } else {
-                    format!("{v}/{tw}")
-                };
-                (name, a.dir.as_path())
-            },
-        ))?,
+        &crate::tidy::experiment_scores(arms.iter().zip(labels).map(|((a, _), (v, tw))| {
+            let name = if tw == "-" {
+                v.clone()
+            } else {
+                format!("{v}/{tw}")
+            };
+            (name, a.dir.as_path())
+        }))?,
     )?;
     let png = plot(world, episodes, variants, &rows)?;
     write_file(&base.join("generalization.png"), &png)?;
-    print!("{md}");
-    println!("figure: {}", base.join("generalization.png").display());
-    Ok(())
+    Ok(md)
 }
 
 fn row(variant: &str, train_worlds: &str, s: &Summary, heldout: &str) -> Row {

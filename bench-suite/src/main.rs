@@ -19,6 +19,7 @@ mod plots;
 mod progress;
 mod results;
 mod stats;
+mod store;
 mod sweep;
 mod tidy;
 
@@ -68,11 +69,29 @@ enum Command {
     Experiment(ExperimentArgs),
     /// List the agent presets and the experiments.
     List,
+    /// Pack every run folder under DIR: its seed files into one
+    /// `seeds.jsonl.gz`, dropping what `redraw` makes again.
+    #[command(after_help = "Example:\n  bench-suite pack results/experiments")]
+    Pack(DirsArgs),
+    /// Unpack every packed run folder under DIR back into `seeds/SEED.json`.
+    #[command(after_help = "Example:\n  bench-suite unpack bench-suite/runs/2026-12-16/fig1/best")]
+    Unpack(DirsArgs),
+    /// Rebuild a run folder's summary and figures, or every table of an
+    /// experiment root, from the stored seeds without training.
+    #[command(after_help = "Example:\n  bench-suite redraw bench-suite/runs/2026-12-16/fig1")]
+    Redraw(DirsArgs),
     /// Print a preset's full config as JSON (a file `--agent` accepts).
     #[command(
         after_help = "Examples:\n  bench-suite show best\n  bench-suite show prop-ah --base text > prop-ah-text.json"
     )]
     Show(ShowArgs),
+}
+
+#[derive(Args, Debug)]
+struct DirsArgs {
+    /// Run folders or experiment roots.
+    #[arg(required = true, value_name = "DIR")]
+    dirs: Vec<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -247,6 +266,9 @@ fn run(cli: Cli) -> Result<()> {
         Command::Run(a) => run_cmd(a),
         Command::Merge(a) => output::merge(&a.dirs, &a.out),
         Command::Experiment(a) => experiment_cmd(a),
+        Command::Pack(a) => store::pack(&a.dirs),
+        Command::Unpack(a) => store::unpack(&a.dirs),
+        Command::Redraw(a) => store::redraw(&a.dirs),
         Command::Show(a) => {
             let base = parse_base(&a.base)?;
             let config = agent::preset_on(&a.preset, base)?;

@@ -87,9 +87,46 @@ pub fn utc_stamp() -> String {
     )
 }
 
-/// Reads every `seeds/*.json` of a run folder, sorted by seed.
+/// The packed seed results of a run folder: one compact JSON line per seed, in
+/// seed order, gzip-compressed (see [`pack_seeds`]).
+pub const PACKED: &str = "seeds.jsonl.gz";
+
+/// The folder of a run's seed files, one `SEED.json` each.
+pub const SEEDS_DIR: &str = "seeds";
+
+/// True when `dir` holds packed seed results (`seeds.jsonl.gz`).
+pub fn is_packed(dir: &Path) -> bool {
+    dir.join(PACKED).is_file()
+}
+
+/// Reads the seed results of a run folder, sorted by seed: the files
+/// `seeds/*.json`, or the packed `seeds.jsonl.gz`. A folder holding both is
+/// refused unless they hold identical results.
 pub fn read_seeds(dir: &Path) -> Result<Vec<SeedResult>> {
-    let seeds_dir = dir.join("seeds");
+    let loose = dir.join(SEEDS_DIR).is_dir();
+    match (loose, is_packed(dir)) {
+        (true, false) => read_loose_seeds(dir),
+        (false, true) => read_packed_seeds(dir),
+        (true, true) => {
+            let (a, b) = (read_loose_seeds(dir)?, read_packed_seeds(dir)?);
+            if a != b {
+                bail!(
+                    "{} holds both seeds/ and {PACKED} with different results; keep one (`bench-suite unpack` restores seeds/ from the packed file, `bench-suite pack` packs seeds/)",
+                    dir.display()
+                );
+            }
+            Ok(a)
+        }
+        (false, false) => bail!(
+            "{} holds neither seeds/ nor {PACKED}; is it a bench-suite run folder?",
+            dir.display()
+        ),
+    }
+}
+
+/// Reads every `seeds/*.json` of a run folder, sorted by seed.
+pub fn read_loose_seeds(dir: &Path) -> Result<Vec<SeedResult>> {
+    let seeds_dir = dir.join(SEEDS_DIR);
     let mut out = Vec::new();
     let entries = std::fs::read_dir(&seeds_dir)
         .with_context(|| format!("cannot read {}", seeds_dir.display()))?;
@@ -107,7 +144,69 @@ pub fn read_seeds(dir: &Path) -> Result<Vec<SeedResult>> {
     Ok(out)
 }
 
-fn read_run_config(dir: &Path) -> Result<RunConfig> {
+/// Reads the packed `seeds.jsonl.gz` of a run folder; its seeds must be
+/// distinct and in ascending order, as [`pack_seeds`] writes them.
+pub fn read_packed_seeds(dir: &Path) -> Result<Vec<SeedResult>> {
+    use std::io::BufRead;
+    let p = dir.join(PACKED);
+    let file = std::fs::File::open(&p).with_context(|| format!("cannot read {}", p.display()))?;
+    let reader = std::io::BufReader::new(flate2::read::MultiGzDecoder::new(file));
+    let mut out: Vec<SeedResult> = Vec::new();
+    for (i, line) in reader.lines().enumerate() {
+        let line = line.with_context(|| format!("{} is not a gzip file of text", p.display()))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let r: SeedResult = serde_json::from_str(&line)
+            .with_context(|| format!("{} line {} is not a seed result", p.display(), i + 1))?;
+        if out.last().is_some_and(|l| l.seed >= r.seed) {
+            bail!(
+                "{} line {}: seed {} is out of order or repeated; seeds are packed in ascending order",
+                p.display(),
+                i + 1,
+                r.seed
+            );
+        }
+        out.push(r);
+    }
+    Ok(out)
+}
+
+/// The bytes of a packed `seeds.jsonl.gz`: one compact JSON line per result
+/// (serde_json's shortest round-trip floats), in the order given, gzip at the
+/// default level with a fixed header (no file name, modification time 0,
+/// operating system "unknown"), so the same results always give the same bytes.
+pub fn pack_seeds(results: &[SeedResult]) -> Result<Vec<u8>> {
+    use std::io::Write;
+    let mut text = Vec::new();
+    for r in results {
+        serde_json::to_writer(&mut text, r).context("serialising a seed result")?;
+        text.push(b'\n');
+    }
+    let mut gz = flate2::GzBuilder::new()
+        .mtime(0)
+        .operating_system(255)
+        .write(Vec::new(), flate2::Compression::default());
+    gz.write_all(&text).context("compressing")?;
+    gz.finish().context("compressing")
+}
+
+/// The bytes of one seed file `seeds/SEED.json`, as a run writes it.
+pub fn seed_file_bytes(r: &SeedResult) -> Result<Vec<u8>> {
+    Ok((serde_json::to_string_pretty(r).context("serialising")? + "\n").into_bytes())
+}
+
+/// The seeds a run folder holds (seed files or packed).
+pub fn seeds_present(dir: &Path) -> Result<std::collections::BTreeSet<u64>> {
+    if !dir.join(SEEDS_DIR).is_dir() && !is_packed(dir) {
+        return Ok(Default::default());
+    }
+    Ok(read_seeds(dir)?.into_iter().map(|r| r.seed).collect())
+}
+
+/// Reads a run folder's `config.json`, a training world's file resolved
+/// against the folder ([`RunConfig::resolved_from`]).
+pub fn read_run_config(dir: &Path) -> Result<RunConfig> {
     let p = dir.join("config.json");
     let text = std::fs::read_to_string(&p).with_context(|| {
         format!(
@@ -116,7 +215,9 @@ fn read_run_config(dir: &Path) -> Result<RunConfig> {
             dir.display()
         )
     })?;
-    serde_json::from_str(&text).with_context(|| format!("{} is not a run config", p.display()))
+    let rc: RunConfig = serde_json::from_str(&text)
+        .with_context(|| format!("{} is not a run config", p.display()))?;
+    Ok(rc.resolved_from(dir))
 }
 
 /// Summarises a run folder from its seed files: writes `summary.json`,
@@ -138,7 +239,7 @@ pub fn finish_run(dir: &Path, label: &str) -> Result<Summary> {
         &dir.join("train.csv"),
         &tidy::to_csv(&tidy::train_rows(label, &results, |e| eps.at(e, episodes)))?,
     )?;
-    let figures = draw_figures(dir, &summary, &results)?;
+    let figures = draw_figures(dir, &rc, &summary, &results)?;
     let mut md = format!(
         "# {label}\n\nTrained on {} for {} episodes; {} seeds ({}).\n\n",
         rc.train.describe(),
@@ -170,13 +271,28 @@ fn seed_list(seeds: &[u64]) -> String {
     }
 }
 
-fn world_of(source: &WorldSource, dir: &Path) -> Option<World> {
+/// The world a seed result names; a file that is not where the result says (a
+/// copied or moved run folder) is looked for where the run's config names its
+/// training world, and must have the sha256 recorded there.
+fn world_of(source: &WorldSource, dir: &Path, rc: &RunConfig) -> Option<World> {
     match source {
         WorldSource::Spec(spec) => Some(spec.generate()),
         WorldSource::File(f) => {
             let p = PathBuf::from(f);
             let p = if p.is_absolute() { p } else { dir.join(p) };
-            World::from_png(&std::fs::read(p).ok()?, None).ok()
+            if let Some(w) = std::fs::read(p)
+                .ok()
+                .and_then(|b| World::from_png(&b, None).ok())
+            {
+                return Some(w);
+            }
+            match &rc.train {
+                crate::sweep::TrainWorlds::File { path, sha256 } => {
+                    let w = World::from_png(&std::fs::read(path).ok()?, None).ok()?;
+                    (&w.sha256() == sha256).then_some(w)
+                }
+                _ => None,
+            }
         }
     }
 }
@@ -207,6 +323,7 @@ fn every_start_line(results: &[SeedResult]) -> Option<String> {
 fn start_rates(
     results: &[SeedResult],
     dir: &Path,
+    rc: &RunConfig,
 ) -> Option<(World, Vec<glam::IVec2>, Vec<f64>, usize)> {
     let first = results.iter().find_map(|r| r.start_map.as_ref())?;
     let maps: Vec<_> = results
@@ -214,7 +331,7 @@ fn start_rates(
         .filter_map(|r| r.start_map.as_ref())
         .filter(|m| m.same_starts(first))
         .collect();
-    let world = world_of(&first.world, dir)?;
+    let world = world_of(&first.world, dir, rc)?;
     let starts: Vec<glam::IVec2> = first.outcomes().into_iter().map(|(p, _)| p).collect();
     if starts.is_empty() {
         return None;
@@ -233,6 +350,7 @@ fn start_rates(
 
 fn draw_figures(
     dir: &Path,
+    rc: &RunConfig,
     summary: &Summary,
     results: &[SeedResult],
 ) -> Result<Vec<(String, String)>> {
@@ -291,7 +409,7 @@ fn draw_figures(
         .iter()
         .find_map(|r| r.example.as_ref().filter(|e| !e.path.is_empty()))
     {
-        if let Some(world) = world_of(&ex.world, dir) {
+        if let Some(world) = world_of(&ex.world, dir, rc) {
             let path: Vec<glam::IVec2> = ex
                 .path
                 .iter()
@@ -315,7 +433,7 @@ fn draw_figures(
             }
         }
     }
-    if let Some((world, starts, rates, n)) = start_rates(results, dir) {
+    if let Some((world, starts, rates, n)) = start_rates(results, dir, rc) {
         let title = format!(
             "{}: success from each of the {} starts, mean over {n} seed{}",
             summary.agent,
@@ -338,7 +456,7 @@ fn draw_figures(
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
     let first = read_run_config(&dirs[0])?;
     for d in &dirs[1..] {
-        if read_run_config(d)? != first {
+        if !read_run_config(d)?.matches(&first) {
             bail!(
                 "{} holds another config than {}; only shards of one run can be merged",
                 d.display(),
@@ -347,20 +465,42 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
         }
     }
     if out.join("config.json").exists() {
-        if read_run_config(out)? != first {
+        if !read_run_config(out)?.matches(&first) {
             bail!("{} holds another run; pass another --out", out.display());
         }
     } else {
         std::fs::create_dir_all(out.join("seeds"))
             .with_context(|| format!("cannot create {}", out.display()))?;
-        write_json(&out.join("config.json"), &first)?;
+        write_json(&out.join("config.json"), &first.stored_in(out))?;
         write_json(&out.join("version.json"), &version_info())?;
     }
+    // a packed folder takes no new seed files (formats are never mixed): it
+    // must already hold every seed of the shards
+    let existing: std::collections::BTreeMap<u64, SeedResult> =
+        if out.join(SEEDS_DIR).is_dir() || is_packed(out) {
+            read_seeds(out)?.into_iter().map(|r| (r.seed, r)).collect()
+        } else {
+            Default::default()
+        };
+    let packed = is_packed(out);
     let mut n = 0;
     for d in dirs {
         for r in read_seeds(d)? {
-            let dest = out.join("seeds").join(format!("{}.json", r.seed));
-            let bytes = serde_json::to_string_pretty(&r)? + "\n";
+            if let Some(old) = existing.get(&r.seed) {
+                if old.final_scores != r.final_scores || old.env_steps != r.env_steps {
+                    bail!("seed {} differs between shards ({}); results of one config and seed must be identical", r.seed, d.display());
+                }
+                continue;
+            }
+            if packed {
+                bail!(
+                    "{} is packed ({PACKED}) and lacks seed {}; run `bench-suite unpack {}` first",
+                    out.display(),
+                    r.seed,
+                    out.display()
+                );
+            }
+            let dest = out.join(SEEDS_DIR).join(format!("{}.json", r.seed));
             if let Ok(existing) = std::fs::read_to_string(&dest) {
                 let old: SeedResult = serde_json::from_str(&existing)?;
                 if old.final_scores != r.final_scores || old.env_steps != r.env_steps {
@@ -368,7 +508,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
                 }
                 continue;
             }
-            write_file(&dest, bytes.as_bytes())?;
+            write_file(&dest, &seed_file_bytes(&r)?)?;
             n += 1;
         }
     }

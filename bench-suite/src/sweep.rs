@@ -57,9 +57,13 @@ pub enum TrainWorlds {
     },
     /// One world from a PNG file (`--world FILE.png`), for example the static
     /// world with another geometry; it is read again, and checked against its
-    /// sha256, when each run starts. It has no built-in test set.
+    /// sha256, when each run starts. It has no built-in test set. A run folder
+    /// is known by the world's sha256, not by where its file lies: a copied or
+    /// moved folder still matches.
     File {
-        /// The file, as an absolute path.
+        /// The file: in a run folder's `config.json` relative to that folder
+        /// (configs written before 2026-12-17 hold an absolute path, still
+        /// read); in memory, a path that opens from the working directory.
         path: String,
         /// sha256 of the world's pixels ([`worldgen::World::sha256`]).
         sha256: String,
@@ -277,6 +281,7 @@ pub fn read_run_config_file(name: &str) -> Result<Option<RunConfig>> {
     }
     let rc: RunConfig = serde_json::from_value(value)
         .with_context(|| format!("{name} looks like a run's config.json but is not one"))?;
+    let rc = rc.resolved_from(Path::new(name).parent().unwrap_or(Path::new(".")));
     rc.config
         .validate()
         .with_context(|| format!("agent config in {name}"))?;
@@ -394,6 +399,62 @@ pub struct RunConfig {
     pub reference: Option<Reference>,
 }
 
+impl RunConfig {
+    /// True when `other` is a run of the same config: equal in everything but
+    /// the path of a training world's file, which is compared by its sha256.
+    pub fn matches(&self, other: &RunConfig) -> bool {
+        self.without_paths() == other.without_paths()
+    }
+
+    fn without_paths(&self) -> RunConfig {
+        let mut rc = self.clone();
+        if let TrainWorlds::File { path, .. } = &mut rc.train {
+            path.clear();
+        }
+        rc
+    }
+
+    /// The config as `config.json` in the run folder `dir` holds it: a
+    /// training world's file named relative to `dir`.
+    pub fn stored_in(&self, dir: &Path) -> RunConfig {
+        let mut rc = self.clone();
+        if let TrainWorlds::File { path, .. } = &mut rc.train {
+            if let (Ok(file), Ok(dir)) = (std::fs::canonicalize(&*path), std::fs::canonicalize(dir))
+            {
+                *path = relative_path(&dir, &file).to_string_lossy().into_owned();
+            }
+        }
+        rc
+    }
+
+    /// The config of a `config.json` read from the folder `dir`: a training
+    /// world's relative path made to open from the working directory.
+    pub fn resolved_from(&self, dir: &Path) -> RunConfig {
+        let mut rc = self.clone();
+        if let TrainWorlds::File { path, .. } = &mut rc.train {
+            if Path::new(path).is_relative() {
+                *path = dir.join(&*path).to_string_lossy().into_owned();
+            }
+        }
+        rc
+    }
+}
+
+/// `to` as a path relative to the folder `from` (both absolute and
+/// canonical), e.g. `../worlds/w.png`.
+fn relative_path(from: &Path, to: &Path) -> PathBuf {
+    let (a, b): (Vec<_>, Vec<_>) = (from.components().collect(), to.components().collect());
+    let common = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    let mut out = PathBuf::new();
+    for _ in common..a.len() {
+        out.push("..");
+    }
+    for c in &b[common..] {
+        out.push(c);
+    }
+    out
+}
+
 /// One agent config on one kind of world, its test sets and its run folder.
 pub struct Arm {
     /// Label (preset name, file stem or experiment arm name).
@@ -467,16 +528,16 @@ impl Arm {
                     cfg_path.display()
                 )
             })?;
-            if old != rc {
+            if !old.matches(&rc) {
                 bail!(
                     "{} holds a run of another config; pass another --out (or delete the folder)",
                     arm.dir.display()
                 );
             }
         } else {
-            std::fs::create_dir_all(arm.dir.join("seeds"))
+            std::fs::create_dir_all(arm.dir.join(output::SEEDS_DIR))
                 .with_context(|| format!("cannot create {}", arm.dir.display()))?;
-            output::write_json(&cfg_path, &rc)?;
+            output::write_json(&cfg_path, &rc.stored_in(&arm.dir))?;
             output::write_json(&arm.dir.join("version.json"), &output::version_info())?;
         }
         Ok(arm)
@@ -517,7 +578,9 @@ pub struct Report<'a> {
 
 /// Runs every (arm, seed) job of `arms` x `seeds` (in that order; with `shard =
 /// (i, n)` only jobs `i, i + n, ...`), skipping seeds already finished, on
-/// `threads` workers; then summarises each arm's folder.
+/// `threads` workers; then summarises each arm's folder. A packed folder
+/// (`seeds.jsonl.gz`) holding every seed asked for is only re-summarised; one
+/// lacking a seed is refused before anything runs (unpack it first).
 pub fn execute<'a>(
     arms: &'a [Arm],
     seeds: &[u64],
@@ -534,10 +597,26 @@ pub fn execute<'a>(
         .filter(|(k, _)| shard.is_none_or(|(i, n)| k % n == i))
         .map(|(_, j)| j)
         .collect();
+    // a packed folder (seeds.jsonl.gz) is complete or refused: new seed files
+    // are never mixed into it
+    let mut packed = Vec::new();
+    for arm in arms {
+        packed.push(if output::is_packed(&arm.dir) {
+            Some(output::seeds_present(&arm.dir)?)
+        } else {
+            None
+        });
+    }
+    for &(a, s) in &mine {
+        if packed[a].as_ref().is_some_and(|p| !p.contains(&s)) {
+            let d = arms[a].dir.display();
+            bail!("{d} is packed (seeds.jsonl.gz) and lacks seed {s}; run `bench-suite unpack {d}` before training more seeds into it");
+        }
+    }
     let todo: Vec<(usize, u64)> = mine
         .iter()
         .copied()
-        .filter(|&(a, s)| !arms[a].seed_path(s).exists())
+        .filter(|&(a, s)| packed[a].is_none() && !arms[a].seed_path(s).exists())
         .collect();
     let skipped = mine.len() - todo.len();
     let episodes: u64 = todo
