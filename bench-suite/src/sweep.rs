@@ -699,6 +699,45 @@ mod tests {
     }
 
     #[test]
+    fn a_world_file_is_matched_by_its_sha256_and_stored_relative_to_the_folder() {
+        let rc = |path: &str, sha: &str| RunConfig {
+            agent: "best".into(),
+            config: agent::Config::default(),
+            train: TrainWorlds::File {
+                path: path.into(),
+                sha256: sha.into(),
+            },
+            test_sets: Vec::new(),
+            reference: None,
+        };
+        // an old config.json with an absolute path matches the same world elsewhere
+        assert!(rc("/old/machine/w.png", "ab").matches(&rc("../w.png", "ab")));
+        assert!(!rc("/old/machine/w.png", "ab").matches(&rc("/old/machine/w.png", "cd")));
+        let check = |from: &str, to: &str, want: &str| {
+            assert_eq!(
+                relative_path(Path::new(from), Path::new(to)),
+                PathBuf::from(want),
+                "{from} -> {to}"
+            );
+        };
+        check("/a/b/run", "/a/b/w.png", "../w.png");
+        check("/a/b/run", "/a/b/run/w.png", "w.png");
+        check("/a/x/run", "/a/y/z/w.png", "../../y/z/w.png");
+        assert_eq!(
+            rc("../w.png", "ab")
+                .resolved_from(Path::new("/a/run"))
+                .train,
+            rc("/a/run/../w.png", "ab").train
+        );
+        assert_eq!(
+            rc("/abs/w.png", "ab")
+                .resolved_from(Path::new("/a/run"))
+                .train,
+            rc("/abs/w.png", "ab").train
+        );
+    }
+
+    #[test]
     fn seeds_parse_as_ranges_and_lists() {
         assert_eq!(parse_seeds("0..3").unwrap(), vec![0, 1, 2]);
         assert_eq!(parse_seeds("2..=4").unwrap(), vec![2, 3, 4]);
