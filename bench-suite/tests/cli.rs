@@ -494,8 +494,12 @@ fn generalization_scores_every_point_on_held_out_and_training_worlds() {
             "follow"
         ]
     );
-    let rows = json(&base.join("generalization.json"));
-    let rows = rows.as_array().unwrap();
+    let table = json(&base.join("generalization.json"));
+    // the table records the command that made it, for `bench-suite redraw`
+    assert_eq!(table["command"]["experiment"], "generalization");
+    assert_eq!(table["command"]["kind"], "one-corner");
+    assert_eq!(table["command"]["variants"], serde_json::json!(["best"]));
+    let rows = table["rows"].as_array().unwrap();
     let names: Vec<String> = rows
         .iter()
         .map(|r| {
@@ -556,6 +560,19 @@ fn generalization_scores_every_point_on_held_out_and_training_worlds() {
     assert!(again.status.success());
     let text = String::from_utf8_lossy(&again.stdout);
     assert!(text.contains("0 runs trained now"), "{text}");
+    // redraw rebuilds the table from what it records, byte for byte
+    let before: Vec<Vec<u8>> = ["generalization.md", "generalization.json"]
+        .iter()
+        .map(|f| std::fs::read(base.join(f)).unwrap())
+        .collect();
+    let r = bench(&["redraw", o]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    for (f, b) in ["generalization.md", "generalization.json"]
+        .iter()
+        .zip(&before)
+    {
+        assert!(&std::fs::read(base.join(f)).unwrap() == b, "{f} changed");
+    }
 }
 
 #[test]
