@@ -384,7 +384,8 @@ fn best_learns_the_static_world() {
     assert!(mean >= 0.492, "mean success {mean:.3} from {rates:?}");
 }
 
-/// Layout `w12` of `bench-suite/runs/2026-12-12/static-layouts` (drawn by its
+/// Layout `w12` of `bench-suite/runs/2026-12-12/static-layouts` (git history at
+/// commit 6adda2d; drawn by its
 /// `make_layouts.py`): one of 30 worlds that meet everything the report says of
 /// Fig. 1, with a short path (71 cells): the vertical leg at x = 61 from row 4 to
 /// the corner at row 63, the target at rows 12..=14, the horizontal leg from

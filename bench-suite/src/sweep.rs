@@ -37,8 +37,8 @@ pub enum TrainWorlds {
     /// the arm sets the config's `world_order` to `in-order`), so no episode
     /// meets a world twice and no two runs share a world. (Until 2026-12-12 this
     /// drew uniformly from that pool, so about 63% of episodes met a new world;
-    /// the `randomized` and `variants` results of `runs/2026-12-12` were made so,
-    /// as their `config.json` records.)
+    /// the `randomized` and `variants` results of `runs/2026-12-12`, in git
+    /// history at commit 6adda2d, were made so, as their `config.json` records.)
     Fresh {
         /// Kind of world.
         kind: Kind,
