@@ -62,7 +62,7 @@ pub enum TrainWorlds {
     /// moved folder still matches.
     File {
         /// The file: in a run folder's `config.json` relative to that folder
-        /// (configs written before 2026-12-17 hold an absolute path, still
+        /// (older configs hold an absolute path, still
         /// read); in memory, a path that opens from the working directory.
         path: String,
         /// sha256 of the world's pixels ([`worldgen::World::sha256`]).
