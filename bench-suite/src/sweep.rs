@@ -62,8 +62,8 @@ pub enum TrainWorlds {
     /// moved folder still matches.
     File {
         /// The file: in a run folder's `config.json` relative to that folder
-        /// (older configs hold an absolute path, still
-        /// read); in memory, a path that opens from the working directory.
+        /// (older configs hold an absolute path, still read); in memory, a
+        /// path that opens from the working directory.
         path: String,
         /// sha256 of the world's pixels ([`worldgen::World::sha256`]).
         sha256: String,
