@@ -52,6 +52,15 @@ fn copy_dir(from: &Path, to: &Path) {
     }
 }
 
+fn gunzip(bytes: &[u8]) -> String {
+    use std::io::Read;
+    let mut text = String::new();
+    flate2::read::GzDecoder::new(bytes)
+        .read_to_string(&mut text)
+        .unwrap();
+    text
+}
+
 fn stored_fig1() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("runs/2026-12-16/fig1")
 }
@@ -124,6 +133,12 @@ fn pack_is_deterministic_and_unpack_reverses_it() {
     assert!(pa == pb, "packing the same seeds twice gave other bytes");
     // a fixed gzip header: no file name (flags 0), modification time 0
     assert_eq!(&pa[..10], &[0x1f, 0x8b, 8, 0, 0, 0, 0, 0, 0, 255]);
+    // the same text as the stored file (written by another gzip): every float
+    // read and written back to the same shortest digits
+    assert_eq!(
+        gunzip(&pa),
+        gunzip(&std::fs::read(stored.join("seeds.jsonl.gz")).unwrap())
+    );
     for f in ["seeds", "report.md", "scores.csv", "learning_curve.png"] {
         assert!(!a.join(f).exists(), "pack left {f}");
     }
@@ -183,6 +198,7 @@ fn a_packed_run_is_resummarised_when_complete_and_refused_when_more_seeds_are_as
     }
     ok(&args(&run("0..2")));
     let summary = std::fs::read(out.join("summary.json")).unwrap();
+    let seed_file = std::fs::read(out.join("seeds/1.json")).unwrap();
     ok(&["pack", s(&out)]);
     let stdout = ok(&args(&run("0..2")));
     assert!(stdout.contains("0 runs in"), "{stdout}");
@@ -193,8 +209,10 @@ fn a_packed_run_is_resummarised_when_complete_and_refused_when_more_seeds_are_as
     );
     refused(&args(&run("0..3")), "bench-suite unpack");
     assert!(!out.join("seeds").exists());
-    // unpacked, it trains the new seed beside the old ones
+    // unpacked, its seed files are the run's to the byte, and it trains the
+    // new seed beside the old ones
     ok(&["unpack", s(&out)]);
+    assert!(std::fs::read(out.join("seeds/1.json")).unwrap() == seed_file);
     let stdout = ok(&args(&run("0..3")));
     assert!(stdout.contains("1 runs in"), "{stdout}");
     let _ = std::fs::remove_dir_all(&d);
