@@ -121,3 +121,19 @@ pub enum SpecError {
         expected: &'static str,
     },
 }
+
+/// Why a world file could not be loaded.
+#[derive(Debug, Error)]
+pub enum LoadError {
+    /// The file could not be read, or is larger than the cap.
+    #[error(transparent)]
+    Read(#[from] crate::fsutil::ReadError),
+    /// The file was read but is not a valid world.
+    #[error("{path}: {source}")]
+    World {
+        /// The path as given (`-` for standard input).
+        path: String,
+        /// What is wrong with the world.
+        source: WorldError,
+    },
+}

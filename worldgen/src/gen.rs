@@ -539,6 +539,11 @@ fn render_code(
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn max_corners_is_the_spec_cap_on_the_largest_map() {
+        assert_eq!(max_corners(4096, 4096), crate::MAX_CORNERS);
+    }
     use super::*;
 
     #[test]

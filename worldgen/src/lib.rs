@@ -42,10 +42,12 @@ pub mod testset;
 mod world;
 
 pub use cell::Cell;
-pub use error::{SpecError, WorldError};
+pub use error::{LoadError, SpecError, WorldError};
+pub use fsutil::{read_capped, ReadError};
 pub use path::{distances_to_target, is_valid_start, valid_starts, Layout, LayoutError};
 pub use spec::{
-    parse_size, CornerRange, Generator, Kind, TargetShape, WorldParams, WorldSpec, STATIC_SIZE,
+    parse_size, CornerRange, Generator, Kind, TargetShape, WorldParams, WorldSpec, MAX_CORNERS,
+    STATIC_SIZE,
 };
 pub use testset::{TestSet, TEST_SEED_BASE};
 pub use world::{sha256_hex, World, SIZE_RANGE};

@@ -1,14 +1,14 @@
 //! `worldgen`: generate, check and list path-search worlds and test sets.
 //!
-//! A thin binary: `main` maps errors to exit codes; `run` does the work through
-//! the library.
+//! A thin binary: `main` maps errors to exit codes (0 success, 1 runtime
+//! failure, 2 usage error); `run` does the work through the library.
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use worldgen::testset::GeneratedSize;
+use worldgen::testset::{GeneratedSize, MAX_SET_WORLDS, MAX_STARTS_PER_WORLD};
 use worldgen::{
     parse_size, CornerRange, Generator, Kind, Layout, TargetShape, TestSet, World, WorldParams,
     WorldSpec,
@@ -25,7 +25,12 @@ Examples:
   worldgen testset standard > standard.json
   worldgen testset multi-corner --worlds 100 --starts 10 > multi.json
   worldgen check my-world.png
-  worldgen datasets --check datasets/";
+  worldgen datasets --check datasets/
+
+Exit status: 0 success; 1 runtime failure (a file that cannot be read, is too
+large, or is not a valid world or test set; a failed write); 2 usage error (bad
+arguments or parameters). Every error is one line on stderr. A closed output
+pipe (worldgen testset standard | head) ends quietly with status 0.";
 
 /// Seeded path-search worlds (70 x 70 grayscale PNG: black background, one gray
 /// path, white target pixels), their test sets, and a checker for worlds you draw.
@@ -42,15 +47,17 @@ struct Cli {
 enum Command {
     /// Build a test set (JSON) of (world, start) pairs.
     #[command(
-        after_help = "Examples:\n  worldgen testset standard > standard.json\n  worldgen testset multi-corner --worlds 100 --starts 10 --corners 2..6 -o multi.json"
+        after_help = "Examples:\n  worldgen testset standard > standard.json\n  worldgen testset multi-corner --worlds 100 --starts 10 --corners 2..6 -o multi.json\n\nHeld-out worlds use seeds 2^63 + FIRST + i (training seeds are below 2^63);\nFIRST + WORLDS must be at most 2^63.\n\nExit status: 0 success; 1 runtime failure; 2 usage error."
     )]
     Testset(TestsetArgs),
-    /// Validate a world PNG and say what is wrong with it.
-    #[command(after_help = "Example:\n  worldgen check my-world.png --size 70x70")]
+    /// Validate a world PNG or a test set JSON and say what is wrong with it.
+    #[command(
+        after_help = "Examples:\n  worldgen check my-world.png --size 70x70\n  worldgen check datasets/sets/multi-corner.json\n  worldgen --kind static | worldgen check -\n\nExit status: 0 valid; 1 not valid (or unreadable); 2 usage error."
+    )]
     Check(CheckArgs),
     /// Write or check the checked-in datasets folder.
     #[command(
-        after_help = "Examples:\n  worldgen datasets --check datasets/\n  worldgen datasets --write datasets/"
+        after_help = "Examples:\n  worldgen datasets --check datasets/\n  worldgen datasets --write datasets/\n\nExit status: 0 success; 1 a difference or a failed write; 2 usage error."
     )]
     Datasets(DatasetsArgs),
 }
@@ -61,7 +68,7 @@ struct GenerateArgs {
     #[arg(long, value_name = "KIND")]
     kind: Option<String>,
     /// Seed (unsigned 64-bit integer); the same seed gives the same bytes.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = parse_u64)]
     seed: u64,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Png)]
@@ -88,7 +95,7 @@ struct GenerateArgs {
     output: Option<PathBuf>,
     /// PNG only: enlarge each pixel to an NxN block, for viewing (1..=32; a
     /// scaled image is a picture, not a world).
-    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=32))]
+    #[arg(long, value_name = "N", default_value_t = 1, allow_negative_numbers = true, value_parser = parse_scale)]
     scale: u32,
 }
 
@@ -116,14 +123,15 @@ struct TestsetArgs {
     /// With --from-dir: keep any valid start, not only those whose route passes a corner.
     #[arg(long, requires = "from_dir")]
     any_start: bool,
-    /// Generated sets: number of held-out worlds.
-    #[arg(long, default_value_t = 100)]
+    /// Generated sets: number of held-out worlds (1..=10000).
+    #[arg(long, default_value_t = 100, allow_negative_numbers = true, value_parser = parse_worlds)]
     worlds: u32,
-    /// Generated sets: starts per world (each needing at least one corner).
-    #[arg(long, default_value_t = 10)]
+    /// Generated sets: starts per world (1..=10000; each needing at least one corner).
+    #[arg(long, default_value_t = 10, allow_negative_numbers = true, value_parser = parse_starts)]
     starts: u32,
-    /// Generated sets: offset of the first seed within the test range (2^63 + FIRST).
-    #[arg(long, default_value_t = 0)]
+    /// Generated sets: offset of the first seed within the test range (seeds
+    /// 2^63 + FIRST + i; FIRST + WORLDS at most 2^63).
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = parse_u64)]
     first: u64,
     /// Generated sets: world size WxH.
     #[arg(long, value_name = "WxH")]
@@ -138,9 +146,9 @@ struct TestsetArgs {
 
 #[derive(Args, Debug)]
 struct CheckArgs {
-    /// The PNG file to check.
+    /// The PNG world or test set JSON to check (`-`: standard input).
     file: PathBuf,
-    /// Expected size WxH (default 70x70).
+    /// PNG worlds: expected size WxH (default 70x70).
     #[arg(long, value_name = "WxH", default_value = "70x70")]
     size: String,
 }
@@ -160,15 +168,77 @@ struct DatasetsArgs {
     write: Option<PathBuf>,
 }
 
-/// An error that has been reported already (by `check`), exit code 1.
+/// A usage error (bad arguments or parameters): exit code 2. Every other error
+/// is a runtime failure: exit code 1.
 #[derive(Debug)]
-struct Reported;
-impl std::fmt::Display for Reported {
+struct Usage(String);
+impl std::fmt::Display for Usage {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("reported")
+        f.write_str(&self.0)
     }
 }
-impl std::error::Error for Reported {}
+impl std::error::Error for Usage {}
+
+/// Marks `e` as a usage error.
+fn usage(e: impl std::fmt::Display) -> anyhow::Error {
+    Usage(e.to_string()).into()
+}
+
+/// A whole number >= 0 (a clear message for `-1`, which clap would call an
+/// unexpected argument).
+fn parse_u64(s: &str) -> Result<u64, String> {
+    if s.trim_start().starts_with('-') {
+        return Err("the value must be a whole number >= 0".into());
+    }
+    s.parse::<u64>()
+        .map_err(|e| format!("{e}; give a whole number in 0..={}", u64::MAX))
+}
+
+/// A whole number in `lo..=hi`.
+fn parse_in(s: &str, lo: u32, hi: u32) -> Result<u32, String> {
+    let range = || format!("the value must be a whole number, at least {lo} and at most {hi}");
+    if s.trim_start().starts_with('-') {
+        return Err(range());
+    }
+    match s.parse::<u64>() {
+        Ok(n) if (lo as u64..=hi as u64).contains(&n) => Ok(n as u32),
+        Ok(_) => Err(range()),
+        Err(e) => Err(format!("{e}; {}", range())),
+    }
+}
+
+fn parse_scale(s: &str) -> Result<u32, String> {
+    parse_in(s, 1, 32)
+}
+
+fn parse_worlds(s: &str) -> Result<u32, String> {
+    parse_in(s, 1, MAX_SET_WORLDS as u32)
+}
+
+fn parse_starts(s: &str) -> Result<u32, String> {
+    parse_in(s, 1, MAX_STARTS_PER_WORLD as u32)
+}
+
+/// clap's error as one line: the message with its details (the names of
+/// missing arguments, a tip), without the usage block.
+fn clap_line(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let mut parts = Vec::new();
+    for line in text.lines() {
+        let line = line.trim();
+        if line.starts_with("Usage:") || line.starts_with("For more information") {
+            break;
+        }
+        if !line.is_empty() {
+            parts.push(line.trim_start_matches("error: "));
+        }
+    }
+    if parts.is_empty() {
+        "bad arguments".into()
+    } else {
+        parts.join(" ")
+    }
+}
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -176,27 +246,38 @@ fn main() -> ExitCode {
         Err(e) => {
             use clap::error::ErrorKind;
             if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
-                let _ = e.print();
+                // help on a closed pipe is still a success
+                let mut text = e.render().to_string();
+                if !text.ends_with('\n') {
+                    text.push('\n');
+                }
+                let _ = say(&text);
                 return ExitCode::SUCCESS;
             }
-            let text = e.to_string();
-            let first = text
-                .lines()
-                .next()
-                .unwrap_or("bad arguments")
-                .trim_start_matches("error: ");
-            eprintln!("worldgen: {first} (see worldgen --help)");
+            eprintln!("worldgen: {} (see worldgen --help)", clap_line(&e));
             return ExitCode::from(2);
         }
     };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) if e.is::<Reported>() => ExitCode::from(1),
         Err(e) => {
             let msg: Vec<String> = e.chain().map(|c| c.to_string()).collect();
             eprintln!("worldgen: {}", msg.join(": "));
-            ExitCode::from(2)
+            ExitCode::from(if e.is::<Usage>() { 2 } else { 1 })
         }
+    }
+}
+
+/// Writes `text` to standard output; a closed pipe is not an error (the
+/// reader has what it wanted), so it is a quiet success.
+fn say(text: &str) -> Result<()> {
+    let stdout = std::io::stdout();
+    let mut lock = stdout.lock();
+    match lock.write_all(text.as_bytes()).and_then(|_| lock.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(e).context("writing to standard output")
+        }
+        _ => Ok(()),
     }
 }
 
@@ -215,23 +296,23 @@ fn params(size: Option<&str>, corners: Option<&str>, any_angle: bool) -> Result<
         ..WorldParams::default()
     };
     if let Some(s) = size {
-        p.size = parse_size(s)?;
+        p.size = parse_size(s).map_err(usage)?;
     }
     if let Some(c) = corners {
-        p.corners = Some(c.parse::<CornerRange>()?);
+        p.corners = Some(c.parse::<CornerRange>().map_err(usage)?);
     }
     Ok(p)
 }
 
 fn generate(a: GenerateArgs) -> Result<()> {
     let Some(kind) = a.kind.as_deref() else {
-        bail!("no --kind given; try worldgen --kind multi-corner --seed 7 > world.png (see worldgen --help)");
+        return Err(usage("no --kind given; try worldgen --kind multi-corner --seed 7 > world.png (see worldgen --help)"));
     };
-    let kind: Kind = kind.parse()?;
+    let kind: Kind = kind.parse().map_err(usage)?;
     let mut p = params(a.size.as_deref(), a.corners.as_deref(), a.any_angle)?;
-    p.target = a.target.parse::<TargetShape>()?;
-    p.generator = a.generator.parse::<Generator>()?;
-    let spec = WorldSpec::new(kind, a.seed, &p)?;
+    p.target = a.target.parse::<TargetShape>().map_err(usage)?;
+    p.generator = a.generator.parse::<Generator>().map_err(usage)?;
+    let spec = WorldSpec::new(kind, a.seed, &p).map_err(usage)?;
     let world = spec.generate();
     let bytes = match a.format {
         Format::Png if a.scale > 1 => scaled_png(&world, a.scale),
@@ -270,19 +351,22 @@ fn world_json(spec: &WorldSpec, world: &World) -> String {
 }
 
 /// Writes `bytes` to `out` atomically, or to standard output (refusing binary
-/// data on a terminal).
+/// data on a terminal; a closed pipe is a quiet success).
 fn emit(bytes: &[u8], out: Option<&Path>, binary: bool) -> Result<()> {
     match out {
         Some(path) => write_atomic(path, bytes),
         None => {
             let stdout = std::io::stdout();
             if binary && stdout.is_terminal() {
-                bail!("refusing to write PNG bytes to a terminal; redirect (> world.png), pass -o FILE, or use --format ascii");
+                return Err(usage("refusing to write PNG bytes to a terminal; redirect (> world.png), pass -o FILE, or use --format ascii"));
             }
             let mut lock = stdout.lock();
-            lock.write_all(bytes)
-                .and_then(|_| lock.flush())
-                .context("writing to standard output")
+            match lock.write_all(bytes).and_then(|_| lock.flush()) {
+                Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+                    Err(e).context("writing to standard output")
+                }
+                _ => Ok(()),
+            }
         }
     }
 }
@@ -294,18 +378,16 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 fn testset(a: TestsetArgs) -> Result<()> {
     let p = params(a.size.as_deref(), a.corners.as_deref(), false)?;
-    if a.worlds == 0 || a.starts == 0 {
-        bail!("--worlds and --starts must be at least 1");
-    }
     let size = GeneratedSize {
         worlds: a.worlds,
         starts: a.starts,
         first: a.first,
     };
     let set = match (&a.name, &a.from_dir) {
-        (Some(name), _) => TestSet::builtin(name, size, &p)?,
+        // every error of a built-in set comes from the arguments
+        (Some(name), _) => TestSet::builtin(name, size, &p).map_err(usage)?,
         (None, Some(dir)) => from_dir(dir, a.starts, a.any_start)?,
-        (None, None) => bail!("give a set name or --from-dir DIR"),
+        (None, None) => return Err(usage("give a set name or --from-dir DIR")),
     };
     emit(set.to_json().as_bytes(), a.output.as_deref(), false)
 }
@@ -326,19 +408,18 @@ fn from_dir(dir: &Path, starts: u32, any_start: bool) -> Result<TestSet> {
     let mut worlds = Vec::new();
     let mut bad = Vec::new();
     for f in &files {
-        let checked = std::fs::read(f)
+        let checked = World::read_png(f, None)
             .map_err(|e| e.to_string())
-            .and_then(|b| World::from_png(&b, None).map_err(|e| e.to_string()))
             .and_then(|w| match Layout::from_world(&w) {
                 Ok(_) => Ok(w),
-                Err(e) => Err(e.to_string()),
+                Err(e) => Err(format!("{}: {e}", f.display())),
             });
         match checked {
             Ok(w) => worlds.push((
                 worldgen::testset::WorldSource::File(f.display().to_string()),
                 w,
             )),
-            Err(e) => bad.push(format!("{}: {e}", f.display())),
+            Err(e) => bad.push(e),
         }
     }
     if !bad.is_empty() {
@@ -379,33 +460,47 @@ fn from_dir(dir: &Path, starts: u32, any_start: bool) -> Result<TestSet> {
     )?)
 }
 
+/// `worldgen check FILE`: a PNG world (by its signature) or a test set (JSON).
 fn check(a: CheckArgs) -> Result<()> {
-    let size = parse_size(&a.size)?;
-    let bytes =
-        std::fs::read(&a.file).with_context(|| format!("cannot read {}", a.file.display()))?;
-    match World::from_png(&bytes, Some(size)) {
-        Ok(world) => {
-            let path = world.cells().iter().filter(|c| c.is_on_path()).count();
-            let targets = world.targets().len();
-            let shape = match Layout::from_world(&world) {
-                Ok(l) => format!("a line with {} corners", l.corners.len()),
-                Err(e) => format!("not a simple line ({e})"),
-            };
-            let starts = worldgen::valid_starts(&world, 7).len();
-            println!(
-                "{}: ok: {}x{}, {path} path pixels at level {} ({targets} target), {shape}, {starts} valid starts",
-                a.file.display(),
-                world.width(),
-                world.height(),
-                world.path_level()
-            );
-            Ok(())
-        }
-        Err(e) => {
-            eprintln!("worldgen: {}: {e}", a.file.display());
-            Err(Reported.into())
-        }
+    let size = parse_size(&a.size).map_err(usage)?;
+    let name = if worldgen::fsutil::is_stdin(&a.file) {
+        "standard input".to_string()
+    } else {
+        a.file.display().to_string()
+    };
+    let cap = worldgen::fsutil::MAX_PNG_BYTES.max(worldgen::fsutil::MAX_TESTSET_BYTES);
+    let bytes = worldgen::read_capped(&a.file, cap, "a PNG world or a test set")?;
+    let first = bytes.iter().find(|b| !b.is_ascii_whitespace());
+    if first == Some(&b'{') {
+        let set = TestSet::from_json(&bytes, &name)?;
+        let base = match a.file.parent() {
+            Some(p) if !worldgen::fsutil::is_stdin(&a.file) => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        set.load_worlds(&base)?;
+        return say(&format!(
+            "{name}: ok: test set {}, {} worlds, {} starts (view {}, mean distance {:.1}), every world matching its sha256 and every start the start rule\n",
+            set.name,
+            set.worlds.len(),
+            set.starts.len(),
+            set.view,
+            set.mean_distance()
+        ));
     }
+    let world = World::from_png(&bytes, Some(size)).with_context(|| name.clone())?;
+    let path = world.cells().iter().filter(|c| c.is_on_path()).count();
+    let targets = world.targets().len();
+    let shape = match Layout::from_world(&world) {
+        Ok(l) => format!("a line with {} corners", l.corners.len()),
+        Err(e) => format!("not a simple line ({e})"),
+    };
+    let starts = worldgen::valid_starts(&world, 7).len();
+    say(&format!(
+        "{name}: ok: {}x{}, {path} path pixels at level {} ({targets} target), {shape}, {starts} valid starts\n",
+        world.width(),
+        world.height(),
+        world.path_level()
+    ))
 }
 
 fn datasets(a: DatasetsArgs) -> Result<()> {
@@ -426,19 +521,26 @@ fn datasets(a: DatasetsArgs) -> Result<()> {
                 }
             }
         }
-        println!("wrote {} files to {}", files.len(), dir.display());
-        return Ok(());
+        return say(&format!(
+            "wrote {} files to {}\n",
+            files.len(),
+            dir.display()
+        ));
     }
     let dir = a.check.expect("clap requires --check or --write");
     if !dir.is_dir() {
-        bail!(
+        return Err(usage(format!(
             "{} is not a folder; pass the datasets folder, e.g. datasets/",
             dir.display()
-        );
+        )));
     }
     let mut problems = Vec::new();
     for (rel, bytes) in &files {
-        match std::fs::read(dir.join(rel)) {
+        match worldgen::read_capped(
+            &dir.join(rel),
+            worldgen::fsutil::MAX_PNG_BYTES,
+            "a dataset file",
+        ) {
             Ok(found) if found == *bytes => {}
             Ok(_) => problems.push(format!("{rel} differs from the generator")),
             Err(_) => problems.push(format!("{rel} is missing")),
@@ -459,8 +561,10 @@ fn datasets(a: DatasetsArgs) -> Result<()> {
         }
     }
     if problems.is_empty() {
-        println!("datasets ok: {} files match the generator", files.len());
-        Ok(())
+        say(&format!(
+            "datasets ok: {} files match the generator\n",
+            files.len()
+        ))
     } else {
         for p in &problems[1..] {
             eprintln!("worldgen: {}: {p}", dir.display());

@@ -439,6 +439,13 @@ pub fn is_valid_start(world: &World, p: IVec2, view: u32) -> bool {
     path
 }
 
+/// True if the `view` x `view` window centred on `p` (outside the map read as
+/// background) holds a `cell`.
+pub fn view_holds(world: &World, p: IVec2, view: u32, cell: Cell) -> bool {
+    let r = (view / 2) as i32;
+    (-r..=r).any(|dy| (-r..=r).any(|dx| world.get(p + IVec2::new(dx, dy)) == cell))
+}
+
 /// Every valid start of `world`, row by row.
 pub fn valid_starts(world: &World, view: u32) -> Vec<IVec2> {
     world

@@ -225,6 +225,12 @@ impl FromStr for Generator {
     }
 }
 
+/// Most corners a `multi-corner` spec may name as `corners.max` (1168, the
+/// serpentine's corners on the largest map, 4096 x 4096). `corners.min` must
+/// also fit the map ([`crate::gen::max_corners`]); a `corners.max` above what
+/// fits the map is clamped to it when generating.
+pub const MAX_CORNERS: u32 = 1168;
+
 /// Size of the static world and its rotations, in pixels.
 pub const STATIC_SIZE: u32 = 70;
 
@@ -384,6 +390,13 @@ impl WorldSpec {
                         min: c.min,
                         max: c.max,
                         why: "a multi-corner path needs at least 1 corner".into(),
+                    });
+                }
+                if c.max > MAX_CORNERS {
+                    return Err(SpecError::BadCorners {
+                        min: c.min,
+                        max: c.max,
+                        why: format!("MAX must be at most {MAX_CORNERS}, the most corners that fit on the largest map (4096x4096)"),
                     });
                 }
                 if c.min > most {

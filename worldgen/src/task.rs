@@ -175,11 +175,15 @@ impl ObservationScale {
     }
 }
 
+/// Largest view accepted, in pixels (1023: a view of 1023 x 1023 is over a
+/// million inputs, a quarter of the largest map).
+pub const MAX_VIEW: u32 = 1023;
+
 /// The rules' parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct EnvConfig {
-    /// Side of the square view, in pixels; odd (default 7).
+    /// Side of the square view, in pixels; odd, at most [`MAX_VIEW`] (default 7).
     pub view: u32,
     /// Steps after which an episode is truncated (default 500).
     pub max_steps: u32,
@@ -218,9 +222,9 @@ impl Default for EnvConfig {
 
 impl EnvConfig {
     /// Checks the fields that do not depend on a world: an odd view of at least
-    /// 1 pixel, `max_steps` at least 1, finite rewards.
+    /// 1 pixel and at most [`MAX_VIEW`], `max_steps` at least 1, finite rewards.
     pub fn validate(&self) -> Result<(), TaskError> {
-        if self.view.is_multiple_of(2) {
+        if self.view.is_multiple_of(2) || self.view > MAX_VIEW {
             return Err(TaskError::BadView(self.view));
         }
         if self.max_steps == 0 {
@@ -244,8 +248,8 @@ impl EnvConfig {
 /// Errors of setting up the task.
 #[derive(Debug, thiserror::Error, Clone, PartialEq, Eq)]
 pub enum TaskError {
-    /// The view size is even or zero.
-    #[error("view size {0} must be odd and at least 1, for example 7")]
+    /// The view size is even, zero or larger than [`MAX_VIEW`].
+    #[error("view size {0} must be odd, at least 1 and at most 1023, for example 7")]
     BadView(u32),
     /// `max_steps` is zero.
     #[error("max_steps must be at least 1")]

@@ -17,6 +17,7 @@ use glam::IVec2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+use std::path::Path;
 
 /// First seed of the held-out test range; training seeds are `0..TEST_SEED_BASE`.
 pub const TEST_SEED_BASE: u64 = 1 << 63;
@@ -35,7 +36,7 @@ pub fn is_test_seed(seed: u64) -> bool {
 
 /// Where a world of a test set comes from.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
 pub enum WorldSource {
     /// Generated from a spec.
     Spec(WorldSpec),
@@ -45,6 +46,7 @@ pub enum WorldSource {
 
 /// One world of a test set.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct WorldRef {
     /// How to obtain the world.
     pub source: WorldSource,
@@ -54,6 +56,7 @@ pub struct WorldRef {
 
 /// One start of a test set.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Start {
     /// Index into [`TestSet::worlds`].
     pub world: usize,
@@ -75,7 +78,18 @@ impl Start {
 }
 
 /// A named list of (world, start).
+///
+/// Read from JSON (serde, [`TestSet::from_json`], [`TestSet::read`]) a set is
+/// checked as it is parsed ([`TestSet::check_shape`]): at least one world and
+/// at most [`MAX_SET_WORLDS`], at least one start and at most
+/// [`MAX_STARTS_PER_WORLD`] per world, every start naming a world of the set,
+/// an odd view of at most [`crate::task::MAX_VIEW`] pixels, every sha256 64
+/// lowercase hex digits, every world spec checked by [`WorldSpec::new`]. The
+/// checks that need the worlds (each world's sha256, each start inside its map,
+/// obeying the start rule, with the right distance and corner count) are
+/// [`TestSet::load_worlds`] and [`TestSet::check_starts`].
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "RawTestSet")]
 pub struct TestSet {
     /// Short name, for example `standard`.
     pub name: String,
@@ -88,6 +102,37 @@ pub struct TestSet {
     /// The starts, grouped by world, row-major within a world.
     pub starts: Vec<Start>,
 }
+
+/// The fields of a [`TestSet`] as read, before [`TestSet::check_shape`].
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTestSet {
+    name: String,
+    description: String,
+    view: u32,
+    worlds: Vec<WorldRef>,
+    starts: Vec<Start>,
+}
+
+impl TryFrom<RawTestSet> for TestSet {
+    type Error = TestSetError;
+    fn try_from(r: RawTestSet) -> Result<TestSet, TestSetError> {
+        let set = TestSet {
+            name: r.name,
+            description: r.description,
+            view: r.view,
+            worlds: r.worlds,
+            starts: r.starts,
+        };
+        set.check_shape()?;
+        Ok(set)
+    }
+}
+
+/// Most worlds in one test set (read or generated).
+pub const MAX_SET_WORLDS: usize = 10_000;
+/// Most starts of one world in a test set (read or generated).
+pub const MAX_STARTS_PER_WORLD: usize = 10_000;
 
 /// Which starts of a world a set keeps.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -172,9 +217,153 @@ impl Default for GeneratedSize {
     }
 }
 
-/// Errors of building a test set.
+/// Errors of building, reading or checking a test set.
 #[derive(Debug, thiserror::Error)]
 pub enum TestSetError {
+    /// The file could not be read, or is larger than [`crate::fsutil::MAX_TESTSET_BYTES`].
+    #[error(transparent)]
+    Read(#[from] crate::fsutil::ReadError),
+    /// The text is not JSON of a test set (serde's message, with line and column;
+    /// it holds the message of a check made while parsing).
+    #[error("{path}: not a test set ({message}); make one with `worldgen testset`")]
+    Json {
+        /// The file, as given.
+        path: String,
+        /// What serde found wrong.
+        message: String,
+    },
+    /// The set has no world or no start.
+    #[error("test set {name} has no {what}; a set needs at least one world and one start")]
+    Empty {
+        /// The set's name.
+        name: String,
+        /// `world` or `start`.
+        what: &'static str,
+    },
+    /// The set has more worlds, or a world more starts, than the limit.
+    #[error("test set {name} has {count} {what}, more than the limit of {max}")]
+    TooMany {
+        /// The set's name.
+        name: String,
+        /// What is counted, for example `worlds`.
+        what: String,
+        /// How many there are.
+        count: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// The view is even, zero or larger than [`crate::task::MAX_VIEW`].
+    #[error(
+        "test set {name}: view {view} must be odd and in 1..={}",
+        crate::task::MAX_VIEW
+    )]
+    BadView {
+        /// The set's name.
+        name: String,
+        /// The view given, in pixels.
+        view: u32,
+    },
+    /// A world's sha256 is not 64 lowercase hex digits.
+    #[error("test set {name}: world {index} has sha256 '{sha256}', not 64 lowercase hex digits")]
+    BadSha {
+        /// The set's name.
+        name: String,
+        /// Index of the world in the set.
+        index: usize,
+        /// The text given.
+        sha256: String,
+    },
+    /// A start names a world the set does not have.
+    #[error("test set {name}: start {index} names world {world}, but the set has {worlds} worlds")]
+    StartWorld {
+        /// The set's name.
+        name: String,
+        /// Index of the start in the set.
+        index: usize,
+        /// The world it names.
+        world: usize,
+        /// Number of worlds in the set.
+        worlds: usize,
+    },
+    /// A start is outside its world's map.
+    #[error("test set {name}: start {index} ({x}, {y}) is outside its {w}x{h} world")]
+    StartOutside {
+        /// The set's name.
+        name: String,
+        /// Index of the start in the set.
+        index: usize,
+        /// Column of the start.
+        x: i32,
+        /// Row of the start.
+        y: i32,
+        /// Width of the world, in pixels.
+        w: u32,
+        /// Height of the world, in pixels.
+        h: u32,
+    },
+    /// A start breaks the start rule ([`crate::is_valid_start`]).
+    #[error("test set {name}: start {index} ({x}, {y}) breaks the start rule: {why}")]
+    StartRule {
+        /// The set's name.
+        name: String,
+        /// Index of the start in the set.
+        index: usize,
+        /// Column of the start.
+        x: i32,
+        /// Row of the start.
+        y: i32,
+        /// Which part of the rule: on the target, a target pixel in view, no path in view.
+        why: &'static str,
+    },
+    /// A start's recorded distance or corner count differs from its world's.
+    #[error(
+        "test set {name}: start {index} ({x}, {y}) records {field} {found}, its world gives {want}"
+    )]
+    StartRecord {
+        /// The set's name.
+        name: String,
+        /// Index of the start in the set.
+        index: usize,
+        /// Column of the start.
+        x: i32,
+        /// Row of the start.
+        y: i32,
+        /// `distance` or `corners`.
+        field: &'static str,
+        /// The value in the set.
+        found: u32,
+        /// The value computed from the world.
+        want: u32,
+    },
+    /// A world file of the set could not be loaded.
+    #[error("test set {name}: world {index}: {source}")]
+    WorldFile {
+        /// The set's name.
+        name: String,
+        /// Index of the world in the set.
+        index: usize,
+        /// Why it could not be loaded.
+        source: crate::error::LoadError,
+    },
+    /// A world does not match the sha256 the set records.
+    #[error("test set {name}: world {index} ({label}) does not match its sha256; the set was made by another generator version or the file changed")]
+    ShaMismatch {
+        /// The set's name.
+        name: String,
+        /// Index of the world in the set.
+        index: usize,
+        /// The world's spec label or file.
+        label: String,
+    },
+    /// A held-out range `2^63 + first ..` of `worlds` seeds would pass 2^64 - 1
+    /// and wrap onto training seeds.
+    #[error("held-out seeds 2^63+{first} for {worlds} worlds pass 2^64 - 1 and would wrap onto training seeds; FIRST + WORLDS must be at most 2^63 = 9223372036854775808")]
+    SeedOverflow {
+        /// Offset of the first seed within the held-out range.
+        first: u64,
+        /// Number of worlds asked for.
+        worlds: u64,
+    },
     /// The set name is not a built-in set.
     #[error("unknown test set '{0}'; use one of: standard, corner, above, below, one-corner, rotated, rotated-any-angle, multi-corner, multi-corner-code")]
     Unknown(String),
@@ -298,14 +487,36 @@ impl TestSet {
 
     /// A set from `n` held-out worlds of `kind` (seeds from the test range) with up
     /// to `m` starts each, drawn from the starts whose route passes a corner.
+    ///
+    /// Refused: no world or no start asked for, more than [`MAX_SET_WORLDS`]
+    /// worlds or [`MAX_STARTS_PER_WORLD`] starts, or a seed range that would
+    /// leave the held-out range ([`heldout_seeds`]).
     pub fn generated(
         kind: Kind,
         size: GeneratedSize,
         params: &WorldParams,
     ) -> Result<TestSet, TestSetError> {
+        let name = kind.name().to_string();
+        for (what, n, max) in [
+            ("world", size.worlds as usize, MAX_SET_WORLDS),
+            ("start", size.starts as usize, MAX_STARTS_PER_WORLD),
+        ] {
+            if n == 0 {
+                return Err(TestSetError::Empty { name, what });
+            }
+            if n > max {
+                return Err(TestSetError::TooMany {
+                    name,
+                    what: format!("{what}s asked for"),
+                    count: n,
+                    max,
+                });
+            }
+        }
+        let seeds = heldout_seeds(size.first, size.worlds as u64)?;
         let mut worlds = Vec::with_capacity(size.worlds as usize);
-        for i in 0..size.worlds as u64 {
-            let spec = WorldSpec::new(kind, TEST_SEED_BASE + size.first + i, params)?;
+        for seed in seeds {
+            let spec = WorldSpec::new(kind, seed, params)?;
             let world = spec.generate();
             worlds.push((WorldSource::Spec(spec), world));
         }
@@ -384,13 +595,230 @@ impl TestSet {
                 sha256: world.sha256(),
             });
         }
-        Ok(TestSet {
+        let set = TestSet {
             name: name.into(),
             description: description.into(),
             view: VIEW,
             worlds: refs,
             starts,
-        })
+        };
+        set.check_shape()?;
+        Ok(set)
+    }
+
+    /// Reads a test set file (`-`: standard input) of at most
+    /// [`crate::fsutil::MAX_TESTSET_BYTES`] and parses it with
+    /// [`TestSet::from_json`]. Its worlds are not loaded; see [`TestSet::load_worlds`].
+    pub fn read(path: &Path) -> Result<TestSet, TestSetError> {
+        let bytes =
+            crate::fsutil::read_capped(path, crate::fsutil::MAX_TESTSET_BYTES, "a test set")?;
+        TestSet::from_json(&bytes, &path.display().to_string())
+    }
+
+    /// Parses a test set from JSON bytes and checks its shape
+    /// ([`TestSet::check_shape`]; every world spec by [`WorldSpec::new`]).
+    /// `path` names the source in errors.
+    pub fn from_json(bytes: &[u8], path: &str) -> Result<TestSet, TestSetError> {
+        let raw: RawTestSet = serde_json::from_slice(bytes).map_err(|e| TestSetError::Json {
+            path: path.to_string(),
+            message: e.to_string(),
+        })?;
+        TestSet::try_from(raw)
+    }
+
+    /// The checks that need no world: at least one world and at most
+    /// [`MAX_SET_WORLDS`]; at least one start and at most
+    /// [`MAX_STARTS_PER_WORLD`] per world; every start naming a world of the
+    /// set, at x, y >= 0 and inside the size of a world given by spec; an odd
+    /// view in 1..=[`crate::task::MAX_VIEW`]; every sha256 64 lowercase hex digits.
+    pub fn check_shape(&self) -> Result<(), TestSetError> {
+        let name = || self.name.clone();
+        if self.worlds.is_empty() {
+            return Err(TestSetError::Empty {
+                name: name(),
+                what: "world",
+            });
+        }
+        if self.starts.is_empty() {
+            return Err(TestSetError::Empty {
+                name: name(),
+                what: "start",
+            });
+        }
+        if self.worlds.len() > MAX_SET_WORLDS {
+            return Err(TestSetError::TooMany {
+                name: name(),
+                what: "worlds".into(),
+                count: self.worlds.len(),
+                max: MAX_SET_WORLDS,
+            });
+        }
+        if self.view.is_multiple_of(2) || self.view > crate::task::MAX_VIEW {
+            return Err(TestSetError::BadView {
+                name: name(),
+                view: self.view,
+            });
+        }
+        for (index, w) in self.worlds.iter().enumerate() {
+            let hex = |c: char| c.is_ascii_digit() || ('a'..='f').contains(&c);
+            if w.sha256.len() != 64 || !w.sha256.chars().all(hex) {
+                return Err(TestSetError::BadSha {
+                    name: name(),
+                    index,
+                    sha256: w.sha256.chars().take(80).collect(),
+                });
+            }
+        }
+        let mut per_world = vec![0usize; self.worlds.len()];
+        for (index, st) in self.starts.iter().enumerate() {
+            let Some(count) = per_world.get_mut(st.world) else {
+                return Err(TestSetError::StartWorld {
+                    name: name(),
+                    index,
+                    world: st.world,
+                    worlds: self.worlds.len(),
+                });
+            };
+            *count += 1;
+            if *count > MAX_STARTS_PER_WORLD {
+                return Err(TestSetError::TooMany {
+                    name: name(),
+                    what: format!("starts in world {}", st.world),
+                    count: *count,
+                    max: MAX_STARTS_PER_WORLD,
+                });
+            }
+            let size = match &self.worlds[st.world].source {
+                WorldSource::Spec(spec) => Some(spec.size()),
+                WorldSource::File(_) => None,
+            };
+            let most = *crate::world::SIZE_RANGE.end();
+            let (w, h) = size.unwrap_or((most, most));
+            if st.x < 0 || st.y < 0 || st.x as u32 >= w || st.y as u32 >= h {
+                return Err(TestSetError::StartOutside {
+                    name: name(),
+                    index,
+                    x: st.x,
+                    y: st.y,
+                    w,
+                    h,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The worlds of the set, in order: generated from their specs or read from
+    /// their PNG files (a path as written, else relative to `base`, the set
+    /// file's folder), each checked against its sha256; then every start is
+    /// checked ([`TestSet::check_starts`]).
+    pub fn load_worlds(&self, base: &Path) -> Result<Vec<World>, TestSetError> {
+        let mut worlds = Vec::with_capacity(self.worlds.len());
+        for (index, w) in self.worlds.iter().enumerate() {
+            let (world, label) = match &w.source {
+                WorldSource::Spec(spec) => (spec.generate(), spec.label()),
+                WorldSource::File(f) => {
+                    let p = if Path::new(f).exists() {
+                        Path::new(f).to_path_buf()
+                    } else {
+                        base.join(f)
+                    };
+                    let world =
+                        World::read_png(&p, None).map_err(|source| TestSetError::WorldFile {
+                            name: self.name.clone(),
+                            index,
+                            source,
+                        })?;
+                    (world, f.clone())
+                }
+            };
+            if world.sha256() != w.sha256 {
+                return Err(TestSetError::ShaMismatch {
+                    name: self.name.clone(),
+                    index,
+                    label,
+                });
+            }
+            worlds.push(world);
+        }
+        self.check_starts(&worlds)?;
+        Ok(worlds)
+    }
+
+    /// Checks every start against `worlds` (the set's worlds, in order): inside
+    /// its map, obeying the start rule for the set's view (not on the target,
+    /// no target pixel in view, at least one path pixel in view), and carrying
+    /// the shortest distance and route corner count its world gives.
+    pub fn check_starts(&self, worlds: &[World]) -> Result<(), TestSetError> {
+        self.check_shape()?;
+        if worlds.len() != self.worlds.len() {
+            return Err(TestSetError::StartWorld {
+                name: self.name.clone(),
+                index: 0,
+                world: self.worlds.len(),
+                worlds: worlds.len(),
+            });
+        }
+        // distances and layouts, made once per world that has starts
+        let mut cache: Vec<Option<(Vec<u32>, Layout)>> = vec![None; worlds.len()];
+        for (index, st) in self.starts.iter().enumerate() {
+            let world = &worlds[st.world];
+            let p = st.point();
+            let (x, y) = (st.x, st.y);
+            if !world.contains(p) {
+                return Err(TestSetError::StartOutside {
+                    name: self.name.clone(),
+                    index,
+                    x,
+                    y,
+                    w: world.width(),
+                    h: world.height(),
+                });
+            }
+            if !is_valid_start(world, p, self.view) {
+                let why = if world.get(p) == crate::Cell::Target {
+                    "it is on the target"
+                } else if crate::path::view_holds(world, p, self.view, crate::Cell::Target) {
+                    "its view holds a target pixel"
+                } else {
+                    "its view shows no path pixel"
+                };
+                return Err(TestSetError::StartRule {
+                    name: self.name.clone(),
+                    index,
+                    x,
+                    y,
+                    why,
+                });
+            }
+            if cache[st.world].is_none() {
+                let layout = Layout::from_world(world).map_err(|e| TestSetError::Layout {
+                    label: format!("{} of test set {}", st.world, self.name),
+                    source: e,
+                })?;
+                cache[st.world] = Some((distances_to_target(world), layout));
+            }
+            let (dist, layout) = cache[st.world].as_ref().expect("filled above");
+            let want_distance = dist[world.index(p)];
+            let want_corners = layout.corners_on_route(layout.nearest_index(p)) as u32;
+            for (field, found, want) in [
+                ("distance", st.distance, want_distance),
+                ("corners", st.corners, want_corners),
+            ] {
+                if found != want {
+                    return Err(TestSetError::StartRecord {
+                        name: self.name.clone(),
+                        index,
+                        x,
+                        y,
+                        field,
+                        found,
+                        want,
+                    });
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Mean shortest distance from the starts to the target, in moves.
@@ -405,6 +833,27 @@ impl TestSet {
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("a test set serialises") + "\n"
     }
+}
+
+/// The held-out seeds `2^63 + first ..= 2^63 + first + worlds - 1` of a
+/// generated set, refused when they would pass 2^64 - 1 (and wrap onto the
+/// training seeds below 2^63): `first + worlds` must be at most 2^63.
+pub fn heldout_seeds(
+    first: u64,
+    worlds: u64,
+) -> Result<std::ops::RangeInclusive<u64>, TestSetError> {
+    if worlds == 0 {
+        return Err(TestSetError::Empty {
+            name: "held-out".into(),
+            what: "world",
+        });
+    }
+    let overflow = || TestSetError::SeedOverflow { first, worlds };
+    let end = first.checked_add(worlds).ok_or_else(overflow)?;
+    if end > TEST_SEED_BASE {
+        return Err(overflow());
+    }
+    Ok(TEST_SEED_BASE + first..=TEST_SEED_BASE + (end - 1))
 }
 
 fn make_start(world: usize, p: IVec2, w: &World, layout: &Layout, dist: &[u32]) -> Start {

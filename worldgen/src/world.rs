@@ -1,7 +1,7 @@
 //! [`World`]: a grid of [`Cell`]s, its validation, and its PNG, ASCII and hash forms.
 
 use crate::cell::Cell;
-use crate::error::WorldError;
+use crate::error::{LoadError, WorldError};
 use glam::IVec2;
 use sha2::{Digest, Sha256};
 
@@ -233,9 +233,16 @@ impl World {
     /// code loads any such image). The world keeps that level, so
     /// [`World::to_png`] gives the same pixel values back.
     pub fn from_png(bytes: &[u8], expected: Option<(u32, u32)>) -> Result<World, WorldError> {
-        let img = image::load_from_memory_with_format(bytes, image::ImageFormat::Png)
-            .map_err(|e| WorldError::NotPng(e.to_string()))?;
-        let (w, h) = (img.width(), img.height());
+        use image::ImageDecoder;
+        let not_png = |e: image::ImageError| WorldError::NotPng(e.to_string());
+        // the header first: a size out of range is refused before any pixel is
+        // decoded, so a small file claiming a huge image allocates nothing
+        let decoder = image::codecs::png::PngDecoder::with_limits(
+            std::io::Cursor::new(bytes),
+            image::Limits::default(),
+        )
+        .map_err(not_png)?;
+        let (w, h) = decoder.dimensions();
         if let Some((want_w, want_h)) = expected {
             if (w, h) != (want_w, want_h) {
                 return Err(WorldError::WrongSize {
@@ -249,6 +256,7 @@ impl World {
         if !SIZE_RANGE.contains(&w) || !SIZE_RANGE.contains(&h) {
             return Err(WorldError::BadSize { w, h });
         }
+        let img = image::DynamicImage::from_decoder(decoder).map_err(not_png)?;
         let rgba = img.to_rgba8();
         let mut cells = Vec::with_capacity((w * h) as usize);
         let mut counts = [0usize; 256];
@@ -286,6 +294,19 @@ impl World {
         }
         world.validate()?;
         Ok(world)
+    }
+
+    /// Reads a PNG world file (`-`: standard input) of at most
+    /// [`crate::fsutil::MAX_PNG_BYTES`] and decodes it with [`World::from_png`].
+    pub fn read_png(
+        path: &std::path::Path,
+        expected: Option<(u32, u32)>,
+    ) -> Result<World, LoadError> {
+        let bytes = crate::fsutil::read_capped(path, crate::fsutil::MAX_PNG_BYTES, "a PNG world")?;
+        World::from_png(&bytes, expected).map_err(|source| LoadError::World {
+            path: path.display().to_string(),
+            source,
+        })
     }
 
     /// The world as text, one line per row: `.` background, `#` path, `T` target.
