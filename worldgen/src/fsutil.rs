@@ -47,6 +47,21 @@ pub enum ReadError {
     },
 }
 
+/// `text` on one line: control characters (a newline in a quoted file name or
+/// JSON key) written as escapes, so an error message is always one line.
+pub fn one_line(text: &str) -> String {
+    text.chars()
+        .flat_map(|c| {
+            let escaped: Vec<char> = if c.is_control() {
+                c.escape_default().collect()
+            } else {
+                vec![c]
+            };
+            escaped
+        })
+        .collect()
+}
+
 /// True if `path` means standard input (`-`).
 pub fn is_stdin(path: &Path) -> bool {
     path.as_os_str() == "-"

@@ -254,7 +254,10 @@ fn main() -> ExitCode {
                 let _ = say(&text);
                 return ExitCode::SUCCESS;
             }
-            eprintln!("worldgen: {} (see worldgen --help)", clap_line(&e));
+            eprintln!(
+                "worldgen: {} (see worldgen --help)",
+                worldgen::fsutil::one_line(&clap_line(&e))
+            );
             return ExitCode::from(2);
         }
     };
@@ -262,7 +265,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             let msg: Vec<String> = e.chain().map(|c| c.to_string()).collect();
-            eprintln!("worldgen: {}", msg.join(": "));
+            eprintln!("worldgen: {}", worldgen::fsutil::one_line(&msg.join(": ")));
             ExitCode::from(if e.is::<Usage>() { 2 } else { 1 })
         }
     }

@@ -621,7 +621,7 @@ impl TestSet {
     pub fn from_json(bytes: &[u8], path: &str) -> Result<TestSet, TestSetError> {
         let raw: RawTestSet = serde_json::from_slice(bytes).map_err(|e| TestSetError::Json {
             path: path.to_string(),
-            message: e.to_string(),
+            message: crate::fsutil::one_line(&e.to_string()),
         })?;
         TestSet::try_from(raw)
     }
