@@ -380,6 +380,12 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 fn testset(a: TestsetArgs) -> Result<()> {
+    if a.any_start && a.from_dir.is_none() {
+        // clap's `requires` is not enforced next to the positional name
+        return Err(usage(
+            "--any-start applies to --from-dir DIR only; leave it out for a built-in set",
+        ));
+    }
     let p = params(a.size.as_deref(), a.corners.as_deref(), false)?;
     let size = GeneratedSize {
         worlds: a.worlds,

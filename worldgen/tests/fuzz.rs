@@ -276,7 +276,8 @@ fn leaf() -> impl Strategy<Value = Value> {
         any::<u64>().prop_map(Value::from),
         Just(Value::from(u64::MAX)),
         Just(Value::from(1u64 << 63)),
-        any::<f64>().prop_map(|f| serde_json::Number::from_f64(f).map_or(Value::Null, Value::Number)),
+        any::<f64>()
+            .prop_map(|f| serde_json::Number::from_f64(f).map_or(Value::Null, Value::Number)),
         "[a-z0-9-]{0,12}".prop_map(Value::String),
         prop_oneof![
             Just("static"),
@@ -464,24 +465,26 @@ fn spec_value() -> impl Strategy<Value = Value> {
         opt(prop_oneof![Just(Value::from("plus")), Just(Value::from("line")), leaf()].boxed()),
         opt(prop_oneof![Just(Value::from("ours")), Just(Value::from("code")), leaf()].boxed()),
     )
-        .prop_map(|(kind, seed, w, h, corners, any_angle, target, generator)| {
-            let mut m = serde_json::Map::new();
-            m.insert("kind".into(), kind);
-            m.insert("seed".into(), seed);
-            m.insert("width".into(), w);
-            m.insert("height".into(), h);
-            for (k, v) in [
-                ("corners", corners),
-                ("any_angle", any_angle),
-                ("target", target),
-                ("generator", generator),
-            ] {
-                if let Some(v) = v {
-                    m.insert(k.into(), v);
+        .prop_map(
+            |(kind, seed, w, h, corners, any_angle, target, generator)| {
+                let mut m = serde_json::Map::new();
+                m.insert("kind".into(), kind);
+                m.insert("seed".into(), seed);
+                m.insert("width".into(), w);
+                m.insert("height".into(), h);
+                for (k, v) in [
+                    ("corners", corners),
+                    ("any_angle", any_angle),
+                    ("target", target),
+                    ("generator", generator),
+                ] {
+                    if let Some(v) = v {
+                        m.insert(k.into(), v);
+                    }
                 }
-            }
-            Value::Object(m)
-        })
+                Value::Object(m)
+            },
+        )
 }
 
 fn check_spec_text(text: &str) -> Result<(), TestCaseError> {
