@@ -72,7 +72,7 @@ pub fn is_stdin(path: &Path) -> bool {
 /// `/dev/zero` gives [`ReadError::TooLarge`] instead of running out of memory.
 /// `what` names the kind of file in the error (for example `a test set`).
 pub fn read_capped(path: &Path, cap: u64, what: &'static str) -> Result<Vec<u8>, ReadError> {
-    let name = path.display().to_string();
+    let name = one_line(&path.display().to_string());
     let io = |source| ReadError::Io {
         path: name.clone(),
         source,

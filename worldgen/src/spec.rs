@@ -266,6 +266,13 @@ impl Default for WorldParams {
 /// pure function of its fields. Read from JSON, it is checked by
 /// [`WorldSpec::new`] like any other (a spec that could not be made is refused
 /// with the same error).
+///
+/// Limits: width and height in [`crate::SIZE_RANGE`] (8..=4096 pixels; at
+/// least [`crate::gen::ONE_CORNER_MIN_SIZE`] for `one-corner`,
+/// [`crate::gen::MULTI_CORNER_MIN_SIZE`] for `multi-corner`,
+/// [`crate::gen::CODE_MIN_SIZE`] for the code's generator, exactly
+/// [`STATIC_SIZE`] for `static` and `rotated`); `corners.max` at most
+/// [`MAX_CORNERS`], `corners.min` in 1..=[`crate::gen::max_corners`] of the size.
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(try_from = "RawSpec")]
 pub struct WorldSpec {

@@ -81,7 +81,8 @@ impl Start {
 ///
 /// Read from JSON (serde, [`TestSet::from_json`], [`TestSet::read`]) a set is
 /// checked as it is parsed ([`TestSet::check_shape`]): at least one world and
-/// at most [`MAX_SET_WORLDS`], at least one start and at most
+/// at most [`MAX_SET_WORLDS`], a name of 1..=[`MAX_NAME_CHARS`] characters
+/// without control characters, at least one start and at most
 /// [`MAX_STARTS_PER_WORLD`] per world, every start naming a world of the set,
 /// an odd view of at most [`crate::task::MAX_VIEW`] pixels, every sha256 64
 /// lowercase hex digits, every world spec checked by [`WorldSpec::new`]. The
@@ -129,6 +130,8 @@ impl TryFrom<RawTestSet> for TestSet {
     }
 }
 
+/// Most characters in a test set's name.
+pub const MAX_NAME_CHARS: usize = 200;
 /// Most worlds in one test set (read or generated).
 pub const MAX_SET_WORLDS: usize = 10_000;
 /// Most starts of one world in a test set (read or generated).
@@ -231,6 +234,13 @@ pub enum TestSetError {
         path: String,
         /// What serde found wrong.
         message: String,
+    },
+    /// The set's name is empty, longer than [`MAX_NAME_CHARS`] or holds a
+    /// control character (it names the set in every message and table).
+    #[error("test set name '{name}' must be 1..=200 characters with no control characters")]
+    BadName {
+        /// The name given (its first 80 characters, control characters escaped).
+        name: String,
     },
     /// The set has no world or no start.
     #[error("test set {name} has no {what}; a set needs at least one world and one start")]
@@ -633,6 +643,14 @@ impl TestSet {
     /// view in 1..=[`crate::task::MAX_VIEW`]; every sha256 64 lowercase hex digits.
     pub fn check_shape(&self) -> Result<(), TestSetError> {
         let name = || self.name.clone();
+        if self.name.is_empty()
+            || self.name.chars().count() > MAX_NAME_CHARS
+            || self.name.chars().any(char::is_control)
+        {
+            return Err(TestSetError::BadName {
+                name: crate::fsutil::one_line(&self.name.chars().take(80).collect::<String>()),
+            });
+        }
         if self.worlds.is_empty() {
             return Err(TestSetError::Empty {
                 name: name(),
@@ -665,7 +683,7 @@ impl TestSet {
                 return Err(TestSetError::BadSha {
                     name: name(),
                     index,
-                    sha256: w.sha256.chars().take(80).collect(),
+                    sha256: crate::fsutil::one_line(&w.sha256.chars().take(80).collect::<String>()),
                 });
             }
         }
@@ -729,7 +747,7 @@ impl TestSet {
                             index,
                             source,
                         })?;
-                    (world, f.clone())
+                    (world, crate::fsutil::one_line(f))
                 }
             };
             if world.sha256() != w.sha256 {

@@ -304,7 +304,7 @@ impl World {
     ) -> Result<World, LoadError> {
         let bytes = crate::fsutil::read_capped(path, crate::fsutil::MAX_PNG_BYTES, "a PNG world")?;
         World::from_png(&bytes, expected).map_err(|source| LoadError::World {
-            path: path.display().to_string(),
+            path: crate::fsutil::one_line(&path.display().to_string()),
             source,
         })
     }
