@@ -225,6 +225,12 @@ impl FromStr for Generator {
     }
 }
 
+/// Most corners a `multi-corner` spec may name as `corners.max` (1168, the
+/// serpentine's corners on the largest map, 4096 x 4096). `corners.min` must
+/// also fit the map ([`crate::gen::max_corners`]); a `corners.max` above what
+/// fits the map is clamped to it when generating.
+pub const MAX_CORNERS: u32 = 1168;
+
 /// Size of the static world and its rotations, in pixels.
 pub const STATIC_SIZE: u32 = 70;
 
@@ -260,6 +266,13 @@ impl Default for WorldParams {
 /// pure function of its fields. Read from JSON, it is checked by
 /// [`WorldSpec::new`] like any other (a spec that could not be made is refused
 /// with the same error).
+///
+/// Limits: width and height in [`crate::SIZE_RANGE`] (8..=4096 pixels; at
+/// least [`crate::gen::ONE_CORNER_MIN_SIZE`] for `one-corner`,
+/// [`crate::gen::MULTI_CORNER_MIN_SIZE`] for `multi-corner`,
+/// [`crate::gen::CODE_MIN_SIZE`] for the code's generator, exactly
+/// [`STATIC_SIZE`] for `static` and `rotated`); `corners.max` at most
+/// [`MAX_CORNERS`], `corners.min` in 1..=[`crate::gen::max_corners`] of the size.
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(try_from = "RawSpec")]
 pub struct WorldSpec {
@@ -384,6 +397,13 @@ impl WorldSpec {
                         min: c.min,
                         max: c.max,
                         why: "a multi-corner path needs at least 1 corner".into(),
+                    });
+                }
+                if c.max > MAX_CORNERS {
+                    return Err(SpecError::BadCorners {
+                        min: c.min,
+                        max: c.max,
+                        why: format!("MAX must be at most {MAX_CORNERS}, the most corners that fit on the largest map (4096x4096)"),
                     });
                 }
                 if c.min > most {
