@@ -4,7 +4,7 @@
 use crate::results::{CurvePoint, Example, SeedResult, SetScore, StartMap, TrainCurve};
 use crate::sweep::{Arm, Reference, TrainWorlds};
 use agent::{Evaluation, Evaluator, Event};
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
@@ -32,39 +32,9 @@ impl LoadedSet {
     /// written, else relative to `base`, the set file's folder); every world's
     /// sha256 must match the set.
     pub fn from_file_set(set: TestSet, base: &Path) -> Result<LoadedSet> {
-        let mut worlds = Vec::with_capacity(set.worlds.len());
-        for (i, w) in set.worlds.iter().enumerate() {
-            let world = match &w.source {
-                WorldSource::Spec(spec) => spec.generate(),
-                WorldSource::File(f) => {
-                    let p = if Path::new(f).exists() {
-                        Path::new(f).to_path_buf()
-                    } else {
-                        base.join(f)
-                    };
-                    let bytes = std::fs::read(&p)
-                        .with_context(|| format!("world {i}: cannot read {}", p.display()))?;
-                    World::from_png(&bytes, None)
-                        .with_context(|| format!("world {i}: {}", p.display()))?
-                }
-            };
-            if world.sha256() != w.sha256 {
-                bail!("world {i} of set {} does not match its sha256; the set was made by another generator version", set.name);
-            }
-            worlds.push(world);
-        }
-        for (k, st) in set.starts.iter().enumerate() {
-            let Some(world) = worlds.get(st.world) else {
-                bail!(
-                    "start {k} of set {} names world {}, which the set does not have",
-                    set.name,
-                    st.world
-                );
-            };
-            if !world.contains(st.point()) {
-                bail!("start {k} of set {} is outside its world", set.name);
-            }
-        }
+        // each world's sha256, and every start inside its map, obeying the
+        // set's start rule, with its recorded distance and corners
+        let worlds = set.load_worlds(base)?;
         let sha256 = worldgen::sha256_hex(set.to_json().as_bytes());
         Ok(LoadedSet {
             set,

@@ -531,8 +531,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
     for d in dirs {
         for r in read_seeds(d)? {
             if let Some(old) = existing.get(&r.seed) {
-                if old.final_scores != r.final_scores || old.env_steps != r.env_steps {
-                    bail!("seed {} differs between shards ({}); results of one config and seed must be identical", r.seed, d.display());
+                if !same_result(old, &r)? {
+                    bail!("seed {} of {} differs from the one in {}; results of one config and seed must be identical (wall time aside)", r.seed, d.display(), out.display());
                 }
                 continue;
             }
@@ -545,14 +545,21 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
                 );
             }
             let dest = out.join(SEEDS_DIR).join(format!("{}.json", r.seed));
-            if let Ok(existing) = std::fs::read_to_string(&dest) {
-                let old: SeedResult = serde_json::from_str(&existing)?;
-                if old.final_scores != r.final_scores || old.env_steps != r.env_steps {
-                    bail!("seed {} differs between shards ({}); results of one config and seed must be identical", r.seed, d.display());
+            if dest.exists() {
+                let old = read_seed_file(&dest)?;
+                if !same_result(&old, &r)? {
+                    bail!("seed {} of {} differs from {}; results of one config and seed must be identical (wall time aside)", r.seed, d.display(), dest.display());
                 }
                 continue;
             }
-            write_file(&dest, &seed_file_bytes(&r)?)?;
+            // the shard's file byte for byte (read_seeds validated it); a packed
+            // shard's seed as the run writes it
+            let src = d.join(SEEDS_DIR).join(format!("{}.json", r.seed));
+            let bytes = match std::fs::read(&src) {
+                Ok(b) => b,
+                Err(_) => seed_file_bytes(&r)?,
+            };
+            write_file(&dest, &bytes)?;
             n += 1;
         }
     }
@@ -564,6 +571,26 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
     );
     print!("{}", summary.to_markdown());
     Ok(())
+}
+
+/// One seed file, parsed (the error names the file).
+fn read_seed_file(p: &Path) -> Result<SeedResult> {
+    let text =
+        std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{} is not a seed result", p.display()))
+}
+
+/// True when two results of one seed agree in every field but the wall time
+/// (the only one that depends on the machine and its load).
+fn same_result(a: &SeedResult, b: &SeedResult) -> Result<bool> {
+    let strip = |r: &SeedResult| -> Result<serde_json::Value> {
+        let mut v = serde_json::to_value(r).context("serialising a seed result")?;
+        if let Some(o) = v.as_object_mut() {
+            o.remove("wall_s");
+        }
+        Ok(v)
+    };
+    Ok(strip(a)? == strip(b)?)
 }
 
 #[cfg(test)]

@@ -195,8 +195,18 @@ impl TrainWorlds {
 
 /// Reads and validates a PNG world.
 fn read_world(path: &str) -> Result<worldgen::World> {
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read {path}"))?;
-    worldgen::World::from_png(&bytes, None).with_context(|| path.to_string())
+    // size-capped read, the PNG header checked before any pixel is decoded
+    Ok(worldgen::World::read_png(Path::new(path), None)?)
+}
+
+/// The largest agent config file read (bytes); a config is a few KB.
+pub const MAX_CONFIG_BYTES: u64 = 16 << 20;
+
+/// The text of an agent config file, read up to [`MAX_CONFIG_BYTES`] (`-`:
+/// standard input), so that `/dev/zero` or an endless pipe is refused.
+fn read_config_text(name: &str) -> Result<String> {
+    let bytes = worldgen::read_capped(Path::new(name), MAX_CONFIG_BYTES, "an agent config")?;
+    String::from_utf8(bytes).with_context(|| format!("agent config {name} is not UTF-8 text"))
 }
 
 /// The test sets a run is scored on by default: the four static-world sets for
@@ -228,9 +238,8 @@ pub fn default_sets(train: &TrainWorlds) -> Result<Vec<LoadedSet>> {
 /// Reads a test set file and the worlds it names (regenerated from their specs or
 /// read from their PNG files), checking each world's sha256.
 pub fn load_testset(path: &Path) -> Result<LoadedSet> {
-    let text = std::fs::read_to_string(path).context("cannot read it")?;
-    let set: TestSet =
-        serde_json::from_str(&text).context("not a test set (make one with `worldgen testset`)")?;
+    // size-capped read ('-' is standard input), parsed and checked like any set
+    let set = TestSet::read(path)?;
     LoadedSet::from_file_set(set, path.parent().unwrap_or(Path::new(".")))
 }
 
@@ -276,8 +285,7 @@ pub fn read_run_config_file(name: &str) -> Result<Option<RunConfig>> {
     if !name.ends_with(".json") || !Path::new(name).is_file() {
         return Ok(None);
     }
-    let text = std::fs::read_to_string(name)
-        .with_context(|| format!("cannot read agent config {name}"))?;
+    let text = read_config_text(name)?;
     let value: serde_json::Value = match serde_json::from_str(&text) {
         Ok(v) => v,
         Err(_) => return Ok(None), // load_agent reports the parse error
@@ -333,22 +341,24 @@ pub enum AgentArg {
     File(String, agent::Config),
 }
 
-/// Parses `--agent`: a value with a path separator or ending in `.json` is a
-/// file (and nothing else: `random.json` is a training config, never the
+/// Parses `--agent`: `-` (standard input), or a value with a path separator or
+/// ending in `.json`, is a file (and nothing else: `random.json` is a training config, never the
 /// random policy); any other value is a preset or reference name, never a file
 /// (a file `./best` does not replace the preset `best`). A bare name that is
 /// also a file in the current folder is refused as ambiguous, with how to write
 /// either.
 pub fn parse_agent_arg(name: &str) -> Result<AgentArg> {
-    let looks_like_path = name.ends_with(".json") || name.contains(['/', '\\']);
+    let looks_like_path = name == "-" || name.ends_with(".json") || name.contains(['/', '\\']);
     if looks_like_path {
-        let text = std::fs::read_to_string(name)
-            .with_context(|| format!("cannot read agent config {name}"))?;
+        let text = read_config_text(name)?;
         let config =
             agent::Config::from_json(&text).with_context(|| format!("agent config {name}"))?;
-        let label = Path::new(name)
-            .file_stem()
-            .map_or("agent".into(), |s| s.to_string_lossy().into_owned());
+        let label = match name {
+            "-" => "stdin".to_string(),
+            _ => Path::new(name)
+                .file_stem()
+                .map_or("agent".into(), |s| s.to_string_lossy().into_owned()),
+        };
         return Ok(AgentArg::File(label, config));
     }
     let known = Reference::parse(name).is_some() || agent::preset(name).is_ok();

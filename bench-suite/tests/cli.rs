@@ -240,11 +240,44 @@ fn shards_merge_into_the_whole_sweep() {
         json(&merged.join("summary.json"))["seeds"],
         serde_json::json!([0, 1, 2])
     );
-    // the merged seed files are the shards' seed files
-    assert_eq!(
-        json(&merged.join("seeds/1.json")),
-        json(&dirs[1].join("seeds/1.json"))
+    // the merged seed files are the shards' seed files, byte for byte (merge
+    // used to re-serialise what it parsed, changing last digits)
+    for (s, shard) in [(0, 0), (1, 1), (2, 0)] {
+        let name = format!("seeds/{s}.json");
+        assert_eq!(
+            std::fs::read(merged.join(&name)).unwrap(),
+            std::fs::read(dirs[shard].join(&name)).unwrap(),
+            "{name}"
+        );
+    }
+    // a shard whose seed differs in any field but the wall time is refused
+    // (merge used to compare two fields only)
+    let p = dirs[1].join("seeds/1.json");
+    let mut v = json(&p);
+    v["wall_s"] = 123.0.into();
+    std::fs::write(&p, serde_json::to_string(&v).unwrap()).unwrap();
+    let again = |dirs: &[PathBuf]| {
+        bench(&[
+            "merge",
+            dirs[0].to_str().unwrap(),
+            dirs[1].to_str().unwrap(),
+            "--out",
+            merged.to_str().unwrap(),
+        ])
+    };
+    let o = again(&dirs);
+    assert!(
+        o.status.success(),
+        "wall time alone differs: {}",
+        stderr(&o)
     );
+    v["learn_steps"] = (v["learn_steps"].as_u64().unwrap() + 1).into();
+    std::fs::write(&p, serde_json::to_string(&v).unwrap()).unwrap();
+    let o = again(&dirs);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(e.contains("seed 1 of") && e.contains("differs"), "{e}");
 }
 
 #[test]
