@@ -772,20 +772,8 @@ pub fn run(
         let names: Vec<&str> = files.iter().map(|f| f.0).collect();
         report += &format!("\nwrote {} to {}\n", names.join(", "), out.display());
     }
-    print_stdout(&report)
-}
-
-/// Writes to stdout; a closed pipe (`compare ... | head`) is not an error.
-fn print_stdout(text: &str) -> Result<()> {
-    use std::io::Write;
-    let mut stdout = std::io::stdout().lock();
-    match stdout
-        .write_all(text.as_bytes())
-        .and_then(|()| stdout.flush())
-    {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        r => r.context("cannot write to stdout"),
-    }
+    crate::output::say(&report);
+    Ok(())
 }
 
 #[cfg(test)]

@@ -311,7 +311,7 @@ fn defs(name: &str, base: Base) -> Result<Vec<ArmDef>> {
     use Reference::*;
     let v = match name {
         "ablation" if base == Base::Text => {
-            bail!("the ablation holds both bases; run it without --base")
+            sweep::usage!("the ablation holds both bases; run it without --base")
         }
         "ablation" => ablation()?,
         "table1" => vec![
@@ -522,7 +522,7 @@ fn defs(name: &str, base: Base) -> Result<Vec<ArmDef>> {
                 base,
             )?,
         ],
-        other => bail!(
+        other => sweep::usage!(
             "unknown experiment '{other}'; use one of: {}",
             LIST.map(|(n, _)| n).join(", ")
         ),
@@ -613,7 +613,7 @@ pub fn run(name: &str, base: Base, root: &Path, common: &Common) -> Result<()> {
         },
     };
     let md = write_table(name, base, root, &defs, &report.arms, &recorded)?;
-    print!("{md}");
+    out!("{md}");
     Ok(())
 }
 

@@ -83,8 +83,8 @@ pub fn run(world: &str, variants: &[String], root: &Path, common: &Common) -> Re
         },
     };
     let md = write_table(&plan, &report.arms, &recorded)?;
-    print!("{md}");
-    println!("figure: {}", plan.base.join("generalization.png").display());
+    out!("{md}");
+    outln!("figure: {}", plan.base.join("generalization.png").display());
     Ok(())
 }
 
@@ -162,9 +162,12 @@ fn plan(
     let mut configs = Vec::new();
     for v in variants {
         if sweep::Reference::parse(v).is_some() {
-            bail!("--variants takes presets; the reference policies are always scored");
+            sweep::usage!("--variants takes presets; the reference policies are always scored");
         }
-        let mut config = agent::preset(v).with_context(|| "--variants")?;
+        let mut config = match agent::preset(v) {
+            Ok(c) => c,
+            Err(e) => sweep::usage!("--variants: {e}"),
+        };
         if let Some(e) = episodes {
             if e == 0 {
                 bail!("--episodes must be at least 1");

@@ -13,6 +13,18 @@
 
 mod compare;
 mod compare_plot;
+/// `print!` that never panics: a closed pipe ends the output quietly
+/// ([`output::say`]).
+macro_rules! out {
+    ($($t:tt)*) => { $crate::output::say(&format!($($t)*)) };
+}
+
+/// `println!` that never panics ([`output::say`]).
+macro_rules! outln {
+    () => { $crate::output::say("\n") };
+    ($($t:tt)*) => { $crate::output::say(&format!("{}\n", format_args!($($t)*))) };
+}
+
 mod experiments;
 mod generalization;
 mod job;
@@ -30,7 +42,9 @@ use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-const EXAMPLES: &str = "\
+macro_rules! examples {
+    () => {
+        "\
 Examples:
   bench-suite run --agent best
   bench-suite run --agent prop-ah --seeds 0..4 --out results/prop-ah
@@ -41,61 +55,13 @@ Examples:
   bench-suite experiment table1 --base text
   bench-suite show best
   bench-suite compare results/best results/text --out results/best-vs-text
-  bench-suite list";
-
-/// Trains agents of a preset or a config file over many seeds and scores them on
-/// the report's test sets (success mean ± std, IQM with a 95% bootstrap interval,
-/// mean steps), writing results, a report and PNG figures.
-#[derive(Parser, Debug)]
-#[command(name = "bench-suite", version, after_help = EXAMPLES)]
-struct Cli {
-    #[command(subcommand)]
-    command: Command,
+  bench-suite list"
+    };
 }
 
-#[derive(Subcommand, Debug)]
-enum Command {
-    /// Train and score one agent over many seeds.
-    #[command(
-        after_help = "Examples:\n  bench-suite run --agent best\n  bench-suite run --agent best --seeds 0..4 --episodes 300 --out results/quick"
-    )]
-    Run(RunArgs),
-    /// Join the folders of shards (`run --shard i/n`) into one run folder.
-    #[command(
-        after_help = "Example:\n  bench-suite merge results/best-shard-0 results/best-shard-1 --out results/best"
-    )]
-    Merge(MergeArgs),
-    /// Run a named sweep of the report and write its table beside the report's numbers.
-    #[command(
-        after_help = "Experiments: table1, table2, table3, regularization, portion, randomized, variants, l2-form, table3-batch-sum, generalization (see `bench-suite list`)\nExample:\n  bench-suite experiment table1 --out results/experiments"
-    )]
-    Experiment(ExperimentArgs),
-    /// Compare run folders as rliable does: IQM, mean, median and optimality
-    /// gap with 95% stratified bootstrap intervals, the probability of
-    /// improvement of every pair, and performance profiles.
-    #[command(after_help = COMPARE_HELP)]
-    Compare(CompareArgs),
-    /// List the agent presets and the experiments.
-    List,
-    /// Pack every run folder under DIR: its seed files into one
-    /// `seeds.jsonl.gz`, dropping what `redraw` makes again.
-    #[command(after_help = "Example:\n  bench-suite pack results/experiments")]
-    Pack(DirsArgs),
-    /// Unpack every packed run folder under DIR back into `seeds/SEED.json`.
-    #[command(after_help = "Example:\n  bench-suite unpack bench-suite/runs/2026-12-16/fig1/best")]
-    Unpack(DirsArgs),
-    /// Rebuild a run folder's summary and figures, or every table of an
-    /// experiment root, from the stored seeds without training.
-    #[command(after_help = "Example:\n  bench-suite redraw bench-suite/runs/2026-12-16/fig1")]
-    Redraw(DirsArgs),
-    /// Print a preset's full config as JSON (a file `--agent` accepts).
-    #[command(
-        after_help = "Examples:\n  bench-suite show best\n  bench-suite show prop-ah --base text > prop-ah-text.json"
-    )]
-    Show(ShowArgs),
-}
-
-const COMPARE_HELP: &str = "\
+macro_rules! compare_help {
+    () => {
+        "\
 Runs are seeds, tasks are test sets (by default every set all folders share,
 except train-worlds), the score is a seed's final success rate on a set. One
 folder gives the aggregates and its profile; the probability of improvement
@@ -105,7 +71,69 @@ are compared with a warning.
 Examples:
   bench-suite compare results/best results/text
   bench-suite compare results/best results/text --sets corner,below
-  bench-suite compare results/experiments/ablation-code-minus-lr results/best --out results/lr";
+  bench-suite compare results/experiments/ablation-code-minus-lr results/best --out results/lr"
+    };
+}
+
+/// The exit codes, stated in every `--help`.
+macro_rules! exit_status {
+    () => {
+        "\n\nExit status: 0 success; 1 runtime failure (a file that cannot be read or is not valid, a failed run); 2 usage error (bad arguments or values)."
+    };
+}
+
+/// Trains agents of a preset or a config file over many seeds and scores them on
+/// the report's test sets (success mean ± std, IQM with a 95% bootstrap interval,
+/// mean steps), writing results, a report and PNG figures.
+#[derive(Parser, Debug)]
+#[command(name = "bench-suite", version, after_help = concat!(examples!(), exit_status!()))]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Train and score one agent over many seeds.
+    #[command(
+        after_help = concat!("Examples:\n  bench-suite run --agent best\n  bench-suite run --agent best --seeds 0..4 --episodes 300 --out results/quick", exit_status!())
+    )]
+    Run(RunArgs),
+    /// Join the folders of shards (`run --shard i/n`) into one run folder.
+    #[command(
+        after_help = concat!("Example:\n  bench-suite merge results/best-shard-0 results/best-shard-1 --out results/best", exit_status!())
+    )]
+    Merge(MergeArgs),
+    /// Run a named sweep of the report and write its table beside the report's numbers.
+    #[command(
+        after_help = concat!("Experiments: table1, table2, table3, regularization, portion, randomized, variants, l2-form, table3-batch-sum, generalization (see `bench-suite list`)\nExample:\n  bench-suite experiment table1 --out results/experiments", exit_status!())
+    )]
+    Experiment(ExperimentArgs),
+    /// Compare run folders as rliable does: IQM, mean, median and optimality
+    /// gap with 95% stratified bootstrap intervals, the probability of
+    /// improvement of every pair, and performance profiles.
+    #[command(after_help = concat!(compare_help!(), exit_status!()))]
+    Compare(CompareArgs),
+    /// List the agent presets and the experiments.
+    #[command(after_help = exit_status!())]
+    List,
+    /// Pack every run folder under DIR: its seed files into one
+    /// `seeds.jsonl.gz`, dropping what `redraw` makes again.
+    #[command(after_help = concat!("Example:\n  bench-suite pack results/experiments", exit_status!()))]
+    Pack(DirsArgs),
+    /// Unpack every packed run folder under DIR back into `seeds/SEED.json`.
+    #[command(after_help = concat!("Example:\n  bench-suite unpack bench-suite/runs/2026-12-16/fig1/best", exit_status!()))]
+    Unpack(DirsArgs),
+    /// Rebuild a run folder's summary and figures, or every table of an
+    /// experiment root, from the stored seeds without training.
+    #[command(after_help = concat!("Example:\n  bench-suite redraw bench-suite/runs/2026-12-16/fig1", exit_status!()))]
+    Redraw(DirsArgs),
+    /// Print a preset's full config as JSON (a file `--agent` accepts).
+    #[command(
+        after_help = concat!("Examples:\n  bench-suite show best\n  bench-suite show prop-ah --base text > prop-ah-text.json", exit_status!())
+    )]
+    Show(ShowArgs),
+}
 
 #[derive(Args, Debug)]
 struct CompareArgs {
@@ -123,10 +151,10 @@ struct CompareArgs {
     #[arg(long, value_name = "A,B,..", value_delimiter = ',')]
     sets: Vec<String>,
     /// Bootstrap resamples per interval.
-    #[arg(long, default_value_t = stats::BOOTSTRAP_REPS, value_name = "N")]
+    #[arg(long, default_value_t = stats::BOOTSTRAP_REPS, value_name = "N", allow_hyphen_values = true, value_parser = reps_arg)]
     reps: usize,
     /// Seed of the bootstrap's ChaCha8 stream.
-    #[arg(long, default_value_t = 0, value_name = "SEED")]
+    #[arg(long, default_value_t = 0, value_name = "SEED", allow_hyphen_values = true, value_parser = whole_u64)]
     seed: u64,
 }
 
@@ -150,17 +178,18 @@ struct ShowArgs {
 /// Options shared by `run` and `experiment`.
 #[derive(Args, Debug, Clone)]
 pub struct Common {
-    /// Seeds: `A..B` (B excluded), `A..=B`, or a comma list `0,3,7`.
-    #[arg(long, default_value = "0..20", value_name = "SEEDS")]
+    /// Seeds: `A..B` (B excluded), `A..=B`, or a comma list `0,3,7`; each at
+    /// most 2^31 - 1.
+    #[arg(long, default_value = "0..20", value_name = "SEEDS", allow_hyphen_values = true, value_parser = seeds_arg)]
     pub seeds: String,
     /// Training episodes per run (default: the config's, 1000).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = positive_u32)]
     pub episodes: Option<u32>,
-    /// Worker threads (default: every core). Results do not depend on it.
-    #[arg(long, value_name = "N")]
+    /// Worker threads, 1..=1024 (default: every core). Results do not depend on it.
+    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = threads_arg)]
     pub threads: Option<usize>,
     /// Run only every n-th job, starting at job i (0 <= i < n): `--shard i/n`.
-    #[arg(long, value_name = "I/N")]
+    #[arg(long, value_name = "I/N", value_parser = shard_arg)]
     pub shard: Option<String>,
     /// No progress output.
     #[arg(long, short)]
@@ -168,7 +197,7 @@ pub struct Common {
     /// The networks' kernel path: avx512, avx2-fma or portable (default: the
     /// fastest this machine supports). Only the speed depends on it; the results
     /// are the same bits on every path.
-    #[arg(long, value_name = "PATH")]
+    #[arg(long, value_name = "PATH", value_parser = kernels_arg)]
     pub kernels: Option<String>,
 }
 
@@ -272,30 +301,140 @@ fn main() -> ExitCode {
         Err(e) => {
             use clap::error::ErrorKind;
             if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
-                let _ = e.print();
+                // help on a closed pipe is still a success
+                let mut text = e.render().to_string();
+                if !text.ends_with('\n') {
+                    text.push('\n');
+                }
+                output::say(&text);
                 return ExitCode::SUCCESS;
             }
-            if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
-                let _ = e.print();
-                return ExitCode::from(2);
-            }
-            let text = e.to_string();
-            let first = text
-                .lines()
-                .next()
-                .unwrap_or("bad arguments")
-                .trim_start_matches("error: ");
-            eprintln!("bench-suite: {first} (see bench-suite --help)");
+            eprintln!(
+                "bench-suite: {} (see bench-suite --help)",
+                worldgen::fsutil::one_line(&clap_line(&e))
+            );
             return ExitCode::from(2);
         }
     };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            let msg: Vec<String> = e.chain().map(|c| c.to_string()).collect();
-            eprintln!("bench-suite: {}", msg.join(": "));
-            ExitCode::from(1)
+            // each cause once: a typed error that prints its source inline
+            // would otherwise repeat it
+            let mut msg = String::new();
+            for c in e.chain().map(|c| c.to_string()) {
+                if !msg.contains(&c) {
+                    if !msg.is_empty() {
+                        msg += ": ";
+                    }
+                    msg += &c;
+                }
+            }
+            eprintln!("bench-suite: {}", worldgen::fsutil::one_line(&msg));
+            let usage = e.chain().any(|c| c.is::<sweep::Usage>());
+            ExitCode::from(if usage { 2 } else { 1 })
         }
+    }
+}
+
+/// clap's whole message on one line (every line before its usage block, so
+/// that the names of missing arguments are kept), without `error: `.
+fn clap_line(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let mut parts = Vec::new();
+    for line in text.lines() {
+        let line = line.trim();
+        if line.starts_with("Usage:") || line.starts_with("For more information") {
+            break;
+        }
+        if !line.is_empty() {
+            parts.push(line.trim_start_matches("error: "));
+        }
+    }
+    if parts.is_empty() {
+        "bad arguments".into()
+    } else {
+        parts.join(" ")
+    }
+}
+
+/// A whole number >= 1 for `--episodes` (a clear message for `-1` or `0`).
+fn positive_u32(s: &str) -> Result<u32, String> {
+    match s.trim().parse::<u32>() {
+        Ok(0) => Err("must be at least 1".into()),
+        Ok(n) => Ok(n),
+        Err(_) if s.trim_start().starts_with('-') => {
+            Err("must be a whole number >= 1, not negative".into())
+        }
+        Err(_) => Err(format!(
+            "'{s}' is not a whole number (at most {})",
+            u32::MAX
+        )),
+    }
+}
+
+/// The most worker threads `--threads` takes.
+const MAX_THREADS: usize = 1024;
+
+/// `--threads`: 1..=[`MAX_THREADS`].
+fn threads_arg(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if (1..=MAX_THREADS).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "must be a whole number of threads in 1..={MAX_THREADS}"
+        )),
+    }
+}
+
+/// `--shard`, checked when parsed ([`sweep::parse_shard`]).
+fn shard_arg(s: &str) -> Result<String, String> {
+    sweep::parse_shard(s).map_err(|e| e.to_string())?;
+    Ok(s.to_string())
+}
+
+/// `--kernels`, checked when parsed: a path name (whether this machine
+/// supports it is checked when it is set).
+fn kernels_arg(s: &str) -> Result<String, String> {
+    let names: Vec<&str> = agent::kernels::KernelPath::ALL
+        .iter()
+        .map(|p| p.name())
+        .collect();
+    match agent::kernels::KernelPath::from_name(s) {
+        Some(_) => Ok(s.to_string()),
+        None => Err(format!("unknown path (use one of {})", names.join(", "))),
+    }
+}
+
+/// `--seeds`, checked when parsed ([`sweep::parse_seeds`]) and kept as written.
+fn seeds_arg(s: &str) -> Result<String, String> {
+    sweep::parse_seeds(s).map_err(|e| {
+        let e = e.to_string();
+        e.strip_prefix(&format!("--seeds '{s}': "))
+            .unwrap_or(&e)
+            .to_string()
+    })?;
+    Ok(s.to_string())
+}
+
+/// A whole number >= 0 (a clear message for `-1`, which clap would call an
+/// unexpected argument).
+fn whole_u64(s: &str) -> Result<u64, String> {
+    if s.trim_start().starts_with('-') {
+        return Err("must be a whole number >= 0, not negative".into());
+    }
+    s.trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a whole number >= 0"))
+}
+
+/// `--reps`: a whole number >= 1.
+fn reps_arg(s: &str) -> Result<usize, String> {
+    if s.trim_start().starts_with('-') {
+        return Err("must be a whole number >= 1, not negative".into());
+    }
+    match whole_u64(s)? {
+        0 => Err("must be at least 1".into()),
+        n => usize::try_from(n).map_err(|_| "too large".into()),
     }
 }
 
@@ -315,34 +454,35 @@ fn run(cli: Cli) -> Result<()> {
         Command::Redraw(a) => store::redraw(&a.dirs),
         Command::Show(a) => {
             let base = parse_base(&a.base)?;
-            let config = agent::preset_on(&a.preset, base)?;
-            println!("{}", config.to_json());
+            let config = match agent::preset_on(&a.preset, base) {
+                Ok(c) => c,
+                Err(e) => sweep::usage!("{e}"),
+            };
+            outln!("{}", config.to_json());
             Ok(())
         }
         Command::List => {
-            println!("agents (presets; or pass a JSON config file):");
-            println!("  best            the report's best agent as the authors' code ran it (the default)");
-            println!(
-                "  text            the same agent as the report's text describes it (Table IV)"
-            );
-            println!("  clean           the code's optimiser and episode rules, textbook replay semantics");
-            println!("  (the table presets below are variants of the code-faithful best)");
+            outln!("agents (presets; or pass a JSON config file):");
+            outln!("  best            the report's best agent as the authors' code ran it (the default)");
+            outln!("  text            the same agent as the report's text describes it (Table IV)");
+            outln!("  clean           the code's optimiser and episode rules, textbook replay semantics");
+            outln!("  (the table presets below are variants of the code-faithful best)");
             for p in agent::preset_names() {
                 if !["best", "text", "clean"].contains(p) {
-                    println!("  {p}");
+                    outln!("  {p}");
                 }
             }
-            println!("reference policies (scored like agents, nothing trained):");
-            println!("  random          a uniformly random move every step");
-            println!("  oracle          a shortest route, knowing the whole world");
-            println!(
+            outln!("reference policies (scored like agents, nothing trained):");
+            outln!("  random          a uniformly random move every step");
+            outln!("  oracle          a shortest route, knowing the whole world");
+            outln!(
                 "  follow          follows the path by view and own track, turns back at dead ends"
             );
-            println!("experiments:");
+            outln!("experiments:");
             for (name, what) in experiments::LIST {
-                println!("  {name:<15} {what}");
+                outln!("  {name:<15} {what}");
             }
-            println!(
+            outln!(
                 "  {:<15} held-out and training-world success against 1, 10, 100, 1000 and fresh training worlds (--kind KIND [--variants A,B])",
                 "generalization"
             );
@@ -356,30 +496,30 @@ fn parse_base(base: &str) -> Result<agent::Base> {
     match base {
         "code" => Ok(agent::Base::Code),
         "text" => Ok(agent::Base::Text),
-        other => bail!("--base '{other}': use code or text"),
+        other => sweep::usage!("--base '{other}': use code or text"),
     }
 }
 
 fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
     if a.name != "generalization" {
         if a.kind.is_some() || a.any_angle || !a.variants.is_empty() {
-            bail!(
+            sweep::usage!(
                 "--kind, --any-angle and --variants belong to the generalization experiment only"
             );
         }
         return experiments::run(&a.name, parse_base(&a.base)?, &a.out, &a.common);
     }
     if a.base != "code" {
-        bail!("--base belongs to the table experiments; for generalization name the presets with --variants (for example --variants text)");
+        sweep::usage!("--base belongs to the table experiments; for generalization name the presets with --variants (for example --variants text)");
     }
     let Some(kind) = a.kind else {
-        bail!(
+        sweep::usage!(
             "generalization needs --kind: one-corner, rotated, rotated-any-angle or multi-corner"
         );
     };
     const KINDS: [&str; 4] = ["one-corner", "rotated", "rotated-any-angle", "multi-corner"];
     if !KINDS.contains(&kind.as_str()) {
-        bail!(
+        sweep::usage!(
             "--kind '{kind}' is not a kind with random worlds; use one of: {}",
             KINDS.join(", ")
         );
@@ -387,7 +527,7 @@ fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
     let world = match (a.any_angle, kind.as_str()) {
         (false, _) => kind,
         (true, "rotated") => "rotated-any-angle".to_string(),
-        (true, other) => bail!("--any-angle applies to --kind rotated only, not '{other}'"),
+        (true, other) => sweep::usage!("--any-angle applies to --kind rotated only, not '{other}'"),
     };
     let variants = if a.variants.is_empty() {
         generalization::DEFAULT_VARIANTS.map(String::from).to_vec()
@@ -460,17 +600,19 @@ fn run_cmd(a: RunArgs) -> Result<()> {
     let arms = [arm];
     let report = sweep::execute(&arms, &seeds, shard, threads, a.common.quiet)?;
     for (arm, summary) in &report.arms {
-        println!(
+        outln!(
             "{} on {}: {}",
             arm.label,
             arm.train.describe(),
             arm.dir.display()
         );
-        print!("{}", summary.to_markdown());
+        out!("{}", summary.to_markdown());
     }
-    println!(
+    outln!(
         "{} runs in {:.1} s elapsed ({} skipped as already done)",
-        report.ran, report.elapsed_s, report.skipped
+        report.ran,
+        report.elapsed_s,
+        report.skipped
     );
     Ok(())
 }

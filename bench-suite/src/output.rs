@@ -12,6 +12,62 @@ use worldgen::fsutil::write_atomic;
 use worldgen::testset::WorldSource;
 use worldgen::World;
 
+/// Writes `text` to standard output (what `out!` and `outln!` expand to). A
+/// closed pipe (`bench-suite list | head -1`) is a quiet success: the reader
+/// has what it wanted, and the rest of the output is dropped. Any other write
+/// error is reported once on stderr.
+pub fn say(text: &str) {
+    use std::io::Write;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    static FAILED: AtomicBool = AtomicBool::new(false);
+    if FAILED.load(Ordering::Relaxed) {
+        return;
+    }
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+    {
+        FAILED.store(true, Ordering::Relaxed);
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            eprintln!("bench-suite: cannot write to standard output: {e}");
+        }
+    }
+}
+
+/// Removes the temporary files (`.NAME.tmp.PID`, see
+/// `worldgen::fsutil::write_atomic`) that killed runs left in `dir` and its
+/// `seeds/`: those of processes that no longer run (checked in `/proc`; where
+/// there is no `/proc`, only those of this process's own PID are left alone
+/// and nothing is removed). Returns how many were removed.
+pub fn remove_stale_temp_files(dir: &Path) -> usize {
+    let proc_fs = Path::new("/proc/self").exists();
+    if !proc_fs {
+        return 0;
+    }
+    let mut n = 0;
+    for d in [dir.to_path_buf(), dir.join("seeds")] {
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let Some(pid) = name
+                .strip_prefix('.')
+                .and_then(|r| r.rsplit_once(".tmp."))
+                .and_then(|(_, pid)| pid.parse::<u32>().ok())
+            else {
+                continue;
+            };
+            let alive = pid == std::process::id() || Path::new(&format!("/proc/{pid}")).exists();
+            if !alive && std::fs::remove_file(e.path()).is_ok() {
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
 /// Writes pretty JSON atomically.
 pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
     let text = serde_json::to_string_pretty(value).context("serialising")? + "\n";
@@ -564,12 +620,12 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
         }
     }
     let summary = finish_run(out, &first.agent)?;
-    println!(
+    outln!(
         "merged {n} seeds from {} folders into {}",
         dirs.len(),
         out.display()
     );
-    print!("{}", summary.to_markdown());
+    out!("{}", summary.to_markdown());
     Ok(())
 }
 
@@ -596,6 +652,27 @@ fn same_result(a: &SeedResult, b: &SeedResult) -> Result<bool> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Killed runs left `.NAME.tmp.PID` files that later runs never removed.
+    #[test]
+    fn stale_temp_files_of_dead_processes_are_removed() {
+        if !Path::new("/proc/self").exists() {
+            return; // no way to tell a dead process here; nothing is removed
+        }
+        let d = std::env::temp_dir().join(format!("bench-stale-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(d.join("seeds")).unwrap();
+        // a PID above the kernel's maximum (2^22) never runs
+        let dead = d.join("seeds/.3.json.tmp.99999999");
+        let mine = d.join(format!(".summary.json.tmp.{}", std::process::id()));
+        let other = d.join("seeds/3.json");
+        for f in [&dead, &mine, &other] {
+            std::fs::write(f, "x").unwrap();
+        }
+        assert_eq!(remove_stale_temp_files(&d), 1);
+        assert!(!dead.exists() && mine.exists() && other.exists());
+        std::fs::remove_dir_all(&d).unwrap();
+    }
 
     #[test]
     fn utc_stamp_has_the_documented_shape() {

@@ -274,7 +274,7 @@ pub fn pack(dirs: &[PathBuf]) -> Result<()> {
         for t in tables(dir)? {
             remove_table_derived(&t)?;
         }
-        println!(
+        outln!(
             "{}: packed {now} run folders ({already} were packed already)",
             dir.display()
         );
@@ -298,7 +298,7 @@ pub fn unpack(dirs: &[PathBuf]) -> Result<()> {
                 n += 1;
             }
         }
-        println!(
+        outln!(
             "{}: unpacked {n} run folders ({} were not packed)",
             dir.display(),
             folders.len() - n
@@ -526,7 +526,7 @@ pub fn redraw(dirs: &[PathBuf]) -> Result<()> {
         if dir.join("config.json").is_file() {
             let rc = read_run_config(dir)?;
             let summary = output::finish_run(dir, &rc.agent)?;
-            println!(
+            outln!(
                 "{}: redrew the run of {} ({} seeds)",
                 dir.display(),
                 rc.agent,
@@ -563,7 +563,7 @@ pub fn redraw(dirs: &[PathBuf]) -> Result<()> {
                 crate::experiments::redraw(&t.root, rec, &mut cache)?;
             }
         }
-        println!(
+        outln!(
             "{}: redrew {} tables and {} run folders",
             dir.display(),
             plans.len(),

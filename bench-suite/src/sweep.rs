@@ -88,9 +88,9 @@ impl TrainWorlds {
         };
         let kind: Kind = kind_name
             .parse()
-            .map_err(|_| anyhow::anyhow!("unknown --world '{world}'; use static, one-corner, rotated, rotated-any-angle or multi-corner"))?;
+            .map_err(|_| Usage(format!("unknown --world '{world}'; use static, one-corner, rotated, rotated-any-angle or multi-corner")))?;
         if any_angle && kind != Kind::Rotated {
-            bail!("unknown --world '{world}'; only rotated takes -any-angle");
+            usage!("unknown --world '{world}'; only rotated takes -any-angle");
         }
         if kind == Kind::Static {
             return Ok(TrainWorlds::Static);
@@ -102,7 +102,7 @@ impl TrainWorlds {
             .parse()
             .ok()
             .filter(|&n| (1..=MAX_TRAIN_WORLDS).contains(&n))
-            .with_context(|| format!("--train-worlds '{train_worlds}' must be 'fresh' or a whole number of worlds in 1..={MAX_TRAIN_WORLDS}"))?;
+            .ok_or_else(|| Usage(format!("--train-worlds '{train_worlds}' must be 'fresh' or a whole number of worlds in 1..={MAX_TRAIN_WORLDS}")))?;
         Ok(TrainWorlds::Fixed { kind, any_angle, n })
     }
 
@@ -329,6 +329,25 @@ pub fn check_rerun_sets(rc: &RunConfig, sets: &[LoadedSet]) -> Result<()> {
     Ok(())
 }
 
+/// A usage error: a bad argument or value of the command line, refused before
+/// anything runs. `main` exits with code 2 for it (1 for every other error).
+#[derive(Debug)]
+pub struct Usage(pub String);
+
+impl std::fmt::Display for Usage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Usage {}
+
+/// `bail!` for a [`Usage`] error.
+macro_rules! usage {
+    ($($t:tt)*) => { return Err(anyhow::Error::new($crate::sweep::Usage(format!($($t)*)))) };
+}
+pub(crate) use usage;
+
 /// What `--agent` names, decided from its spelling alone: a path is a path, a
 /// name is a name ([`parse_agent_arg`]).
 #[derive(Clone, Debug, PartialEq)]
@@ -363,7 +382,7 @@ pub fn parse_agent_arg(name: &str) -> Result<AgentArg> {
     }
     let known = Reference::parse(name).is_some() || agent::preset(name).is_ok();
     if known && Path::new(name).exists() {
-        bail!(
+        usage!(
             "--agent {name}: both a preset name and a file in this folder; write ./{name} for the file, or run from another folder for the preset"
         );
     }
@@ -372,10 +391,10 @@ pub fn parse_agent_arg(name: &str) -> Result<AgentArg> {
     }
     match agent::preset(name) {
         Ok(config) => Ok(AgentArg::Preset(name.to_string(), config)),
-        Err(e) if Path::new(name).is_file() => Err(anyhow::Error::new(e).context(format!(
-            "--agent {name}: not a preset; for the file write ./{name}"
-        ))),
-        Err(e) => Err(e.into()),
+        Err(e) if Path::new(name).is_file() => {
+            usage!("--agent {name}: not a preset; for the file write ./{name}: {e}")
+        }
+        Err(e) => usage!("{e}"),
     }
 }
 
@@ -619,6 +638,7 @@ impl Arm {
         let rc = arm.run_config();
         let cfg_path = arm.dir.join("config.json");
         if cfg_path.exists() {
+            output::remove_stale_temp_files(&arm.dir);
             let text = std::fs::read_to_string(&cfg_path)
                 .with_context(|| format!("cannot read {}", cfg_path.display()))?;
             let old: RunConfig = serde_json::from_str(&text).with_context(|| {

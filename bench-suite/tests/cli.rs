@@ -189,10 +189,11 @@ fn results_do_not_depend_on_the_kernel_path_and_version_json_names_it() {
     // an unknown path is refused before anything is written
     let c = d.join("bad");
     let o = bench(&["run", "--kernels", "sse9", "--out", c.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2), "a usage error");
     let err = stderr(&o);
     assert!(
-        err.contains("--kernels: unknown path 'sse9'") && err.contains("portable"),
+        err.contains("invalid value 'sse9' for '--kernels <PATH>': unknown path")
+            && err.contains("portable"),
         "{err}"
     );
     assert_eq!(err.lines().count(), 1, "{err}");
@@ -995,7 +996,7 @@ fn presets_are_never_shadowed_by_files() {
             .unwrap()
     };
     let o = run_in(&["run", "--agent", "best", "--seeds", "0..1", "--out", "x"]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
     assert_eq!(e.lines().count(), 1, "{e}");
     assert!(
@@ -1013,7 +1014,7 @@ fn presets_are_never_shadowed_by_files() {
     std::fs::write(d.join("mine"), "{}").unwrap();
     let o = run_in(&["run", "--agent", "mine", "--out", "z"]);
     let e = stderr(&o);
-    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(e.contains("./mine"), "{e}");
     assert!(!d.join("z").exists());
 }
