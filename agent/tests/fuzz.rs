@@ -110,7 +110,7 @@ fn a_value() -> impl Strategy<Value = Value> {
             "stored"
         ])
         .prop_map(Value::from),
-        prop::collection::vec(0u64..10_000, 0..4).prop_map(|v| Value::from(v)),
+        prop::collection::vec(0u64..10_000, 0..4).prop_map(Value::from),
     ]
 }
 
