@@ -56,6 +56,9 @@ pub struct AgentEpisodeStats {
     pub learn_steps: u32,
     /// Mean TD loss (without the L2 term) over those steps; `None` without any.
     pub loss_mean: Option<f32>,
+    /// Mean absolute TD error `|Q(s, a) - y|` over the samples of those steps;
+    /// `None` without any.
+    pub td_abs_mean: Option<f32>,
     /// Largest |Q| the online network produced (greedy action choices and learning
     /// batches); `None` if it ran on nothing.
     pub max_abs_q: Option<f32>,
@@ -128,15 +131,18 @@ pub struct Agent {
 #[derive(Clone, Debug, Default)]
 pub(crate) struct LearnStats {
     loss: f64,
+    td_abs: f64,
     learn: u32,
     q: Option<f32>,
 }
 
 impl LearnStats {
-    /// A learning step with TD loss `loss` was taken.
-    pub(crate) fn learned(&mut self, loss: f32) {
+    /// A learning step with TD loss `loss` and mean absolute TD error
+    /// `td_abs` was taken.
+    pub(crate) fn learned(&mut self, loss: f32, td_abs: f32) {
         self.learn += 1;
         self.loss += loss as f64;
+        self.td_abs += td_abs as f64;
     }
 
     /// The network produced a largest |Q| of `m`.
@@ -149,6 +155,7 @@ impl LearnStats {
         let s = AgentEpisodeStats {
             learn_steps: self.learn,
             loss_mean: (self.learn > 0).then(|| (self.loss / self.learn as f64) as f32),
+            td_abs_mean: (self.learn > 0).then(|| (self.td_abs / self.learn as f64) as f32),
             max_abs_q: self.q,
         };
         *self = LearnStats::default();
@@ -544,10 +551,13 @@ impl Agent {
         // the mean over the rows actually drawn
         let inv_b = 1.0 / b as f32;
         let mut loss = 0.0f32;
+        let mut td_abs = 0.0f32;
         for s in 0..b {
             let a = batch.actions[s];
-            let (ls, g) = td_loss(l.kind, l.huber_delta, q[s * na + a] - self.targets[s]);
+            let d = q[s * na + a] - self.targets[s];
+            let (ls, g) = td_loss(l.kind, l.huber_delta, d);
             loss += ls;
+            td_abs += d.abs();
             d_out[s * na + a] = g * inv_b;
         }
         let loss = loss * inv_b;
@@ -576,7 +586,7 @@ impl Agent {
         {
             self.target.copy_from(&self.online);
         }
-        self.stats.learned(loss);
+        self.stats.learned(loss, td_abs * inv_b);
         Ok(Some(loss))
     }
 

@@ -548,13 +548,16 @@ impl DrqnAgent {
         self.d_q.resize(len * b * NA, 0.0);
         let inv = 1.0 / count as f32;
         let mut loss = 0.0f32;
+        let mut td_abs = 0.0f32;
         for c in 0..cells {
             if !sb.valid[c] {
                 continue;
             }
             let at = (c + burn * b) * NA + sb.actions[c];
-            let (ls, g) = td_loss(l.kind, l.huber_delta, q[at] - self.targets[c]);
+            let d = q[at] - self.targets[c];
+            let (ls, g) = td_loss(l.kind, l.huber_delta, d);
             loss += ls;
+            td_abs += d.abs();
             self.d_q[at] = g * inv;
         }
         let loss = loss * inv;
@@ -586,7 +589,7 @@ impl DrqnAgent {
         {
             self.target.copy_from(&self.online);
         }
-        self.stats.learned(loss);
+        self.stats.learned(loss, td_abs * inv);
         Ok(Some(loss))
     }
 }

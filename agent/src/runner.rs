@@ -38,6 +38,8 @@ pub struct EpisodeStats {
     pub learn_steps: u32,
     /// Mean TD loss (without the L2 term) of those learning steps; `None` without any.
     pub loss_mean: Option<f32>,
+    /// Mean absolute TD error of those learning steps' samples; `None` without any.
+    pub td_abs_mean: Option<f32>,
     /// Largest |Q| the online network produced in the episode (greedy choices and
     /// learning batches); `None` if it produced none.
     pub max_abs_q: Option<f32>,
@@ -169,6 +171,7 @@ where
             epsilon,
             learn_steps: a.learn_steps,
             loss_mean: a.loss_mean,
+            td_abs_mean: a.td_abs_mean,
             max_abs_q: a.max_abs_q,
         };
         on_event(Event::Episode(&stats));

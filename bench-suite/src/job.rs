@@ -404,6 +404,21 @@ fn train_curve(episodes: &[agent::EpisodeStats]) -> TrainCurve {
                 .filter_map(|e| e.max_abs_q)
                 .fold(0.0f64, |m, q| m.max(f64::from(q))),
         );
+        // means over the block's learning steps (each episode's mean weighted
+        // by its steps)
+        let learn: u64 = block.iter().map(|e| u64::from(e.learn_steps)).sum();
+        let weighted = |f: fn(&agent::EpisodeStats) -> Option<f32>| {
+            (learn > 0).then(|| {
+                block
+                    .iter()
+                    .filter_map(|e| f(e).map(|v| f64::from(v) * f64::from(e.learn_steps)))
+                    .sum::<f64>()
+                    / learn as f64
+            })
+        };
+        t.loss.push(weighted(|e| e.loss_mean));
+        t.td_abs.push(weighted(|e| e.td_abs_mean));
+        t.learn_steps.push(learn);
     }
     t
 }

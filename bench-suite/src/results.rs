@@ -68,6 +68,17 @@ pub struct TrainCurve {
     pub steps: Vec<f64>,
     /// Largest |Q| seen in the block.
     pub max_q: Vec<f64>,
+    /// Mean TD loss (without the L2 term) over the block's learning steps, per
+    /// block; `None` for a block without any (runs stored before 2026-12-16's
+    /// evening have none: the field is empty there).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub loss: Vec<Option<f64>>,
+    /// Mean absolute TD error over the block's learning steps, per block.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub td_abs: Vec<Option<f64>>,
+    /// Learning steps in the block.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub learn_steps: Vec<u64>,
 }
 
 /// One evaluation episode kept for the figures of Fig. 5.

@@ -64,6 +64,17 @@ pub struct TrainRow {
     pub epsilon: f32,
     /// Environment steps of training completed at the end of the block.
     pub env_steps: u64,
+    /// Learning steps in the block (empty for runs stored before this column).
+    pub learn_steps: Option<u64>,
+    /// Mean TD loss (without the L2 term) over the block's learning steps
+    /// (empty without any, or for runs stored before this column).
+    pub loss: Option<f64>,
+    /// Mean absolute TD error `|Q(s, a) - y|` over the block's learning steps.
+    pub td_abs: Option<f64>,
+    /// Environment steps per second of wall time, the run's mean (its
+    /// `env_steps / wall_s`; per-block times are not recorded, so that seed
+    /// files stay identical across machines but for `wall_s`).
+    pub run_steps_per_s: f64,
 }
 
 /// Environment steps after each block of `r`'s training curve (cumulative
@@ -147,6 +158,10 @@ pub fn train_rows(
                 max_q: r.train.max_q.get(i).copied().unwrap_or(f64::NAN),
                 epsilon: epsilon_at(episode.saturating_sub(1)),
                 env_steps,
+                learn_steps: r.train.learn_steps.get(i).copied(),
+                loss: r.train.loss.get(i).copied().flatten(),
+                td_abs: r.train.td_abs.get(i).copied().flatten(),
+                run_steps_per_s: r.env_steps as f64 / r.wall_s,
             });
             start = episode;
         }
@@ -190,6 +205,9 @@ mod tests {
             success: vec![0.0, 0.5, 1.0],
             steps: vec![50.0, 12.5, 4.2],
             max_q: vec![0.1, 0.5, 0.9],
+            loss: vec![None, Some(0.25), Some(0.5)],
+            td_abs: vec![None, Some(0.4), Some(0.6)],
+            learn_steps: vec![0, 100, 21],
         };
         r.env_steps = 500 + 125 + 21;
         r.curve = vec![CurvePoint {
@@ -213,6 +231,46 @@ mod tests {
         );
         // the last block ends where the run's own count does
         assert_eq!(rows.last().unwrap().env_steps, run().env_steps);
+        // the learning scalars per block, empty for a block without learning
+        let got: Vec<(Option<u64>, Option<f64>, Option<f64>)> = rows
+            .iter()
+            .map(|r| (r.learn_steps, r.loss, r.td_abs))
+            .collect();
+        assert_eq!(
+            got,
+            [
+                (Some(0), None, None),
+                (Some(100), Some(0.25), Some(0.4)),
+                (Some(21), Some(0.5), Some(0.6))
+            ]
+        );
+        // the run's mean speed: 646 steps in 1.5 s
+        assert!(rows.iter().all(|r| r.run_steps_per_s == 646.0 / 1.5));
+    }
+
+    /// Seed files stored before the learning scalars existed still give rows,
+    /// with those cells empty.
+    #[test]
+    fn old_seed_files_without_learning_scalars_give_empty_cells() {
+        let mut r = run();
+        r.train.loss.clear();
+        r.train.td_abs.clear();
+        r.train.learn_steps.clear();
+        // empty, the fields are left out: an old file's text round-trips
+        let old = serde_json::to_string(&r).unwrap();
+        assert!(!old.contains("td_abs"), "{old}");
+        let back: SeedResult = serde_json::from_str(&old).unwrap();
+        assert_eq!(serde_json::to_string(&back).unwrap(), old);
+        let rows = train_rows("best", &[back], |_| 0.1);
+        assert!(rows
+            .iter()
+            .all(|r| r.loss.is_none() && r.learn_steps.is_none()));
+        let csv = String::from_utf8(to_csv(&rows).unwrap()).unwrap();
+        assert!(csv
+            .lines()
+            .next()
+            .unwrap()
+            .contains("learn_steps,loss,td_abs,run_steps_per_s"));
     }
 
     #[test]

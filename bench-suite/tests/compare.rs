@@ -327,7 +327,7 @@ fn compare_refuses_bad_input_with_one_line() {
     );
     check_refused(
         &["compare", s(&a), s(&b), "--reps", "0", "--out", o],
-        "--reps must be at least 1",
+        "'--reps <N>': must be at least 1",
         &out,
     );
     let no_seeds = d.join("no-seeds");
