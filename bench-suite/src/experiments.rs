@@ -705,6 +705,14 @@ pub fn stored_episodes(name: &str, base: &str, dir: &Path) -> Result<Option<u32>
     Ok((rc.config.episodes != own).then_some(rc.config.episodes))
 }
 
+/// `s` with its first letter upper-case.
+pub(crate) fn capitalize(s: &str) -> String {
+    let mut c = s.chars();
+    c.next().map_or(String::new(), |f| {
+        f.to_uppercase().collect::<String>() + c.as_str()
+    })
+}
+
 /// Writes a table's files (`STEM.md`, `STEM.json`, `STEM-scores.csv`,
 /// `STEM.png`, `STEM-curves*.png`) from its arms' summaries and returns its
 /// Markdown.
@@ -733,6 +741,12 @@ fn write_table(
         "### {stem}\n\n{}{on}\n\n",
         LIST.iter().find(|(n, _)| *n == name).map_or("", |(_, w)| w)
     );
+    let seeds: Vec<usize> = rows.iter().map(|r| r.seeds).collect();
+    let episodes: Vec<u32> = arms.iter().map(|(a, _)| a.config.episodes).collect();
+    let not_comparable = crate::store::not_comparable(&seeds, &episodes);
+    if let Some(why) = &not_comparable {
+        md += &format!("**{}.**\n\n", capitalize(why));
+    }
     md += &table(name, &rows);
     let summed: f64 = arms.iter().map(|(_, s)| s.wall_s).sum();
     md += &format!(
@@ -750,6 +764,7 @@ fn write_table(
         &TableFile {
             command: recorded.command.clone(),
             session: recorded.session.clone(),
+            not_comparable,
             rows: &rows,
         },
     )?;

@@ -246,6 +246,23 @@ fn write_table(plan: &Plan, arms: &[(&Arm, Summary)], recorded: &Recorded) -> Re
         "### generalization: {world}\n\nTrained on N {world} training worlds (seeds 0..N; `fresh`: a new world every episode) for {episodes} episodes, scored with epsilon 0.1 on the held-out set `{heldout}` (100 worlds from the test seed range x up to 10 starts whose route passes a corner) and on the run's training worlds (`train`: up to 100 of them, up to 1000 starts in all, same start rule). The report's figure for random worlds: {}.\n\n",
         report_figure(world)
     );
+    // the learners' runs (the reference policies train nothing)
+    let learners: Vec<(&Row, &Arm)> = rows
+        .iter()
+        .zip(arms)
+        .filter(|(r, _)| r.train_worlds != "-")
+        .map(|(r, (a, _))| (r, *a))
+        .collect();
+    let not_comparable = crate::store::not_comparable(
+        &learners.iter().map(|(r, _)| r.seeds).collect::<Vec<_>>(),
+        &learners
+            .iter()
+            .map(|(_, a)| a.config.episodes)
+            .collect::<Vec<_>>(),
+    );
+    if let Some(why) = &not_comparable {
+        md += &format!("**{}.**\n\n", crate::experiments::capitalize(why));
+    }
     md += &table(&rows);
     md += &format!(
         "\nSeeds {}; {} runs trained now in {:.0} s elapsed on {threads} threads ({} already done and reused); run time summed over all runs: {:.0} s.\n",
@@ -261,6 +278,7 @@ fn write_table(plan: &Plan, arms: &[(&Arm, Summary)], recorded: &Recorded) -> Re
         &TableFile {
             command: recorded.command.clone(),
             session: recorded.session.clone(),
+            not_comparable,
             rows: &rows,
         },
     )?;

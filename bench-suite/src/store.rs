@@ -67,8 +67,40 @@ pub struct TableFile<'a, R> {
     pub command: Command,
     /// Its training session.
     pub session: Session,
+    /// Why the table cannot be set beside the report's numbers, when its runs
+    /// differ from the report's protocol (20 seeds of 1000 episodes); left
+    /// out when they do not.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub not_comparable: Option<String>,
     /// The table's rows.
     pub rows: &'a [R],
+}
+
+/// The report's protocol (III-C): 20 agents per configuration, each trained
+/// for 1000 episodes.
+pub const REPORT_SEEDS: usize = 20;
+/// See [`REPORT_SEEDS`].
+pub const REPORT_EPISODES: u32 = 1000;
+
+/// `None` when every arm has the report's [`REPORT_SEEDS`] seeds of
+/// [`REPORT_EPISODES`] episodes, else a sentence saying how the table differs,
+/// which the table prints in bold under its title.
+pub fn not_comparable(seeds: &[usize], episodes: &[u32]) -> Option<String> {
+    let mut s: Vec<usize> = seeds.to_vec();
+    s.sort_unstable();
+    s.dedup();
+    let mut e: Vec<u32> = episodes.to_vec();
+    e.sort_unstable();
+    e.dedup();
+    if s == [REPORT_SEEDS] && e == [REPORT_EPISODES] {
+        return None;
+    }
+    let list = |v: Vec<String>| v.join(" or ");
+    Some(format!(
+        "not comparable with the report: {} seeds of {} episodes per arm, the report's tables have {REPORT_SEEDS} seeds of {REPORT_EPISODES} episodes",
+        list(s.iter().map(|x| x.to_string()).collect()),
+        list(e.iter().map(|x| x.to_string()).collect()),
+    ))
 }
 
 /// Summaries of run folders made during one redraw, so that an arm several
@@ -576,6 +608,15 @@ pub fn redraw(dirs: &[PathBuf]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tables_off_the_report_protocol_say_so() {
+        assert_eq!(not_comparable(&[20, 20], &[1000, 1000]), None);
+        let why = not_comparable(&[20, 5], &[1000]).unwrap();
+        assert!(why.contains("5 or 20 seeds of 1000 episodes"), "{why}");
+        let why = not_comparable(&[20], &[100]).unwrap();
+        assert!(why.contains("20 seeds of 100 episodes"), "{why}");
+    }
 
     #[test]
     fn the_last_line_of_a_table_gives_its_seeds_and_session() {

@@ -507,6 +507,13 @@ fn generalization_scores_every_point_on_held_out_and_training_worlds() {
     ] {
         assert!(base.join(f).is_file(), "{f} missing");
     }
+    // 1 seed of 3 episodes: the table says it cannot be set beside the report
+    let md = std::fs::read_to_string(base.join("generalization.md")).unwrap();
+    assert!(
+        md.contains("**Not comparable with the report: 1 seeds of 3 episodes per arm, the report's tables have 20 seeds of 1000 episodes.**"),
+        "{md}"
+    );
+    assert!(json(&base.join("generalization.json"))["not_comparable"].is_string());
     // the experiment's tidy scores: every arm's final rows, named VARIANT/POINT
     let (h, scores) = read_csv(&base.join("generalization-scores.csv"));
     let (agent, fin) = (column(&h, "agent"), column(&h, "final"));
