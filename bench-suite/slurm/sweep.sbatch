@@ -14,7 +14,7 @@
 #SBATCH --output=slurm-%A_%a.out
 set -euo pipefail
 AGENT=${1:-best}
-SEEDS=${SEEDS:-0..19}
+SEEDS=${SEEDS:-0..20}  # 20 seeds, 0 to 19, as the report
 N=${SLURM_ARRAY_TASK_COUNT:?run with sbatch --array=0-K}
 I=${SLURM_ARRAY_TASK_ID:?run with sbatch --array=0-K}
 cargo build --release -q -p bench-suite

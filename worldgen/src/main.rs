@@ -311,8 +311,14 @@ fn generate(a: GenerateArgs) -> Result<()> {
     let Some(kind) = a.kind.as_deref() else {
         return Err(usage("no --kind given; try worldgen --kind multi-corner --seed 7 > world.png (see worldgen --help)"));
     };
+    // `rotated-any-angle`, as bench-suite and the test sets name it, is
+    // `rotated --any-angle`
+    let (kind, any_angle) = match kind {
+        "rotated-any-angle" => ("rotated", true),
+        k => (k, a.any_angle),
+    };
     let kind: Kind = kind.parse().map_err(usage)?;
-    let mut p = params(a.size.as_deref(), a.corners.as_deref(), a.any_angle)?;
+    let mut p = params(a.size.as_deref(), a.corners.as_deref(), any_angle)?;
     p.target = a.target.parse::<TargetShape>().map_err(usage)?;
     p.generator = a.generator.parse::<Generator>().map_err(usage)?;
     let spec = WorldSpec::new(kind, a.seed, &p).map_err(usage)?;

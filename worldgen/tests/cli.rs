@@ -49,6 +49,19 @@ fn readme_example_writes_the_seeded_png_to_stdout() {
     assert_eq!(&o.stdout[1..4], b"PNG");
 }
 
+/// bench-suite and the test sets call the any-angle rotation
+/// `rotated-any-angle`; worldgen used to refuse that name.
+#[test]
+fn rotated_any_angle_is_rotated_with_any_angle() {
+    let a = worldgen(&["--kind", "rotated-any-angle", "--seed", "3"]);
+    let b = worldgen(&["--kind", "rotated", "--any-angle", "--seed", "3"]);
+    assert!(a.status.success(), "{}", stderr(&a));
+    assert!(b.status.success(), "{}", stderr(&b));
+    assert_eq!(a.stdout, b.stdout);
+    let plain = worldgen(&["--kind", "rotated", "--seed", "3"]);
+    assert_ne!(a.stdout, plain.stdout);
+}
+
 #[test]
 fn ascii_and_json_formats() {
     let o = worldgen(&["--kind", "static", "--format", "ascii"]);
