@@ -144,7 +144,7 @@ def test_bad_test_sets(tmp_path: Path, datasets: Path) -> None:
     raises(ValueError, "names world 3", lambda: pathsearch.load_testset(bad))
     off = dict(good, starts=[dict(good["starts"][0], x=500)])
     bad.write_text(json.dumps(off))
-    raises(ValueError, "outside its world", lambda: pathsearch.load_testset(bad))
+    raises(ValueError, "is outside its 70x70 world", lambda: pathsearch.load_testset(bad))
     gone = dict(good, worlds=[{"source": {"file": "gone.png"}, "sha256": good["worlds"][0]["sha256"]}])
     bad.write_text(json.dumps(gone))
     raises(FileNotFoundError, "gone.png", lambda: pathsearch.load_testset(bad))
