@@ -123,7 +123,8 @@ pub use checkpoint::Checkpoint;
 pub use config::{
     Config, ConvLayer, DqnConfig, EpsilonSchedule, History, HistoryStorage, L2Form, LossConfig,
     LossKind, NetworkConfig, RecurrentConfig, ReplayConfig, ReplayKind, RmsPropConfig, StartCount,
-    Truncation, WorldOrder,
+    Truncation, WorldOrder, MAX_BATCH, MAX_CAPACITY, MAX_EPISODES, MAX_HISTORY, MAX_LAYERS,
+    MAX_STEPS, MAX_VIEW, MAX_WIDTH,
 };
 pub use dqn::{add_l2_gradient, argmax, td_loss, Agent, AgentEpisodeStats, Divergence, EpisodeEnd};
 pub use drqn::{add_l2_gradient_gru, DrqnAgent, EpisodeReplay};
