@@ -16,7 +16,7 @@ use std::str::FromStr;
 use worldgen::task::{Action, EnvConfig};
 
 /// A whole training run's configuration.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct Config {
     /// The Q-network's hidden layers.
@@ -97,7 +97,7 @@ impl Default for Config {
 /// (ReLU) -> 4 linear outputs), optionally behind a convolutional front-end over
 /// the view; with [`NetworkConfig::recurrent`] a GRU layer and a linear head
 /// instead (DRQN, [`crate::DrqnAgent`]).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct NetworkConfig {
     /// Widths of the hidden layers, in neurons, input side first (default `[64]`,
@@ -136,7 +136,7 @@ impl Default for NetworkConfig {
 /// consecutive steps of stored episodes, the first `burn_in` only to warm up the
 /// hidden state from zero (no loss, no gradient), the last `train_len` with a TD
 /// loss each.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct RecurrentConfig {
     /// GRU hidden-state size, in units (default 64).
@@ -163,7 +163,7 @@ impl Default for RecurrentConfig {
 
 /// One convolutional layer of [`NetworkConfig::conv`]: `filters` square kernels
 /// over all input channels, stride 1, valid padding, ReLU.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ConvLayer {
     /// Number of filters, i.e. output channels (at least 1).
@@ -183,7 +183,7 @@ impl ConvLayer {
 }
 
 /// The per-sample loss on the TD error.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum LossKind {
     /// Squared TD error (II-A).
@@ -195,7 +195,9 @@ pub enum LossKind {
 
 /// How the L2 penalty is formed from the weights (II-D says "the scaled l2-norm of
 /// all weights in all layers").
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum L2Form {
     /// `l2 * sum(w^2)`: weight decay, as Keras' `l2(..)` regulariser (default).
@@ -207,7 +209,7 @@ pub enum L2Form {
 }
 
 /// The loss: `mean over the batch of loss(td) + l2 * sum(w^2)`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct LossConfig {
     /// Per-sample loss on the TD error `y - Q(s, a)` (default `mse`).
@@ -237,7 +239,7 @@ impl Default for LossConfig {
 /// `v` starting at 0. By default `eps` is added after the square root, as in
 /// Keras (whose parameter names, `rho` and `epsilon`, Table IV uses);
 /// [`RmsPropConfig::eps_inside_sqrt`] selects TensorFlow's `sqrt(v + eps)`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct RmsPropConfig {
     /// Learning rate (default 1e-4).
@@ -265,7 +267,7 @@ impl Default for RmsPropConfig {
 }
 
 /// What a truncated episode's last transition bootstraps from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum Truncation {
     /// As the report: the step limit ends the episode like a terminal state, target `y = r`.
@@ -276,7 +278,7 @@ pub enum Truncation {
 }
 
 /// What [`DqnConfig::learning_starts`] counts.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum StartCount {
     /// Environment steps since the run began (the text).
@@ -286,7 +288,7 @@ pub enum StartCount {
 }
 
 /// Q-learning parameters.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct DqnConfig {
     /// Discount factor per step (default 0.95).
@@ -351,7 +353,7 @@ impl Default for DqnConfig {
 }
 
 /// Kind of experience replay.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum ReplayKind {
     /// One ring buffer; minibatches drawn uniformly with replacement. A
@@ -372,7 +374,7 @@ pub enum ReplayKind {
 /// rewarding section and the rest from the other, each uniformly with replacement;
 /// while one section is empty the whole batch comes from the other (unless
 /// [`ReplayConfig::shrink_batches`]).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ReplayConfig {
     /// `uniform` or `proportional` (default `proportional`).
@@ -411,7 +413,7 @@ impl Default for ReplayConfig {
 /// `anneal_fraction * episodes` episodes and stays at `end` after. Epsilon is
 /// fixed within an episode: episode `e` (from 0) uses
 /// `start + (end - start) * min(1, e / (anneal_fraction * episodes))`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct EpsilonSchedule {
     /// Epsilon of the first episode, a probability (default 1).
@@ -446,7 +448,9 @@ impl EpsilonSchedule {
 }
 
 /// How [`crate::train`] picks each episode's world among several.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum WorldOrder {
     /// One drawn uniformly per episode from the start stream (default): a fixed
@@ -513,7 +517,9 @@ impl History {
 /// Which action history a stored transition carries for `s` and `s'`
 /// ([`Config::history_storage`]). Only the history features are affected; the
 /// visit trace, when on, is always stored as under `true`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum HistoryStorage {
     /// `"true"`: `s` carries the history before the transition's action (the one
@@ -572,6 +578,22 @@ impl FromStr for History {
             Some(("average", rest)) => Ok(History::Average(n(rest)?)),
             _ => Err(bad()),
         }
+    }
+}
+
+/// JSON form of a [`History`]: one of the strings [`History::from_str`] accepts.
+impl schemars::JsonSchema for History {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "History".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "type": "string",
+            "description": "Action history appended to the network input (II-B): \"none\", \"sum\", \"normed-sum\", \"last:N\" (the last N actions, one-hot) or \"average:N\" (the running average of Fig. 2 with granularity N); N >= 1 and at most MAX_HISTORY (1024, checked when the config is validated).",
+            "pattern": "^(none|sum|normed-sum|(last|average):\\+?[0-9]*[1-9][0-9]*)$",
+            "examples": ["average:4", "last:1", "none"]
+        })
     }
 }
 

@@ -32,6 +32,7 @@ mod output;
 mod plots;
 mod progress;
 mod results;
+mod schema;
 mod stats;
 mod store;
 mod sweep;

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// Evaluation of one agent on one test set.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SetScore {
     /// Share of starts from which the agent reached the target, 0..=1.
     pub success: f64,
@@ -49,7 +49,7 @@ impl SetScore {
 }
 
 /// Evaluation at one checkpoint.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct CurvePoint {
     /// Episodes trained when evaluated.
     pub episode: u32,
@@ -58,7 +58,7 @@ pub struct CurvePoint {
 }
 
 /// Training statistics averaged over blocks of episodes.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TrainCurve {
     /// Episodes per block.
     pub block: u32,
@@ -82,7 +82,7 @@ pub struct TrainCurve {
 }
 
 /// One evaluation episode kept for the figures of Fig. 5.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Example {
     /// Test set it comes from.
     pub set: String,
@@ -101,7 +101,7 @@ pub struct Example {
 }
 
 /// Everything one training run (one seed) produced.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SeedResult {
     /// The run's seed.
     pub seed: u64,
@@ -137,7 +137,7 @@ pub struct SeedResult {
 /// The final network's outcome from every valid start of its one training world
 /// (evaluated as the test sets are: the config's `eval_epsilon`, the run's seed),
 /// as a picture of the map.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct StartMap {
     /// The world.
     pub world: worldgen::testset::WorldSource,
@@ -195,7 +195,7 @@ impl StartMap {
 }
 
 /// Statistics of one test set over seeds.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SetSummary {
     /// Mean over seeds of the per-seed success rate (the report's statistic).
     pub success_mean: f64,
@@ -216,7 +216,7 @@ pub struct SetSummary {
 }
 
 /// The summary of a run over all its finished seeds (`summary.json`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Summary {
     /// Agent name (preset or config file stem).
     pub agent: String,
@@ -241,7 +241,7 @@ pub struct Summary {
 }
 
 /// One checkpoint of the learning curve, over seeds.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct CurveSummary {
     /// Episodes trained.
     pub episode: u32,

@@ -20,7 +20,7 @@ use worldgen::testset::{GeneratedSize, TestSet};
 use worldgen::{Kind, WorldParams, WorldSpec};
 
 /// The worlds a run trains on.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum TrainWorlds {
     /// The static world of Fig. 1.
@@ -244,7 +244,7 @@ pub fn load_testset(path: &Path) -> Result<LoadedSet> {
 }
 
 /// The scripted reference policies, named like agents.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum Reference {
     /// A uniformly random move every step.
@@ -466,7 +466,7 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize)> {
 }
 
 /// What a run folder's `config.json` holds; a resumed run must match it.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct RunConfig {
     /// Agent label.
     pub agent: String,

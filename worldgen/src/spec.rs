@@ -7,7 +7,19 @@ use std::fmt;
 use std::str::FromStr;
 
 /// The kinds of world.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Hash,
+    PartialOrd,
+    Ord,
+    Serialize,
+    Deserialize,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Kind {
     /// The canonical L-shaped world of Fig. 1, the same for every seed.
@@ -59,7 +71,7 @@ impl FromStr for Kind {
 }
 
 /// An inclusive range of corner counts, written `MIN..MAX` (both included) or `N`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct CornerRange {
     /// Fewest corners.
     pub min: u32,
@@ -113,7 +125,18 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), SpecError> {
 
 /// The shape of a world's target.
 #[derive(
-    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    Hash,
+    PartialOrd,
+    Ord,
+    Serialize,
+    Deserialize,
+    schemars::JsonSchema,
 )]
 #[serde(rename_all = "kebab-case")]
 pub enum TargetShape {
@@ -173,7 +196,18 @@ impl FromStr for TargetShape {
 
 /// Which generator draws a `multi-corner` path.
 #[derive(
-    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    Hash,
+    PartialOrd,
+    Ord,
+    Serialize,
+    Deserialize,
+    schemars::JsonSchema,
 )]
 #[serde(rename_all = "kebab-case")]
 pub enum Generator {
@@ -273,7 +307,7 @@ impl Default for WorldParams {
 /// [`crate::gen::CODE_MIN_SIZE`] for the code's generator, exactly
 /// [`STATIC_SIZE`] for `static` and `rotated`); `corners.max` at most
 /// [`MAX_CORNERS`], `corners.min` in 1..=[`crate::gen::max_corners`] of the size.
-#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(try_from = "RawSpec")]
 pub struct WorldSpec {
     kind: Kind,
@@ -291,18 +325,27 @@ pub struct WorldSpec {
 }
 
 /// The fields of a [`WorldSpec`] as read, before [`WorldSpec::new`] checks them.
-#[derive(Deserialize)]
+#[derive(Deserialize, schemars::JsonSchema)]
+#[schemars(rename = "WorldSpec")]
 struct RawSpec {
+    /// Kind of world.
     kind: Kind,
+    /// Seed of the world's ChaCha8 stream (ignored by `static`).
     seed: u64,
+    /// Width in pixels (8..=4096; exactly 70 for `static` and `rotated`).
     width: u32,
+    /// Height in pixels (8..=4096; exactly 70 for `static` and `rotated`).
     height: u32,
+    /// Corner counts of a `multi-corner` world, `{"min": MIN, "max": MAX}` (default 2..6).
     #[serde(default)]
     corners: Option<CornerRange>,
+    /// `rotated` by any angle instead of quarter turns and mirrors (default false).
     #[serde(default)]
     any_angle: bool,
+    /// Shape of the target (default `plus`).
     #[serde(default)]
     target: TargetShape,
+    /// Generator of a `multi-corner` path (default `ours`).
     #[serde(default)]
     generator: Generator,
 }

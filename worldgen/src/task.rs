@@ -65,7 +65,7 @@ impl Action {
 }
 
 /// Extra reward terms of IV-D, each 0 (off) by default.
-#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct Shaping {
     /// (a) Reward added on every step that ends on a path (gray) pixel.
@@ -78,7 +78,9 @@ pub struct Shaping {
 }
 
 /// Where an episode ends as out of bounds.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum OutOfBounds {
     /// Stepping off the map (the report's text; the default).
@@ -110,7 +112,9 @@ impl OutOfBounds {
 }
 
 /// How training starts are drawn (used by [`StartSampler::from_config`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum StartRule {
     /// Expansive sampling as the report's text says (II-E): uniform over the
@@ -140,7 +144,9 @@ impl StartRule {
 }
 
 /// The values the agent observes for the three kinds of pixel.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum ObservationScale {
     /// 0 (background), 0.5 (path), 1 (target), whatever the gray levels
@@ -180,7 +186,7 @@ impl ObservationScale {
 pub const MAX_VIEW: u32 = 1023;
 
 /// The rules' parameters.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct EnvConfig {
     /// Side of the square view, in pixels; odd, at most [`MAX_VIEW`] (default 7).

@@ -35,7 +35,7 @@ pub fn is_test_seed(seed: u64) -> bool {
 }
 
 /// Where a world of a test set comes from.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
 pub enum WorldSource {
     /// Generated from a spec.
@@ -45,7 +45,7 @@ pub enum WorldSource {
 }
 
 /// One world of a test set.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WorldRef {
     /// How to obtain the world.
@@ -55,7 +55,7 @@ pub struct WorldRef {
 }
 
 /// One start of a test set.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Start {
     /// Index into [`TestSet::worlds`].
@@ -89,7 +89,7 @@ impl Start {
 /// checks that need the worlds (each world's sha256, each start inside its map,
 /// obeying the start rule, with the right distance and corner count) are
 /// [`TestSet::load_worlds`] and [`TestSet::check_starts`].
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(try_from = "RawTestSet")]
 pub struct TestSet {
     /// Short name, for example `standard`.
@@ -105,13 +105,19 @@ pub struct TestSet {
 }
 
 /// The fields of a [`TestSet`] as read, before [`TestSet::check_shape`].
-#[derive(Deserialize)]
+#[derive(Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(rename = "TestSet")]
 struct RawTestSet {
+    /// Short name, for example `standard` (1..=200 characters, no control characters).
     name: String,
+    /// What the set tests and how it was made.
     description: String,
+    /// View size (odd, pixels) the start rule was applied with.
     view: u32,
+    /// The worlds (1..=10000).
     worlds: Vec<WorldRef>,
+    /// The starts, grouped by world, row-major within a world (1..=10000 per world).
     starts: Vec<Start>,
 }
 
