@@ -55,24 +55,13 @@
 //! inside RMSProp's square root, the code's history storage and shrinking
 //! proportional batches, its out-of-bounds and start boxes, observation scale
 //! and step-limit bootstrap); `text` is the report's text read literally
-//! (`Config::default()`, `best` before issue #11), and `clean` the code's
-//! optimiser and episode rules with textbook replay semantics. On Fig. 1,
-//! `best` reaches 0.78 on `standard` over seeds 0..8 (the learning test
-//! `best_learns_the_static_world`; the report: 0.91 +- 0.12).
-//!
-//! The 20-seed tables of every experiment, and the generalization experiment of
-//! the memory variants, in the repository's `RESULTS.md` were measured with the
-//! text-literal agent, before issue #11. In short: `text` reaches 0.46 +- 0.24
-//! on `standard`; the pieces are checked on their own (finite-difference
-//! gradients of the MLP, the conv front-end and the GRU through time, exact Q* of
-//! a small chain, Fig. 2's history, the stored n-step returns), so the gap lies
-//! in details the report leaves open. Two of them were measured: the strength
-//! of the L2 penalty against the TD loss (with the factor divided by the batch
-//! size, as a summed TD loss would have it, the report's Table III comes back:
-//! 15%, 55%, 30%, 75% against its 20%, 60%, 35%, 100%) and the static world's
-//! unpublished geometry (over 30 worlds that meet everything the report says of
-//! Fig. 1, `text` scores 0.36 to 0.87, 0.72 on average on the six with the
-//! shortest paths and 0.44 on the thirteen longest, among them ours).
+//! (`Config::default()`), and `clean` the code's optimiser and episode rules
+//! with textbook replay semantics. How close each comes to the report's
+//! numbers, and which difference carries the gap, is measured in the
+//! repository's `RESULTS.md` (its ablation); the pieces are checked on their
+//! own here (finite-difference gradients of the MLP, the conv front-end and the
+//! GRU through time, exact Q* of a small chain, Fig. 2's history, the stored
+//! n-step returns).
 //!
 //! ```
 //! use agent::{preset, train, Checkpoint};

@@ -20,7 +20,7 @@
 //!   epsilon 1 to 0.1 over the first half (500) of 1000 episodes, 500 steps, a
 //!   7-pixel view. What `bench-suite run --agent best` trains.
 //! * `text`: the report's text read literally (Table IV, II and III):
-//!   `Config::default()`, which was `best` before issue #11.
+//!   `Config::default()`.
 //! * `clean`: `best` with textbook replay semantics, the one to build on: the
 //!   code's optimiser (lr 0.001, eps inside the square root) and episode rules
 //!   (out-of-bounds box, start box, observation scale, truncation bootstrap),

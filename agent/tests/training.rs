@@ -406,8 +406,7 @@ fn short_path_world() -> World {
 }
 
 /// Learning regression at the report's level: on a world with a short path
-/// (above), Table IV's best agent read from the text (`text`, which was `best`
-/// before issue #11) with seeds 0..8 reaches 0.84 on average over a
+/// (above), Table IV's best agent read from the text (`text`) with seeds 0..8 reaches 0.84 on average over a
 /// 33-start set drawn as `standard` (20 seeds: 0.83 +- 0.07; the report, on its
 /// own world: 0.91 +- 0.12). The floor, 0.75, is the report's figure less
 /// about one of its standard deviations. Our static world's longer path (91

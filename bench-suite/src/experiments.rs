@@ -279,8 +279,8 @@ fn ablation() -> Result<Vec<ArmDef>> {
                 reference: Text("best: 0.91 ± 0.12"),
             });
         }
-        // Fig. 1 and the code draw a plus; a line of 3 path pixels was this
-        // project's guess from the text's "target pixels" before issue #11
+        // Fig. 1 and the code draw a plus; a line of 3 path pixels is a
+        // reading of the text's "target pixels"
         v.push(ArmDef {
             label: format!("ablation-{side}-target-line"),
             row: format!("{label} on Fig. 1 with a line target (3 path pixels; Fig. 1 and the code: a plus of 5)"),

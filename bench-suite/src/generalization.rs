@@ -1,4 +1,4 @@
-//! The generalization experiment (issue #5), after Procgen's protocol: train on
+//! The generalization experiment, after Procgen's protocol: train on
 //! N worlds of a kind (N in 1, 10, 100, 1000, and a new world every episode), all
 //! from the training seed range, and score the final network on the held-out set
 //! of the kind (100 worlds x 10 starts from the test range, every start's route

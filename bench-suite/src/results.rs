@@ -69,8 +69,8 @@ pub struct TrainCurve {
     /// Largest |Q| seen in the block.
     pub max_q: Vec<f64>,
     /// Mean TD loss (without the L2 term) over the block's learning steps, per
-    /// block; `None` for a block without any (runs stored before 2026-12-16's
-    /// evening have none: the field is empty there).
+    /// block; `None` for a block without any. Empty (and left out of the
+    /// file) in seed results written before the field existed.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub loss: Vec<Option<f64>>,
     /// Mean absolute TD error over the block's learning steps, per block.
@@ -129,7 +129,7 @@ pub struct SeedResult {
     pub example: Option<Example>,
     /// Final success from every valid start of the training world, when training
     /// used one world (the static world or a PNG file); drawn as `start_map.png`.
-    /// Absent in results written before 2026-12-13.
+    /// Absent in results written before the field existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_map: Option<StartMap>,
 }

@@ -35,10 +35,7 @@ pub enum TrainWorlds {
     /// A new world of `kind` every episode: episode `i` of the run with seed `s`
     /// plays world seed `s * 2^32 + i` (all in the training range, below 2^63;
     /// the arm sets the config's `world_order` to `in-order`), so no episode
-    /// meets a world twice and no two runs share a world. (Until 2026-12-12 this
-    /// drew uniformly from that pool, so about 63% of episodes met a new world;
-    /// the `randomized` and `variants` results of `runs/2026-12-12`, in git
-    /// history at commit 6adda2d, were made so, as their `config.json` records.)
+    /// meets a world twice and no two runs share a world.
     Fresh {
         /// Kind of world.
         kind: Kind,

@@ -145,7 +145,7 @@ pub enum TargetShape {
     /// the path and 2 beside it. The default; Fig. 1's target.
     #[default]
     Plus,
-    /// 3 consecutive path pixels (the shape of this project before issue #11).
+    /// 3 consecutive path pixels (a reading of the text's "target pixels").
     Line,
 }
 

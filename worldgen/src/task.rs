@@ -18,8 +18,8 @@
 //! * Reward shaping (IV-D) adds to that reward, each term off (0) by default.
 //!
 //! Each rule where the report's text and the authors' code differ is a field of
-//! [`EnvConfig`] whose default is the text's reading (as this project had it
-//! before issue #11) and whose doc comment names the code's value.
+//! [`EnvConfig`] whose default is the text's reading and whose doc comment
+//! names the code's value.
 
 use crate::cell::Cell;
 use crate::path::{distances_to_target, is_valid_start};
@@ -150,7 +150,7 @@ impl StartRule {
 #[serde(rename_all = "kebab-case")]
 pub enum ObservationScale {
     /// 0 (background), 0.5 (path), 1 (target), whatever the gray levels
-    /// ([`Cell::intensity`]; the project's scale before issue #11). The default.
+    /// ([`Cell::intensity`]; the text's reading). The default.
     #[default]
     Halves,
     /// Gray level divided by the image's largest level, as the code loads a

@@ -1,4 +1,4 @@
-//! The bad-input matrix of the `worldgen` binary (issue #13): every case gives
+//! The bad-input matrix of the `worldgen` binary: every case gives
 //! its exit code (2 usage error, 1 runtime failure), exactly one line on stderr
 //! naming the problem, nothing on stdout, and writes nothing (its working
 //! folder is unchanged).

@@ -4,7 +4,7 @@
 //! is one line.
 //!
 //! The default is 200 cases per property (a few seconds); `PROPTEST_CASES=N`
-//! sets another count, for example the 10^6-input run of issue #13:
+//! sets another count, for example a run of more than 10^6 inputs:
 //! `PROPTEST_CASES=200000 cargo test --release -p worldgen --test fuzz`.
 
 use proptest::prelude::*;

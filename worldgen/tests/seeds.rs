@@ -27,7 +27,7 @@ fn generated(first: u64, worlds: u32) -> Result<TestSet, TestSetError> {
 
 #[test]
 fn first_of_2_pow_63_is_refused_not_wrapped_onto_training_seeds() {
-    // issue #13: --first 9223372036854775808 gave seeds 0, 1, ...
+    // --first 9223372036854775808 used to wrap onto seeds 0, 1, ...
     let e = generated(1 << 63, 100).unwrap_err();
     assert!(matches!(e, TestSetError::SeedOverflow { .. }), "{e}");
     assert!(e.to_string().contains("at most 2^63"), "{e}");
