@@ -744,9 +744,7 @@ fn write_table(
     let seeds: Vec<usize> = rows.iter().map(|r| r.seeds).collect();
     let episodes: Vec<u32> = arms.iter().map(|(a, _)| a.config.episodes).collect();
     let not_comparable = crate::store::not_comparable(&seeds, &episodes);
-    if let Some(why) = &not_comparable {
-        md += &format!("**{}.**\n\n", capitalize(why));
-    }
+    md += &crate::store::not_comparable_line(not_comparable.as_deref());
     md += &table(name, &rows);
     let summed: f64 = arms.iter().map(|(_, s)| s.wall_s).sum();
     md += &format!(

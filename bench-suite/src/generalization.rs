@@ -260,9 +260,7 @@ fn write_table(plan: &Plan, arms: &[(&Arm, Summary)], recorded: &Recorded) -> Re
             .map(|(_, a)| a.config.episodes)
             .collect::<Vec<_>>(),
     );
-    if let Some(why) = &not_comparable {
-        md += &format!("**{}.**\n\n", crate::experiments::capitalize(why));
-    }
+    md += &crate::store::not_comparable_line(not_comparable.as_deref());
     md += &table(&rows);
     md += &format!(
         "\nSeeds {}; {} runs trained now in {:.0} s elapsed on {threads} threads ({} already done and reused); run time summed over all runs: {:.0} s.\n",

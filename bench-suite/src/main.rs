@@ -312,7 +312,7 @@ fn main() -> ExitCode {
             }
             eprintln!(
                 "bench-suite: {} (see bench-suite --help)",
-                worldgen::fsutil::one_line(&clap_line(&e))
+                worldgen::fsutil::usage_message(&e.render().to_string())
             );
             return ExitCode::from(2);
         }
@@ -335,27 +335,6 @@ fn main() -> ExitCode {
             let usage = e.chain().any(|c| c.is::<sweep::Usage>());
             ExitCode::from(if usage { 2 } else { 1 })
         }
-    }
-}
-
-/// clap's whole message on one line (every line before its usage block, so
-/// that the names of missing arguments are kept), without `error: `.
-fn clap_line(e: &clap::Error) -> String {
-    let text = e.render().to_string();
-    let mut parts = Vec::new();
-    for line in text.lines() {
-        let line = line.trim();
-        if line.starts_with("Usage:") || line.starts_with("For more information") {
-            break;
-        }
-        if !line.is_empty() {
-            parts.push(line.trim_start_matches("error: "));
-        }
-    }
-    if parts.is_empty() {
-        "bad arguments".into()
-    } else {
-        parts.join(" ")
     }
 }
 

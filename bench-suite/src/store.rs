@@ -82,6 +82,14 @@ pub const REPORT_SEEDS: usize = 20;
 /// See [`REPORT_SEEDS`].
 pub const REPORT_EPISODES: u32 = 1000;
 
+/// The bold line a table prints under its title when [`not_comparable`] gives
+/// a reason, else nothing.
+pub fn not_comparable_line(why: Option<&str>) -> String {
+    why.map_or(String::new(), |w| {
+        format!("**{}.**\n\n", crate::experiments::capitalize(w))
+    })
+}
+
 /// `None` when every arm has the report's [`REPORT_SEEDS`] seeds of
 /// [`REPORT_EPISODES`] episodes, else a sentence saying how the table differs,
 /// which the table prints in bold under its title.

@@ -47,6 +47,28 @@ pub enum ReadError {
     },
 }
 
+/// A command-line parser's rendered error (clap's) as one message: every
+/// non-empty line before its usage block, joined by spaces and without the
+/// `error: ` prefix, so that the names of missing arguments are kept. Both
+/// binaries print their usage errors through it.
+pub fn usage_message(rendered: &str) -> String {
+    let mut parts = Vec::new();
+    for line in rendered.lines() {
+        let line = line.trim();
+        if line.starts_with("Usage:") || line.starts_with("For more information") {
+            break;
+        }
+        if !line.is_empty() {
+            parts.push(line.trim_start_matches("error: "));
+        }
+    }
+    if parts.is_empty() {
+        "bad arguments".into()
+    } else {
+        one_line(&parts.join(" "))
+    }
+}
+
 /// `text` on one line: control characters (a newline in a quoted file name or
 /// JSON key) written as escapes, so an error message is always one line.
 pub fn one_line(text: &str) -> String {
@@ -142,6 +164,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn usage_message_keeps_every_line_before_the_usage_block() {
+        let rendered = "error: the following required arguments were not provided:\n  --out <DIR>\n\nUsage: x --out <DIR>\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            usage_message(rendered),
+            "the following required arguments were not provided: --out <DIR>"
+        );
+        assert_eq!(usage_message("Usage: x\n"), "bad arguments");
+    }
 
     #[test]
     fn read_capped_stops_at_the_cap() {

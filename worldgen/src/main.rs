@@ -219,27 +219,6 @@ fn parse_starts(s: &str) -> Result<u32, String> {
     parse_in(s, 1, MAX_STARTS_PER_WORLD as u32)
 }
 
-/// clap's error as one line: the message with its details (the names of
-/// missing arguments, a tip), without the usage block.
-fn clap_line(e: &clap::Error) -> String {
-    let text = e.render().to_string();
-    let mut parts = Vec::new();
-    for line in text.lines() {
-        let line = line.trim();
-        if line.starts_with("Usage:") || line.starts_with("For more information") {
-            break;
-        }
-        if !line.is_empty() {
-            parts.push(line.trim_start_matches("error: "));
-        }
-    }
-    if parts.is_empty() {
-        "bad arguments".into()
-    } else {
-        parts.join(" ")
-    }
-}
-
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -256,7 +235,7 @@ fn main() -> ExitCode {
             }
             eprintln!(
                 "worldgen: {} (see worldgen --help)",
-                worldgen::fsutil::one_line(&clap_line(&e))
+                worldgen::fsutil::usage_message(&e.render().to_string())
             );
             return ExitCode::from(2);
         }
