@@ -13,13 +13,13 @@
 //! Run with `cargo bench -p pathsearch-benches --bench agent`.
 
 use agent::kernels::{self, KernelPath};
-use agent::{preset, train, Agent, DrqnAgent, EpisodeEnd};
+use agent::{preset, run_episode, train, Agent, DrqnAgent, Learner};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 use std::time::Duration;
-use worldgen::task::{Action, Env, EnvConfig, Outcome, StartSampler};
+use worldgen::task::{Action, Env, EnvConfig, StartSampler};
 use worldgen::WorldSpec;
 
 /// Sets the kernel path from `PATHSEARCH_BENCH_KERNELS` (if set) and prints it.
@@ -111,59 +111,17 @@ fn env_step(c: &mut Criterion) {
     g.finish();
 }
 
-/// The episode protocol both learners share, for [`warm_up`].
-trait Learner {
-    fn begin(&mut self, obs: &[f32], epsilon: f32) -> Action;
-    fn step(&mut self, reward: f32, obs: &[f32]) -> Action;
-    fn end(&mut self, reward: f32, obs: &[f32], end: EpisodeEnd);
-}
-
-impl Learner for Agent {
-    fn begin(&mut self, obs: &[f32], epsilon: f32) -> Action {
-        self.begin_episode(obs, epsilon).unwrap()
-    }
-    fn step(&mut self, reward: f32, obs: &[f32]) -> Action {
-        Agent::step(self, reward, obs).unwrap()
-    }
-    fn end(&mut self, reward: f32, obs: &[f32], end: EpisodeEnd) {
-        self.end_episode(reward, obs, end).unwrap()
-    }
-}
-
-impl Learner for DrqnAgent {
-    fn begin(&mut self, obs: &[f32], epsilon: f32) -> Action {
-        self.begin_episode(obs, epsilon).unwrap()
-    }
-    fn step(&mut self, reward: f32, obs: &[f32]) -> Action {
-        DrqnAgent::step(self, reward, obs).unwrap()
-    }
-    fn end(&mut self, reward: f32, obs: &[f32], end: EpisodeEnd) {
-        self.end_episode(reward, obs, end).unwrap()
-    }
-}
-
-/// Trains `agent` (built for `config`) for 60 episodes on the static world.
-fn warm_up<L: Learner>(agent: &mut L, config: &agent::Config) {
+/// Trains `agent` (built for `config`) for 60 episodes on the static world,
+/// through the runner's episode loop.
+fn warm_up(agent: &mut dyn Learner, config: &agent::Config) {
     let world = WorldSpec::static_world().generate();
     let mut env = Env::new(&world, config.env).unwrap();
     let sampler = StartSampler::new(&world, 7, config.expansion_episodes).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     for e in 0..60 {
-        let obs = env.reset(sampler.sample(e, &mut rng)).unwrap();
-        let mut a = agent.begin(obs, config.epsilon.at(e, config.episodes));
-        loop {
-            let s = env.step(a);
-            if s.done() {
-                let end = EpisodeEnd {
-                    terminated: s.terminated,
-                    truncated: s.truncated,
-                    reached_target: s.outcome == Outcome::Target,
-                };
-                agent.end(s.reward, env.observation(), end);
-                break;
-            }
-            a = agent.step(s.reward, env.observation());
-        }
+        agent.set_epsilon(config.epsilon.at(e, config.episodes));
+        let start = sampler.sample(e, &mut rng);
+        run_episode(agent, &mut env, start, &mut (), &mut 0.0).unwrap();
     }
 }
 

@@ -8,7 +8,7 @@
 //! them all to the code's. JSON input refuses unknown fields and fills missing
 //! ones with defaults, so configs written before a field existed load unchanged.
 
-use crate::net::FrontEnd;
+use crate::net::{ConvLayer, FrontEnd};
 use crate::Error;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -159,27 +159,6 @@ impl Default for RecurrentConfig {
             train_len: 16,
         }
     }
-}
-
-/// One convolutional layer of [`NetworkConfig::conv`]: `filters` square kernels
-/// over all input channels, stride 1, valid padding, ReLU.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct ConvLayer {
-    /// Number of filters, i.e. output channels (at least 1).
-    pub filters: usize,
-    /// Side of each square kernel, in pixels of the layer's input (at least 1, at
-    /// most the side of the input: the view's for the first layer).
-    pub kernel: usize,
-}
-
-impl ConvLayer {
-    /// The default front-end layer of the `conv` preset: 8 filters of 3x3 pixels
-    /// (a 7x7 view gives 5x5x8 = 200 features).
-    pub const DEFAULT: ConvLayer = ConvLayer {
-        filters: 8,
-        kernel: 3,
-    };
 }
 
 /// The per-sample loss on the TD error.

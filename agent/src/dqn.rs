@@ -1,68 +1,49 @@
 //! [`Agent`]: the DQN learner. It sees observations, rewards and its own actions,
 //! never the world: [`crate::train`] owns the loop between task and agent.
+//!
+//! # The algorithm, as this file runs it (III, Table IV)
+//! Each step of an episode ([`Policy`] for [`Agent`]):
+//! 1. **Act** (`act`): the input is the 7 x 7 view followed by the action
+//!    history ([`ActionHistory`], II-B); with probability epsilon (drawn from
+//!    stream [`rng::EPSILON`]) a uniform action (stream [`rng::ACTION`]), else
+//!    the first action of highest `Q(s, a)` of the online network.
+//! 2. **Store** (`observe`): the transition `(s, a, r, s')` goes into the
+//!    [`Replay`] (uniform, or proportional: rewarding and other episodes in
+//!    separate sections, III-A), views as u8 codes; with `dqn.n_step > 1` the
+//!    n-step return is stored instead. Under `history_storage: code` the
+//!    history stored for `s` is the one after the action, and a terminal `s'`
+//!    is stored as zeros, as the authors' code did.
+//! 3. **Learn** (`learn`, every `dqn.learn_every` steps once learning has
+//!    started), in this order:
+//!    * a minibatch of `dqn.batch_size` rows (stream [`rng::MINIBATCH`]);
+//!    * targets `y = r + gamma * max_a' Q_target(s', a')` where `s'` bootstraps
+//!      (with Double DQN the online network picks `a'`), `y = r` otherwise;
+//!    * the loss on `d = Q(s, a) - y` (MSE or Huber, [`td_loss`]), its gradient
+//!      at the outputs divided by the rows drawn, back through the network
+//!      ([`QNetwork::backward`]);
+//!    * plus the L2 penalty's gradient on the weights ([`add_l2_gradient`]);
+//!    * one RMSProp update ([`RmsProp::step`]);
+//!    * every `dqn.target_update` learning steps, the target network becomes a
+//!      copy of the online one.
+//!
+//!    Every value is checked against `divergence_q` on the way (a diverged run
+//!    stops with [`Error::Diverged`]).
+//!
+//! The arithmetic of the network and the optimiser is in [`crate::kernels`];
+//! nothing here depends on which instruction set runs it.
 
 use crate::config::{Config, HistoryStorage, L2Form, LossKind, ReplayKind};
 use crate::history::ActionHistory;
 use crate::net::{QNetwork, Workspace};
+use crate::network::Network;
 use crate::optim::RmsProp;
+use crate::policy::{AgentEpisodeStats, EpisodeEnd, LearnStats, Learner, Policy, Steps};
 use crate::replay::{Batch, ObsCodec, Replay, Transition};
 use crate::rng;
 use crate::Error;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
-use std::fmt;
 use worldgen::task::Action;
-
-/// Why a run was stopped as diverged.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Divergence {
-    /// Environment steps of the run so far (transitions seen).
-    pub env_step: u64,
-    /// Learning steps of the run so far.
-    pub learn_step: u64,
-    /// The offending value (a Q-value, target value or loss).
-    pub value: f32,
-    /// What it was: `q` (online Q-value), `target` (target network's Q-value) or `loss`.
-    pub what: String,
-}
-
-impl fmt::Display for Divergence {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{} = {} at environment step {} (learning step {})",
-            self.what, self.value, self.env_step, self.learn_step
-        )
-    }
-}
-
-/// How an episode ended, as the runner tells the agent.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct EpisodeEnd {
-    /// The last state is terminal (target reached or map left): no bootstrap.
-    pub terminated: bool,
-    /// The episode was cut by the step limit.
-    pub truncated: bool,
-    /// The episode reached the target: proportional replay files its transitions
-    /// in the rewarding section.
-    pub reached_target: bool,
-}
-
-/// Per-episode learning statistics, taken with [`Agent::take_episode_stats`].
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct AgentEpisodeStats {
-    /// Learning steps in the episode.
-    pub learn_steps: u32,
-    /// Mean TD loss (without the L2 term) over those steps; `None` without any.
-    pub loss_mean: Option<f32>,
-    /// Mean absolute TD error `|Q(s, a) - y|` over the samples of those steps;
-    /// `None` without any.
-    pub td_abs_mean: Option<f32>,
-    /// Largest |Q| the online network produced (greedy action choices and learning
-    /// batches); `None` if it ran on nothing.
-    pub max_abs_q: Option<f32>,
-}
 
 /// The per-sample TD loss and its derivative with respect to `Q(s, a)`, for the
 /// TD error `d = Q(s, a) - y`: MSE `d^2` (derivative `2d`), Huber `d^2 / 2` for
@@ -112,8 +93,7 @@ pub struct Agent {
     /// under [`HistoryStorage::Code`]).
     next_hist: Vec<f32>,
     input: Vec<f32>,
-    env_steps: u64,
-    learn_steps: u64,
+    steps: Steps,
     ws_act: Workspace,
     ws_online: Workspace,
     ws_target: Workspace,
@@ -125,42 +105,6 @@ pub struct Agent {
     stats: LearnStats,
     /// The last transitions of the episode not yet in the replay (n-step returns).
     pending: NStep,
-}
-
-/// What a learner gathers between two [`LearnStats::take`] calls.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct LearnStats {
-    loss: f64,
-    td_abs: f64,
-    learn: u32,
-    q: Option<f32>,
-}
-
-impl LearnStats {
-    /// A learning step with TD loss `loss` and mean absolute TD error
-    /// `td_abs` was taken.
-    pub(crate) fn learned(&mut self, loss: f32, td_abs: f32) {
-        self.learn += 1;
-        self.loss += loss as f64;
-        self.td_abs += td_abs as f64;
-    }
-
-    /// The network produced a largest |Q| of `m`.
-    pub(crate) fn q(&mut self, m: f32) {
-        self.q = Some(self.q.map_or(m, |s| s.max(m)));
-    }
-
-    /// The statistics so far, then starts over.
-    pub(crate) fn take(&mut self) -> AgentEpisodeStats {
-        let s = AgentEpisodeStats {
-            learn_steps: self.learn,
-            loss_mean: (self.learn > 0).then(|| (self.loss / self.learn as f64) as f32),
-            td_abs_mean: (self.learn > 0).then(|| (self.td_abs / self.learn as f64) as f32),
-            max_abs_q: self.q,
-        };
-        *self = LearnStats::default();
-        s
-    }
 }
 
 /// The up to `n` most recent transitions of an episode whose n-step return is
@@ -289,8 +233,7 @@ impl Agent {
             next_obs: vec![0; obs_len],
             next_hist: vec![0.0; hist_len],
             input: vec![0.0; obs_len + hist_len],
-            env_steps: 0,
-            learn_steps: 0,
+            steps: Steps::default(),
             ws_act: Workspace::new(&sizes, 1),
             ws_online: Workspace::new(&sizes, b),
             ws_target: Workspace::new(&sizes, b),
@@ -321,55 +264,6 @@ impl Agent {
     /// The replay memory.
     pub fn replay(&self) -> &Replay {
         &self.replay
-    }
-
-    /// Transitions seen so far.
-    pub fn env_steps(&self) -> u64 {
-        self.env_steps
-    }
-
-    /// Learning steps done so far.
-    pub fn learn_steps(&self) -> u64 {
-        self.learn_steps
-    }
-
-    /// Starts an episode: resets the action history, returns the first action.
-    /// `epsilon` is the exploration probability for the whole episode.
-    pub fn begin_episode(&mut self, obs: &[f32], epsilon: f32) -> Result<Action, Error> {
-        self.history.reset();
-        encode(
-            self.replay.codec_mut(),
-            obs,
-            self.obs_len,
-            &mut self.cur_obs,
-        )?;
-        self.cur_hist.copy_from_slice(self.history.features());
-        self.epsilon = epsilon;
-        self.in_episode = true;
-        self.act(obs)
-    }
-
-    /// Takes the reward and next observation of a step that did not end the
-    /// episode; stores the transition, maybe learns, returns the next action.
-    pub fn step(&mut self, reward: f32, obs: &[f32]) -> Result<Action, Error> {
-        self.observe(reward, obs, None)?;
-        std::mem::swap(&mut self.cur_obs, &mut self.next_obs);
-        self.cur_hist.copy_from_slice(self.history.features());
-        self.act(obs)
-    }
-
-    /// Takes the reward and observation of an episode's last step; stores the
-    /// transition, files the episode in the replay, maybe learns.
-    pub fn end_episode(&mut self, reward: f32, obs: &[f32], end: EpisodeEnd) -> Result<(), Error> {
-        self.observe(reward, obs, Some(end))?;
-        self.in_episode = false;
-        Ok(())
-    }
-
-    /// Statistics of the learning since the last call (one episode when called
-    /// after each episode), then resets them.
-    pub fn take_episode_stats(&mut self) -> AgentEpisodeStats {
-        self.stats.take()
     }
 
     fn observe(&mut self, reward: f32, obs: &[f32], end: Option<EpisodeEnd>) -> Result<(), Error> {
@@ -442,9 +336,9 @@ impl Agent {
             }
             self.replay.end_episode(e.reached_target);
         }
-        self.env_steps += 1;
+        self.steps.env += 1;
         let d = &self.config.dqn;
-        if d.learning_due(self.env_steps, self.replay.len()) {
+        if d.learning_due(self.steps.env, self.replay.len()) {
             self.learn()?;
         }
         Ok(())
@@ -470,24 +364,11 @@ impl Agent {
         Ok(action)
     }
 
-    fn divergence(&self, value: f32, what: &str) -> Error {
-        Error::Diverged(Divergence {
-            env_step: self.env_steps,
-            learn_step: self.learn_steps,
-            value,
-            what: what.to_string(),
-        })
-    }
-
     /// Updates the |Q| statistic; errors on a non-finite or too large value.
     fn check_q(&mut self, q: &[f32]) -> Result<(), Error> {
-        match max_abs(q, self.config.divergence_q) {
-            Ok(m) => {
-                self.stats.q(m);
-                Ok(())
-            }
-            Err(v) => Err(self.divergence(v, "q")),
-        }
+        let m = self.steps.check(q, self.config.divergence_q, "q")?;
+        self.stats.q(m);
+        Ok(())
     }
 
     /// One learning step on a minibatch from the replay: TD targets from the target
@@ -519,9 +400,7 @@ impl Agent {
         let batch = &self.batch;
         // targets y = r + gamma * V(s') where bootstrapping
         let q_next = self.target.forward(&batch.x_next, b, &mut self.ws_target);
-        if let Err(v) = max_abs(q_next, bound) {
-            return Err(self.divergence(v, "target"));
-        }
+        self.steps.check(q_next, bound, "target")?;
         let q_next_online = if double {
             Some(self.online.forward(&batch.x_next, b, &mut self.ws_next))
         } else {
@@ -541,10 +420,7 @@ impl Agent {
         }
         // loss and its gradient with respect to the outputs
         let q = self.online.forward(&batch.x, b, &mut self.ws_online);
-        let m = match max_abs(q, bound) {
-            Ok(m) => m,
-            Err(v) => return Err(self.divergence(v, "q")),
-        };
+        let m = self.steps.check(q, bound, "q")?;
         let l = &self.config.loss;
         let d_out = &mut self.d_out[..b * na];
         d_out.fill(0.0);
@@ -563,7 +439,7 @@ impl Agent {
         let loss = loss * inv_b;
         self.stats.q(m);
         if !loss.is_finite() {
-            return Err(self.divergence(loss, "loss"));
+            return Err(self.steps.diverged(loss, "loss"));
         }
         self.online.backward(
             &self.batch.x,
@@ -579,9 +455,10 @@ impl Agent {
             self.config.loss.l2_form,
         );
         self.optimizer.step(self.online.params_mut(), &self.grads);
-        self.learn_steps += 1;
+        self.steps.learn += 1;
         if self
-            .learn_steps
+            .steps
+            .learn
             .is_multiple_of(self.config.dqn.target_update as u64)
         {
             self.target.copy_from(&self.online);
@@ -596,16 +473,60 @@ impl Agent {
     }
 }
 
-/// The largest |v| of `q`, or the first value that is NaN or beyond `bound`.
-pub(crate) fn max_abs(q: &[f32], bound: f32) -> Result<f32, f32> {
-    let mut m = 0.0f32;
-    for &v in q {
-        if v.is_nan() || v.abs() > bound {
-            return Err(v);
-        }
-        m = m.max(v.abs());
+/// The report's agent as an actor: epsilon-greedy on its Q-values, storing every
+/// transition and learning on schedule inside `step` and `end_episode`.
+impl Policy for Agent {
+    /// Resets the action history, returns the first action (exploring with the
+    /// probability last set by [`Learner::set_epsilon`], 1 before any).
+    fn begin_episode(&mut self, obs: &[f32]) -> Result<Action, Error> {
+        self.history.reset();
+        encode(
+            self.replay.codec_mut(),
+            obs,
+            self.obs_len,
+            &mut self.cur_obs,
+        )?;
+        self.cur_hist.copy_from_slice(self.history.features());
+        self.in_episode = true;
+        self.act(obs)
     }
-    Ok(m)
+
+    /// Stores the transition, maybe learns, returns the next action.
+    fn step(&mut self, reward: f32, obs: &[f32]) -> Result<Action, Error> {
+        self.observe(reward, obs, None)?;
+        std::mem::swap(&mut self.cur_obs, &mut self.next_obs);
+        self.cur_hist.copy_from_slice(self.history.features());
+        self.act(obs)
+    }
+
+    /// Stores the last transition, files the episode in the replay, maybe learns.
+    fn end_episode(&mut self, reward: f32, obs: &[f32], end: EpisodeEnd) -> Result<(), Error> {
+        self.observe(reward, obs, Some(end))?;
+        self.in_episode = false;
+        Ok(())
+    }
+}
+
+impl Learner for Agent {
+    fn set_epsilon(&mut self, epsilon: f32) {
+        self.epsilon = epsilon;
+    }
+
+    fn snapshot(&self) -> Network {
+        Network::Mlp(self.online.clone())
+    }
+
+    fn take_episode_stats(&mut self) -> AgentEpisodeStats {
+        self.stats.take()
+    }
+
+    fn env_steps(&self) -> u64 {
+        self.steps.env
+    }
+
+    fn learn_steps(&self) -> u64 {
+        self.steps.learn
+    }
 }
 
 /// Adds the gradient of the L2 penalty over the weights of every layer (conv
@@ -684,6 +605,7 @@ pub(crate) fn encode(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::policy::Policy;
     use crate::Truncation;
 
     /// The transitions an agent with `n_step` stores for one 5-step episode with
@@ -704,7 +626,7 @@ mod tests {
             v
         };
         let mut agent = Agent::new(&c, 1).unwrap();
-        agent.begin_episode(&view(0), 1.0).unwrap();
+        agent.begin_episode(&view(0)).unwrap();
         for t in 1..5 {
             agent.step(0.0, &view(t)).unwrap();
         }
@@ -751,7 +673,7 @@ mod tests {
         let mut agent = Agent::new(&c, 5).unwrap();
         let mut seen = Vec::new();
         for reached in [true, false] {
-            agent.begin_episode(&view(0), 1.0).unwrap();
+            agent.begin_episode(&view(0)).unwrap();
             for t in 1..6 {
                 agent.step(0.0, &view(t)).unwrap();
                 seen.push(agent.learn_steps());
@@ -814,7 +736,7 @@ mod tests {
             v
         };
         let mut agent = Agent::new(&c, 3).unwrap();
-        let mut actions = vec![agent.begin_episode(&view(0), 1.0).unwrap()];
+        let mut actions = vec![agent.begin_episode(&view(0)).unwrap()];
         for t in 1..4 {
             actions.push(agent.step(0.0, &view(t)).unwrap());
         }

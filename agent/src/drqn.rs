@@ -33,12 +33,12 @@
 //!   ones. The loss is the mean over the window steps that hold a transition.
 
 use crate::config::{Config, L2Form, ReplayKind, Truncation};
-use crate::dqn::{
-    argmax, encode, max_abs, td_loss, AgentEpisodeStats, Divergence, EpisodeEnd, LearnStats,
-};
+use crate::dqn::{argmax, encode, td_loss};
 use crate::gru::{GruNetwork, GruWorkspace};
 use crate::history::ActionHistory;
+use crate::network::Network;
 use crate::optim::RmsProp;
+use crate::policy::{AgentEpisodeStats, EpisodeEnd, LearnStats, Learner, Policy, Steps};
 use crate::rng;
 use crate::Error;
 use rand::Rng;
@@ -220,8 +220,7 @@ pub struct DrqnAgent {
     state: Vec<f32>,
     levels: Vec<u8>,
     input: Vec<f32>,
-    env_steps: u64,
-    learn_steps: u64,
+    steps: Steps,
     ws_act: GruWorkspace,
     ws_online: GruWorkspace,
     ws_target: GruWorkspace,
@@ -276,8 +275,7 @@ impl DrqnAgent {
             state: vec![0.0; r.units],
             levels: vec![0; obs_len],
             input: vec![0.0; obs_len + hist_len],
-            env_steps: 0,
-            learn_steps: 0,
+            steps: Steps::default(),
             ws_act: GruWorkspace::new(),
             ws_online: GruWorkspace::new(),
             ws_target: GruWorkspace::new(),
@@ -310,48 +308,6 @@ impl DrqnAgent {
         &self.replay
     }
 
-    /// Transitions seen so far.
-    pub fn env_steps(&self) -> u64 {
-        self.env_steps
-    }
-
-    /// Learning steps done so far.
-    pub fn learn_steps(&self) -> u64 {
-        self.learn_steps
-    }
-
-    /// Starts an episode: resets the action history and the hidden state, returns
-    /// the first action. `epsilon` is the exploration probability for the episode.
-    pub fn begin_episode(&mut self, obs: &[f32], epsilon: f32) -> Result<Action, Error> {
-        self.history.reset();
-        self.state.fill(0.0);
-        encode(&mut self.replay.codec, obs, self.obs_len, &mut self.levels)?;
-        self.replay.begin(&self.levels, self.history.features());
-        self.epsilon = epsilon;
-        self.in_episode = true;
-        self.act(obs)
-    }
-
-    /// Takes the reward and next observation of a step that did not end the
-    /// episode; stores the transition, maybe learns, returns the next action.
-    pub fn step(&mut self, reward: f32, obs: &[f32]) -> Result<Action, Error> {
-        self.observe(reward, obs, None)?;
-        self.act(obs)
-    }
-
-    /// Takes the reward and observation of an episode's last step; files the
-    /// episode in the replay, maybe learns.
-    pub fn end_episode(&mut self, reward: f32, obs: &[f32], end: EpisodeEnd) -> Result<(), Error> {
-        self.observe(reward, obs, Some(end))?;
-        self.in_episode = false;
-        Ok(())
-    }
-
-    /// Statistics of the learning since the last call, then resets them.
-    pub fn take_episode_stats(&mut self) -> AgentEpisodeStats {
-        self.stats.take()
-    }
-
     fn observe(&mut self, reward: f32, obs: &[f32], end: Option<EpisodeEnd>) -> Result<(), Error> {
         if !self.in_episode {
             return Err(Error::Protocol("step or end_episode outside an episode"));
@@ -366,10 +322,10 @@ impl DrqnAgent {
         if let Some(e) = end {
             self.replay.end(e);
         }
-        self.env_steps += 1;
+        self.steps.env += 1;
         let d = &self.config.dqn;
         let (rewarding, other) = self.replay.lens();
-        if d.learning_due(self.env_steps, rewarding + other) {
+        if d.learning_due(self.steps.env, rewarding + other) {
             self.learn()?;
         }
         Ok(())
@@ -396,23 +352,11 @@ impl DrqnAgent {
         Ok(action)
     }
 
-    fn divergence(&self, value: f32, what: &str) -> Error {
-        Error::Diverged(Divergence {
-            env_step: self.env_steps,
-            learn_step: self.learn_steps,
-            value,
-            what: what.to_string(),
-        })
-    }
-
+    /// Updates the |Q| statistic; errors on a non-finite or too large value.
     fn check_q(&mut self, q: &[f32]) -> Result<(), Error> {
-        match max_abs(q, self.config.divergence_q) {
-            Ok(m) => {
-                self.stats.q(m);
-                Ok(())
-            }
-            Err(v) => Err(self.divergence(v, "q")),
-        }
+        let m = self.steps.check(q, self.config.divergence_q, "q")?;
+        self.stats.q(m);
+        Ok(())
     }
 
     /// Fills `self.batch` with `batch_size` windows; false when the replay is empty.
@@ -504,9 +448,7 @@ impl DrqnAgent {
         let q_next =
             self.target
                 .forward_seq(&sb.x, len + 1, b, None, &sb.reset, &mut self.ws_target);
-        if let Err(v) = max_abs(q_next, bound) {
-            return Err(self.divergence(v, "target"));
-        }
+        self.steps.check(q_next, bound, "target")?;
         // the online network (one step further for Double DQN's choice of a')
         let steps = if double { len + 1 } else { len };
         let q = self.online.forward_seq(
@@ -517,10 +459,7 @@ impl DrqnAgent {
             &sb.reset[..steps * b],
             &mut self.ws_online,
         );
-        let m = match max_abs(q, bound) {
-            Ok(m) => m,
-            Err(v) => return Err(self.divergence(v, "q")),
-        };
+        let m = self.steps.check(q, bound, "q")?;
         let cells = self.train_len * b;
         self.targets.clear();
         self.targets.resize(cells, 0.0);
@@ -563,7 +502,7 @@ impl DrqnAgent {
         let loss = loss * inv;
         self.stats.q(m);
         if !loss.is_finite() {
-            return Err(self.divergence(loss, "loss"));
+            return Err(self.steps.diverged(loss, "loss"));
         }
         self.online.backward_seq(
             &sb.x[..len * b * n],
@@ -582,15 +521,66 @@ impl DrqnAgent {
             self.config.loss.l2_form,
         );
         self.optimizer.step(self.online.params_mut(), &self.grads);
-        self.learn_steps += 1;
+        self.steps.learn += 1;
         if self
-            .learn_steps
+            .steps
+            .learn
             .is_multiple_of(self.config.dqn.target_update as u64)
         {
             self.target.copy_from(&self.online);
         }
         self.stats.learned(loss, td_abs * inv);
         Ok(Some(loss))
+    }
+}
+
+/// The recurrent agent as an actor: its hidden state carried through the
+/// episode, epsilon-greedy on its Q-values, learning on schedule.
+impl Policy for DrqnAgent {
+    /// Resets the action history and the hidden state, returns the first action
+    /// (exploring with the probability last set by [`Learner::set_epsilon`]).
+    fn begin_episode(&mut self, obs: &[f32]) -> Result<Action, Error> {
+        self.history.reset();
+        self.state.fill(0.0);
+        encode(&mut self.replay.codec, obs, self.obs_len, &mut self.levels)?;
+        self.replay.begin(&self.levels, self.history.features());
+        self.in_episode = true;
+        self.act(obs)
+    }
+
+    /// Stores the transition, maybe learns, returns the next action.
+    fn step(&mut self, reward: f32, obs: &[f32]) -> Result<Action, Error> {
+        self.observe(reward, obs, None)?;
+        self.act(obs)
+    }
+
+    /// Files the episode in the replay, maybe learns.
+    fn end_episode(&mut self, reward: f32, obs: &[f32], end: EpisodeEnd) -> Result<(), Error> {
+        self.observe(reward, obs, Some(end))?;
+        self.in_episode = false;
+        Ok(())
+    }
+}
+
+impl Learner for DrqnAgent {
+    fn set_epsilon(&mut self, epsilon: f32) {
+        self.epsilon = epsilon;
+    }
+
+    fn snapshot(&self) -> Network {
+        Network::Recurrent(self.online.clone())
+    }
+
+    fn take_episode_stats(&mut self) -> AgentEpisodeStats {
+        self.stats.take()
+    }
+
+    fn env_steps(&self) -> u64 {
+        self.steps.env
+    }
+
+    fn learn_steps(&self) -> u64 {
+        self.steps.learn
     }
 }
 

@@ -532,22 +532,38 @@ impl GruNetwork {
 pub struct GruWorkspace {
     /// States: `(steps + 1) x batch x units`, `h[0]` the initial one.
     h: Vec<f32>,
-    /// The state entering each step (zero after a reset).
+    /// `h_prev`: the state entering each step (zero after a reset),
+    /// `steps x batch x units`.
     hp: Vec<f32>,
+    /// The update gate `z` of each step, `steps x batch x units`.
     z: Vec<f32>,
+    /// The reset gate `r` of each step, `steps x batch x units`.
     r: Vec<f32>,
+    /// The candidate state `n` of each step, `steps x batch x units`.
     n: Vec<f32>,
+    /// `r * h_prev` of each step, `steps x batch x units`.
     rh: Vec<f32>,
+    /// The Q-values of each step, `steps x batch x 4`.
     q: Vec<f32>,
+    /// The gates' pre-activations of one step, `batch x 3 units` (z, r, n).
     pre: Vec<f32>,
+    /// The recurrent weights `U` transposed, `3 units x units`.
     ut: Vec<f32>,
+    /// The Q head's weights `V` transposed, `4 x units`.
     vt: Vec<f32>,
+    /// The gradient of `V`, transposed like [`GruWorkspace::vt`].
     dvt: Vec<f32>,
+    /// The loss gradient at each sample's current state, `batch x units`.
     dh: Vec<f32>,
+    /// The gradient at `h_prev` of the step at hand, `units`.
     dhp: Vec<f32>,
+    /// The gradient at `r * h_prev` of the step at hand, `units`.
     drh: Vec<f32>,
+    /// The pre-activation gradients of every step, `steps x batch x 3 units`.
     dpre_all: Vec<f32>,
+    /// Rows in the order their gradients are accumulated.
     order: Vec<usize>,
+    /// A vector's non-zero terms `(index, value)` (see `nonzero`).
     terms: Vec<(usize, f32)>,
 }
 

@@ -8,6 +8,10 @@
 //!   (`history_storage`, `replay.shrink_batches`, `optimizer.lr` and
 //!   `eps_inside_sqrt`, `dqn.truncation`, `env.out_of_bounds`, `env.start_rule`,
 //!   `env.observation`; preset `best` sets them all to the code's).
+//! * [`Policy`]: what every actor is to the code that runs it (begin an
+//!   episode, a step per reward and observation, the end), played by
+//!   [`run_episode`], the one episode loop; a [`Learner`] is a policy that
+//!   stores and learns as it goes.
 //! * [`train`]: the runner. It owns the loop between the task
 //!   ([`worldgen::task::Env`] and [`worldgen::task::StartSampler`], one per
 //!   training world) and the learner ([`Agent`], or [`DrqnAgent`] when
@@ -35,8 +39,10 @@
 //! * [`Checkpoint`]: network, config, seed and episode as bytes
 //!   ([`Checkpoint::to_bytes`], [`Checkpoint::from_bytes`]).
 //! * [`evaluate`] / [`Evaluator`]: runs a [`worldgen::TestSet`] without learning,
-//!   every start advancing together with one batched forward pass per step, and
-//!   gives success, steps, path and Q-values per start ([`Evaluation`]).
+//!   and gives success, steps, path and Q-values per start ([`Evaluation`]): a
+//!   network with every start advancing together (one batched forward pass per
+//!   step), any [`Policy`] start by start ([`Evaluator::run_policy`]), or a
+//!   scripted reference policy ([`scripted`]: random, oracle, follow).
 //!
 //! Underneath, [`kernels`] holds every f32 kernel of the networks and the
 //! optimiser: fused multiply-add chains in a fixed order per output, run on the
@@ -103,27 +109,32 @@ pub mod kernels;
 mod net;
 mod network;
 mod optim;
+mod policy;
 mod presets;
 mod replay;
 pub mod rng;
 mod runner;
+pub mod scripted;
 
 pub use checkpoint::Checkpoint;
 pub use config::{
-    Config, ConvLayer, DqnConfig, EpsilonSchedule, History, HistoryStorage, L2Form, LossConfig,
-    LossKind, NetworkConfig, RecurrentConfig, ReplayConfig, ReplayKind, RmsPropConfig, StartCount,
+    Config, DqnConfig, EpsilonSchedule, History, HistoryStorage, L2Form, LossConfig, LossKind,
+    NetworkConfig, RecurrentConfig, ReplayConfig, ReplayKind, RmsPropConfig, StartCount,
     Truncation, WorldOrder, MAX_BATCH, MAX_CAPACITY, MAX_EPISODES, MAX_HISTORY, MAX_LAYERS,
     MAX_STEPS, MAX_VIEW, MAX_WIDTH,
 };
-pub use dqn::{add_l2_gradient, argmax, td_loss, Agent, AgentEpisodeStats, Divergence, EpisodeEnd};
+pub use dqn::{add_l2_gradient, argmax, td_loss, Agent};
 pub use drqn::{add_l2_gradient_gru, DrqnAgent, EpisodeReplay};
 pub use error::{CheckpointError, Error};
-pub use eval::{evaluate, EvalEpisode, Evaluation, Evaluator};
+pub use eval::{evaluate, EvalEpisode, Evaluation, Evaluator, NetworkPolicy, PolicyStart};
 pub use gru::{gru_param_count, GruNetwork, GruWorkspace};
 pub use history::ActionHistory;
-pub use net::{param_count, FrontEnd, QNetwork, Workspace, WIDE};
+pub use net::{param_count, ConvLayer, FrontEnd, QNetwork, Workspace, WIDE};
 pub use network::Network;
 pub use optim::{RmsProp, TINY_GRAD};
-pub use presets::{preset, preset_names, preset_on, Base, PRESETS};
+pub use policy::{
+    run_episode, AgentEpisodeStats, Divergence, EpisodeEnd, EpisodeRun, Learner, Policy, StepRecord,
+};
+pub use presets::{preset, preset_names, preset_on, resolve_alias, Base, ALIASES, PRESETS};
 pub use replay::{Batch, ObsCodec, Replay, Transition};
 pub use runner::{train, EpisodeStats, EvalTarget, Event, TrainResult};

@@ -51,7 +51,6 @@
 //! defaults the report's code most likely used. The L2 penalty covers every
 //! weight, conv kernels included, and no bias ([`QNetwork::weight_ranges`]).
 
-use crate::config::ConvLayer;
 pub use crate::kernels::WIDE;
 use crate::kernels::{
     self, accumulate_in, accumulate_pair_in, axpy_in, dot, narrow_in, relu, relu_mask, transpose,
@@ -59,7 +58,29 @@ use crate::kernels::{
 };
 use crate::Error;
 use rand::Rng;
+use serde::{Deserialize, Serialize};
 use std::ops::Range;
+
+/// One convolutional layer of a network's `conv` list: `filters` square kernels
+/// over all input channels, stride 1, valid padding, ReLU.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ConvLayer {
+    /// Number of filters, i.e. output channels (at least 1).
+    pub filters: usize,
+    /// Side of each square kernel, in pixels of the layer's input (at least 1, at
+    /// most the side of the input: the view's for the first layer).
+    pub kernel: usize,
+}
+
+impl ConvLayer {
+    /// The default front-end layer of the `conv` preset: 8 filters of 3x3 pixels
+    /// (a 7x7 view gives 5x5x8 = 200 features).
+    pub const DEFAULT: ConvLayer = ConvLayer {
+        filters: 8,
+        kernel: 3,
+    };
+}
 
 /// A fully connected ReLU network with flat parameters, optionally behind a
 /// convolutional [`FrontEnd`] over the view.

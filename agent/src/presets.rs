@@ -69,14 +69,14 @@
 //!   its 5x5x8 = 200 features and the 16 history features feed the 64-neuron
 //!   hidden layer.
 
-use crate::config::{
-    Config, ConvLayer, History, HistoryStorage, ReplayKind, StartCount, Truncation,
-};
+use crate::config::{Config, History, HistoryStorage, ReplayKind, StartCount, Truncation};
+use crate::net::ConvLayer;
 use crate::Error;
 use worldgen::task::{ObservationScale, OutOfBounds, StartRule};
 
-/// Every preset name, in a fixed order.
-pub const PRESETS: [&str; 28] = [
+/// Every preset name, in a fixed order: one name per configuration (the
+/// names the report's tables give a configuration again are [`ALIASES`]).
+pub const PRESETS: [&str; 25] = [
     "best",
     "text",
     "clean",
@@ -87,11 +87,8 @@ pub const PRESETS: [&str; 28] = [
     "prop",
     "prop-l2",
     "prop-ah",
-    "prop-ah-l2",
-    "history-none",
     "history-last-4",
     "history-last-32",
-    "history-average-4",
     "history-average-32",
     "history-sum",
     "double-dqn",
@@ -107,9 +104,28 @@ pub const PRESETS: [&str; 28] = [
     "drqn",
 ];
 
-/// All preset names accepted by [`preset`], in a fixed order.
+/// Names under which a report's table lists a configuration that another
+/// preset already is: `(alias, preset)`. [`preset`] accepts them.
+pub const ALIASES: [(&str, &str); 3] = [
+    // Table I's proportional replay + average:4 + L2 is the best agent
+    ("prop-ah-l2", "best"),
+    // Table II's average:4 row is the best agent
+    ("history-average-4", "best"),
+    // Table II's no-history row is Table I's proportional replay + L2
+    ("history-none", "prop-l2"),
+];
+
+/// Every preset name, in a fixed order ([`PRESETS`]; aliases not included).
 pub fn preset_names() -> &'static [&'static str] {
     &PRESETS
+}
+
+/// The preset an alias stands for ([`ALIASES`]), or `name` itself.
+pub fn resolve_alias(name: &str) -> &str {
+    ALIASES
+        .iter()
+        .find(|(alias, _)| *alias == name)
+        .map_or(name, |(_, preset)| preset)
 }
 
 /// What the report's table presets are variants of (see the module doc).
@@ -178,10 +194,10 @@ pub fn preset_on(name: &str, base: Base) -> Result<Config, Error> {
         history: h,
         ..base_config()
     };
-    let c = match name {
+    let c = match resolve_alias(name) {
         "text" => Config::default(),
         "clean" => clean(),
-        "best" | "prop-ah-l2" | "history-average-4" => best,
+        "best" => best,
         "replay" => table1(true, false, false),
         "replay-l2" => table1(true, false, true),
         "replay-ah" => table1(true, true, false),
@@ -189,7 +205,6 @@ pub fn preset_on(name: &str, base: Base) -> Result<Config, Error> {
         "prop" => table1(false, false, false),
         "prop-l2" => table1(false, false, true),
         "prop-ah" => table1(false, true, false),
-        "history-none" => history(History::None),
         "history-last-4" => history(History::Last(4)),
         "history-last-32" => history(History::Last(32)),
         "history-average-32" => history(History::Average(32)),
@@ -278,6 +293,39 @@ mod tests {
             let c = preset(name).unwrap();
             c.validate().unwrap();
             assert_eq!(Config::from_json(&c.to_json()).unwrap(), c, "{name}");
+        }
+    }
+
+    #[test]
+    fn no_two_presets_are_the_same_config_on_either_base() {
+        for base in [Base::Code, Base::Text] {
+            let configs: Vec<(&str, Config)> = preset_names()
+                .iter()
+                .map(|&n| (n, preset_on(n, base).unwrap()))
+                .collect();
+            for (i, (a, ca)) in configs.iter().enumerate() {
+                for (b, cb) in &configs[i + 1..] {
+                    // on the text's base the table presets' base is `text` itself
+                    let text_twins = base == Base::Text && [*a, *b] == ["best", "text"];
+                    assert!(
+                        text_twins || ca != cb,
+                        "{a} and {b} are one config on {base:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn an_alias_is_its_preset_on_either_base() {
+        for (alias, name) in ALIASES {
+            assert!(!PRESETS.contains(&alias), "{alias} is listed as a preset");
+            for base in [Base::Code, Base::Text] {
+                assert_eq!(
+                    preset_on(alias, base).unwrap(),
+                    preset_on(name, base).unwrap()
+                );
+            }
         }
     }
 

@@ -4,15 +4,16 @@
 //! recurrent), as Dopamine's `Runner` does.
 
 use crate::checkpoint::Checkpoint;
-use crate::dqn::{Agent, AgentEpisodeStats, Divergence, EpisodeEnd};
+use crate::dqn::Agent;
 use crate::drqn::DrqnAgent;
 use crate::eval::{Evaluation, Evaluator};
-use crate::network::Network;
+use crate::policy::Divergence;
+use crate::policy::{run_episode, Learner};
 use crate::rng;
 use crate::{Config, Error, WorldOrder};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
-use worldgen::task::{Action, Env, Outcome, StartSampler};
+use worldgen::task::{Env, Outcome, StartSampler};
 use worldgen::{TestSet, World};
 
 /// What happened in one training episode.
@@ -130,15 +131,15 @@ where
         Some(t) => Some(Evaluator::new(t.set, t.worlds, config)?),
         None => None,
     };
-    let mut agent = Learner::new(config, seed)?;
+    let mut agent = learner(config, seed)?;
     let mut start_rng = rng::stream(seed, rng::START);
     let mut episodes = Vec::with_capacity(config.episodes as usize);
     let mut diverged = None;
-    let checkpoint = |agent: &Learner, episode: u32| Checkpoint {
+    let checkpoint = |agent: &dyn Learner, episode: u32| Checkpoint {
         config: config.clone(),
         seed,
         episode,
-        network: agent.network(),
+        network: agent.snapshot(),
     };
     for e in 0..config.episodes {
         let wi = match config.world_order {
@@ -149,10 +150,11 @@ where
         let start = samplers[wi].sample(e, &mut start_rng);
         let env = &mut envs[wi];
         let epsilon = config.epsilon.at(e, config.episodes);
+        agent.set_epsilon(epsilon);
         let mut ret = 0.0f32;
-        let run = run_episode(&mut agent, env, start, epsilon, &mut ret);
+        let run = run_episode(&mut *agent, env, start, &mut (), &mut ret);
         let outcome = match run {
-            Ok(o) => o,
+            Ok(r) => r.outcome,
             Err(Error::Diverged(d)) => {
                 diverged = Some(d);
                 Outcome::Running
@@ -181,7 +183,7 @@ where
         }
         let done = e + 1;
         if config.checkpoint_every > 0 && done % config.checkpoint_every == 0 {
-            let c = checkpoint(&agent, done);
+            let c = checkpoint(&*agent, done);
             let evaluation = evaluator
                 .as_mut()
                 .map(|ev| ev.run(&c.network, config.eval_epsilon, seed))
@@ -193,7 +195,7 @@ where
         }
     }
     Ok(TrainResult {
-        checkpoint: checkpoint(&agent, episodes.len() as u32),
+        checkpoint: checkpoint(&*agent, episodes.len() as u32),
         episodes,
         diverged,
         env_steps: agent.env_steps(),
@@ -202,95 +204,10 @@ where
 }
 
 /// The learner of a run: the MLP agent or the recurrent one, by the config.
-enum Learner {
-    Mlp(Box<Agent>),
-    Recurrent(Box<DrqnAgent>),
-}
-
-impl Learner {
-    fn new(config: &Config, seed: u64) -> Result<Learner, Error> {
-        Ok(if config.network.recurrent.is_some() {
-            Learner::Recurrent(Box::new(DrqnAgent::new(config, seed)?))
-        } else {
-            Learner::Mlp(Box::new(Agent::new(config, seed)?))
-        })
-    }
-
-    fn network(&self) -> Network {
-        match self {
-            Learner::Mlp(a) => Network::Mlp(a.network().clone()),
-            Learner::Recurrent(a) => Network::Recurrent(a.network().clone()),
-        }
-    }
-
-    fn begin_episode(&mut self, obs: &[f32], epsilon: f32) -> Result<Action, Error> {
-        match self {
-            Learner::Mlp(a) => a.begin_episode(obs, epsilon),
-            Learner::Recurrent(a) => a.begin_episode(obs, epsilon),
-        }
-    }
-
-    fn step(&mut self, reward: f32, obs: &[f32]) -> Result<Action, Error> {
-        match self {
-            Learner::Mlp(a) => a.step(reward, obs),
-            Learner::Recurrent(a) => a.step(reward, obs),
-        }
-    }
-
-    fn end_episode(&mut self, reward: f32, obs: &[f32], end: EpisodeEnd) -> Result<(), Error> {
-        match self {
-            Learner::Mlp(a) => a.end_episode(reward, obs, end),
-            Learner::Recurrent(a) => a.end_episode(reward, obs, end),
-        }
-    }
-
-    fn take_episode_stats(&mut self) -> AgentEpisodeStats {
-        match self {
-            Learner::Mlp(a) => a.take_episode_stats(),
-            Learner::Recurrent(a) => a.take_episode_stats(),
-        }
-    }
-
-    fn env_steps(&self) -> u64 {
-        match self {
-            Learner::Mlp(a) => a.env_steps(),
-            Learner::Recurrent(a) => a.env_steps(),
-        }
-    }
-
-    fn learn_steps(&self) -> u64 {
-        match self {
-            Learner::Mlp(a) => a.learn_steps(),
-            Learner::Recurrent(a) => a.learn_steps(),
-        }
-    }
-}
-
-/// One training episode from `start`; the rewards are added to `ret`.
-fn run_episode(
-    agent: &mut Learner,
-    env: &mut Env,
-    start: glam::IVec2,
-    epsilon: f32,
-    ret: &mut f32,
-) -> Result<Outcome, Error> {
-    let obs = env.reset(start)?;
-    let mut action = agent.begin_episode(obs, epsilon)?;
-    loop {
-        let s = env.step(action);
-        *ret += s.reward;
-        if s.done() {
-            agent.end_episode(
-                s.reward,
-                env.observation(),
-                EpisodeEnd {
-                    terminated: s.terminated,
-                    truncated: s.truncated,
-                    reached_target: s.outcome == Outcome::Target,
-                },
-            )?;
-            return Ok(s.outcome);
-        }
-        action = agent.step(s.reward, env.observation())?;
-    }
+fn learner(config: &Config, seed: u64) -> Result<Box<dyn Learner>, Error> {
+    Ok(if config.network.recurrent.is_some() {
+        Box::new(DrqnAgent::new(config, seed)?)
+    } else {
+        Box::new(Agent::new(config, seed)?)
+    })
 }

@@ -279,7 +279,7 @@ fn run_err(c: &Config) -> Error {
 /// the pairing of `s` and `s'`, terminal targets, the target network and the loss.
 #[test]
 fn learns_the_exact_q_values_of_a_small_chain() {
-    use agent::{Agent, EpisodeEnd, History, ReplayKind, Truncation};
+    use agent::{Agent, EpisodeEnd, History, Learner, Policy, ReplayKind, Truncation};
     use worldgen::task::Action;
     let mut c = Config::default();
     c.env.view = 3;
@@ -300,7 +300,8 @@ fn learns_the_exact_q_values_of_a_small_chain() {
     let mut agent = Agent::new(&c, 9).unwrap();
     while agent.env_steps() < 30_000 {
         let mut k = 0;
-        let mut a = agent.begin_episode(&obs(k), 1.0).unwrap();
+        agent.set_epsilon(1.0);
+        let mut a = agent.begin_episode(&obs(k)).unwrap();
         for t in 1.. {
             let (next, reward, terminal) = match a {
                 Action::Right if k == 4 => (k, 1.0, true),

@@ -3,12 +3,12 @@
 
 use crate::results::{CurvePoint, Example, SeedResult, SetScore, StartMap, TrainCurve};
 use crate::sweep::{Arm, Reference, TrainWorlds};
+use agent::scripted::Scripted;
 use agent::{Evaluation, Evaluator, Event};
 use anyhow::{Context, Result};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
-use worldgen::policy::{score_policy, FollowPolicy, OraclePolicy, Policy, RandomPolicy};
 use worldgen::testset::{StartFilter, TestSet, WorldSource};
 use worldgen::World;
 
@@ -234,41 +234,32 @@ pub fn run_job(
     Ok((r, saved))
 }
 
-/// Builds a reference policy for one world.
-type MakePolicy = dyn Fn(&World) -> Box<dyn Policy>;
-
 /// Scores a scripted reference policy on every test set: no training, no
-/// exploration (the policy's own moves only), start `i` drawing from stream `i` of
-/// the seed.
+/// exploration (the policy's own moves only), start `i` drawing from stream
+/// `agent::rng::EVAL + i` of the seed, as every evaluated policy does.
 fn run_reference(arm: &Arm, r: Reference, seed: u64) -> Result<SeedResult> {
     let t0 = Instant::now();
-    let view = arm.config.env.view;
-    let make: Box<MakePolicy> = match r {
-        Reference::Random => Box::new(|_: &World| Box::new(RandomPolicy) as Box<dyn Policy>),
-        Reference::Oracle => {
-            Box::new(|w: &World| Box::new(OraclePolicy::new(w)) as Box<dyn Policy>)
-        }
-        Reference::Follow => {
-            Box::new(move |_: &World| Box::new(FollowPolicy::new(view)) as Box<dyn Policy>)
-        }
+    let kind = match r {
+        Reference::Random => Scripted::Random,
+        Reference::Oracle => Scripted::Oracle,
+        Reference::Follow => Scripted::Follow,
+    };
+    let score_set = |set: &LoadedSet| -> Result<Evaluation> {
+        Ok(Evaluator::new(&set.set, &set.worlds, &arm.config)?.run_scripted(kind, seed)?)
     };
     let mut final_scores = BTreeMap::new();
     let mut example = None;
     for s in arm.sets.iter() {
-        let eps = score_policy(&s.set, &s.worlds, arm.config.env, seed, &*make)
-            .with_context(|| format!("{} on {}", arm.label, s.set.name))?;
-        final_scores.insert(
-            s.set.name.clone(),
-            SetScore::from_episodes(eps.iter().map(|e| (e.success, e.steps))),
-        );
+        let e = score_set(s).with_context(|| format!("{} on {}", arm.label, s.set.name))?;
+        final_scores.insert(s.set.name.clone(), score(&e));
         if example.is_none() || s.set.name == "corner" {
-            if let Some((i, e)) = eps.iter().enumerate().find(|(_, e)| e.success) {
+            if let Some((i, e)) = e.episodes.iter().enumerate().find(|(_, e)| e.success) {
                 example = Some(Example {
                     set: s.set.name.clone(),
                     world: s.set.worlds[s.set.starts[i].world].source.clone(),
                     start: i,
                     success: true,
-                    path: e.path.iter().map(|p| [p.x, p.y]).collect(),
+                    path: e.path.iter().map(|&(x, y)| [x, y]).collect(),
                     q: Vec::new(),
                     actions: Vec::new(),
                 });
@@ -277,12 +268,11 @@ fn run_reference(arm: &Arm, r: Reference, seed: u64) -> Result<SeedResult> {
     }
     let start_map = match every_start_set(&arm.train, seed)? {
         Some(set) => {
-            let eps = score_policy(&set.set, &set.worlds, arm.config.env, seed, &*make)
-                .with_context(|| format!("{} on every start", arm.label))?;
+            let e = score_set(&set).with_context(|| format!("{} on every start", arm.label))?;
             Some(start_map_of(
                 &set.set,
                 &set.worlds[0],
-                eps.iter().map(|e| e.success),
+                e.episodes.iter().map(|x| x.success),
             ))
         }
         None => None,

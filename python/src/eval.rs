@@ -1,9 +1,9 @@
 //! Scoring a policy on a test set with the bench-suite's rules.
 //!
 //! * A reference policy (`"random"`, `"oracle"`, `"follow"`) is scored exactly
-//!   as `bench-suite run --agent NAME` scores it: `worldgen::policy::score_policy`
-//!   under the default rules, start `i` drawing from stream `i` of the seed, no
-//!   exploration.
+//!   as `bench-suite run --agent NAME` scores it: `agent::Evaluator::run_scripted`
+//!   under the given rules, start `i` drawing from stream `2^32 + i` of the seed
+//!   (the rule of every evaluated policy), no exploration.
 //! * A Python callable is scored as bench-suite scores a trained agent
 //!   (`agent::Evaluator`): start `i` draws from stream `2^32 + i` of the seed;
 //!   each step the policy is asked for an action, then with probability
@@ -27,9 +27,8 @@ use pyo3::types::{PyDict, PyList, PyString};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::Deserialize;
-use worldgen::policy::{score_policy, FollowPolicy, OraclePolicy, Policy, RandomPolicy};
+use agent::scripted::Scripted;
 use worldgen::task::{Action, Env, EnvConfig, Outcome};
-use worldgen::World;
 
 /// The options of an evaluation, as Python passes them.
 #[derive(Debug, Deserialize)]
@@ -62,17 +61,9 @@ struct Episode {
     outcome: Outcome,
 }
 
-/// Builds a reference policy for a world and a view side.
-type MakePolicy = fn(&World, u32) -> Box<dyn Policy>;
-
 /// A reference policy by name.
-fn reference(name: &str) -> Option<MakePolicy> {
-    match name {
-        "random" => Some(|_, _| Box::new(RandomPolicy)),
-        "oracle" => Some(|w, _| Box::new(OraclePolicy::new(w))),
-        "follow" => Some(|_, view| Box::new(FollowPolicy::new(view))),
-        _ => None,
-    }
+fn reference(name: &str) -> Option<Scripted> {
+    Scripted::from_name(name)
 }
 
 /// The state of one start being played by a Python policy.
@@ -236,17 +227,20 @@ fn play_python(
     }
 }
 
-/// Plays every start of `set` once with the reference policy `make`, as
+/// Plays every start of `set` once with the reference policy `kind`, as
 /// bench-suite does.
 fn play_reference(
-    make: MakePolicy,
+    kind: Scripted,
     set: &LoadedSet,
     config: EnvConfig,
     seed: u64,
 ) -> Result<Vec<Episode>> {
-    let view = config.view;
-    let eps = score_policy(&set.set, &set.worlds, config, seed, &|w| make(w, view))?;
-    Ok(eps
+    let config = agent::Config {
+        env: config,
+        ..agent::Config::default()
+    };
+    let e = agent::Evaluator::new(&set.set, &set.worlds, &config)?.run_scripted(kind, seed)?;
+    Ok(e.episodes
         .into_iter()
         .map(|e| Episode {
             success: e.success,

@@ -5,7 +5,7 @@
 //! `worldgen::task` (`Env`, `EnvConfig`, `StartSampler`), the agent's history and
 //! visit trace from `agent::ActionHistory`, the random streams from
 //! `agent::rng`, the reference policies and their scoring from
-//! `worldgen::policy`. The Python files of the package (`pathsearch/*.py`) hold
+//! `agent::scripted` and `agent::Evaluator`. The Python files of the package (`pathsearch/*.py`) hold
 //! the Gymnasium classes and the registration.
 //!
 //! * [`options`]: the keyword arguments of an environment, read from a Python

@@ -35,7 +35,6 @@ pub mod fsutil;
 pub mod gen;
 pub mod geom;
 pub mod path;
-pub mod policy;
 mod spec;
 pub mod task;
 pub mod testset;

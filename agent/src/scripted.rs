@@ -1,0 +1,419 @@
+//! The scripted reference policies, scored on test sets exactly like learned
+//! agents ([`crate::Evaluator::run_scripted`]):
+//!
+//! * [`RandomPolicy`]: a uniformly random move every step.
+//! * [`OraclePolicy`]: knows the whole world and walks a shortest route (the
+//!   breadth-first distances of [`worldgen::distances_to_target`]); its steps are
+//!   the lower bound on any policy's.
+//! * [`FollowPolicy`]: sees only what the agent sees (the view) plus its own
+//!   track (its moves since the start, as a drone's odometry knows them). It walks
+//!   to the path, follows it, and at a dead end turns back along its track to the
+//!   last place where unvisited path continued: a depth-first search of the path,
+//!   what "a human can immediately think of" (V-D (0)). When the target is in view
+//!   it walks straight to it.
+//!
+//! [`Scripted`] names them. Each draws from the random stream it is given, one
+//! per start ([`crate::rng::EVAL`]` + i` of the evaluation seed, the rule every
+//! evaluated policy follows).
+
+use crate::policy::Policy;
+use crate::Error;
+use glam::IVec2;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::collections::{HashMap, HashSet};
+use worldgen::task::Action;
+use worldgen::World;
+
+/// A scripted reference policy, by name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scripted {
+    /// [`RandomPolicy`].
+    Random,
+    /// [`OraclePolicy`].
+    Oracle,
+    /// [`FollowPolicy`].
+    Follow,
+}
+
+impl Scripted {
+    /// Every scripted policy, in the order they are listed.
+    pub const ALL: [Scripted; 3] = [Scripted::Random, Scripted::Oracle, Scripted::Follow];
+
+    /// Its name: `random`, `oracle` or `follow`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scripted::Random => "random",
+            Scripted::Oracle => "oracle",
+            Scripted::Follow => "follow",
+        }
+    }
+
+    /// The policy called `name` ([`Scripted::name`]).
+    pub fn from_name(name: &str) -> Option<Scripted> {
+        Scripted::ALL.into_iter().find(|s| s.name() == name)
+    }
+
+    /// One line on what it does.
+    pub fn description(self) -> &'static str {
+        match self {
+            Scripted::Random => "a uniformly random move every step",
+            Scripted::Oracle => "a shortest route, knowing the whole world",
+            Scripted::Follow => "follows the path by view and own track, turns back at dead ends",
+        }
+    }
+}
+
+/// Builds the scripted policy of one start: what [`Scripted`] needs of the
+/// worlds is computed once (the oracle's distances), then each start gets a
+/// fresh policy.
+#[derive(Clone, Debug)]
+pub struct ScriptedFactory {
+    kind: Scripted,
+    view: u32,
+    /// The oracle's distances to the target, per world; empty for the others.
+    distances: Vec<Vec<u32>>,
+}
+
+impl ScriptedFactory {
+    /// The factory of `kind` on `worlds` (their order is the world index of a
+    /// start), for a `view` x `view` observation.
+    pub fn new(kind: Scripted, worlds: &[World], view: u32) -> ScriptedFactory {
+        let distances = match kind {
+            Scripted::Oracle => worlds.iter().map(worldgen::distances_to_target).collect(),
+            _ => Vec::new(),
+        };
+        ScriptedFactory {
+            kind,
+            view,
+            distances,
+        }
+    }
+
+    /// The policy for a start at `start` of `world` (index `world_index` of the
+    /// factory's worlds), drawing from `rng`.
+    pub fn make<'a>(
+        &'a self,
+        world: &'a World,
+        world_index: usize,
+        start: IVec2,
+        rng: ChaCha8Rng,
+    ) -> Box<dyn Policy + 'a> {
+        match self.kind {
+            Scripted::Random => Box::new(RandomPolicy::new(rng)),
+            Scripted::Oracle => Box::new(OraclePolicy::new(
+                world,
+                &self.distances[world_index],
+                start,
+            )),
+            Scripted::Follow => Box::new(FollowPolicy::new(self.view, rng)),
+        }
+    }
+}
+
+/// A uniformly random move every step.
+#[derive(Clone, Debug)]
+pub struct RandomPolicy {
+    rng: ChaCha8Rng,
+}
+
+impl RandomPolicy {
+    /// Moves drawn from `rng`.
+    pub fn new(rng: ChaCha8Rng) -> RandomPolicy {
+        RandomPolicy { rng }
+    }
+
+    fn draw(&mut self) -> Action {
+        Action::from_index(self.rng.random_range(0..Action::COUNT))
+    }
+}
+
+impl Policy for RandomPolicy {
+    fn begin_episode(&mut self, _obs: &[f32]) -> Result<Action, Error> {
+        Ok(self.draw())
+    }
+    fn step(&mut self, _reward: f32, _obs: &[f32]) -> Result<Action, Error> {
+        Ok(self.draw())
+    }
+}
+
+/// Walks a shortest route to the target, knowing the whole world. Ties between
+/// equally short moves go to the first in action order.
+#[derive(Clone, Debug)]
+pub struct OraclePolicy<'a> {
+    world: &'a World,
+    dist: &'a [u32],
+    pos: IVec2,
+}
+
+impl<'a> OraclePolicy<'a> {
+    /// The oracle of `world`, whose breadth-first distances to the target
+    /// ([`worldgen::distances_to_target`]) are `dist`, starting at `start`.
+    pub fn new(world: &'a World, dist: &'a [u32], start: IVec2) -> OraclePolicy<'a> {
+        OraclePolicy {
+            world,
+            dist,
+            pos: start,
+        }
+    }
+
+    fn choose(&mut self) -> Action {
+        let best = Action::ALL
+            .into_iter()
+            .filter(|a| self.world.contains(self.pos + a.delta()))
+            .min_by_key(|a| self.dist[self.world.index(self.pos + a.delta())])
+            .unwrap_or(Action::Up);
+        self.pos += best.delta();
+        best
+    }
+}
+
+impl Policy for OraclePolicy<'_> {
+    fn begin_episode(&mut self, _obs: &[f32]) -> Result<Action, Error> {
+        Ok(self.choose())
+    }
+    fn step(&mut self, _reward: f32, _obs: &[f32]) -> Result<Action, Error> {
+        Ok(self.choose())
+    }
+}
+
+/// Follows the path by what it sees and where it has been (see the module docs).
+/// Positions are kept relative to the start: the policy never knows where on the
+/// map it is.
+#[derive(Clone, Debug)]
+pub struct FollowPolicy {
+    /// Its tie-breaking and fallback draws.
+    rng: ChaCha8Rng,
+    view: usize,
+    /// Own position relative to the start.
+    pos: IVec2,
+    /// Cells seen so far, relative to the start: true for path (or target).
+    seen: HashMap<IVec2, bool>,
+    /// Path cells stood on.
+    visited: HashSet<IVec2>,
+    /// Own path cells in the order first stood on, for turning back.
+    trail: Vec<IVec2>,
+}
+
+impl FollowPolicy {
+    /// A follower for a `view` x `view` observation, drawing from `rng`.
+    pub fn new(view: u32, rng: ChaCha8Rng) -> FollowPolicy {
+        FollowPolicy {
+            rng,
+            view: view as usize,
+            pos: IVec2::ZERO,
+            seen: HashMap::new(),
+            visited: Default::default(),
+            trail: Vec::new(),
+        }
+    }
+
+    fn look(&mut self, obs: &[f32]) -> Option<IVec2> {
+        let r = (self.view / 2) as i32;
+        let mut target = None;
+        for row in 0..self.view {
+            for col in 0..self.view {
+                let v = obs[row * self.view + col];
+                let d = IVec2::new(col as i32 - r, row as i32 - r);
+                let cell = self.pos + d;
+                self.seen.insert(cell, v > 0.25);
+                if v > 0.75 {
+                    let better = target.is_none_or(|t: IVec2| {
+                        worldgen::geom::manhattan(t, self.pos)
+                            > worldgen::geom::manhattan(cell, self.pos)
+                    });
+                    if better {
+                        target = Some(cell);
+                    }
+                }
+            }
+        }
+        target
+    }
+
+    fn is_path(&self, c: IVec2) -> bool {
+        self.seen.get(&c).copied().unwrap_or(false)
+    }
+
+    /// First step of a shortest walk from `from` to `to` (no obstacles).
+    fn toward(from: IVec2, to: IVec2) -> Action {
+        let d = to - from;
+        if d.y.abs() >= d.x.abs() && d.y != 0 {
+            if d.y < 0 {
+                Action::Up
+            } else {
+                Action::Down
+            }
+        } else if d.x < 0 {
+            Action::Left
+        } else {
+            Action::Right
+        }
+    }
+
+    fn step(&mut self, a: Action) -> Action {
+        self.pos += a.delta();
+        a
+    }
+}
+
+impl FollowPolicy {
+    /// Forgets the last episode and looks at the first observation.
+    fn reset(&mut self, obs: &[f32]) {
+        self.pos = IVec2::ZERO;
+        self.seen.clear();
+        self.visited.clear();
+        self.trail.clear();
+        self.look(obs);
+    }
+
+    /// The next move, given the current observation.
+    fn choose(&mut self, obs: &[f32]) -> Action {
+        if let Some(t) = self.look(obs) {
+            return self.step(Self::toward(self.pos, t));
+        }
+        if !self.is_path(self.pos) {
+            // walk to the nearest path cell seen (ties: a seeded random one)
+            let mut best: Vec<IVec2> = Vec::new();
+            let mut best_d = u32::MAX;
+            let mut cells: Vec<(&IVec2, &bool)> = self.seen.iter().collect();
+            cells.sort_by_key(|(c, _)| (c.y, c.x));
+            for (c, &p) in cells {
+                if p {
+                    let d = worldgen::geom::manhattan(*c, self.pos);
+                    if d < best_d {
+                        best_d = d;
+                        best.clear();
+                    }
+                    if d == best_d {
+                        best.push(*c);
+                    }
+                }
+            }
+            if best.is_empty() {
+                let a = Action::from_index(self.rng.random_range(0..Action::COUNT));
+                return self.step(a);
+            }
+            let goal = best[self.rng.random_range(0..best.len())];
+            return self.step(Self::toward(self.pos, goal));
+        }
+        if self.visited.insert(self.pos) {
+            self.trail.push(self.pos);
+        }
+        let fresh: Vec<Action> = Action::ALL
+            .into_iter()
+            .filter(|a| {
+                let c = self.pos + a.delta();
+                self.is_path(c) && !self.visited.contains(&c)
+            })
+            .collect();
+        if !fresh.is_empty() {
+            let a = fresh[self.rng.random_range(0..fresh.len())];
+            return self.step(a);
+        }
+        // dead end: go back along the trail to the latest cell with unvisited path
+        // next to it, one move at a time
+        let has_fresh = |c: IVec2| {
+            worldgen::geom::DIRS
+                .iter()
+                .any(|&d| self.is_path(c + d) && !self.visited.contains(&(c + d)))
+        };
+        let goal = self.trail.iter().rev().copied().find(|&c| has_fresh(c));
+        match goal {
+            Some(g) => {
+                // step to the neighbouring visited path cell closest (along the
+                // trail order) to the goal
+                let gi = self.trail.iter().position(|&c| c == g).unwrap_or(0);
+                let next = Action::ALL
+                    .into_iter()
+                    .filter_map(|a| {
+                        let c = self.pos + a.delta();
+                        self.trail.iter().position(|&t| t == c).map(|i| (a, i))
+                    })
+                    .min_by_key(|&(_, i)| i.abs_diff(gi))
+                    .map(|(a, _)| a);
+                self.step(next.unwrap_or_else(|| Self::toward(self.pos, g)))
+            }
+            None => {
+                let a = Action::from_index(self.rng.random_range(0..Action::COUNT));
+                self.step(a)
+            }
+        }
+    }
+}
+
+impl Policy for FollowPolicy {
+    fn begin_episode(&mut self, obs: &[f32]) -> Result<Action, Error> {
+        self.reset(obs);
+        Ok(self.choose(obs))
+    }
+    fn step(&mut self, _reward: f32, obs: &[f32]) -> Result<Action, Error> {
+        Ok(self.choose(obs))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Config, Evaluation, Evaluator};
+    use worldgen::testset::{GeneratedSize, WorldSource};
+    use worldgen::{Kind, TestSet, WorldParams};
+
+    fn run(set: &TestSet, kind: Scripted) -> Evaluation {
+        let worlds: Vec<World> = set
+            .worlds
+            .iter()
+            .map(|w| match &w.source {
+                WorldSource::Spec(s) => s.generate(),
+                _ => unreachable!("built-in sets are generated"),
+            })
+            .collect();
+        Evaluator::new(set, &worlds, &Config::default())
+            .unwrap()
+            .run_scripted(kind, 1)
+            .unwrap()
+    }
+
+    #[test]
+    fn oracle_takes_exactly_the_shortest_distance() {
+        let set = TestSet::standard();
+        let e = run(&set, Scripted::Oracle);
+        for (ep, st) in e.episodes.iter().zip(&set.starts) {
+            assert!(ep.success);
+            assert_eq!(ep.steps, st.distance);
+        }
+    }
+
+    #[test]
+    fn follow_reaches_the_target_on_every_start_of_random_worlds() {
+        let size = GeneratedSize {
+            worlds: 20,
+            starts: 10,
+            first: 0,
+        };
+        for kind in [Kind::OneCorner, Kind::MultiCorner] {
+            let set = TestSet::generated(kind, size, &WorldParams::default()).unwrap();
+            let e = run(&set, Scripted::Follow);
+            let ok = e.episodes.iter().filter(|e| e.success).count();
+            assert_eq!(ok, e.episodes.len(), "{kind}: {ok} of {}", e.episodes.len());
+        }
+    }
+
+    #[test]
+    fn random_rarely_succeeds() {
+        let set = TestSet::standard();
+        let e = run(&set, Scripted::Random);
+        let ok = e.episodes.iter().filter(|e| e.success).count();
+        assert!(ok < set.starts.len() / 2, "{ok}");
+    }
+
+    #[test]
+    fn scripted_names_round_trip() {
+        for s in Scripted::ALL {
+            assert_eq!(Scripted::from_name(s.name()), Some(s));
+        }
+        assert_eq!(Scripted::from_name("best"), None);
+    }
+}
