@@ -25,18 +25,17 @@
 //! number of resamples and the seed; [`run`] reads the folders, prints the
 //! tables and writes the files.
 
-use crate::compare_plot;
-use crate::output::{read_seeds, write_file};
+use crate::arm::RunConfig;
+use crate::seed_files::read_seeds;
 use crate::stats::{
     aggregate_iqm, aggregate_mean, aggregate_median, optimality_gap, probability_of_improvement,
     score_distribution, stratified_bootstrap, stratified_independent_bootstrap,
 };
-use crate::sweep::RunConfig;
 use anyhow::{Context, Result};
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The test set left out of the default sets: a generalization run's own
 /// training worlds, not a test.
@@ -48,7 +47,7 @@ pub const CONFIDENCE: f64 = 0.95;
 /// Number of steps of the profile's `tau` grid over [0, 1].
 const TAU_STEPS: u32 = 100;
 /// At most this many folders: one Okabe-Ito colour each in the figure.
-pub const MAX_INPUTS: usize = compare_plot::COLOURS;
+pub const MAX_INPUTS: usize = 8;
 
 /// What is wrong with the input of a comparison.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -715,65 +714,6 @@ impl Comparison {
         }
         w.into_inner().context("writing compare.csv")
     }
-}
-
-/// The files of `--out`, name and bytes, in writing order (`poi.png` and
-/// `poi.svg` only for two or more folders).
-pub fn files(c: &Comparison) -> Result<Vec<(&'static str, Vec<u8>)>> {
-    let json = serde_json::to_string_pretty(c).context("serialising the comparison")? + "\n";
-    let (png, svg) = compare_plot::profiles(c)?;
-    let mut files = vec![
-        ("compare.md", c.to_markdown().into_bytes()),
-        ("compare.json", json.into_bytes()),
-        ("compare.csv", c.to_csv()?),
-        ("profiles.png", png),
-        ("profiles.svg", svg.into_bytes()),
-    ];
-    if let Some((png, svg)) = compare_plot::poi(c)? {
-        files.push(("poi.png", png));
-        files.push(("poi.svg", svg.into_bytes()));
-    }
-    Ok(files)
-}
-
-/// `bench-suite compare`: reads the folders, prints the tables and, with
-/// `out`, writes the files (all computed before the first is written).
-pub fn run(
-    dirs: &[PathBuf],
-    requested_sets: &[String],
-    reps: usize,
-    seed: u64,
-    out: Option<&Path>,
-) -> Result<()> {
-    if dirs.len() > MAX_INPUTS {
-        return Err(CompareError::TooMany(dirs.len()).into());
-    }
-    if reps == 0 {
-        return Err(CompareError::NoReps.into());
-    }
-    for (k, d) in dirs.iter().enumerate() {
-        if dirs[..k].contains(d) {
-            return Err(CompareError::Duplicate(d.display().to_string()).into());
-        }
-    }
-    let inputs: Vec<Input> = dirs.iter().map(|d| Input::read(d)).collect::<Result<_>>()?;
-    let (sets, warnings) = select_sets(&inputs, requested_sets)?;
-    for w in &warnings {
-        eprintln!("bench-suite: warning: {w}");
-    }
-    let c = Comparison::new(&inputs, &sets, reps, seed)?;
-    let mut report = c.to_markdown();
-    if let Some(out) = out {
-        let files = files(&c)?;
-        std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-        for (name, bytes) in &files {
-            write_file(&out.join(name), bytes)?;
-        }
-        let names: Vec<&str> = files.iter().map(|f| f.0).collect();
-        report += &format!("\nwrote {} to {}\n", names.join(", "), out.display());
-    }
-    crate::output::say(&report);
-    Ok(())
 }
 
 #[cfg(test)]

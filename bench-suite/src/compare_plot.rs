@@ -20,8 +20,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// The colours inputs get, in order: [`crate::plots::line_color`] (Okabe-Ito,
-/// yellow last).
-pub const COLOURS: usize = 8;
+/// yellow last), one for each of the most inputs a comparison takes.
+pub const COLOURS: usize = crate::compare::MAX_INPUTS;
 
 fn colour(i: usize) -> RGBColor {
     crate::plots::line_color(i)

@@ -1,6 +1,12 @@
 //! The report's experiments as named sweeps, each writing its table beside the
 //! report's numbers.
 //!
+//! Every experiment is an entry of [`EXPERIMENTS`]: its name, its line of
+//! description, its arms (a preset on the table's base, an edit of its config,
+//! the worlds it trains on, which decide the test sets it is scored on, and
+//! what the report says about it) and the layout of its table. The code below
+//! the table only builds the arms, runs them and formats the table.
+//!
 //! Every arm of every experiment has its own run folder under the experiment root
 //! (default `results/experiments/ARM/`), named by the arm alone, so an arm that two
 //! experiments share (for example `best`, which is Table I's "prop. replay + a.h.
@@ -8,35 +14,122 @@
 //! the regularization sweep and the 0.5 point of the portion sweep) is trained
 //! once and resumed by the others.
 
-use crate::output::{read_seeds, write_file, write_json};
+use crate::args::{base_from_name, base_name, parse_seeds, set_episodes, SweepArgs};
+use crate::arm::{read_run_config, Arm};
+use crate::error::usage;
+use crate::files::{write_file, write_json};
+use crate::plots;
 use crate::results::{iqm_ci, pm, SeedResult, Summary};
-use crate::store::{Command, Recorded, Session, SummaryCache, TableFile};
-use crate::sweep::{self, Arm, TrainWorlds};
-use crate::{plots, Common};
+use crate::seed_files::read_seeds;
+use crate::sets::default_sets;
+use crate::sweep::execute;
+use crate::tables::{
+    check_complete, not_comparable, not_comparable_line, Recorded, RecordedCommand, Session,
+    SummaryCache, TableFile,
+};
+use crate::train_worlds::TrainWorlds;
 use agent::Base;
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::path::Path;
 use worldgen::Kind;
 
-/// The experiments, with a line each.
-pub const LIST: [(&str, &str); 10] = [
-    ("ablation", "every difference between the report's text and its code, one at a time: switched back from the code-faithful best, and switched on from the text-literal preset"),
-    ("table1", "{replay, prop. replay} x {no history, average:4} x {without, with L2} (Table I)"),
-    ("table2", "action-history variants with prop. replay and L2 (Table II)"),
-    ("table3", "share of agents reaching the target from both area 1 and area 2 (Table III)"),
-    ("regularization", "L2 factor 1e-2 .. 1e-6 on the best agent (IV-B)"),
-    ("portion", "proportional replay portion 0.25, 0.5, 0.75 (IV-B)"),
-    ("randomized", "train and test on random one-corner, rotated and multi-corner worlds, held-out test seeds (IV-D)"),
-    ("variants", "Double DQN, error clipping, larger network (static world) and reward shaping (a), (b), (c) (one-corner worlds) (IV-D, V-C)"),
-    ("l2-form", "the L2 penalty as the squared norm (weight decay) or as the norm itself (II-D read literally), with uniform and proportional replay"),
-    ("table3-batch-sum", "Table III with the L2 factor divided by the batch size: the balance of a TD loss summed over the minibatch (not II-A's mean) with 1e-4"),
-];
+/// One experiment of the report: a named list of arms and how its table sets
+/// them beside the report's numbers.
+pub struct Experiment {
+    /// Its name, as `bench-suite experiment NAME` takes it.
+    pub name: &'static str,
+    /// What it is, in one line (`bench-suite list` and the table's caption).
+    pub description: &'static str,
+    /// Its arms.
+    arms: Arms,
+    /// Whether its presets can be built on either base (`--base code|text`);
+    /// the ablation holds both bases itself.
+    takes_base: bool,
+    /// The table's columns.
+    layout: Layout,
+}
+
+/// The arms of an experiment.
+enum Arms {
+    /// These arms, on the base `--base` names.
+    Listed(&'static [ArmSpec]),
+    /// Every [`Difference`] switched, one at a time, from both bases
+    /// ([`ablation`]).
+    Ablation,
+}
+
+/// The columns of an experiment's table.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Layout {
+    /// Success on the first test set: mean ± std, IQM, steps, largest Q.
+    Success,
+    /// Table III: the share of agents reaching the target from both areas.
+    BothAreas,
+    /// The ablation: success and its change against the arm's base.
+    Ablation,
+}
+
+/// One arm of an experiment: a preset, an edit of its config, the worlds it
+/// trains on and what the report says about it.
+#[derive(Clone, Copy)]
+struct ArmSpec {
+    /// Run folder name and row label (`@` becomes `-on-` in the folder's name).
+    label: &'static str,
+    /// The preset the config starts from, built on the table's base.
+    preset: &'static str,
+    /// Row text in the table.
+    row: &'static str,
+    /// How the config differs from the preset.
+    edit: Edit,
+    /// The worlds it trains on, and so its test sets ([`default_sets`]).
+    worlds: Worlds,
+    /// What the report says about it.
+    report: ReportNumbers,
+}
+
+/// How an arm's config differs from its preset.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Edit {
+    /// Not at all.
+    None,
+    /// The L2 factor set to this.
+    L2(f32),
+    /// The proportional replay portion set to this.
+    Portion(f32),
+    /// The L2 factor divided by the batch size: the same balance of TD
+    /// gradient and penalty as a TD loss summed (not averaged, as II-A writes
+    /// it) over the minibatch with the report's factor, up to RMSProp's
+    /// epsilon.
+    L2OverBatch,
+}
+
+/// The worlds an arm trains on; they decide its test sets (the four static
+/// sets of Fig. 1, or the held-out set of the kind).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Worlds {
+    /// Fig. 1's one world.
+    Static,
+    /// A new world of this kind every episode.
+    Fresh(Kind),
+}
+
+impl Worlds {
+    fn train(self) -> TrainWorlds {
+        match self {
+            Worlds::Static => TrainWorlds::Static,
+            Worlds::Fresh(kind) => TrainWorlds::Fresh {
+                kind,
+                any_angle: false,
+            },
+        }
+    }
+}
 
 /// What the report says about an arm.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Copy, Debug, Serialize)]
 #[serde(untagged)]
-enum Reference {
+enum ReportNumbers {
     /// Mean ± std of success.
     Pm(f64, f64),
     /// A share of agents, in percent.
@@ -47,64 +140,316 @@ enum Reference {
     Text(&'static str),
 }
 
-impl Reference {
+impl ReportNumbers {
     fn show(&self) -> String {
         match self {
-            Reference::Pm(m, s) => pm(*m, *s),
-            Reference::Percent(p) => format!("{p:.0}%"),
-            Reference::About(v) => format!("about {v:.2}"),
-            Reference::Text(t) => t.to_string(),
+            ReportNumbers::Pm(m, s) => pm(*m, *s),
+            ReportNumbers::Percent(p) => format!("{p:.0}%"),
+            ReportNumbers::About(v) => format!("about {v:.2}"),
+            ReportNumbers::Text(t) => t.to_string(),
         }
     }
     fn value(&self) -> Option<f64> {
         match self {
-            Reference::Pm(m, _) | Reference::About(m) => Some(*m),
-            Reference::Percent(p) => Some(p / 100.0),
-            Reference::Text(_) => None,
+            ReportNumbers::Pm(m, _) | ReportNumbers::About(m) => Some(*m),
+            ReportNumbers::Percent(p) => Some(p / 100.0),
+            ReportNumbers::Text(_) => None,
         }
     }
 }
 
+use ReportNumbers::{About, Percent, Pm, Text};
+
+/// The preset `preset` as the arm `label` of the table, on Fig. 1's world.
+const fn preset(label: &'static str, row: &'static str, report: ReportNumbers) -> ArmSpec {
+    ArmSpec {
+        label,
+        preset: label,
+        row,
+        edit: Edit::None,
+        worlds: Worlds::Static,
+        report,
+    }
+}
+
+/// `best` with one edit of its config, as the arm `label`.
+const fn best_with(
+    label: &'static str,
+    row: &'static str,
+    edit: Edit,
+    report: ReportNumbers,
+) -> ArmSpec {
+    ArmSpec {
+        label,
+        preset: "best",
+        row,
+        edit,
+        worlds: Worlds::Static,
+        report,
+    }
+}
+
+/// The preset `preset` on fresh worlds of `kind`, as the arm `label`
+/// (`PRESET@KIND`).
+const fn fresh(
+    label: &'static str,
+    preset: &'static str,
+    kind: Kind,
+    row: &'static str,
+    report: ReportNumbers,
+) -> ArmSpec {
+    ArmSpec {
+        label,
+        preset,
+        row,
+        edit: Edit::None,
+        worlds: Worlds::Fresh(kind),
+        report,
+    }
+}
+
+/// The preset `preset` with its L2 factor divided by the batch size
+/// ([`Edit::L2OverBatch`]), as the arm `PRESET-batch-sum`.
+const fn batch_sum(
+    label: &'static str,
+    preset: &'static str,
+    row: &'static str,
+    report: ReportNumbers,
+) -> ArmSpec {
+    ArmSpec {
+        label,
+        preset,
+        row,
+        edit: Edit::L2OverBatch,
+        worlds: Worlds::Static,
+        report,
+    }
+}
+
+/// Every table experiment, in the order `bench-suite list` shows them.
+pub static EXPERIMENTS: [Experiment; 10] = [
+    Experiment {
+        name: "ablation",
+        description: "every difference between the report's text and its code, one at a time: switched back from the code-faithful best, and switched on from the text-literal preset",
+        arms: Arms::Ablation,
+        takes_base: false,
+        layout: Layout::Ablation,
+    },
+    Experiment {
+        name: "table1",
+        description: "{replay, prop. replay} x {no history, average:4} x {without, with L2} (Table I)",
+        arms: Arms::Listed(&[
+            preset("replay-ah", "replay + a.h., w/o regularization", Pm(0.03, 0.10)),
+            preset("replay-ah-l2", "replay + a.h., with regularization", Pm(0.50, 0.12)),
+            preset("replay", "replay, w/o regularization", Pm(0.46, 0.14)),
+            preset("replay-l2", "replay, with regularization", Pm(0.63, 0.16)),
+            preset("prop", "prop. replay, w/o regularization", Pm(0.38, 0.16)),
+            preset("prop-l2", "prop. replay, with regularization", Pm(0.72, 0.17)),
+            preset("prop-ah", "prop. replay + a.h., w/o regularization", Pm(0.67, 0.15)),
+            preset("best", "prop. replay + a.h., with regularization (best)", Pm(0.91, 0.12)),
+        ]),
+        takes_base: true,
+        layout: Layout::Success,
+    },
+    Experiment {
+        name: "table2",
+        description: "action-history variants with prop. replay and L2 (Table II)",
+        arms: Arms::Listed(&[
+            preset("prop-l2", "no a.h.", Pm(0.72, 0.17)),
+            preset("history-last-4", "last 4 actions", Pm(0.37, 0.09)),
+            preset("history-last-32", "last 32 actions", Pm(0.70, 0.26)),
+            preset("best", "average (granularity 4)", Pm(0.89, 0.12)),
+            preset("history-average-32", "average (granularity 32)", Pm(0.89, 0.14)),
+            preset("history-sum", "normed sum", Pm(0.90, 0.14)),
+        ]),
+        takes_base: true,
+        layout: Layout::Success,
+    },
+    Experiment {
+        name: "table3",
+        description: "share of agents reaching the target from both area 1 and area 2 (Table III)",
+        arms: Arms::Listed(&[
+            preset("replay-l2", "replay", Percent(20.0)),
+            preset("replay-ah-l2", "replay + a.h.", Percent(60.0)),
+            preset("prop-l2", "prop. replay", Percent(35.0)),
+            preset("best", "prop. replay + a.h.", Percent(100.0)),
+        ]),
+        takes_base: true,
+        layout: Layout::BothAreas,
+    },
+    Experiment {
+        name: "regularization",
+        description: "L2 factor 1e-2 .. 1e-6 on the best agent (IV-B)",
+        arms: Arms::Listed(&[
+            best_with("l2-1e-2", "L2 1e-2", Edit::L2(1e-2), Text("worse than 1e-4")),
+            best_with("l2-1e-3", "L2 1e-3", Edit::L2(1e-3), Text("worse than 1e-4")),
+            best_with("best", "L2 1e-4", Edit::L2(1e-4), Text("best of the five")),
+            best_with("l2-1e-5", "L2 1e-5", Edit::L2(1e-5), Text("worse than 1e-4")),
+            best_with("l2-1e-6", "L2 1e-6", Edit::L2(1e-6), Text("worse than 1e-4")),
+        ]),
+        takes_base: true,
+        layout: Layout::Success,
+    },
+    Experiment {
+        name: "portion",
+        description: "proportional replay portion 0.25, 0.5, 0.75 (IV-B)",
+        arms: Arms::Listed(&[
+            best_with("portion-0.25", "portion 0.25", Edit::Portion(0.25), Text("same performance")),
+            best_with("best", "portion 0.5", Edit::Portion(0.5), Text("same performance")),
+            best_with(
+                "portion-0.75",
+                "portion 0.75",
+                Edit::Portion(0.75),
+                Text("same performance, more overestimated Q-values"),
+            ),
+        ]),
+        takes_base: true,
+        layout: Layout::Success,
+    },
+    Experiment {
+        name: "randomized",
+        description: "train and test on random one-corner, rotated and multi-corner worlds, held-out test seeds (IV-D)",
+        arms: Arms::Listed(&[
+            fresh(
+                "best@one-corner",
+                "best",
+                Kind::OneCorner,
+                "best, one-corner (a new world every episode)",
+                About(0.35),
+            ),
+            fresh(
+                "best@rotated",
+                "best",
+                Kind::Rotated,
+                "best, rotated (a new world every episode)",
+                Text("one-corner worlds: about 0.35"),
+            ),
+            fresh(
+                "best@multi-corner",
+                "best",
+                Kind::MultiCorner,
+                "best, multi-corner (a new world every episode)",
+                About(0.20),
+            ),
+            fresh(
+                "large@multi-corner",
+                "large",
+                Kind::MultiCorner,
+                "large, multi-corner (a new world every episode)",
+                About(0.20),
+            ),
+        ]),
+        takes_base: true,
+        layout: Layout::Success,
+    },
+    Experiment {
+        name: "variants",
+        description: "Double DQN, error clipping, larger network (static world) and reward shaping (a), (b), (c) (one-corner worlds) (IV-D, V-C)",
+        arms: Arms::Listed(&[
+            preset("best", "best (reference)", Pm(0.91, 0.12)),
+            preset("double-dqn", "Double DQN", Text("no better than best (V-C)")),
+            preset("huber", "error clipping (Huber)", Text("no better than best (V-C)")),
+            preset("large", "2 x 128 hidden units", Text("no better (IV-D)")),
+            fresh(
+                "best@one-corner",
+                "best",
+                Kind::OneCorner,
+                "best, no shaping, one-corner worlds",
+                About(0.35),
+            ),
+            fresh(
+                "shaping-a@one-corner",
+                "shaping-a",
+                Kind::OneCorner,
+                "(a) bonus on the path, one-corner worlds",
+                Text("no difference to no shaping (IV-D)"),
+            ),
+            fresh(
+                "shaping-b@one-corner",
+                "shaping-b",
+                Kind::OneCorner,
+                "(b) view sum x factor, one-corner worlds",
+                Text("no difference to no shaping (IV-D)"),
+            ),
+            fresh(
+                "shaping-c@one-corner",
+                "shaping-c",
+                Kind::OneCorner,
+                "(c) penalty for leaving / time-out, one-corner worlds",
+                Text("no difference to no shaping (IV-D)"),
+            ),
+        ]),
+        takes_base: true,
+        layout: Layout::Success,
+    },
+    Experiment {
+        name: "l2-form",
+        description: "the L2 penalty as the squared norm (weight decay) or as the norm itself (II-D read literally), with uniform and proportional replay",
+        arms: Arms::Listed(&[
+            preset("replay-l2", "replay, L2 1e-4 × sum(w²)", Pm(0.63, 0.16)),
+            preset("replay-l2-norm", "replay, L2 1e-4 × ‖w‖", Pm(0.63, 0.16)),
+            preset("best", "prop. replay + a.h., L2 1e-4 × sum(w²)", Pm(0.91, 0.12)),
+            preset("best-l2-norm", "prop. replay + a.h., L2 1e-4 × ‖w‖", Pm(0.91, 0.12)),
+        ]),
+        takes_base: true,
+        layout: Layout::Success,
+    },
+    Experiment {
+        name: "table3-batch-sum",
+        description: "Table III with the L2 factor divided by the batch size: the balance of a TD loss summed over the minibatch (not II-A's mean) with 1e-4",
+        arms: Arms::Listed(&[
+            batch_sum("replay-l2-batch-sum", "replay-l2", "replay", Percent(20.0)),
+            batch_sum("replay-ah-l2-batch-sum", "replay-ah-l2", "replay + a.h.", Percent(60.0)),
+            batch_sum("prop-l2-batch-sum", "prop-l2", "prop. replay", Percent(35.0)),
+            batch_sum("best-batch-sum", "best", "prop. replay + a.h.", Percent(100.0)),
+        ]),
+        takes_base: true,
+        layout: Layout::BothAreas,
+    },
+];
+
+/// The experiment called `name`, if any.
+pub fn find(name: &str) -> Option<&'static Experiment> {
+    EXPERIMENTS.iter().find(|e| e.name == name)
+}
+
+/// An arm as built: its label and row, config, training worlds and what the
+/// report says about it.
 struct ArmDef {
     /// Run folder name and row label.
     label: String,
     /// Row text in the table.
     row: String,
+    /// The agent config.
     config: agent::Config,
+    /// Training worlds.
     train: TrainWorlds,
-    reference: Reference,
+    /// What the report says.
+    reference: ReportNumbers,
 }
 
-fn arm(label: &str, row: &str, reference: Reference, base: Base) -> Result<ArmDef> {
-    Ok(ArmDef {
-        label: label.into(),
-        row: row.into(),
-        config: agent::preset_on(label, base)?,
-        train: TrainWorlds::Static,
-        reference,
-    })
-}
-
-fn with_l2(l2: f32, base: Base) -> Result<agent::Config> {
-    let mut c = agent::preset_on("best", base)?;
-    c.loss.l2 = l2;
+/// The config of `preset` on `base` with `edit` applied.
+fn edited(preset: &str, edit: Edit, base: Base) -> Result<agent::Config> {
+    let mut c = agent::preset_on(preset, base)?;
+    match edit {
+        Edit::None => {}
+        Edit::L2(l2) => c.loss.l2 = l2,
+        Edit::Portion(p) => c.replay.portion = p,
+        Edit::L2OverBatch => c.loss.l2 /= c.dqn.batch_size as f32,
+    }
     Ok(c)
 }
 
-/// Preset `label` with its L2 factor divided by the batch size: the same balance
-/// of TD gradient and penalty as a TD loss summed (not averaged, as II-A writes
-/// it) over the minibatch with the report's factor, up to RMSProp's epsilon.
-fn batch_sum(label: &str, row: &str, reference: Reference, base: Base) -> Result<ArmDef> {
-    let mut a = arm(label, row, reference, base)?;
-    a.config.loss.l2 /= a.config.dqn.batch_size as f32;
-    a.label = format!("{label}-batch-sum");
-    Ok(a)
-}
-
-fn with_portion(p: f32, base: Base) -> Result<agent::Config> {
-    let mut c = agent::preset_on("best", base)?;
-    c.replay.portion = p;
-    Ok(c)
+impl ArmSpec {
+    fn build(&self, base: Base) -> Result<ArmDef> {
+        Ok(ArmDef {
+            label: self.label.into(),
+            row: self.row.into(),
+            config: edited(self.preset, self.edit, base)?,
+            train: self.worlds.train(),
+            reference: self.report,
+        })
+    }
 }
 
 /// One difference between the report's text and the code that produced its
@@ -234,7 +579,6 @@ pub fn with_field(
 /// to the code; and the sum rule of the normed-sum history (which `best` does
 /// not use), as a pair from each base.
 fn ablation() -> Result<Vec<ArmDef>> {
-    use Reference::*;
     // (base label, row, config, arm prefix, whose value a switch sets)
     let bases = [
         (
@@ -303,229 +647,27 @@ fn ablation() -> Result<Vec<ArmDef>> {
     Ok(v)
 }
 
-fn fresh(kind: Kind, any_angle: bool) -> TrainWorlds {
-    TrainWorlds::Fresh { kind, any_angle }
-}
-
+/// The arms of experiment `name` with its presets built on `base`.
 fn defs(name: &str, base: Base) -> Result<Vec<ArmDef>> {
-    use Reference::*;
-    let v = match name {
-        "ablation" if base == Base::Text => {
-            sweep::usage!("the ablation holds both bases; run it without --base")
-        }
-        "ablation" => ablation()?,
-        "table1" => vec![
-            arm(
-                "replay-ah",
-                "replay + a.h., w/o regularization",
-                Pm(0.03, 0.10),
-                base,
-            )?,
-            arm(
-                "replay-ah-l2",
-                "replay + a.h., with regularization",
-                Pm(0.50, 0.12),
-                base,
-            )?,
-            arm("replay", "replay, w/o regularization", Pm(0.46, 0.14), base)?,
-            arm(
-                "replay-l2",
-                "replay, with regularization",
-                Pm(0.63, 0.16),
-                base,
-            )?,
-            arm(
-                "prop",
-                "prop. replay, w/o regularization",
-                Pm(0.38, 0.16),
-                base,
-            )?,
-            arm(
-                "prop-l2",
-                "prop. replay, with regularization",
-                Pm(0.72, 0.17),
-                base,
-            )?,
-            arm(
-                "prop-ah",
-                "prop. replay + a.h., w/o regularization",
-                Pm(0.67, 0.15),
-                base,
-            )?,
-            arm(
-                "best",
-                "prop. replay + a.h., with regularization (best)",
-                Pm(0.91, 0.12),
-                base,
-            )?,
-        ],
-        "table2" => vec![
-            arm("prop-l2", "no a.h.", Pm(0.72, 0.17), base)?,
-            arm("history-last-4", "last 4 actions", Pm(0.37, 0.09), base)?,
-            arm("history-last-32", "last 32 actions", Pm(0.70, 0.26), base)?,
-            arm("best", "average (granularity 4)", Pm(0.89, 0.12), base)?,
-            arm(
-                "history-average-32",
-                "average (granularity 32)",
-                Pm(0.89, 0.14),
-                base,
-            )?,
-            arm("history-sum", "normed sum", Pm(0.90, 0.14), base)?,
-        ],
-        "table3" => vec![
-            arm("replay-l2", "replay", Percent(20.0), base)?,
-            arm("replay-ah-l2", "replay + a.h.", Percent(60.0), base)?,
-            arm("prop-l2", "prop. replay", Percent(35.0), base)?,
-            arm("best", "prop. replay + a.h.", Percent(100.0), base)?,
-        ],
-        "table3-batch-sum" => vec![
-            batch_sum("replay-l2", "replay", Percent(20.0), base)?,
-            batch_sum("replay-ah-l2", "replay + a.h.", Percent(60.0), base)?,
-            batch_sum("prop-l2", "prop. replay", Percent(35.0), base)?,
-            batch_sum("best", "prop. replay + a.h.", Percent(100.0), base)?,
-        ],
-        "regularization" => {
-            let mut v = Vec::new();
-            for (l2, label) in [
-                (1e-2, "l2-1e-2"),
-                (1e-3, "l2-1e-3"),
-                (1e-4, "best"),
-                (1e-5, "l2-1e-5"),
-                (1e-6, "l2-1e-6"),
-            ] {
-                let reference = if label == "best" {
-                    Text("best of the five")
-                } else {
-                    Text("worse than 1e-4")
-                };
-                v.push(ArmDef {
-                    label: label.into(),
-                    row: format!("L2 {l2:e}"),
-                    config: with_l2(l2, base)?,
-                    train: TrainWorlds::Static,
-                    reference,
-                });
-            }
-            v
-        }
-        "portion" => {
-            let mut v = Vec::new();
-            for (p, label) in [
-                (0.25, "portion-0.25"),
-                (0.5, "best"),
-                (0.75, "portion-0.75"),
-            ] {
-                let reference = if p == 0.75 {
-                    Text("same performance, more overestimated Q-values")
-                } else {
-                    Text("same performance")
-                };
-                v.push(ArmDef {
-                    label: label.into(),
-                    row: format!("portion {p}"),
-                    config: with_portion(p, base)?,
-                    train: TrainWorlds::Static,
-                    reference,
-                });
-            }
-            v
-        }
-        "randomized" => {
-            let mut v = Vec::new();
-            for (kind, any, label, reference) in [
-                (Kind::OneCorner, false, "best@one-corner", About(0.35)),
-                (
-                    Kind::Rotated,
-                    false,
-                    "best@rotated",
-                    Text("one-corner worlds: about 0.35"),
-                ),
-                (Kind::MultiCorner, false, "best@multi-corner", About(0.20)),
-                (Kind::MultiCorner, false, "large@multi-corner", About(0.20)),
-            ] {
-                let preset = label.split('@').next().expect("has a preset");
-                v.push(ArmDef {
-                    label: label.into(),
-                    row: format!("{preset}, {}", fresh(kind, any).describe()),
-                    config: agent::preset_on(preset, base)?,
-                    train: fresh(kind, any),
-                    reference,
-                });
-            }
-            v
-        }
-        "variants" => {
-            let mut v = vec![
-                arm("best", "best (reference)", Pm(0.91, 0.12), base)?,
-                arm(
-                    "double-dqn",
-                    "Double DQN",
-                    Text("no better than best (V-C)"),
-                    base,
-                )?,
-                arm(
-                    "huber",
-                    "error clipping (Huber)",
-                    Text("no better than best (V-C)"),
-                    base,
-                )?,
-                arm(
-                    "large",
-                    "2 x 128 hidden units",
-                    Text("no better (IV-D)"),
-                    base,
-                )?,
-            ];
-            for (label, row) in [
-                ("best", "best, no shaping"),
-                ("shaping-a", "(a) bonus on the path"),
-                ("shaping-b", "(b) view sum x factor"),
-                ("shaping-c", "(c) penalty for leaving / time-out"),
-            ] {
-                v.push(ArmDef {
-                    label: format!("{label}@one-corner"),
-                    row: format!("{row}, one-corner worlds"),
-                    config: agent::preset_on(label, base)?,
-                    train: fresh(Kind::OneCorner, false),
-                    reference: if label == "best" {
-                        About(0.35)
-                    } else {
-                        Text("no difference to no shaping (IV-D)")
-                    },
-                });
-            }
-            v
-        }
-        "l2-form" => vec![
-            arm(
-                "replay-l2",
-                "replay, L2 1e-4 × sum(w²)",
-                Pm(0.63, 0.16),
-                base,
-            )?,
-            arm(
-                "replay-l2-norm",
-                "replay, L2 1e-4 × ‖w‖",
-                Pm(0.63, 0.16),
-                base,
-            )?,
-            arm(
-                "best",
-                "prop. replay + a.h., L2 1e-4 × sum(w²)",
-                Pm(0.91, 0.12),
-                base,
-            )?,
-            arm(
-                "best-l2-norm",
-                "prop. replay + a.h., L2 1e-4 × ‖w‖",
-                Pm(0.91, 0.12),
-                base,
-            )?,
-        ],
-        other => sweep::usage!(
-            "unknown experiment '{other}'; use one of: {}",
-            LIST.map(|(n, _)| n).join(", ")
-        ),
+    let Some(experiment) = find(name) else {
+        usage!(
+            "unknown experiment '{name}'; use one of: {}",
+            EXPERIMENTS
+                .iter()
+                .map(|e| e.name)
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
+    if !experiment.takes_base && base == Base::Text {
+        usage!("the {name} holds both bases; run it without --base")
+    }
+    let v = match experiment.arms {
+        Arms::Listed(specs) => specs
+            .iter()
+            .map(|s| s.build(base))
+            .collect::<Result<Vec<_>>>()?,
+        Arms::Ablation => ablation()?,
     };
     Ok(match base {
         Base::Code => v,
@@ -548,13 +690,14 @@ fn on_text(mut d: ArmDef) -> ArmDef {
     d
 }
 
+/// One row of a table and its JSON.
 #[derive(Serialize)]
-struct Row {
+struct ExperimentRow {
     arm: String,
     row: String,
     train: String,
     test_set: String,
-    reference: Reference,
+    reference: ReportNumbers,
     seeds: usize,
     diverged: usize,
     success_mean: f64,
@@ -572,7 +715,7 @@ struct Row {
 
 /// Table III and its variants: the share of agents reaching both areas is the value.
 fn is_table3(name: &str) -> bool {
-    name == "table3" || name.starts_with("table3-")
+    find(name).is_some_and(|e| e.layout == Layout::BothAreas)
 }
 
 /// Learning curves drawn in one figure at most (a legend of more leaves too
@@ -586,22 +729,22 @@ pub const BOTH_AREAS_THRESHOLD: f64 = 0.5;
 /// Runs experiment `name` with its arms under `root`, its table presets built
 /// on `base` (the code-faithful `best`, or the text-literal `text`: then the
 /// arms' folders and the table's files carry `text`).
-pub fn run(name: &str, base: Base, root: &Path, common: &Common) -> Result<()> {
+pub fn run(name: &str, base: Base, root: &Path, sweep: &SweepArgs) -> Result<()> {
     let defs = defs(name, base)?;
-    let seeds = sweep::parse_seeds(&common.seeds)?;
-    let shard = common
-        .shard
-        .as_deref()
-        .map(sweep::parse_shard)
-        .transpose()?;
-    let arms = make_arms(&defs, root, common.episodes)?;
-    let report = sweep::execute(&arms, &seeds, shard, common.threads, common.quiet)?;
+    let arms = make_arms(&defs, root, sweep.episodes)?;
+    let report = execute(
+        &arms,
+        &sweep.seeds.list,
+        sweep.shard,
+        sweep.threads,
+        sweep.quiet,
+    )?;
     let recorded = Recorded {
-        command: Command {
+        command: RecordedCommand {
             experiment: name.to_string(),
             base: base_name(base).to_string(),
-            seeds: common.seeds.clone(),
-            episodes: common.episodes,
+            seeds: sweep.seeds.text.clone(),
+            episodes: sweep.episodes,
             kind: None,
             variants: Vec::new(),
         },
@@ -609,7 +752,7 @@ pub fn run(name: &str, base: Base, root: &Path, common: &Common) -> Result<()> {
             ran: report.ran,
             skipped: report.skipped,
             elapsed_s: report.elapsed_s,
-            threads: common.threads.unwrap_or_else(rayon::current_num_threads),
+            threads: sweep.threads.unwrap_or_else(rayon::current_num_threads),
         },
     };
     let md = write_table(name, base, root, &defs, &report.arms, &recorded)?;
@@ -617,26 +760,13 @@ pub fn run(name: &str, base: Base, root: &Path, common: &Common) -> Result<()> {
     Ok(())
 }
 
-/// The name of a base in a recorded command (`code`, `text`).
-pub fn base_name(base: Base) -> &'static str {
-    match base {
-        Base::Code => "code",
-        Base::Text => "text",
-    }
-}
-
 /// The arms of `defs` under `root` (run folders made where missing).
 fn make_arms(defs: &[ArmDef], root: &Path, episodes: Option<u32>) -> Result<Vec<Arm>> {
     let mut arms = Vec::new();
     for d in defs {
         let mut config = d.config.clone();
-        if let Some(e) = episodes {
-            if e == 0 {
-                bail!("--episodes must be at least 1");
-            }
-            config.episodes = e;
-        }
-        let sets = sweep::default_sets(&d.train)?;
+        set_episodes(&mut config, episodes)?;
+        let sets = default_sets(&d.train)?;
         arms.push(Arm::new(
             d.label.clone(),
             config,
@@ -660,9 +790,9 @@ pub fn redraw(root: &Path, recorded: &Recorded, cache: &mut SummaryCache) -> Res
     let c = &recorded.command;
     let base = parse_recorded_base(c)?;
     let defs = defs(&c.experiment, base)?;
-    let seeds = sweep::parse_seeds(&c.seeds)?;
+    let seeds = parse_seeds(&c.seeds)?;
     for d in &defs {
-        crate::store::check_complete(&arm_dir(root, d), &seeds)?;
+        check_complete(&arm_dir(root, d), &seeds)?;
     }
     let arms = make_arms(&defs, root, c.episodes)?;
     let mut summaries = Vec::new();
@@ -672,13 +802,13 @@ pub fn redraw(root: &Path, recorded: &Recorded, cache: &mut SummaryCache) -> Res
     write_table(&c.experiment, base, root, &defs, &summaries, recorded)
 }
 
-fn parse_recorded_base(c: &Command) -> Result<Base> {
-    match c.base.as_str() {
-        "code" => Ok(Base::Code),
-        "text" => Ok(Base::Text),
-        other => bail!(
-            "table of {}: unknown base '{other}' (code or text)",
-            c.experiment
+fn parse_recorded_base(c: &RecordedCommand) -> Result<Base> {
+    match base_from_name(&c.base) {
+        Some(b) => Ok(b),
+        None => bail!(
+            "table of {}: unknown base '{}' (code or text)",
+            c.experiment,
+            c.base
         ),
     }
 }
@@ -693,24 +823,13 @@ pub fn folders(root: &Path, recorded: &Recorded) -> Result<Vec<std::path::PathBu
 /// `--episodes` of experiment `name` on `base` as its first arm's folder `dir`
 /// records it: `None` when the arm trained its preset's own number.
 pub fn stored_episodes(name: &str, base: &str, dir: &Path) -> Result<Option<u32>> {
-    let base = match base {
-        "text" => Base::Text,
-        _ => Base::Code,
-    };
+    let base = base_from_name(base).unwrap_or(Base::Code);
     let defs = defs(name, base)?;
-    let rc = crate::output::read_run_config(dir)?;
+    let rc = read_run_config(dir)?;
     let own = defs
         .first()
         .map_or(rc.config.episodes, |d| d.config.episodes);
     Ok((rc.config.episodes != own).then_some(rc.config.episodes))
-}
-
-/// `s` with its first letter upper-case.
-pub(crate) fn capitalize(s: &str) -> String {
-    let mut c = s.chars();
-    c.next().map_or(String::new(), |f| {
-        f.to_uppercase().collect::<String>() + c.as_str()
-    })
 }
 
 /// Writes a table's files (`STEM.md`, `STEM.json`, `STEM-scores.csv`,
@@ -739,12 +858,12 @@ fn write_table(
     };
     let mut md = format!(
         "### {stem}\n\n{}{on}\n\n",
-        LIST.iter().find(|(n, _)| *n == name).map_or("", |(_, w)| w)
+        find(name).map_or("", |e| e.description)
     );
     let seeds: Vec<usize> = rows.iter().map(|r| r.seeds).collect();
     let episodes: Vec<u32> = arms.iter().map(|(a, _)| a.config.episodes).collect();
-    let not_comparable = crate::store::not_comparable(&seeds, &episodes);
-    md += &crate::store::not_comparable_line(not_comparable.as_deref());
+    let not_comparable = not_comparable(&seeds, &episodes);
+    md += &not_comparable_line(not_comparable.as_deref());
     md += &table(name, &rows);
     let summed: f64 = arms.iter().map(|(_, s)| s.wall_s).sum();
     md += &format!(
@@ -886,7 +1005,7 @@ fn both_areas(seeds: &[SeedResult], dir: &Path) -> Result<(f64, f64, f64)> {
     Ok((n as f64 / k, a / k, b / k))
 }
 
-fn make_row(arm: &Arm, s: &Summary, d: &ArmDef) -> Result<Row> {
+fn make_row(arm: &Arm, s: &Summary, d: &ArmDef) -> Result<ExperimentRow> {
     let set_name = arm
         .sets
         .first()
@@ -898,12 +1017,12 @@ fn make_row(arm: &Arm, s: &Summary, d: &ArmDef) -> Result<Row> {
     } else {
         (None, None, None)
     };
-    Ok(Row {
+    Ok(ExperimentRow {
         arm: d.label.clone(),
         row: d.row.clone(),
         train: d.train.describe(),
         test_set: set_name,
-        reference: d.reference.clone(),
+        reference: d.reference,
         seeds: s.seeds.len(),
         diverged: s.diverged.len(),
         success_mean: t.map_or(f64::NAN, |t| t.success_mean),
@@ -919,7 +1038,7 @@ fn make_row(arm: &Arm, s: &Summary, d: &ArmDef) -> Result<Row> {
     })
 }
 
-fn table(name: &str, rows: &[Row]) -> String {
+fn table(name: &str, rows: &[ExperimentRow]) -> String {
     let mut s = String::new();
     if is_table3(name) {
         s += &format!("| agent type | report | ours: agents with success >= {BOTH_AREAS_THRESHOLD} on both `above` and `below` | ours: mean success above / below | diverged |\n|---|---|---|---|---|\n");
@@ -937,7 +1056,7 @@ fn table(name: &str, rows: &[Row]) -> String {
         }
         return s;
     }
-    if name == "ablation" {
+    if find(name).is_some_and(|e| e.layout == Layout::Ablation) {
         s += &format!("| configuration | report | `standard`: mean ± std | IQM [95% CI] | change against its base | agents with success >= {BOTH_AREAS_THRESHOLD} on both areas (Table III: 100%) | diverged |\n|---|---|---|---|---|---|---|\n");
         let mut base = f64::NAN;
         for r in rows {
@@ -1018,7 +1137,7 @@ mod tests {
     /// Every (experiment, base) pair the command accepts.
     fn every_def() -> Vec<(&'static str, Base, Vec<ArmDef>)> {
         let mut v = Vec::new();
-        for (name, _) in LIST {
+        for name in EXPERIMENTS.iter().map(|e| e.name) {
             for base in [Base::Code, Base::Text] {
                 if name == "ablation" && base == Base::Text {
                     continue;
@@ -1064,9 +1183,12 @@ mod tests {
                 assert_eq!(a.train, TrainWorlds::Static);
             }
         }
-        assert_eq!(with_l2(1e-4, Base::Code).unwrap(), best);
-        assert_eq!(with_portion(0.5, Base::Code).unwrap(), best);
-        assert_eq!(with_l2(1e-4, Base::Text).unwrap(), text);
+        assert_eq!(edited("best", Edit::L2(1e-4), Base::Code).unwrap(), best);
+        assert_eq!(
+            edited("best", Edit::Portion(0.5), Base::Code).unwrap(),
+            best
+        );
+        assert_eq!(edited("best", Edit::L2(1e-4), Base::Text).unwrap(), text);
         // and so must every other folder that two experiments share, on
         // either base: no label of one base names a config of the other
         let mut seen: std::collections::BTreeMap<String, agent::Config> =
@@ -1142,6 +1264,53 @@ mod tests {
             assert_eq!(want.loss.l2, 1e-4, "{base}");
             want.loss.l2 = 1e-4 / 32.0;
             assert_eq!(a.config, want, "{base}");
+        }
+    }
+
+    /// The rows of the regularization and portion sweeps are written in the
+    /// table; each must name the value its edit sets.
+    #[test]
+    fn sweep_rows_name_the_value_their_edit_sets() {
+        let mut checked = 0;
+        for e in &EXPERIMENTS {
+            let Arms::Listed(specs) = e.arms else {
+                continue;
+            };
+            for s in specs {
+                let want = match s.edit {
+                    Edit::L2(l2) => format!("L2 {l2:e}"),
+                    Edit::Portion(p) => format!("portion {p}"),
+                    Edit::None | Edit::L2OverBatch => continue,
+                };
+                assert_eq!(s.row, want, "{}: {}", e.name, s.label);
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 5 + 3);
+    }
+
+    /// An arm named `PRESET@KIND` trains its preset on fresh worlds of that
+    /// kind, and any other arm on Fig. 1's world.
+    #[test]
+    fn arm_labels_name_their_preset_and_worlds() {
+        for e in &EXPERIMENTS {
+            let Arms::Listed(specs) = e.arms else {
+                continue;
+            };
+            for s in specs {
+                match s.label.split_once('@') {
+                    Some((preset, kind)) => {
+                        assert_eq!(s.preset, preset, "{}", s.label);
+                        assert_eq!(
+                            s.worlds,
+                            Worlds::Fresh(kind.parse().unwrap()),
+                            "{}",
+                            s.label
+                        );
+                    }
+                    None => assert_eq!(s.worlds, Worlds::Static, "{}", s.label),
+                }
+            }
         }
     }
 }

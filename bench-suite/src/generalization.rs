@@ -10,12 +10,19 @@
 //! `bench-suite run`. The reference policies `random`, `oracle` and `follow` are
 //! scored on the same held-out set.
 
-use crate::job::TRAIN_WORLDS;
-use crate::output::{write_file, write_json};
+use crate::args::{parse_seeds, set_episodes, SweepArgs};
+use crate::arm::{Arm, ReferencePolicy};
+use crate::error::usage;
+use crate::files::{write_file, write_json};
+use crate::plots;
 use crate::results::{iqm_ci, pm, SetSummary, Summary};
-use crate::store::{Command, Recorded, Session, SummaryCache, TableFile};
-use crate::sweep::{self, Arm, TrainWorlds};
-use crate::{plots, Common};
+use crate::sets::{default_sets, TRAIN_WORLDS};
+use crate::sweep::execute;
+use crate::tables::{
+    check_complete, not_comparable, not_comparable_line, Recorded, RecordedCommand, Session,
+    SummaryCache, TableFile,
+};
+use crate::train_worlds::TrainWorlds;
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::path::Path;
@@ -38,7 +45,7 @@ fn report_figure(world: &str) -> &'static str {
 
 /// One row of the experiment's table and JSON.
 #[derive(Clone, Debug, Serialize)]
-struct Row {
+struct GeneralizationRow {
     /// Preset or reference policy.
     variant: String,
     /// Training worlds: the count, or `fresh`.
@@ -57,21 +64,21 @@ struct Row {
 
 /// Runs the experiment for `world` (a kind, or `rotated-any-angle`) with the
 /// presets `variants`.
-pub fn run(world: &str, variants: &[String], root: &Path, common: &Common) -> Result<()> {
-    let seeds = sweep::parse_seeds(&common.seeds)?;
-    let shard = common
-        .shard
-        .as_deref()
-        .map(sweep::parse_shard)
-        .transpose()?;
-    let plan = plan(world, variants, root, common.episodes, None)?;
-    let report = sweep::execute(&plan.arms, &seeds, shard, common.threads, common.quiet)?;
+pub fn run(world: &str, variants: &[String], root: &Path, sweep: &SweepArgs) -> Result<()> {
+    let plan = plan(world, variants, root, sweep.episodes, None)?;
+    let report = execute(
+        &plan.arms,
+        &sweep.seeds.list,
+        sweep.shard,
+        sweep.threads,
+        sweep.quiet,
+    )?;
     let recorded = Recorded {
-        command: Command {
+        command: RecordedCommand {
             experiment: "generalization".into(),
             base: "code".into(),
-            seeds: common.seeds.clone(),
-            episodes: common.episodes,
+            seeds: sweep.seeds.text.clone(),
+            episodes: sweep.episodes,
             kind: Some(world.to_string()),
             variants: variants.to_vec(),
         },
@@ -79,7 +86,7 @@ pub fn run(world: &str, variants: &[String], root: &Path, common: &Common) -> Re
             ran: report.ran,
             skipped: report.skipped,
             elapsed_s: report.elapsed_s,
-            threads: common.threads.unwrap_or_else(rayon::current_num_threads),
+            threads: sweep.threads.unwrap_or_else(rayon::current_num_threads),
         },
     };
     let md = write_table(&plan, &report.arms, &recorded)?;
@@ -96,7 +103,7 @@ pub fn redraw(root: &Path, recorded: &Recorded, cache: &mut SummaryCache) -> Res
     let Some(world) = c.kind.as_deref() else {
         bail!("a generalization table without its kind; its JSON must record command.kind");
     };
-    let seeds = sweep::parse_seeds(&c.seeds)?;
+    let seeds = parse_seeds(&c.seeds)?;
     let plan = plan(world, &c.variants, root, c.episodes, Some(&seeds))?;
     let mut summaries = Vec::new();
     for arm in &plan.arms {
@@ -121,7 +128,7 @@ pub fn folders(root: &Path, recorded: &Recorded) -> Result<Vec<std::path::PathBu
             }));
         }
     }
-    for r in sweep::Reference::ALL {
+    for r in ReferencePolicy::ALL {
         out.push(base.join(r.name()));
     }
     Ok(out)
@@ -161,19 +168,14 @@ fn plan(
     // every argument is checked before the first run folder is made
     let mut configs = Vec::new();
     for v in variants {
-        if sweep::Reference::parse(v).is_some() {
-            sweep::usage!("--variants takes presets; the reference policies are always scored");
+        if ReferencePolicy::parse(v).is_some() {
+            usage!("--variants takes presets; the reference policies are always scored");
         }
         let mut config = match agent::preset(v) {
             Ok(c) => c,
-            Err(e) => sweep::usage!("--variants: {e}"),
+            Err(e) => usage!("--variants: {e}"),
         };
-        if let Some(e) = episodes {
-            if e == 0 {
-                bail!("--episodes must be at least 1");
-            }
-            config.episodes = e;
-        }
+        set_episodes(&mut config, episodes)?;
         config.validate().with_context(|| format!("agent {v}"))?;
         configs.push(config);
     }
@@ -187,7 +189,7 @@ fn plan(
             points.push((v.clone(), config.clone(), tw, base.join(v).join(folder)));
         }
     }
-    for r in sweep::Reference::ALL {
+    for r in ReferencePolicy::ALL {
         points.push((
             r.name().to_string(),
             agent::Config::default(),
@@ -197,7 +199,7 @@ fn plan(
     }
     if let Some(seeds) = complete {
         for (_, _, _, dir) in &points {
-            crate::store::check_complete(dir, seeds)?;
+            check_complete(dir, seeds)?;
         }
     }
     let mut arms = Vec::new();
@@ -205,8 +207,8 @@ fn plan(
     for (v, config, tw, dir) in points {
         let reference = tw == "-";
         let train = TrainWorlds::parse(world, if reference { "1" } else { &tw })?;
-        let sets = sweep::default_sets(&train)?;
-        let mut arm = match sweep::Reference::parse(&v).filter(|_| reference) {
+        let sets = default_sets(&train)?;
+        let mut arm = match ReferencePolicy::parse(&v).filter(|_| reference) {
             Some(r) => Arm::reference(r, train, sets, dir)?,
             None => Arm::new(v.clone(), config, train, sets, dir)?,
         };
@@ -237,7 +239,7 @@ fn write_table(plan: &Plan, arms: &[(&Arm, Summary)], recorded: &Recorded) -> Re
         &plan.labels,
     );
     let threads = recorded.session.threads;
-    let rows: Vec<Row> = arms
+    let rows: Vec<GeneralizationRow> = arms
         .iter()
         .zip(labels)
         .map(|((_, s), (v, tw))| row(v, tw, s, heldout))
@@ -247,20 +249,20 @@ fn write_table(plan: &Plan, arms: &[(&Arm, Summary)], recorded: &Recorded) -> Re
         report_figure(world)
     );
     // the learners' runs (the reference policies train nothing)
-    let learners: Vec<(&Row, &Arm)> = rows
+    let learners: Vec<(&GeneralizationRow, &Arm)> = rows
         .iter()
         .zip(arms)
         .filter(|(r, _)| r.train_worlds != "-")
         .map(|(r, (a, _))| (r, *a))
         .collect();
-    let not_comparable = crate::store::not_comparable(
+    let not_comparable = not_comparable(
         &learners.iter().map(|(r, _)| r.seeds).collect::<Vec<_>>(),
         &learners
             .iter()
             .map(|(_, a)| a.config.episodes)
             .collect::<Vec<_>>(),
     );
-    md += &crate::store::not_comparable_line(not_comparable.as_deref());
+    md += &not_comparable_line(not_comparable.as_deref());
     md += &table(&rows);
     md += &format!(
         "\nSeeds {}; {} runs trained now in {:.0} s elapsed on {threads} threads ({} already done and reused); run time summed over all runs: {:.0} s.\n",
@@ -295,8 +297,8 @@ fn write_table(plan: &Plan, arms: &[(&Arm, Summary)], recorded: &Recorded) -> Re
     Ok(md)
 }
 
-fn row(variant: &str, train_worlds: &str, s: &Summary, heldout: &str) -> Row {
-    Row {
+fn row(variant: &str, train_worlds: &str, s: &Summary, heldout: &str) -> GeneralizationRow {
+    GeneralizationRow {
         variant: variant.into(),
         train_worlds: train_worlds.into(),
         seeds: s.seeds.len(),
@@ -307,7 +309,7 @@ fn row(variant: &str, train_worlds: &str, s: &Summary, heldout: &str) -> Row {
     }
 }
 
-fn table(rows: &[Row]) -> String {
+fn table(rows: &[GeneralizationRow]) -> String {
     let oracle = rows
         .iter()
         .find(|r| r.variant == "oracle")
@@ -350,7 +352,12 @@ fn table(rows: &[Row]) -> String {
 /// entry; the reference policies are horizontal lines of their own colour
 /// and dash pattern each (follow long dashes, random short dashes, oracle
 /// dots, drawn in that order so that equal lines all show).
-fn plot(world: &str, episodes: u32, variants: &[String], rows: &[Row]) -> Result<plots::Figure> {
+fn plot(
+    world: &str,
+    episodes: u32,
+    variants: &[String],
+    rows: &[GeneralizationRow],
+) -> Result<plots::Figure> {
     let x = |tw: &str| -> f64 {
         if tw == "fresh" {
             f64::from(episodes)
@@ -363,7 +370,8 @@ fn plot(world: &str, episodes: u32, variants: &[String], rows: &[Row]) -> Result
     let band_label = format!("bands: 95% bootstrap CI of the IQM over {seeds} seeds");
     let mut series = Vec::new();
     let iqm = |s: Option<&SetSummary>| s.map_or(f64::NAN, |h| h.success_iqm);
-    let band = |fixed: &[&Row], pick: fn(&Row) -> Option<&SetSummary>| {
+    let band = |fixed: &[&GeneralizationRow],
+                pick: fn(&GeneralizationRow) -> Option<&SetSummary>| {
         fixed
             .iter()
             .map(|r| {
@@ -377,8 +385,8 @@ fn plot(world: &str, episodes: u32, variants: &[String], rows: &[Row]) -> Result
             .collect()
     };
     for (i, v) in variants.iter().enumerate() {
-        let mine: Vec<&Row> = rows.iter().filter(|r| &r.variant == v).collect();
-        let fixed: Vec<&Row> = mine
+        let mine: Vec<&GeneralizationRow> = rows.iter().filter(|r| &r.variant == v).collect();
+        let fixed: Vec<&GeneralizationRow> = mine
             .iter()
             .copied()
             .filter(|r| r.train_worlds != "fresh")
@@ -421,7 +429,7 @@ fn plot(world: &str, episodes: u32, variants: &[String], rows: &[Row]) -> Result
         "oracle" => 2,
         _ => 1,
     };
-    let mut refs: Vec<&Row> = rows.iter().filter(|r| r.train_worlds == "-").collect();
+    let mut refs: Vec<&GeneralizationRow> = rows.iter().filter(|r| r.train_worlds == "-").collect();
     refs.sort_by_key(|r| rank(&r.variant));
     for (k, r) in refs.into_iter().enumerate() {
         if let Some(h) = &r.heldout {

@@ -1,84 +1,17 @@
 //! One job: train one agent config with one seed, evaluate it on the arm's test
 //! sets at checkpoints and at the end, and return a [`SeedResult`].
 
+use crate::arm::{Arm, ReferencePolicy};
 use crate::results::{CurvePoint, Example, SeedResult, SetScore, StartMap, TrainCurve};
-use crate::sweep::{Arm, Reference, TrainWorlds};
+use crate::sets::{train_world_set, LoadedSet, TRAIN_SET_WORLDS, TRAIN_WORLDS};
+use crate::train_worlds::TrainWorlds;
 use agent::{Evaluation, Evaluator, Event};
 use anyhow::{Context, Result};
 use std::collections::BTreeMap;
-use std::path::Path;
 use std::time::Instant;
 use worldgen::policy::{score_policy, FollowPolicy, OraclePolicy, Policy, RandomPolicy};
 use worldgen::testset::{StartFilter, TestSet, WorldSource};
 use worldgen::World;
-
-/// A test set with its worlds in memory.
-pub struct LoadedSet {
-    /// The set.
-    pub set: TestSet,
-    /// Its worlds, in `set.worlds` order.
-    pub worlds: Vec<World>,
-    /// sha256 of the set's JSON.
-    pub sha256: String,
-}
-
-impl LoadedSet {
-    /// A set whose worlds are all generated from specs.
-    pub fn new(set: TestSet) -> Result<LoadedSet> {
-        LoadedSet::from_file_set(set, Path::new("."))
-    }
-
-    /// A set whose worlds are generated from specs or read from PNG files (paths as
-    /// written, else relative to `base`, the set file's folder); every world's
-    /// sha256 must match the set.
-    pub fn from_file_set(set: TestSet, base: &Path) -> Result<LoadedSet> {
-        // each world's sha256, and every start inside its map, obeying the
-        // set's start rule, with its recorded distance and corners
-        let worlds = set.load_worlds(base)?;
-        let sha256 = worldgen::sha256_hex(set.to_json().as_bytes());
-        Ok(LoadedSet {
-            set,
-            worlds,
-            sha256,
-        })
-    }
-}
-
-/// Name of the score of a run on its own training worlds.
-pub const TRAIN_WORLDS: &str = "train-worlds";
-
-/// Most worlds and most starts in all of a [`train_world_set`].
-pub const TRAIN_SET_WORLDS: usize = 100;
-/// See [`TRAIN_SET_WORLDS`].
-pub const TRAIN_SET_STARTS: usize = 1000;
-
-/// Training worlds as a test set, built like the held-out sets: the first (up to)
-/// 100 of `worlds`, each with up to `1000 / worlds` starts (at least 10) whose
-/// route passes a corner, drawn as [`TestSet::from_worlds`] does. So one training
-/// world gives up to 1000 starts and 100 or more give 10 each. A run scores the
-/// first 100 of a fixed set of training worlds, or the last 100 fresh ones it met.
-pub fn train_world_set(worlds: &[World]) -> Result<LoadedSet> {
-    let n = worlds.len().min(TRAIN_SET_WORLDS);
-    let per_world = (TRAIN_SET_STARTS / n.max(1)).max(10);
-    let ws: Vec<(WorldSource, World)> = worlds[..n]
-        .iter()
-        .enumerate()
-        .map(|(i, w)| (WorldSource::File(format!("training world {i}")), w.clone()))
-        .collect();
-    let set = TestSet::from_worlds(
-        TRAIN_WORLDS,
-        "the run's own training worlds",
-        ws,
-        StartFilter::Corner,
-        Some(per_world),
-    )?;
-    let sha256 = worldgen::sha256_hex(set.to_json().as_bytes());
-    Ok(LoadedSet {
-        set,
-        worlds: worlds[..n].to_vec(),
-        sha256,
-    })
-}
 
 /// Checkpoints of a run as (episodes trained, bytes).
 pub type SavedCheckpoints = Vec<(u32, Vec<u8>)>;
@@ -240,15 +173,15 @@ type MakePolicy = dyn Fn(&World) -> Box<dyn Policy>;
 /// Scores a scripted reference policy on every test set: no training, no
 /// exploration (the policy's own moves only), start `i` drawing from stream `i` of
 /// the seed.
-fn run_reference(arm: &Arm, r: Reference, seed: u64) -> Result<SeedResult> {
+fn run_reference(arm: &Arm, r: ReferencePolicy, seed: u64) -> Result<SeedResult> {
     let t0 = Instant::now();
     let view = arm.config.env.view;
     let make: Box<MakePolicy> = match r {
-        Reference::Random => Box::new(|_: &World| Box::new(RandomPolicy) as Box<dyn Policy>),
-        Reference::Oracle => {
+        ReferencePolicy::Random => Box::new(|_: &World| Box::new(RandomPolicy) as Box<dyn Policy>),
+        ReferencePolicy::Oracle => {
             Box::new(|w: &World| Box::new(OraclePolicy::new(w)) as Box<dyn Policy>)
         }
-        Reference::Follow => {
+        ReferencePolicy::Follow => {
             Box::new(move |_: &World| Box::new(FollowPolicy::new(view)) as Box<dyn Policy>)
         }
     };

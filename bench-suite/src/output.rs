@@ -1,287 +1,16 @@
-//! Run folders on disk: atomic JSON, the summary, report and figures of a folder,
-//! and merging shard folders.
+//! Run folders on disk: the summary, report and figures of a folder, and
+//! merging shard folders.
 
+use crate::arm::{read_run_config, RunConfig};
+use crate::files::{version_info, write_file, write_json};
 use crate::plots;
 use crate::results::{SeedResult, Summary};
-use crate::sweep::RunConfig;
+use crate::seed_files::{is_packed, read_seeds, seed_file_bytes, PACKED, SEEDS_DIR};
 use crate::tidy;
 use anyhow::{bail, Context, Result};
-use serde::Serialize;
 use std::path::{Path, PathBuf};
-use worldgen::fsutil::write_atomic;
 use worldgen::testset::WorldSource;
 use worldgen::World;
-
-/// Writes `text` to standard output (what `out!` and `outln!` expand to). A
-/// closed pipe (`bench-suite list | head -1`) is a quiet success: the reader
-/// has what it wanted, and the rest of the output is dropped. Any other write
-/// error is reported once on stderr.
-pub fn say(text: &str) {
-    use std::io::Write;
-    use std::sync::atomic::{AtomicBool, Ordering};
-    static FAILED: AtomicBool = AtomicBool::new(false);
-    if FAILED.load(Ordering::Relaxed) {
-        return;
-    }
-    let mut stdout = std::io::stdout().lock();
-    if let Err(e) = stdout
-        .write_all(text.as_bytes())
-        .and_then(|()| stdout.flush())
-    {
-        FAILED.store(true, Ordering::Relaxed);
-        if e.kind() != std::io::ErrorKind::BrokenPipe {
-            eprintln!("bench-suite: cannot write to standard output: {e}");
-        }
-    }
-}
-
-/// Removes the temporary files (`.NAME.tmp.PID`, see
-/// `worldgen::fsutil::write_atomic`) that killed runs left in `dir` and its
-/// `seeds/`: those of processes that no longer run (checked in `/proc`; where
-/// there is no `/proc`, only those of this process's own PID are left alone
-/// and nothing is removed). Returns how many were removed.
-pub fn remove_stale_temp_files(dir: &Path) -> usize {
-    let proc_fs = Path::new("/proc/self").exists();
-    if !proc_fs {
-        return 0;
-    }
-    let mut n = 0;
-    for d in [dir.to_path_buf(), dir.join("seeds")] {
-        let Ok(entries) = std::fs::read_dir(&d) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            let Some(pid) = name
-                .strip_prefix('.')
-                .and_then(|r| r.rsplit_once(".tmp."))
-                .and_then(|(_, pid)| pid.parse::<u32>().ok())
-            else {
-                continue;
-            };
-            let alive = pid == std::process::id() || Path::new(&format!("/proc/{pid}")).exists();
-            if !alive && std::fs::remove_file(e.path()).is_ok() {
-                n += 1;
-            }
-        }
-    }
-    n
-}
-
-/// Writes pretty JSON atomically.
-pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
-    let text = serde_json::to_string_pretty(value).context("serialising")? + "\n";
-    write_file(path, text.as_bytes())
-}
-
-/// Writes bytes atomically.
-pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
-    write_atomic(path, bytes).with_context(|| format!("cannot write {}", path.display()))
-}
-
-/// The build that produced a result, as embedded at build time (`build.rs`),
-/// so that it is the same from whatever folder the binary runs in.
-#[derive(Serialize)]
-pub struct VersionInfo {
-    /// bench-suite's crate version.
-    pub version: &'static str,
-    /// `git describe --always --dirty` of the source tree the binary was built
-    /// from; null when it was not a git checkout.
-    pub git: Option<&'static str>,
-    /// The full commit hash the binary was built from; null outside git.
-    pub commit: Option<&'static str>,
-    /// True when tracked files differed from that commit at build time (the
-    /// binary holds uncommitted changes); null outside git.
-    pub dirty: Option<bool>,
-    /// cargo's profile of the build (`release`, `debug`).
-    pub profile: &'static str,
-    /// True when built with debug assertions (the `dev` and `test` profiles).
-    pub debug_assertions: bool,
-    /// Target architecture and operating system, e.g. `x86_64-linux`.
-    pub target: String,
-    /// The kernel path the networks ran on (`avx512`, `avx2-fma` or `portable`;
-    /// chosen at run time, see `agent::kernels`). Results do not depend on it.
-    pub kernels: &'static str,
-    /// When the folder was made (UTC).
-    pub created: String,
-}
-
-/// A build-time value of `build.rs`, `None` when empty.
-fn embedded(v: &'static str) -> Option<&'static str> {
-    (!v.is_empty()).then_some(v)
-}
-
-/// Version information of this build.
-pub fn version_info() -> VersionInfo {
-    VersionInfo {
-        version: env!("CARGO_PKG_VERSION"),
-        git: embedded(env!("PATHSEARCH_GIT_DESCRIBE")),
-        commit: embedded(env!("PATHSEARCH_GIT_COMMIT")),
-        dirty: embedded(env!("PATHSEARCH_GIT_DIRTY")).map(|d| d == "true"),
-        profile: env!("PATHSEARCH_BUILD_PROFILE"),
-        debug_assertions: cfg!(debug_assertions),
-        target: format!("{}-{}", std::env::consts::ARCH, std::env::consts::OS),
-        kernels: agent::kernels::active_path().name(),
-        created: utc_stamp(),
-    }
-}
-
-/// The current UTC time as `YYYY-MM-DDTHH-MM-SSZ` (safe in file names).
-pub fn utc_stamp() -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    let (days, rem) = (secs / 86_400, secs % 86_400);
-    // civil-from-days (Howard Hinnant)
-    let z = days as i64 + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!(
-        "{y:04}-{m:02}-{d:02}T{:02}-{:02}-{:02}Z",
-        rem / 3600,
-        rem / 60 % 60,
-        rem % 60
-    )
-}
-
-/// The packed seed results of a run folder: one compact JSON line per seed, in
-/// seed order, gzip-compressed (see [`pack_seeds`]).
-pub const PACKED: &str = "seeds.jsonl.gz";
-
-/// The folder of a run's seed files, one `SEED.json` each.
-pub const SEEDS_DIR: &str = "seeds";
-
-/// True when `dir` holds packed seed results (`seeds.jsonl.gz`).
-pub fn is_packed(dir: &Path) -> bool {
-    dir.join(PACKED).is_file()
-}
-
-/// Reads the seed results of a run folder, sorted by seed: the files
-/// `seeds/*.json`, or the packed `seeds.jsonl.gz`. A folder holding both is
-/// refused unless they hold identical results.
-pub fn read_seeds(dir: &Path) -> Result<Vec<SeedResult>> {
-    let loose = dir.join(SEEDS_DIR).is_dir();
-    match (loose, is_packed(dir)) {
-        (true, false) => read_loose_seeds(dir),
-        (false, true) => read_packed_seeds(dir),
-        (true, true) => {
-            let (a, b) = (read_loose_seeds(dir)?, read_packed_seeds(dir)?);
-            if a != b {
-                bail!(
-                    "{} holds both seeds/ and {PACKED} with different results; keep one (`bench-suite unpack` restores seeds/ from the packed file, `bench-suite pack` packs seeds/)",
-                    dir.display()
-                );
-            }
-            Ok(a)
-        }
-        (false, false) => bail!(
-            "{} holds neither seeds/ nor {PACKED}; is it a bench-suite run folder?",
-            dir.display()
-        ),
-    }
-}
-
-/// Reads every `seeds/*.json` of a run folder, sorted by seed.
-pub fn read_loose_seeds(dir: &Path) -> Result<Vec<SeedResult>> {
-    let seeds_dir = dir.join(SEEDS_DIR);
-    let mut out = Vec::new();
-    let entries = std::fs::read_dir(&seeds_dir)
-        .with_context(|| format!("cannot read {}", seeds_dir.display()))?;
-    for e in entries {
-        let p = e?.path();
-        if p.extension().is_some_and(|x| x == "json") {
-            let text = std::fs::read_to_string(&p)
-                .with_context(|| format!("cannot read {}", p.display()))?;
-            let r: SeedResult = serde_json::from_str(&text)
-                .with_context(|| format!("{} is not a seed result", p.display()))?;
-            out.push(r);
-        }
-    }
-    out.sort_by_key(|r| r.seed);
-    Ok(out)
-}
-
-/// Reads the packed `seeds.jsonl.gz` of a run folder; its seeds must be
-/// distinct and in ascending order, as [`pack_seeds`] writes them.
-pub fn read_packed_seeds(dir: &Path) -> Result<Vec<SeedResult>> {
-    use std::io::BufRead;
-    let p = dir.join(PACKED);
-    let file = std::fs::File::open(&p).with_context(|| format!("cannot read {}", p.display()))?;
-    let reader = std::io::BufReader::new(flate2::read::MultiGzDecoder::new(file));
-    let mut out: Vec<SeedResult> = Vec::new();
-    for (i, line) in reader.lines().enumerate() {
-        let line = line.with_context(|| format!("{} is not a gzip file of text", p.display()))?;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let r: SeedResult = serde_json::from_str(&line)
-            .with_context(|| format!("{} line {} is not a seed result", p.display(), i + 1))?;
-        if out.last().is_some_and(|l| l.seed >= r.seed) {
-            bail!(
-                "{} line {}: seed {} is out of order or repeated; seeds are packed in ascending order",
-                p.display(),
-                i + 1,
-                r.seed
-            );
-        }
-        out.push(r);
-    }
-    Ok(out)
-}
-
-/// The bytes of a packed `seeds.jsonl.gz`: one compact JSON line per result
-/// (serde_json's shortest round-trip floats), in the order given, gzip at the
-/// default level with a fixed header (no file name, modification time 0,
-/// operating system "unknown"), so the same results always give the same bytes.
-pub fn pack_seeds(results: &[SeedResult]) -> Result<Vec<u8>> {
-    use std::io::Write;
-    let mut text = Vec::new();
-    for r in results {
-        serde_json::to_writer(&mut text, r).context("serialising a seed result")?;
-        text.push(b'\n');
-    }
-    let mut gz = flate2::GzBuilder::new()
-        .mtime(0)
-        .operating_system(255)
-        .write(Vec::new(), flate2::Compression::default());
-    gz.write_all(&text).context("compressing")?;
-    gz.finish().context("compressing")
-}
-
-/// The bytes of one seed file `seeds/SEED.json`, as a run writes it.
-pub fn seed_file_bytes(r: &SeedResult) -> Result<Vec<u8>> {
-    Ok((serde_json::to_string_pretty(r).context("serialising")? + "\n").into_bytes())
-}
-
-/// The seeds a run folder holds (seed files or packed).
-pub fn seeds_present(dir: &Path) -> Result<std::collections::BTreeSet<u64>> {
-    if !dir.join(SEEDS_DIR).is_dir() && !is_packed(dir) {
-        return Ok(Default::default());
-    }
-    Ok(read_seeds(dir)?.into_iter().map(|r| r.seed).collect())
-}
-
-/// Reads a run folder's `config.json`, a training world's file resolved
-/// against the folder ([`RunConfig::resolved_from`]).
-pub fn read_run_config(dir: &Path) -> Result<RunConfig> {
-    let p = dir.join("config.json");
-    let text = std::fs::read_to_string(&p).with_context(|| {
-        format!(
-            "cannot read {}; is {} a bench-suite run folder?",
-            p.display(),
-            dir.display()
-        )
-    })?;
-    let rc: RunConfig = serde_json::from_str(&text)
-        .with_context(|| format!("{} is not a run config", p.display()))?;
-    Ok(rc.resolved_from(dir))
-}
 
 /// Summarises a run folder from its seed files: writes `summary.json`,
 /// `summary.csv`, the tidy `scores.csv` and `train.csv` ([`crate::tidy`]),
@@ -294,13 +23,13 @@ pub fn finish_run(dir: &Path, label: &str) -> Result<Summary> {
     write_file(&dir.join("summary.csv"), &summary.to_csv()?)?;
     write_file(
         &dir.join("scores.csv"),
-        &tidy::to_csv(&tidy::score_rows(label, &results))?,
+        &crate::files::to_csv(&tidy::score_rows(label, &results))?,
     )?;
     let eps = &rc.config.epsilon;
     let episodes = rc.config.episodes;
     write_file(
         &dir.join("train.csv"),
-        &tidy::to_csv(&tidy::train_rows(label, &results, |e| eps.at(e, episodes)))?,
+        &crate::files::to_csv(&tidy::train_rows(label, &results, |e| eps.at(e, episodes)))?,
     )?;
     let (figures, no_curve) = draw_figures(dir, &rc, &summary, &results, rc.reference.is_some())?;
     let mut md = format!(
@@ -351,7 +80,7 @@ fn world_of(source: &WorldSource, dir: &Path, rc: &RunConfig) -> Option<World> {
                 return Some(w);
             }
             match &rc.train {
-                crate::sweep::TrainWorlds::File { path, sha256 } => {
+                crate::train_worlds::TrainWorlds::File { path, sha256 } => {
                     let w = World::from_png(&std::fs::read(path).ok()?, None).ok()?;
                     (&w.sha256() == sha256).then_some(w)
                 }
@@ -647,40 +376,4 @@ fn same_result(a: &SeedResult, b: &SeedResult) -> Result<bool> {
         Ok(v)
     };
     Ok(strip(a)? == strip(b)?)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Killed runs left `.NAME.tmp.PID` files that later runs never removed.
-    #[test]
-    fn stale_temp_files_of_dead_processes_are_removed() {
-        if !Path::new("/proc/self").exists() {
-            return; // no way to tell a dead process here; nothing is removed
-        }
-        let d = std::env::temp_dir().join(format!("bench-stale-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(d.join("seeds")).unwrap();
-        // a PID above the kernel's maximum (2^22) never runs
-        let dead = d.join("seeds/.3.json.tmp.99999999");
-        let mine = d.join(format!(".summary.json.tmp.{}", std::process::id()));
-        let other = d.join("seeds/3.json");
-        for f in [&dead, &mine, &other] {
-            std::fs::write(f, "x").unwrap();
-        }
-        assert_eq!(remove_stale_temp_files(&d), 1);
-        assert!(!dead.exists() && mine.exists() && other.exists());
-        std::fs::remove_dir_all(&d).unwrap();
-    }
-
-    #[test]
-    fn utc_stamp_has_the_documented_shape() {
-        let s = utc_stamp();
-        assert_eq!(s.len(), 20, "{s}");
-        assert!(
-            s.starts_with("20") && s.ends_with('Z') && !s.contains(':'),
-            "{s}"
-        );
-    }
 }

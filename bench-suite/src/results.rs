@@ -368,7 +368,7 @@ impl Summary {
                 steps_all_mean: t.steps_all_mean,
             })
             .collect();
-        crate::tidy::to_csv(&rows)
+        crate::files::to_csv(&rows)
     }
 
     /// The table printed after a run and put in `report.md`.
@@ -410,53 +410,6 @@ pub fn iqm_ci(v: f64, lo: f64, hi: f64) -> String {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-
-    proptest::proptest! {
-        #![proptest_config(proptest::prelude::ProptestConfig {
-            cases: std::env::var("PROPTEST_CASES").ok().and_then(|c| c.parse().ok()).unwrap_or(300),
-            failure_persistence: None,
-            ..Default::default()
-        })]
-
-        /// A seed file with fields replaced (numbers by edge values, any field
-        /// by another JSON type) parses or is refused, never panics; an
-        /// accepted one summarises, prints and becomes tidy rows.
-        #[test]
-        fn edited_seed_files_parse_or_are_refused(
-            edits in proptest::collection::vec((0usize..64, 0usize..64, 0usize..9), 1..5),
-        ) {
-            use serde_json::Value;
-            let mut r = seed(3, 0.5, Some(12.0));
-            r.curve.push(CurvePoint { episode: 100, sets: r.final_scores.clone() });
-            let mut v = serde_json::to_value(&r).unwrap();
-            for (k1, k2, which) in edits {
-                let new = [
-                    Value::Null, Value::from(-1), Value::from(1e300), Value::from(u64::MAX),
-                    Value::from("x"), Value::from(vec![1, 2]), Value::Bool(true),
-                    Value::from(0.0), serde_json::json!({}),
-                ][which].clone();
-                let obj = v.as_object_mut().unwrap();
-                let key = obj.keys().nth(k1 % obj.len()).unwrap().clone();
-                let field = obj.get_mut(&key).unwrap();
-                match field.as_object_mut() {
-                    Some(inner) if !inner.is_empty() => {
-                        let k = inner.keys().nth(k2 % inner.len()).unwrap().clone();
-                        inner.insert(k, new);
-                    }
-                    _ => *field = new,
-                }
-            }
-            match serde_json::from_str::<SeedResult>(&v.to_string()) {
-                Err(e) => proptest::prop_assert!(!e.to_string().contains('\n')),
-                Ok(r) => {
-                    let s = Summary::new("x", std::slice::from_ref(&r));
-                    let _ = s.to_markdown();
-                    s.to_csv().unwrap();
-                    crate::tidy::to_csv(&crate::tidy::score_rows("x", &[r])).unwrap();
-                }
-            }
-        }
-    }
 
     /// Seed files are read back bit for bit: serde_json's default float parser
     /// is off by one ulp on some shortest representations (3 of 1,104 values of

@@ -7,9 +7,10 @@
 
 #[cfg(test)]
 mod tests {
+    use crate::arm::{ReferencePolicy, RunConfig};
     use crate::results::tests::seed;
     use crate::results::{StartMap, Summary};
-    use crate::sweep::{Reference, RunConfig, TrainWorlds};
+    use crate::train_worlds::TrainWorlds;
     use schemars::{schema_for, Schema};
     use serde::Serialize;
     use serde_json::Value;
@@ -62,7 +63,7 @@ mod tests {
             let path = dir.join(name);
             let want = text(&schema);
             if write {
-                crate::output::write_file(&path, want.as_bytes()).unwrap();
+                crate::files::write_file(&path, want.as_bytes()).unwrap();
             } else {
                 let have = std::fs::read_to_string(&path).unwrap_or_default();
                 assert!(have == want, "{name}: {STALE}");
@@ -145,7 +146,7 @@ mod tests {
             config: agent::preset("best").unwrap(),
             train: TrainWorlds::Static,
             test_sets: vec![("standard".into(), "ab".repeat(32))],
-            reference: Some(Reference::Oracle),
+            reference: Some(ReferencePolicy::Oracle),
         };
         check_value("run-config.schema.json", &rc, "a reference run's config");
         for dir in stored_runs() {

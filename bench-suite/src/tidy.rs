@@ -10,6 +10,7 @@
 //! or a quote is quoted, not split. Read them with
 //! `pandas.read_csv("scores.csv")`; empty cells are missing values.
 
+use crate::files::to_csv;
 use crate::results::SeedResult;
 use anyhow::Result;
 use serde::Serialize;
@@ -176,24 +177,62 @@ pub fn experiment_scores<'a>(
 ) -> Result<Vec<u8>> {
     let mut rows = Vec::new();
     for (name, dir) in arms {
-        rows.extend(score_rows(&name, &crate::output::read_seeds(dir)?));
+        rows.extend(score_rows(&name, &crate::seed_files::read_seeds(dir)?));
     }
     to_csv(&rows)
-}
-
-/// `rows` as CSV bytes, a header line first.
-pub fn to_csv<T: Serialize>(rows: &[T]) -> Result<Vec<u8>> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r)?;
-    }
-    w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::results::{tests::seed, CurvePoint, TrainCurve};
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig {
+            cases: std::env::var("PROPTEST_CASES").ok().and_then(|c| c.parse().ok()).unwrap_or(300),
+            failure_persistence: None,
+            ..Default::default()
+        })]
+
+        /// A seed file with fields replaced (numbers by edge values, any field
+        /// by another JSON type) parses or is refused, never panics; an
+        /// accepted one summarises, prints and becomes tidy rows.
+        #[test]
+        fn edited_seed_files_parse_or_are_refused(
+            edits in proptest::collection::vec((0usize..64, 0usize..64, 0usize..9), 1..5),
+        ) {
+            use serde_json::Value;
+            let mut r = seed(3, 0.5, Some(12.0));
+            r.curve.push(CurvePoint { episode: 100, sets: r.final_scores.clone() });
+            let mut v = serde_json::to_value(&r).unwrap();
+            for (k1, k2, which) in edits {
+                let new = [
+                    Value::Null, Value::from(-1), Value::from(1e300), Value::from(u64::MAX),
+                    Value::from("x"), Value::from(vec![1, 2]), Value::Bool(true),
+                    Value::from(0.0), serde_json::json!({}),
+                ][which].clone();
+                let obj = v.as_object_mut().unwrap();
+                let key = obj.keys().nth(k1 % obj.len()).unwrap().clone();
+                let field = obj.get_mut(&key).unwrap();
+                match field.as_object_mut() {
+                    Some(inner) if !inner.is_empty() => {
+                        let k = inner.keys().nth(k2 % inner.len()).unwrap().clone();
+                        inner.insert(k, new);
+                    }
+                    _ => *field = new,
+                }
+            }
+            match serde_json::from_str::<SeedResult>(&v.to_string()) {
+                Err(e) => proptest::prop_assert!(!e.to_string().contains('\n')),
+                Ok(r) => {
+                    let s = crate::results::Summary::new("x", std::slice::from_ref(&r));
+                    let _ = s.to_markdown();
+                    s.to_csv().unwrap();
+                    to_csv(&score_rows("x", &[r])).unwrap();
+                }
+            }
+        }
+    }
 
     /// A seed of 25 episodes in blocks of 10 (the last one of 5) with a
     /// checkpoint at episode 20.

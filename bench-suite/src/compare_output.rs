@@ -1,0 +1,67 @@
+//! `bench-suite compare`: reads the run folders, prints the comparison and,
+//! with `--out`, writes its files (tables and figures).
+
+use crate::compare::{select_sets, CompareError, Comparison, Input, MAX_INPUTS};
+use crate::compare_plot;
+use crate::files::{say, write_file};
+use anyhow::{Context, Result};
+use std::path::{Path, PathBuf};
+
+/// The files of `--out`, name and bytes, in writing order (`poi.png` and
+/// `poi.svg` only for two or more folders).
+pub fn files(c: &Comparison) -> Result<Vec<(&'static str, Vec<u8>)>> {
+    let json = serde_json::to_string_pretty(c).context("serialising the comparison")? + "\n";
+    let (png, svg) = compare_plot::profiles(c)?;
+    let mut files = vec![
+        ("compare.md", c.to_markdown().into_bytes()),
+        ("compare.json", json.into_bytes()),
+        ("compare.csv", c.to_csv()?),
+        ("profiles.png", png),
+        ("profiles.svg", svg.into_bytes()),
+    ];
+    if let Some((png, svg)) = compare_plot::poi(c)? {
+        files.push(("poi.png", png));
+        files.push(("poi.svg", svg.into_bytes()));
+    }
+    Ok(files)
+}
+
+/// `bench-suite compare`: reads the folders, prints the tables and, with
+/// `out`, writes the files (all computed before the first is written).
+pub fn run(
+    dirs: &[PathBuf],
+    requested_sets: &[String],
+    reps: usize,
+    seed: u64,
+    out: Option<&Path>,
+) -> Result<()> {
+    if dirs.len() > MAX_INPUTS {
+        return Err(CompareError::TooMany(dirs.len()).into());
+    }
+    if reps == 0 {
+        return Err(CompareError::NoReps.into());
+    }
+    for (k, d) in dirs.iter().enumerate() {
+        if dirs[..k].contains(d) {
+            return Err(CompareError::Duplicate(d.display().to_string()).into());
+        }
+    }
+    let inputs: Vec<Input> = dirs.iter().map(|d| Input::read(d)).collect::<Result<_>>()?;
+    let (sets, warnings) = select_sets(&inputs, requested_sets)?;
+    for w in &warnings {
+        eprintln!("bench-suite: warning: {w}");
+    }
+    let c = Comparison::new(&inputs, &sets, reps, seed)?;
+    let mut report = c.to_markdown();
+    if let Some(out) = out {
+        let files = files(&c)?;
+        std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+        for (name, bytes) in &files {
+            write_file(&out.join(name), bytes)?;
+        }
+        let names: Vec<&str> = files.iter().map(|f| f.0).collect();
+        report += &format!("\nwrote {} to {}\n", names.join(", "), out.display());
+    }
+    say(&report);
+    Ok(())
+}
