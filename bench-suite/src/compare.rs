@@ -645,7 +645,7 @@ impl Comparison {
     /// Tidy CSV (`compare.csv`): one row per (statistic, agent, versus, tau).
     pub fn to_csv(&self) -> Result<Vec<u8>> {
         #[derive(Serialize)]
-        struct Row<'a> {
+        struct CompareCsvRow<'a> {
             statistic: &'a str,
             agent: &'a str,
             versus: Option<&'a str>,
@@ -671,7 +671,7 @@ impl Comparison {
                 ("median", a.median),
                 ("optimality_gap", a.optimality_gap),
             ] {
-                w.serialize(Row {
+                w.serialize(CompareCsvRow {
                     statistic: name,
                     agent: &a.label,
                     versus: None,
@@ -685,7 +685,7 @@ impl Comparison {
             }
         }
         for p in &self.probability_of_improvement {
-            w.serialize(Row {
+            w.serialize(CompareCsvRow {
                 statistic: "probability_of_improvement",
                 agent: &p.x,
                 versus: Some(&p.y),
@@ -699,7 +699,7 @@ impl Comparison {
         }
         for p in &self.profiles {
             for (k, &tau) in self.taus.iter().enumerate() {
-                w.serialize(Row {
+                w.serialize(CompareCsvRow {
                     statistic: "profile",
                     agent: &p.label,
                     versus: None,

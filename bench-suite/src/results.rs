@@ -338,7 +338,7 @@ impl Summary {
     /// precision, an empty cell where no episode succeeded.
     pub fn to_csv(&self) -> anyhow::Result<Vec<u8>> {
         #[derive(Serialize)]
-        struct Row<'a> {
+        struct SummaryCsvRow<'a> {
             agent: &'a str,
             set: &'a str,
             seeds: usize,
@@ -351,10 +351,10 @@ impl Summary {
             steps_mean: Option<f64>,
             steps_all_mean: f64,
         }
-        let rows: Vec<Row> = self
+        let rows: Vec<SummaryCsvRow> = self
             .sets
             .iter()
-            .map(|(name, t)| Row {
+            .map(|(name, t)| SummaryCsvRow {
                 agent: &self.agent,
                 set: name,
                 seeds: self.seeds.len(),
