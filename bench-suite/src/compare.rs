@@ -22,7 +22,7 @@
 //! on the order they are given in (a pair is resampled in the order of its
 //! folders' config sha256, then path).
 //! [`Comparison`] is a pure function of the loaded folders, the sets, the
-//! number of resamples and the seed; [`run`] reads the folders, prints the
+//! number of resamples and the seed; [`crate::compare_output::run`] reads the folders, prints the
 //! tables and writes the files.
 
 use crate::arm::RunConfig;
