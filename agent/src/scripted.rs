@@ -27,14 +27,27 @@ use worldgen::task::Action;
 use worldgen::World;
 
 /// A scripted reference policy, by name.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Hash,
+    Serialize,
+    Deserialize,
+    schemars::JsonSchema,
+)]
+#[serde(rename_all = "kebab-case")]
 pub enum Scripted {
-    /// [`RandomPolicy`].
+    /// A uniformly random move every step ([`RandomPolicy`]).
     Random,
-    /// [`OraclePolicy`].
+    /// A shortest route, knowing the whole world ([`OraclePolicy`]).
     Oracle,
-    /// [`FollowPolicy`].
+    /// Follows the path by view and own track, turning back at dead ends
+    /// ([`FollowPolicy`]).
     Follow,
 }
 
