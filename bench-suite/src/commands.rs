@@ -50,12 +50,14 @@ pub fn run(cli: Cli) -> Result<()> {
                     outln!("  {p}");
                 }
             }
+            outln!("aliases (names the report's tables give a preset above):");
+            for (alias, preset) in agent::ALIASES {
+                outln!("  {alias:<19} = {preset}");
+            }
             outln!("reference policies (scored like agents, nothing trained):");
-            outln!("  random          a uniformly random move every step");
-            outln!("  oracle          a shortest route, knowing the whole world");
-            outln!(
-                "  follow          follows the path by view and own track, turns back at dead ends"
-            );
+            for r in agent::scripted::Scripted::ALL {
+                outln!("  {:<15} {}", r.name(), r.description());
+            }
             outln!("experiments:");
             for e in &experiments::EXPERIMENTS {
                 outln!("  {:<15} {}", e.name, e.description);
