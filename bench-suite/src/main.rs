@@ -312,7 +312,7 @@ fn main() -> ExitCode {
             }
             eprintln!(
                 "bench-suite: {} (see bench-suite --help)",
-                worldgen::fsutil::usage_message(&e.render().to_string())
+                worldgen::fsutil::one_line(&pathsearch_cli::usage_message(&e.render().to_string()))
             );
             return ExitCode::from(2);
         }

@@ -6,9 +6,9 @@ use crate::results::{SeedResult, Summary};
 use crate::sweep::RunConfig;
 use crate::tidy;
 use anyhow::{bail, Context, Result};
+use pathsearch_cli::write_atomic;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
-use worldgen::fsutil::write_atomic;
 use worldgen::testset::WorldSource;
 use worldgen::World;
 
@@ -33,39 +33,6 @@ pub fn say(text: &str) {
             eprintln!("bench-suite: cannot write to standard output: {e}");
         }
     }
-}
-
-/// Removes the temporary files (`.NAME.tmp.PID`, see
-/// `worldgen::fsutil::write_atomic`) that killed runs left in `dir` and its
-/// `seeds/`: those of processes that no longer run (checked in `/proc`; where
-/// there is no `/proc`, only those of this process's own PID are left alone
-/// and nothing is removed). Returns how many were removed.
-pub fn remove_stale_temp_files(dir: &Path) -> usize {
-    let proc_fs = Path::new("/proc/self").exists();
-    if !proc_fs {
-        return 0;
-    }
-    let mut n = 0;
-    for d in [dir.to_path_buf(), dir.join("seeds")] {
-        let Ok(entries) = std::fs::read_dir(&d) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            let Some(pid) = name
-                .strip_prefix('.')
-                .and_then(|r| r.rsplit_once(".tmp."))
-                .and_then(|(_, pid)| pid.parse::<u32>().ok())
-            else {
-                continue;
-            };
-            let alive = pid == std::process::id() || Path::new(&format!("/proc/{pid}")).exists();
-            if !alive && std::fs::remove_file(e.path()).is_ok() {
-                n += 1;
-            }
-        }
-    }
-    n
 }
 
 /// Writes pretty JSON atomically.
@@ -652,27 +619,6 @@ fn same_result(a: &SeedResult, b: &SeedResult) -> Result<bool> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Killed runs left `.NAME.tmp.PID` files that later runs never removed.
-    #[test]
-    fn stale_temp_files_of_dead_processes_are_removed() {
-        if !Path::new("/proc/self").exists() {
-            return; // no way to tell a dead process here; nothing is removed
-        }
-        let d = std::env::temp_dir().join(format!("bench-stale-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(d.join("seeds")).unwrap();
-        // a PID above the kernel's maximum (2^22) never runs
-        let dead = d.join("seeds/.3.json.tmp.99999999");
-        let mine = d.join(format!(".summary.json.tmp.{}", std::process::id()));
-        let other = d.join("seeds/3.json");
-        for f in [&dead, &mine, &other] {
-            std::fs::write(f, "x").unwrap();
-        }
-        assert_eq!(remove_stale_temp_files(&d), 1);
-        assert!(!dead.exists() && mine.exists() && other.exists());
-        std::fs::remove_dir_all(&d).unwrap();
-    }
 
     #[test]
     fn utc_stamp_has_the_documented_shape() {

@@ -57,7 +57,7 @@ impl Figure {
     pub fn save(&self, png_path: &Path) -> Result<()> {
         let svg_path = png_path.with_extension("svg");
         for (p, bytes) in [(png_path, &self.png[..]), (&svg_path, self.svg.as_bytes())] {
-            worldgen::fsutil::write_atomic(p, bytes)
+            pathsearch_cli::write_atomic(p, bytes)
                 .with_context(|| format!("cannot write {}", p.display()))?;
         }
         Ok(())

@@ -635,7 +635,7 @@ impl Arm {
         let rc = arm.run_config();
         let cfg_path = arm.dir.join("config.json");
         if cfg_path.exists() {
-            output::remove_stale_temp_files(&arm.dir);
+            pathsearch_cli::remove_stale_temp_files(&[&arm.dir, &arm.dir.join(output::SEEDS_DIR)]);
             let text = std::fs::read_to_string(&cfg_path)
                 .with_context(|| format!("cannot read {}", cfg_path.display()))?;
             let old: RunConfig = serde_json::from_str(&text).with_context(|| {

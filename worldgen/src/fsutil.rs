@@ -1,12 +1,13 @@
-//! Reading files with a size cap, and writing them so that no reader ever sees
-//! one half-written.
+//! Reading files with a size cap. The library writes no files: what it builds
+//! (worlds, test sets, the datasets folder) it returns as bytes, and the
+//! binaries write them (atomically, through `pathsearch-cli`).
 //!
 //! Every file worldgen reads goes through [`read_capped`]: `-` is standard
 //! input, and a file or pipe longer than the cap (for example `/dev/zero`) is
 //! refused after `cap + 1` bytes instead of being read until memory runs out.
 
-use std::io::{Read, Write};
-use std::path::{Path, PathBuf};
+use std::io::Read;
+use std::path::Path;
 
 /// Largest PNG world file read, in bytes (64 MiB: a 4096 x 4096 RGBA world
 /// stored without compression is 64 MiB plus headers; real worlds are a few KB).
@@ -45,28 +46,6 @@ pub enum ReadError {
         /// What was being read, for example `a PNG world`.
         what: &'static str,
     },
-}
-
-/// A command-line parser's rendered error (clap's) as one message: every
-/// non-empty line before its usage block, joined by spaces and without the
-/// `error: ` prefix, so that the names of missing arguments are kept. Both
-/// binaries print their usage errors through it.
-pub fn usage_message(rendered: &str) -> String {
-    let mut parts = Vec::new();
-    for line in rendered.lines() {
-        let line = line.trim();
-        if line.starts_with("Usage:") || line.starts_with("For more information") {
-            break;
-        }
-        if !line.is_empty() {
-            parts.push(line.trim_start_matches("error: "));
-        }
-    }
-    if parts.is_empty() {
-        "bad arguments".into()
-    } else {
-        one_line(&parts.join(" "))
-    }
 }
 
 /// `text` on one line: control characters (a newline in a quoted file name or
@@ -130,50 +109,9 @@ pub fn read_capped(path: &Path, cap: u64, what: &'static str) -> Result<Vec<u8>,
     Ok(bytes)
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same folder
-/// (`.NAME.tmp.PID`), flushed to disk, then renamed over `path`. On error the
-/// temporary file is removed and `path` is untouched.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path.file_name().ok_or_else(|| {
-        std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            format!("{} is not a file name", path.display()),
-        )
-    })?;
-    let tmp = dir.join(format!(
-        ".{}.tmp.{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn usage_message_keeps_every_line_before_the_usage_block() {
-        let rendered = "error: the following required arguments were not provided:\n  --out <DIR>\n\nUsage: x --out <DIR>\n\nFor more information, try '--help'.\n";
-        assert_eq!(
-            usage_message(rendered),
-            "the following required arguments were not provided: --out <DIR>"
-        );
-        assert_eq!(usage_message("Usage: x\n"), "bad arguments");
-    }
 
     #[test]
     fn read_capped_stops_at_the_cap() {
@@ -202,19 +140,5 @@ mod tests {
             let e = read_capped(zero, 1 << 20, "a PNG world").unwrap_err();
             assert!(e.to_string().contains("larger than 1048576 bytes"), "{e}");
         }
-    }
-
-    #[test]
-    fn replaces_the_file_and_leaves_no_temporary() {
-        let d = std::env::temp_dir().join(format!("fsutil-{}", std::process::id()));
-        std::fs::create_dir_all(&d).unwrap();
-        let f = d.join("a.txt");
-        write_atomic(&f, b"one").unwrap();
-        write_atomic(&f, b"two").unwrap();
-        assert_eq!(std::fs::read(&f).unwrap(), b"two");
-        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1);
-        // a folder that does not exist: an error, nothing written
-        assert!(write_atomic(&d.join("missing/b.txt"), b"x").is_err());
-        std::fs::remove_dir_all(&d).unwrap();
     }
 }

@@ -235,7 +235,7 @@ fn main() -> ExitCode {
             }
             eprintln!(
                 "worldgen: {} (see worldgen --help)",
-                worldgen::fsutil::usage_message(&e.render().to_string())
+                worldgen::fsutil::one_line(&pathsearch_cli::usage_message(&e.render().to_string()))
             );
             return ExitCode::from(2);
         }
@@ -360,7 +360,7 @@ fn emit(bytes: &[u8], out: Option<&Path>, binary: bool) -> Result<()> {
 }
 
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    worldgen::fsutil::write_atomic(path, bytes)
+    pathsearch_cli::write_atomic(path, bytes)
         .with_context(|| format!("cannot write {}", path.display()))
 }
 
