@@ -11,29 +11,21 @@
 
 use crate::cell::Cell;
 use crate::geom::{polyline4, simple_chain};
+pub use crate::limits::{
+    max_corners, CODE_BORDER, CODE_MIN_SIZE, GAP, LEG_MIN, MARGIN, MULTI_CORNER_MIN_SIZE,
+    ONE_CORNER_MIN_SIZE,
+};
 use crate::spec::{Generator, Kind, TargetShape, WorldSpec, STATIC_SIZE};
 use crate::world::World;
 use glam::{DVec2, IVec2};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// Pixels kept free between the path and the border.
-pub const MARGIN: i32 = 3;
 /// Number of consecutive path pixels the target covers, for both shapes: the
 /// line is these 3 pixels, the plus is centred on the middle one.
 pub const TARGET_SPAN: usize = 3;
-/// Smallest Chebyshev distance between two segments of a multi-corner path that are
-/// not neighbours along it. It equals the view size, so one 7 x 7 view never shows
-/// two such segments. It also makes every inner segment at least this long.
-pub const GAP: i32 = 7;
 /// Shortest first and last segment of a multi-corner path, in moves.
 pub const END_MIN: i32 = 5;
-/// Shortest leg of a one-corner path, in moves.
-pub const LEG_MIN: i32 = 10;
-/// Smallest width or height for `one-corner`.
-pub const ONE_CORNER_MIN_SIZE: u32 = (2 * MARGIN + LEG_MIN + 1) as u32;
-/// Smallest width or height for `multi-corner`.
-pub const MULTI_CORNER_MIN_SIZE: u32 = (2 * MARGIN + 2 * GAP + 1) as u32;
 /// Random restarts of the multi-corner walk before the serpentine fallback.
 pub const MULTI_CORNER_RESTARTS: u32 = 64;
 /// Tries per segment of the multi-corner walk before a restart.
@@ -61,15 +53,16 @@ fn rng_for(seed: u64, stream: u64) -> ChaCha8Rng {
     rng
 }
 
-/// The largest number of corners a `multi-corner` spec may ask for on a `w` x `h`
-/// map: the corners of the serpentine fallback, which always fits.
-pub fn max_corners(w: u32, h: u32) -> u32 {
-    let long = w.max(h) as i32;
-    let columns = (long - 1 - 2 * MARGIN) / GAP + 1;
-    (2 * (columns - 1)).max(0) as u32
+impl WorldSpec {
+    /// Generates the world. Cannot fail; the result always passes
+    /// [`crate::World::validate`] and reads as a simple chain with
+    /// [`crate::Layout::from_world`].
+    pub fn generate(&self) -> World {
+        generate(self)
+    }
 }
 
-pub(crate) fn generate(spec: &WorldSpec) -> World {
+fn generate(spec: &WorldSpec) -> World {
     let (w, h) = spec.size();
     if spec.kind() == Kind::MultiCorner && spec.generator() == Generator::Code {
         return code_world(spec.seed(), w, h, spec.target());
@@ -376,13 +369,6 @@ fn serpentine(rng: &mut ChaCha8Rng, w: i32, h: i32, corners: u32) -> Vec<IVec2> 
         .collect()
 }
 
-/// Border of the code's path box, in pixels: `get_path_bbox` puts path nodes
-/// `int(2 * view + 1)` = 15 pixels from the top and left edge (7-pixel view).
-/// Start nodes are drawn in `[15, size - 16]`, later nodes reach `[15, size - 15]`:
-/// [15, 55] on 70 x 70.
-pub const CODE_BORDER: i32 = 15;
-/// Smallest width or height for the code's generator: a box of 10 pixels.
-pub const CODE_MIN_SIZE: u32 = (2 * CODE_BORDER + 10) as u32;
 /// Redraws of a code path whose picture is not a simple line, before the
 /// straight fallback path (reached by no seed we have tried).
 pub const CODE_REDRAWS: u32 = 1000;

@@ -34,6 +34,7 @@ mod error;
 pub mod fsutil;
 pub mod gen;
 pub mod geom;
+mod limits;
 pub mod path;
 pub mod policy;
 mod spec;

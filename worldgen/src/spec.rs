@@ -407,27 +407,27 @@ impl WorldSpec {
                 }
             }
             Kind::OneCorner => {
-                let min = crate::gen::ONE_CORNER_MIN_SIZE;
+                let min = crate::limits::ONE_CORNER_MIN_SIZE;
                 if w < min || h < min || w > 4096 || h > 4096 {
                     return Err(bad_size(format!("width and height must be {min}..=4096")));
                 }
             }
             Kind::MultiCorner if params.generator == Generator::Code => {
-                let min = crate::gen::CODE_MIN_SIZE;
+                let min = crate::limits::CODE_MIN_SIZE;
                 if w < min || h < min || w > 4096 || h > 4096 {
                     return Err(bad_size(format!(
                         "width and height must be {min}..=4096 for the code's generator (nodes {} pixels from the border)",
-                        crate::gen::CODE_BORDER
+                        crate::limits::CODE_BORDER
                     )));
                 }
             }
             Kind::MultiCorner => {
-                let min = crate::gen::MULTI_CORNER_MIN_SIZE;
+                let min = crate::limits::MULTI_CORNER_MIN_SIZE;
                 if w < min || h < min || w > 4096 || h > 4096 {
                     return Err(bad_size(format!("width and height must be {min}..=4096")));
                 }
                 let c = params.corners.unwrap_or_default();
-                let most = crate::gen::max_corners(w, h);
+                let most = crate::limits::max_corners(w, h);
                 if c.min > c.max {
                     return Err(SpecError::BadCorners {
                         min: c.min,
@@ -455,7 +455,7 @@ impl WorldSpec {
                         max: c.max,
                         why: format!(
                             "at most {most} corners fit in {w}x{h} with the {}-pixel gap between non-adjacent segments",
-                            crate::gen::GAP
+                            crate::limits::GAP
                         ),
                     });
                 }
@@ -544,12 +544,5 @@ impl WorldSpec {
             s += &format!("/target={}", self.target);
         }
         s
-    }
-
-    /// Generates the world. Cannot fail; the result always passes
-    /// [`crate::World::validate`] and reads as a simple chain with
-    /// [`crate::Layout::from_world`].
-    pub fn generate(&self) -> crate::World {
-        crate::gen::generate(self)
     }
 }
