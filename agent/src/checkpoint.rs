@@ -193,8 +193,8 @@ impl Checkpoint {
         };
         if front != expected_front {
             return Err(CheckpointError::FrontEnd {
-                expected: expected_front,
-                found: front,
+                expected: format!("{expected_front:?}"),
+                found: format!("{front:?}"),
             });
         }
         let m = r.u32()? as usize;
@@ -377,8 +377,8 @@ mod tests {
         assert_eq!(
             e,
             CheckpointError::FrontEnd {
-                expected: c.config.front_end(),
-                found: other
+                expected: format!("{:?}", c.config.front_end()),
+                found: format!("{other:?}"),
             }
         );
         // a conv network under a config without front-end: the sizes differ

@@ -854,11 +854,8 @@ mod tests {
         ] {
             assert!(Config::from_json(ok).is_ok(), "{ok}");
         }
-        // every preset round-trips, so the final JSON check refuses none
-        for name in crate::presets::PRESETS {
-            let c = crate::preset(name).unwrap();
-            assert_eq!(Config::from_json(&c.to_json()).unwrap(), c, "{name}");
-        }
+        // that every preset round-trips, so that the final JSON check refuses
+        // none, is presets.rs's `every_preset_is_valid_and_round_trips_through_json`
     }
 
     #[test]

@@ -211,8 +211,8 @@ impl Agent {
         }
         if *network.front_end() != config.front_end() {
             return Err(Error::FrontEndMismatch {
-                expected: config.front_end(),
-                found: network.front_end().clone(),
+                expected: format!("{:?}", config.front_end()),
+                found: format!("{:?}", network.front_end()),
             });
         }
         let obs_len = config.observation_len();

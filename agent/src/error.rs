@@ -1,5 +1,7 @@
 //! The crate's typed errors.
 
+use serde::{Deserialize, Serialize};
+use std::fmt;
 use worldgen::task::TaskError;
 
 /// Everything that can go wrong in this crate. Training that diverges is not an
@@ -62,12 +64,12 @@ pub enum Error {
     },
     /// A network's convolutional front-end does not fit the config's
     /// `network.conv` and view.
-    #[error("network front-end {found:?} does not match the config's {expected:?}")]
+    #[error("network front-end {found} does not match the config's {expected}")]
     FrontEndMismatch {
-        /// The front-end the config implies.
-        expected: crate::FrontEnd,
-        /// The network's.
-        found: crate::FrontEnd,
+        /// The front-end the config implies (its `Debug` form).
+        expected: String,
+        /// The network's (its `Debug` form).
+        found: String,
     },
     /// A network is not of the kind (MLP or recurrent) the config describes.
     #[error("network is {found}, the config describes {expected}")]
@@ -79,7 +81,7 @@ pub enum Error {
     },
     /// A Q-value or the loss became non-finite or exceeded the divergence bound.
     #[error("training diverged: {0}")]
-    Diverged(crate::Divergence),
+    Diverged(Divergence),
     /// The agent's methods were called out of order (for example `step` before
     /// `begin_episode`).
     #[error("agent protocol: {0}")]
@@ -134,11 +136,34 @@ pub enum CheckpointError {
     },
     /// The stored convolutional front-end (view and layers) does not match the
     /// embedded config's.
-    #[error("checkpoint front-end {found:?} does not match its config's {expected:?}")]
+    #[error("checkpoint front-end {found} does not match its config's {expected}")]
     FrontEnd {
-        /// The front-end the config implies.
-        expected: crate::FrontEnd,
-        /// The front-end stored.
-        found: crate::FrontEnd,
+        /// The front-end the config implies (its `Debug` form).
+        expected: String,
+        /// The front-end stored (its `Debug` form).
+        found: String,
     },
+}
+
+/// Why a run was stopped as diverged.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Divergence {
+    /// Environment steps of the run so far (transitions seen).
+    pub env_step: u64,
+    /// Learning steps of the run so far.
+    pub learn_step: u64,
+    /// The offending value (a Q-value, target value or loss).
+    pub value: f32,
+    /// What it was: `q` (online Q-value), `target` (target network's Q-value) or `loss`.
+    pub what: String,
+}
+
+impl fmt::Display for Divergence {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} = {} at environment step {} (learning step {})",
+            self.what, self.value, self.env_step, self.learn_step
+        )
+    }
 }

@@ -125,7 +125,7 @@ pub use config::{
 };
 pub use dqn::{add_l2_gradient, argmax, td_loss, Agent};
 pub use drqn::{add_l2_gradient_gru, DrqnAgent, EpisodeReplay};
-pub use error::{CheckpointError, Error};
+pub use error::{CheckpointError, Divergence, Error};
 pub use eval::{evaluate, EvalEpisode, Evaluation, Evaluator, NetworkPolicy, PolicyStart};
 pub use gru::{gru_param_count, GruNetwork, GruWorkspace};
 pub use history::ActionHistory;
@@ -133,7 +133,7 @@ pub use net::{param_count, ConvLayer, FrontEnd, QNetwork, Workspace, WIDE};
 pub use network::Network;
 pub use optim::{RmsProp, TINY_GRAD};
 pub use policy::{
-    run_episode, AgentEpisodeStats, Divergence, EpisodeEnd, EpisodeRun, Learner, Policy, StepRecord,
+    run_episode, AgentEpisodeStats, EpisodeEnd, EpisodeRun, Learner, Policy, StepRecord,
 };
 pub use presets::{preset, preset_names, preset_on, resolve_alias, Base, ALIASES, PRESETS};
 pub use replay::{Batch, ObsCodec, Replay, Transition};

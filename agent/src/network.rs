@@ -77,8 +77,8 @@ impl Network {
             let front = config.front_end();
             if *n.front_end() != front {
                 return Err(Error::FrontEndMismatch {
-                    expected: front,
-                    found: n.front_end().clone(),
+                    expected: format!("{front:?}"),
+                    found: format!("{:?}", n.front_end()),
                 });
             }
         }

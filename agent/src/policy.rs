@@ -15,10 +15,9 @@
 //! network ([`crate::Evaluator::run`]) is the same loop run for every start in
 //! lockstep, and is tested to give the same episodes bit for bit.
 
+use crate::error::Divergence;
 use crate::network::Network;
 use crate::Error;
-use serde::{Deserialize, Serialize};
-use std::fmt;
 use worldgen::task::{Action, Env, Outcome};
 
 /// An actor in the task: it is told the start of an episode, the reward and
@@ -88,29 +87,6 @@ pub struct AgentEpisodeStats {
     /// Largest |Q| the online network produced (greedy action choices and learning
     /// batches); `None` if it ran on nothing.
     pub max_abs_q: Option<f32>,
-}
-
-/// Why a run was stopped as diverged.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Divergence {
-    /// Environment steps of the run so far (transitions seen).
-    pub env_step: u64,
-    /// Learning steps of the run so far.
-    pub learn_step: u64,
-    /// The offending value (a Q-value, target value or loss).
-    pub value: f32,
-    /// What it was: `q` (online Q-value), `target` (target network's Q-value) or `loss`.
-    pub what: String,
-}
-
-impl fmt::Display for Divergence {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{} = {} at environment step {} (learning step {})",
-            self.what, self.value, self.env_step, self.learn_step
-        )
-    }
 }
 
 /// A learner's step counts, which also date a divergence.

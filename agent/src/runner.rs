@@ -6,8 +6,8 @@
 use crate::checkpoint::Checkpoint;
 use crate::dqn::Agent;
 use crate::drqn::DrqnAgent;
+use crate::error::Divergence;
 use crate::eval::{Evaluation, Evaluator};
-use crate::policy::Divergence;
 use crate::policy::{run_episode, Learner};
 use crate::rng;
 use crate::{Config, Error, WorldOrder};

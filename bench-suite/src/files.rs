@@ -2,9 +2,9 @@
 //! never panics ([`say`]), and the build's version information.
 
 use anyhow::{Context, Result};
+use pathsearch_cli::write_atomic;
 use serde::Serialize;
 use std::path::Path;
-use worldgen::fsutil::write_atomic;
 
 /// Writes `text` to standard output (what `out!` and `outln!` expand to). A
 /// closed pipe (`bench-suite list | head -1`) is a quiet success: the reader
@@ -29,37 +29,11 @@ pub fn say(text: &str) {
     }
 }
 
-/// Removes the temporary files (`.NAME.tmp.PID`, see
-/// `worldgen::fsutil::write_atomic`) that killed runs left in `dir` and its
-/// `seeds/`: those of processes that no longer run (checked in `/proc`; where
-/// there is no `/proc`, only those of this process's own PID are left alone
-/// and nothing is removed). Returns how many were removed.
+/// Removes the temporary files of interrupted atomic writes that killed runs
+/// left in the run folder `dir` and its `seeds/`
+/// ([`pathsearch_cli::remove_stale_temp_files`]). Returns how many were removed.
 pub fn remove_stale_temp_files(dir: &Path) -> usize {
-    let proc_fs = Path::new("/proc/self").exists();
-    if !proc_fs {
-        return 0;
-    }
-    let mut n = 0;
-    for d in [dir.to_path_buf(), dir.join("seeds")] {
-        let Ok(entries) = std::fs::read_dir(&d) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            let Some(pid) = name
-                .strip_prefix('.')
-                .and_then(|r| r.rsplit_once(".tmp."))
-                .and_then(|(_, pid)| pid.parse::<u32>().ok())
-            else {
-                continue;
-            };
-            let alive = pid == std::process::id() || Path::new(&format!("/proc/{pid}")).exists();
-            if !alive && std::fs::remove_file(e.path()).is_ok() {
-                n += 1;
-            }
-        }
-    }
-    n
+    pathsearch_cli::remove_stale_temp_files(&[dir, &dir.join("seeds")])
 }
 
 /// Writes pretty JSON atomically.
