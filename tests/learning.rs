@@ -17,17 +17,21 @@ fn success_over_seeds_0_to_8(
     worlds: &[World],
     set: &TestSet,
 ) -> Vec<(u64, bool, f64)> {
-    use rayon::prelude::*;
-    (0..8u64)
-        .into_par_iter()
-        .map(|seed| {
-            let r = train(config, worlds, seed, None, |_| {}).unwrap();
-            let rate = evaluate(&r.checkpoint.network, config, set, worlds, 0.1, seed)
-                .unwrap()
-                .success_rate;
-            (seed, r.is_diverged(), rate)
-        })
-        .collect()
+    // one thread per seed; the results are gathered in seed order
+    std::thread::scope(|scope| {
+        let runs: Vec<_> = (0..8u64)
+            .map(|seed| {
+                scope.spawn(move || {
+                    let r = train(config, worlds, seed, None, |_| {}).unwrap();
+                    let rate = evaluate(&r.checkpoint.network, config, set, worlds, 0.1, seed)
+                        .unwrap()
+                        .success_rate;
+                    (seed, r.is_diverged(), rate)
+                })
+            })
+            .collect();
+        runs.into_iter().map(|h| h.join().unwrap()).collect()
+    })
 }
 
 /// Learning regression: `best` (the report's best agent as the authors' code ran
@@ -56,9 +60,8 @@ fn best_learns_the_static_world() {
     assert!(mean >= 0.492, "mean success {mean:.3} from {rates:?}");
 }
 
-/// Layout `w12` of `bench-suite/runs/2026-12-12/static-layouts` (git history at
-/// commit 6adda2d; drawn by its
-/// `make_layouts.py`): one of 30 worlds that meet everything the report says of
+/// Layout `w12` of the stored static-layouts run (in the git history, drawn by
+/// its `make_layouts.py`): one of 30 worlds that meet everything the report says of
 /// Fig. 1, with a short path (71 cells): the vertical leg at x = 61 from row 4 to
 /// the corner at row 63, the target at rows 12..=14, the horizontal leg from
 /// x = 50 to the corner. Its path is gray 128, as in the stored run's PNG

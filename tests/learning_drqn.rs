@@ -47,12 +47,14 @@ fn success(config: &Config, seed: u64) -> f64 {
 #[test]
 fn drqn_learns_the_static_world() {
     const THRESHOLD: f64 = 0.333;
-    use rayon::prelude::*;
     let config = short(300);
-    let rates: Vec<f64> = [0u64, 1]
-        .into_par_iter()
-        .map(|seed| success(&config, seed))
-        .collect();
+    let rates: Vec<f64> = std::thread::scope(|scope| {
+        let runs: Vec<_> = [0u64, 1]
+            .map(|seed| scope.spawn(|| success(&config, seed)))
+            .into_iter()
+            .collect();
+        runs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
     let mean = rates.iter().sum::<f64>() / rates.len() as f64;
     assert!(mean >= THRESHOLD, "mean success {mean:.3} from {rates:?}");
 }

@@ -31,13 +31,7 @@ use std::path::{Path, PathBuf};
 /// crates whose restructuring is under way. THIS LIST MUST SHRINK TO EMPTY:
 /// never add to it; an entry that no longer occurs fails the test, so remove
 /// it (or narrow it to what the failure prints) with the code it names.
-const KNOWN_VIOLATIONS: &[(&str, &str, &str)] = &[
-    ("rayon-only-in-bench-suite", "agent/tests/training.rs", ""),
-    ("rayon-only-in-bench-suite", "tests/learning.rs", ""),
-    ("rayon-only-in-bench-suite", "tests/learning_drqn.rs", ""),
-    ("comment-history", "tests/learning.rs", ""),
-    ("duplicate-type", "pathsearch-python", "Lane"),
-];
+const KNOWN_VIOLATIONS: &[(&str, &str, &str)] = &[];
 
 /// The crates whose files are read: (name, source folder).
 const CRATES: &[(&str, &str)] = &[

@@ -39,23 +39,24 @@ fn run(config: &Config, seed: u64) -> TrainResult {
     train(config, &[static_world()], seed, None, |_| {}).unwrap()
 }
 
+/// The agent crate uses no threads; what this guards is that a run is a pure
+/// function of its config and seed: no global state (the kernel path is per
+/// thread) leaks between two runs, alone or side by side on two threads.
 #[test]
-fn same_seed_gives_bit_identical_weights_at_any_thread_count() {
+fn same_seed_gives_bit_identical_runs_alone_or_side_by_side_and_other_seeds_differ() {
     let config = short(30);
-    let in_pool = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| run(&config, 11))
-    };
-    let a = in_pool(1);
-    let b = in_pool(2);
+    let in_thread = || std::thread::scope(|s| s.spawn(|| run(&config, 11)).join().unwrap());
+    let a = run(&config, 11);
+    let b = in_thread();
     assert!(a.learn_steps > 1000, "{}", a.learn_steps);
     assert_eq!(bits(&a.checkpoint.network), bits(&b.checkpoint.network));
     assert_eq!(a.episodes, b.episodes);
-    // and two runs side by side in one pool
-    let (c, d) = rayon::join(|| run(&config, 11), || run(&config, 11));
+    // and two runs side by side on two threads
+    let (c, d) = std::thread::scope(|s| {
+        let c = s.spawn(|| run(&config, 11));
+        let d = s.spawn(|| run(&config, 11));
+        (c.join().unwrap(), d.join().unwrap())
+    });
     assert_eq!(bits(&c.checkpoint.network), bits(&a.checkpoint.network));
     assert_eq!(bits(&d.checkpoint.network), bits(&a.checkpoint.network));
     // another seed differs in weights and in episodes

@@ -19,6 +19,7 @@ use crate::env::{extract_action, observation, observation_batch, Layout};
 use crate::error::{Error, Result};
 use crate::options::{agent_config, env_config, from_json, py_to_json};
 use crate::stats::{SetScore, SetSummary};
+use agent::scripted::Scripted;
 use agent::ActionHistory;
 use numpy::PyReadonlyArray1;
 use pyo3::intern;
@@ -27,7 +28,6 @@ use pyo3::types::{PyDict, PyList, PyString};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::Deserialize;
-use agent::scripted::Scripted;
 use worldgen::task::{Action, Env, EnvConfig, Outcome};
 
 /// The options of an evaluation, as Python passes them.
@@ -67,7 +67,7 @@ fn reference(name: &str) -> Option<Scripted> {
 }
 
 /// The state of one start being played by a Python policy.
-struct Lane {
+struct PolicyLane {
     env: Env,
     memory: ActionHistory,
     rng: ChaCha8Rng,
@@ -143,13 +143,13 @@ fn play_python(
     let reset = policy
         .getattr_opt(intern!(py, "reset"))?
         .filter(|r| r.is_callable());
-    let lane = |i: usize| -> Result<Lane> {
+    let lane = |i: usize| -> Result<PolicyLane> {
         let st = &set.set.starts[i];
         let mut env = envs[st.world].clone();
         env.reset(st.point())?;
         let mut m = memory.clone();
         m.reset();
-        Ok(Lane {
+        Ok(PolicyLane {
             env,
             memory: m,
             rng: agent::rng::stream(seed, agent::rng::EVAL + i as u64),
@@ -157,7 +157,7 @@ fn play_python(
         })
     };
     let n = set.set.starts.len();
-    let act = |lane: &mut Lane, chosen: Action| {
+    let act = |lane: &mut PolicyLane, chosen: Action| {
         let explore = lane.rng.random::<f32>() < epsilon;
         let a = if explore {
             Action::from_index(lane.rng.random_range(0..Action::COUNT))
