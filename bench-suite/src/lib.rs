@@ -81,7 +81,9 @@ pub mod results;
 mod schema;
 pub mod seed_files;
 pub mod sets;
-pub mod stats;
+/// The statistics over seeds: the `pathsearch-stats` crate, which the Python
+/// package shares.
+pub use pathsearch_stats as stats;
 pub mod store;
 pub mod sweep;
 pub mod tables;

@@ -7,46 +7,14 @@
 //!   when the seed finishes, so a killed sweep keeps every finished seed);
 //! * `summary.json`, `summary.csv`, `report.md` and the figures, rewritten from
 //!   the seed files after every run or merge.
+//!
+//! The per-seed [`SetScore`] and per-set [`SetSummary`] (and the summary's
+//! bootstrap seed) are `pathsearch-stats`'s, re-exported here.
 
-use crate::stats::{bootstrap_ci, iqm, mean_std};
+use crate::stats::mean_std;
+pub use pathsearch_stats::{SetScore, SetSummary, BOOTSTRAP_SEED};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-
-/// Evaluation of one agent on one test set.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-pub struct SetScore {
-    /// Share of starts from which the agent reached the target, 0..=1.
-    pub success: f64,
-    /// Mean steps of the successful episodes (the report's "steps"); NaN-free:
-    /// `null` in JSON when no episode succeeded.
-    pub steps_success: Option<f64>,
-    /// Mean steps of all episodes, failures counted with their length.
-    pub steps_all: f64,
-    /// Number of starts.
-    pub starts: usize,
-}
-
-impl SetScore {
-    /// The score of a set's episodes, each given as (reached the target, steps).
-    pub fn from_episodes(episodes: impl Iterator<Item = (bool, u32)>) -> SetScore {
-        let (mut n, mut ok, mut ok_steps, mut all_steps) = (0usize, 0usize, 0.0f64, 0.0f64);
-        for (success, steps) in episodes {
-            n += 1;
-            all_steps += f64::from(steps);
-            if success {
-                ok += 1;
-                ok_steps += f64::from(steps);
-            }
-        }
-        let k = n.max(1) as f64;
-        SetScore {
-            success: ok as f64 / k,
-            steps_success: (ok > 0).then(|| ok_steps / ok as f64),
-            steps_all: all_steps / k,
-            starts: n,
-        }
-    }
-}
 
 /// Evaluation at one checkpoint.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -194,27 +162,6 @@ impl StartMap {
     }
 }
 
-/// Statistics of one test set over seeds.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-pub struct SetSummary {
-    /// Mean over seeds of the per-seed success rate (the report's statistic).
-    pub success_mean: f64,
-    /// Population standard deviation over seeds of the per-seed success rate.
-    pub success_std: f64,
-    /// Interquartile mean over seeds of the per-seed success rate.
-    pub success_iqm: f64,
-    /// 95% percentile bootstrap interval (over this set's seeds) of the IQM, lower end.
-    pub success_iqm_lo: f64,
-    /// 95% percentile bootstrap interval (over this set's seeds) of the IQM, upper end.
-    pub success_iqm_hi: f64,
-    /// Mean over seeds of the mean steps of successful episodes (`null` if none).
-    pub steps_mean: Option<f64>,
-    /// Mean over seeds of the mean steps of all episodes.
-    pub steps_all_mean: f64,
-    /// Starts in the set.
-    pub starts: usize,
-}
-
 /// The summary of a run over all its finished seeds (`summary.json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Summary {
@@ -255,9 +202,6 @@ pub struct CurveSummary {
     pub steps_mean: Option<f64>,
 }
 
-/// Seed of the bootstrap stream, fixed so that summaries are reproducible.
-pub const BOOTSTRAP_SEED: u64 = 0x5EED;
-
 impl Summary {
     /// Summarises finished seeds (in any order; sorted by seed here).
     pub fn new(agent: &str, results: &[SeedResult]) -> Summary {
@@ -268,29 +212,8 @@ impl Summary {
         names.dedup();
         let mut sets = BTreeMap::new();
         for name in names {
-            let scores: Vec<&SetScore> = results
-                .iter()
-                .filter_map(|r| r.final_scores.get(name))
-                .collect();
-            let success: Vec<f64> = scores.iter().map(|s| s.success).collect();
-            let (m, sd) = mean_std(&success);
-            // one test set: a plain bootstrap over its runs (one stratum)
-            let (lo, hi) = bootstrap_ci(&success, iqm, BOOTSTRAP_SEED);
-            let steps: Vec<f64> = scores.iter().filter_map(|s| s.steps_success).collect();
-            let steps_all: Vec<f64> = scores.iter().map(|s| s.steps_all).collect();
-            sets.insert(
-                name.clone(),
-                SetSummary {
-                    success_mean: m,
-                    success_std: sd,
-                    success_iqm: iqm(&success),
-                    success_iqm_lo: lo,
-                    success_iqm_hi: hi,
-                    steps_mean: (!steps.is_empty()).then(|| mean_std(&steps).0),
-                    steps_all_mean: mean_std(&steps_all).0,
-                    starts: scores.first().map_or(0, |s| s.starts),
-                },
-            );
+            let scores = results.iter().filter_map(|r| r.final_scores.get(name));
+            sets.insert(name.clone(), SetSummary::from_scores(scores));
         }
         let max_q: Vec<f64> = results.iter().map(|r| r.final_max_q).collect();
         let mut points: BTreeMap<(u32, String), (Vec<f64>, Vec<f64>)> = BTreeMap::new();

@@ -11,23 +11,24 @@
 //!   epsilon`, then `random_range(0..4)`, as the agent's evaluator draws). The
 //!   history and visit trace in its observation follow the actions taken.
 //!
-//! [`summarize`] gives the bench-suite's statistics over seeds ([`crate::stats`]).
+//! [`summarize`] gives the bench-suite's statistics over seeds: the same code,
+//! [`pathsearch_stats::SetSummary::from_scores`].
 
 use crate::core::{action, outcome_code};
 use crate::data::LoadedSet;
 use crate::env::{extract_action, observation, observation_batch, Layout};
 use crate::error::{Error, Result};
 use crate::options::{agent_config, env_config, from_json, py_to_json};
-use crate::stats::{SetScore, SetSummary};
+use agent::scripted::Scripted;
 use agent::ActionHistory;
 use numpy::PyReadonlyArray1;
+use pathsearch_stats::{SetScore, SetSummary};
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::Deserialize;
-use agent::scripted::Scripted;
 use worldgen::task::{Action, Env, EnvConfig, Outcome};
 
 /// The options of an evaluation, as Python passes them.
@@ -357,7 +358,7 @@ pub fn summarize<'py>(
             starts,
         })
         .collect();
-    let s = SetSummary::new(&scores);
+    let s = SetSummary::from_scores(&scores);
     let d = PyDict::new(py);
     d.set_item("success_mean", s.success_mean)?;
     d.set_item("success_std", s.success_std)?;

@@ -5,7 +5,8 @@
 //! `worldgen::task` (`Env`, `EnvConfig`, `StartSampler`), the agent's history and
 //! visit trace from `agent::ActionHistory`, the random streams from
 //! `agent::rng`, the reference policies and their scoring from
-//! `agent::scripted` and `agent::Evaluator`. The Python files of the package (`pathsearch/*.py`) hold
+//! `agent::scripted` and `agent::Evaluator`, the statistics over seeds from
+//! `pathsearch_stats` (the crate bench-suite computes its summaries with). The Python files of the package (`pathsearch/*.py`) hold
 //! the Gymnasium classes and the registration.
 //!
 //! * [`options`]: the keyword arguments of an environment, read from a Python
@@ -14,8 +15,8 @@
 //!   runner chooses them.
 //! * [`env`]: the Python classes `Env` and `VecEnv`.
 //! * [`data`]: PNG worlds, generated worlds and test sets.
-//! * [`eval`], [`stats`]: scoring a policy with the bench-suite's rules and
-//!   statistics.
+//! * [`eval`]: scoring a policy with the bench-suite's rules and statistics
+//!   (`pathsearch_stats`).
 //! * [`reference`]: the Rust crates called directly, for the tests.
 //!
 //! A Rust panic never reaches Python: every input is checked and every error
@@ -29,7 +30,6 @@ pub mod error;
 pub mod eval;
 pub mod options;
 pub mod reference;
-pub mod stats;
 
 use pyo3::prelude::*;
 

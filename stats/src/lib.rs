@@ -1,13 +1,31 @@
-//! Aggregate statistics over seeds, as the report and rliable compute them.
+//! `pathsearch-stats`: the statistics over seeds of pathsearch, as the report
+//! and rliable compute them, and the scores they are computed from.
 //!
-//! * `mean_std`: the report's statistic (III-C): mean and population standard
+//! One copy serves both `bench-suite` (its `summary.json`, tables and `compare`)
+//! and the Python package (`pathsearch.evaluate`), so the two give the same
+//! numbers to the last bit. Everything here is a pure function of numbers: no
+//! files, no threads, no learning; the one random stream, the bootstrap's, is a
+//! ChaCha8 stream of a given seed.
+//!
+//! The scores ([`SetScore`], [`SetSummary`]):
+//!
+//! * [`SetScore::from_episodes`]: one seed's score on one test set, from its
+//!   episodes (the share that reached the target, mean steps of the successful
+//!   episodes and of all);
+//! * [`SetSummary::from_scores`]: one test set over seeds, from the per-seed
+//!   scores (mean and population std of the success, its IQM with a plain
+//!   bootstrap interval from a stream of [`BOOTSTRAP_SEED`], mean steps).
+//!
+//! The statistics:
+//!
+//! * [`mean_std`]: the report's statistic (III-C): mean and population standard
 //!   deviation (ddof = 0, numpy's default) of the per-seed success rates.
-//! * `iqm`: interquartile mean, the mean of the middle 50% (scipy's
+//! * [`iqm`]: interquartile mean, the mean of the middle 50% (scipy's
 //!   `trim_mean(x, 0.25)`: `floor(0.25 n)` values cut from each end), as rliable
 //!   reports it.
-//! * `bootstrap_ci`: the 95% percentile bootstrap interval over the runs of one
+//! * [`bootstrap_ci`]: the 95% percentile bootstrap interval over the runs of one
 //!   test set (a plain bootstrap: one stratum), as each test set's row reports.
-//! * `stratified_bootstrap_ci`: rliable's 95% stratified bootstrap interval: runs
+//! * [`stratified_bootstrap_ci`]: rliable's 95% stratified bootstrap interval: runs
 //!   are resampled with replacement within each task (here: each test set or world
 //!   group), the statistic is recomputed on the pooled resample, and the 2.5th and
 //!   97.5th percentiles of 2000 resamples are reported. Seeded, so deterministic.
@@ -28,6 +46,12 @@
 //!   `StratifiedBootstrap` (runs resampled within each task) and
 //!   `StratifiedIndependentBootstrap` (the runs of two score matrices resampled
 //!   independently, within each task).
+
+#![warn(missing_docs)]
+
+mod scores;
+
+pub use scores::{SetScore, SetSummary, BOOTSTRAP_SEED};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
