@@ -50,7 +50,10 @@ fn drqn_learns_the_static_world() {
     let config = short(300);
     let rates: Vec<f64> = std::thread::scope(|scope| {
         let runs: Vec<_> = [0u64, 1]
-            .map(|seed| scope.spawn(|| success(&config, seed)))
+            .map(|seed| {
+                let config = &config;
+                scope.spawn(move || success(config, seed))
+            })
             .into_iter()
             .collect();
         runs.into_iter().map(|h| h.join().unwrap()).collect()

@@ -120,7 +120,7 @@ pub struct CompareArgs {
     #[arg(long, value_name = "A,B,..", value_delimiter = ',')]
     pub sets: Vec<String>,
     /// Bootstrap resamples per interval.
-    #[arg(long, default_value_t = crate::stats::BOOTSTRAP_REPS, value_name = "N", allow_hyphen_values = true, value_parser = reps_arg)]
+    #[arg(long, default_value_t = pathsearch_stats::BOOTSTRAP_REPS, value_name = "N", allow_hyphen_values = true, value_parser = reps_arg)]
     pub reps: usize,
     /// Seed of the bootstrap's ChaCha8 stream.
     #[arg(long, default_value_t = 0, value_name = "SEED", allow_hyphen_values = true, value_parser = whole_u64)]

@@ -27,11 +27,11 @@
 
 use crate::arm::RunConfig;
 use crate::seed_files::read_seeds;
-use crate::stats::{
+use anyhow::{Context, Result};
+use pathsearch_stats::{
     aggregate_iqm, aggregate_mean, aggregate_median, optimality_gap, probability_of_improvement,
     score_distribution, stratified_bootstrap, stratified_independent_bootstrap,
 };
-use anyhow::{Context, Result};
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;

@@ -103,7 +103,7 @@ fn every_start_line(results: &[SeedResult]) -> Option<String> {
         .iter()
         .map(|o| o.iter().filter(|x| x.1).count() as f64 / o.len() as f64)
         .collect();
-    let (mean, std) = crate::stats::mean_std(&rates);
+    let (mean, std) = pathsearch_stats::mean_std(&rates);
     Some(format!(
         "From every valid start of the training world ({n} starts; `start_map.png` shows where): success {} over {} seeds.\n\n",
         crate::results::pm(mean, std),

@@ -160,7 +160,7 @@ pub fn map_color(rate: f64) -> RGBColor {
 /// seeded with `seed + index`): returns the line and its band. Non-finite
 /// values are left out; an x with no value is skipped.
 pub fn bootstrap_mean(per_x: &[(f64, Vec<f64>)], seed: u64) -> (Vec<Pt>, Vec<(f64, f64, f64)>) {
-    let mean = |v: &[f64]| crate::stats::mean_std(v).0;
+    let mean = |v: &[f64]| pathsearch_stats::mean_std(v).0;
     let mut line = Vec::new();
     let mut band = Vec::new();
     for (i, (x, values)) in per_x.iter().enumerate() {
@@ -168,7 +168,7 @@ pub fn bootstrap_mean(per_x: &[(f64, Vec<f64>)], seed: u64) -> (Vec<Pt>, Vec<(f6
         if v.is_empty() {
             continue;
         }
-        let (lo, hi) = crate::stats::stratified_bootstrap_ci(
+        let (lo, hi) = pathsearch_stats::stratified_bootstrap_ci(
             std::slice::from_ref(&v),
             mean,
             seed.wrapping_add(i as u64),
