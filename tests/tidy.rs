@@ -9,7 +9,8 @@
 //!   `super::` (a crate root that defines items is a node of its own);
 //! * `crate-dependency`: worldgen depends on no workspace crate (its binary
 //!   alone, behind the `cli` feature, on `pathsearch-cli`), agent only on
-//!   worldgen, bench-suite on agent, worldgen and `pathsearch-cli`, and every
+//!   worldgen, bench-suite on agent, worldgen, `pathsearch-cli` and
+//!   `pathsearch-stats` (which, like `pathsearch-cli`, depends on none), and every
 //!   dependent reads worldgen without its default (`cli`) feature;
 //! * text rules over the code (comments left out): no `std::fs` or `File::`
 //!   in agent/src, no `rayon` outside bench-suite, no `thread_rng` or
@@ -39,6 +40,7 @@ const CRATES: &[(&str, &str)] = &[
     ("agent", "agent/src"),
     ("bench-suite", "bench-suite/src"),
     ("pathsearch-cli", "cli/src"),
+    ("pathsearch-stats", "stats/src"),
     ("pathsearch-python", "python/src"),
 ];
 
@@ -49,11 +51,16 @@ const ALLOWED_DEPENDENCIES: &[(&str, &[&str], &[&str])] = &[
     ("agent/Cargo.toml", &["worldgen"], &[]),
     (
         "bench-suite/Cargo.toml",
-        &["agent", "worldgen", "pathsearch-cli"],
+        &["agent", "worldgen", "pathsearch-cli", "pathsearch-stats"],
         &[],
     ),
     ("cli/Cargo.toml", &[], &[]),
-    ("python/Cargo.toml", &["agent", "worldgen"], &[]),
+    ("stats/Cargo.toml", &[], &[]),
+    (
+        "python/Cargo.toml",
+        &["agent", "worldgen", "pathsearch-stats"],
+        &[],
+    ),
 ];
 
 /// The packages of this repository, by name.
@@ -62,6 +69,7 @@ const WORKSPACE_CRATES: &[&str] = &[
     "agent",
     "bench-suite",
     "pathsearch-cli",
+    "pathsearch-stats",
     "pathsearch-tests",
     "pathsearch-benches",
     "pathsearch-python",
