@@ -131,7 +131,17 @@ proptest! {
     fn every_start_of_a_generated_set_obeys_the_start_rule(first in 0u64..1_000_000, kind in prop_oneof![Just(Kind::OneCorner), Just(Kind::Rotated), Just(Kind::MultiCorner)], code in any::<bool>()) {
         let size = GeneratedSize { worlds: 3, starts: 5, first };
         let generator = if code && kind == Kind::MultiCorner { Generator::Code } else { Generator::Ours };
-        let set = TestSet::generated(kind, size, &WorldParams { generator, ..WorldParams::default() }).unwrap();
+        let set = match TestSet::generated(kind, size, &WorldParams { generator, ..WorldParams::default() }) {
+            Ok(set) => set,
+            // the code's generator can draw three straight worlds in a row (seed
+            // 2^63 + 418486 does): no start passes a corner, and the set is
+            // refused with the typed error, never built empty
+            Err(worldgen::testset::TestSetError::Empty { what, .. }) if code => {
+                prop_assert_eq!(what, "start");
+                return Ok(());
+            }
+            Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
+        };
         prop_assert_eq!(set.worlds.len(), 3);
         for st in &set.starts {
             let worldgen::testset::WorldSource::Spec(spec) = &set.worlds[st.world].source else { unreachable!() };
@@ -191,5 +201,26 @@ fn training_and_test_seed_ranges_are_disjoint() {
             unreachable!()
         };
         assert!(spec.seed() >= worldgen::TEST_SEED_BASE);
+    }
+}
+
+/// Regression: the three multi-corner worlds of the code's generator from
+/// held-out index 418486 on are all straight, so no start passes a corner;
+/// the set is refused with the typed `Empty` error (the property above once
+/// found this and unwrapped it).
+#[test]
+fn straight_code_worlds_give_the_typed_no_start_error() {
+    let size = GeneratedSize {
+        worlds: 3,
+        starts: 5,
+        first: 418_486,
+    };
+    let params = WorldParams {
+        generator: Generator::Code,
+        ..WorldParams::default()
+    };
+    match TestSet::generated(Kind::MultiCorner, size, &params) {
+        Err(worldgen::testset::TestSetError::Empty { what, .. }) => assert_eq!(what, "start"),
+        other => panic!("expected the no-start error, got {other:?}"),
     }
 }

@@ -5,30 +5,14 @@
 
 use bench_suite::args::Cli;
 use bench_suite::{commands, error, files};
-use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
-        Ok(cli) => cli,
-        Err(e) => {
-            use clap::error::ErrorKind;
-            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
-                // help on a closed pipe is still a success
-                let mut text = e.render().to_string();
-                if !text.ends_with('\n') {
-                    text.push('\n');
-                }
-                files::say(&text);
-                return ExitCode::SUCCESS;
-            }
-            eprintln!(
-                "bench-suite: {} (see bench-suite --help)",
-                worldgen::fsutil::one_line(&pathsearch_cli::usage_message(&e.render().to_string()))
-            );
-            return ExitCode::from(2);
-        }
-    };
+    let cli: Cli =
+        match pathsearch_cli::parse_args("bench-suite", &files::say, &worldgen::fsutil::one_line) {
+            Ok(cli) => cli,
+            Err(status) => return status,
+        };
     match commands::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -1,7 +1,9 @@
 //! What the workspace's binaries (`worldgen`, `bench-suite`) share and no
 //! library needs: files written atomically ([`write_atomic`]), the temporary
 //! files of killed writers removed ([`remove_stale_temp_files`]), and a command-line
-//! parser's rendered usage error turned into one message ([`usage_message`]).
+//! parser's rendered usage error turned into one message ([`usage_message`]),
+//! and the command line parsed with clap's help, version and usage errors
+//! handled as both binaries do ([`parse_args`]).
 //!
 //! The libraries write no files: they hand bytes to their caller, and the
 //! binaries write them through this crate.
@@ -30,6 +32,39 @@ pub fn usage_message(rendered: &str) -> String {
         "bad arguments".into()
     } else {
         parts.join(" ")
+    }
+}
+
+/// Parses the command line into `C`, or says why not and with which exit
+/// status to stop: `--help` and `--version` are printed through `say` (which
+/// treats a closed pipe as a quiet success) with status 0; a usage error is
+/// printed on stderr as one line, `PROGRAM: MESSAGE (see PROGRAM --help)`
+/// ([`usage_message`], control characters escaped by `one_line`), with
+/// status 2.
+pub fn parse_args<C: clap::Parser>(
+    program: &str,
+    say: &dyn Fn(&str),
+    one_line: &dyn Fn(&str) -> String,
+) -> Result<C, std::process::ExitCode> {
+    match C::try_parse() {
+        Ok(c) => Ok(c),
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                // help on a closed pipe is still a success
+                let mut text = e.render().to_string();
+                if !text.ends_with('\n') {
+                    text.push('\n');
+                }
+                say(&text);
+                return Err(std::process::ExitCode::SUCCESS);
+            }
+            eprintln!(
+                "{program}: {} (see {program} --help)",
+                one_line(&usage_message(&e.render().to_string()))
+            );
+            Err(std::process::ExitCode::from(2))
+        }
     }
 }
 

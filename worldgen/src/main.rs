@@ -220,26 +220,14 @@ fn parse_starts(s: &str) -> Result<u32, String> {
 }
 
 fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
-        Ok(cli) => cli,
-        Err(e) => {
-            use clap::error::ErrorKind;
-            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
-                // help on a closed pipe is still a success
-                let mut text = e.render().to_string();
-                if !text.ends_with('\n') {
-                    text.push('\n');
-                }
-                let _ = say(&text);
-                return ExitCode::SUCCESS;
-            }
-            eprintln!(
-                "worldgen: {} (see worldgen --help)",
-                worldgen::fsutil::one_line(&pathsearch_cli::usage_message(&e.render().to_string()))
-            );
-            return ExitCode::from(2);
-        }
+    let say_quietly = |text: &str| {
+        let _ = say(text);
     };
+    let cli: Cli =
+        match pathsearch_cli::parse_args("worldgen", &say_quietly, &worldgen::fsutil::one_line) {
+            Ok(cli) => cli,
+            Err(status) => return status,
+        };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
