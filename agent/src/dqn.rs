@@ -37,7 +37,7 @@ use crate::history::ActionHistory;
 use crate::net::{QNetwork, Workspace};
 use crate::network::Network;
 use crate::optim::RmsProp;
-use crate::policy::{AgentEpisodeStats, EpisodeEnd, LearnStats, Learner, Policy, Steps};
+use crate::policy::{learner_counts, EpisodeEnd, LearnStats, Learner, Policy, Steps};
 use crate::replay::{Batch, ObsCodec, Replay, Transition};
 use crate::rng;
 use crate::Error;
@@ -455,11 +455,9 @@ impl Agent {
             self.config.loss.l2_form,
         );
         self.optimizer.step(self.online.params_mut(), &self.grads);
-        self.steps.learn += 1;
         if self
             .steps
-            .learn
-            .is_multiple_of(self.config.dqn.target_update as u64)
+            .count_learning_step(self.config.dqn.target_update)
         {
             self.target.copy_from(&self.online);
         }
@@ -508,24 +506,10 @@ impl Policy for Agent {
 }
 
 impl Learner for Agent {
-    fn set_epsilon(&mut self, epsilon: f32) {
-        self.epsilon = epsilon;
-    }
+    learner_counts!();
 
     fn snapshot(&self) -> Network {
         Network::Mlp(self.online.clone())
-    }
-
-    fn take_episode_stats(&mut self) -> AgentEpisodeStats {
-        self.stats.take()
-    }
-
-    fn env_steps(&self) -> u64 {
-        self.steps.env
-    }
-
-    fn learn_steps(&self) -> u64 {
-        self.steps.learn
     }
 }
 

@@ -38,7 +38,7 @@ use crate::gru::{GruNetwork, GruWorkspace};
 use crate::history::ActionHistory;
 use crate::network::Network;
 use crate::optim::RmsProp;
-use crate::policy::{AgentEpisodeStats, EpisodeEnd, LearnStats, Learner, Policy, Steps};
+use crate::policy::{learner_counts, EpisodeEnd, LearnStats, Learner, Policy, Steps};
 use crate::rng;
 use crate::Error;
 use rand::Rng;
@@ -521,11 +521,9 @@ impl DrqnAgent {
             self.config.loss.l2_form,
         );
         self.optimizer.step(self.online.params_mut(), &self.grads);
-        self.steps.learn += 1;
         if self
             .steps
-            .learn
-            .is_multiple_of(self.config.dqn.target_update as u64)
+            .count_learning_step(self.config.dqn.target_update)
         {
             self.target.copy_from(&self.online);
         }
@@ -563,24 +561,10 @@ impl Policy for DrqnAgent {
 }
 
 impl Learner for DrqnAgent {
-    fn set_epsilon(&mut self, epsilon: f32) {
-        self.epsilon = epsilon;
-    }
+    learner_counts!();
 
     fn snapshot(&self) -> Network {
         Network::Recurrent(self.online.clone())
-    }
-
-    fn take_episode_stats(&mut self) -> AgentEpisodeStats {
-        self.stats.take()
-    }
-
-    fn env_steps(&self) -> u64 {
-        self.steps.env
-    }
-
-    fn learn_steps(&self) -> u64 {
-        self.steps.learn
     }
 }
 

@@ -109,6 +109,13 @@ impl Steps {
         })
     }
 
+    /// Counts a learning step; true when the target network is due for its
+    /// copy of the online one (every `target_update` learning steps).
+    pub(crate) fn count_learning_step(&mut self, target_update: u32) -> bool {
+        self.learn += 1;
+        self.learn.is_multiple_of(u64::from(target_update))
+    }
+
     /// The largest |v| of `values`, or the divergence error on the first value
     /// that is NaN or above `bound` in magnitude.
     pub(crate) fn check(&self, values: &[f32], bound: f32, what: &str) -> Result<f32, Error> {
@@ -128,6 +135,29 @@ fn max_abs(q: &[f32], bound: f32) -> Result<f32, f32> {
     }
     Ok(m)
 }
+
+/// The [`Learner`] methods every learner has alike, over its fields `epsilon`
+/// (f32), `steps` ([`Steps`]) and `stats` ([`LearnStats`]).
+macro_rules! learner_counts {
+    () => {
+        fn set_epsilon(&mut self, epsilon: f32) {
+            self.epsilon = epsilon;
+        }
+
+        fn take_episode_stats(&mut self) -> crate::policy::AgentEpisodeStats {
+            self.stats.take()
+        }
+
+        fn env_steps(&self) -> u64 {
+            self.steps.env
+        }
+
+        fn learn_steps(&self) -> u64 {
+            self.steps.learn
+        }
+    };
+}
+pub(crate) use learner_counts;
 
 /// What a learner gathers between two [`LearnStats::take`] calls.
 #[derive(Clone, Debug, Default)]
