@@ -215,16 +215,15 @@ pub struct EpisodeRun {
     pub outcome: Outcome,
     /// Steps taken.
     pub steps: u32,
-    /// Sum of the rewards (shaping included).
-    pub ret: f32,
 }
 
 /// The episode loop: plays one episode of `policy` in `env` from `start`,
-/// telling `record` every step.
+/// telling `record` every step and adding the rewards (shaping included) to
+/// `ret_so_far`, which starts at 0.
 ///
 /// On an error of the policy (a divergence, for a learner) the episode stops
-/// there: the error is returned with the return so far in `ret_so_far`, so that
-/// the runner can report the episode it stopped in.
+/// there: the error is returned, and `ret_so_far` holds the return so far, so
+/// that the runner can report the episode it stopped in.
 pub fn run_episode(
     policy: &mut dyn Policy,
     env: &mut Env,
@@ -252,7 +251,6 @@ pub fn run_episode(
             return Ok(EpisodeRun {
                 outcome: s.outcome,
                 steps: env.steps(),
-                ret: *ret_so_far,
             });
         }
         action = policy.step(s.reward, env.observation())?;
