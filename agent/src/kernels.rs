@@ -238,6 +238,31 @@ unsafe fn with_avx2<R>(s: x86::Avx2, f: impl FnOnce(x86::Avx2) -> R) -> R {
     f(s)
 }
 
+/// Asks the cache for every 64-byte line of `data` ahead of its use (x86-64:
+/// `prefetcht0`; a no-op elsewhere). It changes no value, only when the
+/// memory arrives: the replay's minibatch rows are random records of a buffer
+/// of tens of megabytes, and their misses, one row after another, were a fifth
+/// of a learning step.
+#[inline(always)]
+pub(crate) fn prefetch<T>(data: &[T]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let (start, bytes) = (data.as_ptr() as usize, std::mem::size_of_val(data));
+        if bytes == 0 {
+            return;
+        }
+        let (first, last) = (start & !63, (start + bytes - 1) & !63);
+        for line in (first..=last).step_by(64) {
+            // SAFETY: prefetching never faults and reads nothing into the
+            // program; SSE is part of the x86-64 baseline
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(line as *const i8) };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = data;
+}
+
 /// A vector instruction set as a zero-sized token: vectors of [`Simd::LANES`]
 /// f32 values with fused multiply-add. A token is only made where its
 /// instructions are known to run (inside a function compiled for them, after
@@ -258,8 +283,9 @@ pub(crate) trait Simd: Copy {
     /// Bit `i` set where lane `i` of `v` is not zero (NaN counts as not zero).
     fn nonzero_bits(self, v: Self::V) -> u32;
     /// Writes the lanes of `v` whose bit is set in `bits`, in lane order, to
-    /// `vals`, and their lane numbers plus `base` to `idx` (both exactly
-    /// `bits.count_ones()` long).
+    /// the start of `vals`, and their lane numbers plus `base` to the start of
+    /// `idx` (both `LANES` long; the values after the first
+    /// `bits.count_ones()` may be overwritten).
     #[inline(always)]
     fn compress(self, v: Self::V, bits: u32, base: u32, idx: &mut [u32], vals: &mut [f32]) {
         let mut lanes = [0.0f32; 16];
@@ -272,6 +298,15 @@ pub(crate) trait Simd: Copy {
             vals[k] = lanes[i as usize];
             k += 1;
             m &= m - 1;
+        }
+    }
+    /// `out[k] = table[codes[k]]` (same lengths). `small`: every code is
+    /// below 16, so the AVX-512 path looks 16 codes up with one permute.
+    #[inline(always)]
+    fn lookup(self, table: &[f32; 256], small: bool, codes: &[u8], out: &mut [f32]) {
+        let _ = small;
+        for (o, &c) in out.iter_mut().zip(codes) {
+            *o = table[c as usize];
         }
     }
     /// A vector of 4 values (the Q-values of one sample).
@@ -427,15 +462,37 @@ pub(crate) mod x86 {
         }
         #[inline(always)]
         fn compress(self, v: __m512, bits: u32, base: u32, idx: &mut [u32], vals: &mut [f32]) {
-            let n = bits.count_ones() as usize;
-            let (idx, vals) = (&mut idx[..n], &mut vals[..n]);
-            // SAFETY: AVX-512F runs (as for `splat`); the stores write exactly
-            // the `n` set lanes, and both slices hold `n` values
+            let (idx, vals) = (&mut idx[..16], &mut vals[..16]);
+            // compressed in registers and stored whole: a compressing store
+            // to memory is microcoded on Intel cores, about five times slower
+            // SAFETY: AVX-512F runs (as for `splat`); both slices hold 16 values
             unsafe {
                 let iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
                 let at = _mm512_add_epi32(iota, _mm512_set1_epi32(base as i32));
-                _mm512_mask_compressstoreu_ps(vals.as_mut_ptr(), bits as u16, v);
-                _mm512_mask_compressstoreu_epi32(idx.as_mut_ptr().cast(), bits as u16, at);
+                let m = bits as u16;
+                _mm512_storeu_ps(vals.as_mut_ptr(), _mm512_maskz_compress_ps(m, v));
+                _mm512_storeu_si512(idx.as_mut_ptr().cast(), _mm512_maskz_compress_epi32(m, at));
+            }
+        }
+        #[inline(always)]
+        fn lookup(self, table: &[f32; 256], small: bool, codes: &[u8], out: &mut [f32]) {
+            let n = out.len().min(codes.len());
+            let mut k = 0;
+            if small {
+                // SAFETY: AVX-512F runs (as for `splat`); 16 table values, and
+                // each 16 codes and outputs in bounds (`k + 16 <= n`)
+                unsafe {
+                    let t = _mm512_loadu_ps(table.as_ptr());
+                    while k + 16 <= n {
+                        let c = _mm_loadu_si128(codes[k..k + 16].as_ptr().cast());
+                        let v = _mm512_permutexvar_ps(_mm512_cvtepu8_epi32(c), t);
+                        _mm512_storeu_ps(out[k..k + 16].as_mut_ptr(), v);
+                        k += 16;
+                    }
+                }
+            }
+            for (o, &c) in out[k..n].iter_mut().zip(&codes[k..n]) {
+                *o = table[c as usize];
             }
         }
         v4_sse!();
@@ -986,30 +1043,6 @@ impl NonZeros {
         self.start.push(0);
     }
 
-    /// The lists by column of `src` (lists by row over `cols` columns, `rows`
-    /// rows): for each column, the rows where it is non-zero, ascending. (Only
-    /// the indices are transposed; the result has no values.)
-    #[inline(always)]
-    pub(crate) fn transpose_of(&mut self, src: &NonZeros, cols: usize, rows: usize) {
-        self.start.clear();
-        self.start.resize(cols + 2, 0);
-        for &c in &src.idx[..src.start[rows]] {
-            self.start[c as usize + 2] += 1;
-        }
-        for c in 2..cols + 2 {
-            self.start[c] += self.start[c - 1];
-        }
-        self.idx.resize(src.start[rows], 0);
-        for r in 0..rows {
-            for &c in src.row(r) {
-                let at = &mut self.start[c as usize + 1];
-                self.idx[*at] = r as u32;
-                *at += 1;
-            }
-        }
-        self.start.pop();
-    }
-
     /// The indices of row `s`, ascending.
     #[inline(always)]
     pub(crate) fn row(&self, s: usize) -> &[u32] {
@@ -1021,6 +1054,59 @@ impl NonZeros {
     pub(crate) fn terms(&self, s: usize) -> (&[u32], &[f32]) {
         let r = self.start[s]..self.start[s + 1];
         (&self.idx[r.clone()], &self.vals[r])
+    }
+}
+
+/// The rows where each column of a [`NonZeros`] is non-zero, as bit sets of
+/// 64 rows a word: built with one OR per listed entry and read in ascending
+/// row order. (Listing them by a counting sort instead, with its scattered
+/// writes, took a tenth of a learning step.)
+#[derive(Clone, Debug, Default)]
+pub(crate) struct ByColumn {
+    words: usize,
+    bits: Vec<u64>,
+}
+
+impl ByColumn {
+    /// The bit sets of the `cols` columns of the first `rows` rows of `src`.
+    #[inline(always)]
+    pub(crate) fn build(&mut self, src: &NonZeros, cols: usize, rows: usize) {
+        self.words = rows.div_ceil(64);
+        self.bits.clear();
+        self.bits.resize(cols * self.words, 0);
+        for r in 0..rows {
+            let (w, bit) = (r / 64, 1u64 << (r % 64));
+            for &c in src.row(r) {
+                self.bits[c as usize * self.words + w] |= bit;
+            }
+        }
+    }
+
+    /// Column `c`'s rows in ascending order into `idx`, and for each row `r`
+    /// the value `x[r * stride + c]` into `vals` (both cleared first).
+    #[inline(always)]
+    pub(crate) fn terms_into(
+        &self,
+        c: usize,
+        x: &[f32],
+        stride: usize,
+        idx: &mut Vec<u32>,
+        vals: &mut Vec<f32>,
+    ) {
+        idx.clear();
+        vals.clear();
+        for (w, &word) in self.bits[c * self.words..(c + 1) * self.words]
+            .iter()
+            .enumerate()
+        {
+            let mut m = word;
+            while m != 0 {
+                let r = w * 64 + m.trailing_zeros() as usize;
+                idx.push(r as u32);
+                vals.push(x[r * stride + c]);
+                m &= m - 1;
+            }
+        }
     }
 }
 
@@ -1038,16 +1124,19 @@ fn nonzeros_build_in<S: Simd>(s: S, nz: &mut NonZeros, x: &[f32], n: usize, batc
             let v = s.load(&row[c..]);
             let bits = s.nonzero_bits(v);
             let m = bits.count_ones() as usize;
-            s.compress(v, bits, c as u32, &mut idx[k..k + m], &mut vals[k..k + m]);
+            // `k <= row start + c` and `c + l <= n`: the `l` values fit
+            s.compress(v, bits, c as u32, &mut idx[k..k + l], &mut vals[k..k + l]);
             k += m;
             c += l;
         }
+        // the rest without a branch: every value is written at `k` and kept
+        // only if non-zero (`k` never passes this value's own position, so the
+        // write is in bounds); a branch here was mispredicted on about every
+        // row of the 4 Q-values' gradients (one non-zero among them)
         for (i, &v) in row.iter().enumerate().skip(c) {
-            if v != 0.0 {
-                idx[k] = i as u32;
-                vals[k] = v;
-                k += 1;
-            }
+            idx[k] = i as u32;
+            vals[k] = v;
+            k += (v != 0.0) as usize;
         }
         nz.start.push(k);
     }
@@ -1243,11 +1332,46 @@ mod tests {
         assert_eq!(nz.row(0), &[1, 3]);
         assert_eq!(nz.row(1), &[2]);
         assert_eq!(nz.terms(0), (&[1u32, 3][..], &[1.5f32, -2.0][..]));
-        let mut by_col = NonZeros::default();
-        by_col.transpose_of(&nz, 4, 2);
-        assert_eq!(by_col.row(1), &[0]);
-        assert_eq!(by_col.row(2), &[1]);
-        assert_eq!(by_col.row(3), &[0]);
-        assert!(by_col.row(0).is_empty());
+        let mut by_col = ByColumn::default();
+        by_col.build(&nz, 4, 2);
+        let column = |c: usize| {
+            let (mut idx, mut vals) = (Vec::new(), Vec::new());
+            by_col.terms_into(c, &x, 4, &mut idx, &mut vals);
+            (idx, vals)
+        };
+        assert_eq!(column(0), (vec![], vec![]));
+        assert_eq!(column(1), (vec![0], vec![1.5]));
+        assert_eq!(column(2), (vec![1], vec![3.0]));
+        assert_eq!(column(3), (vec![0], vec![-2.0]));
+    }
+
+    #[test]
+    fn by_column_lists_rows_in_ascending_order_across_words() {
+        // 150 rows of 3 columns: column 0 non-zero on rows divisible by 7,
+        // column 2 on every row from 60 on (across the 64-row word bound)
+        let rows = 150;
+        let mut x = vec![0.0f32; rows * 3];
+        for r in 0..rows {
+            if r % 7 == 0 {
+                x[r * 3] = r as f32 + 1.0;
+            }
+            if r >= 60 {
+                x[r * 3 + 2] = -(r as f32);
+            }
+        }
+        let mut nz = NonZeros::default();
+        nz.build_in(Scalar, &x, 3, rows);
+        let mut by_col = ByColumn::default();
+        by_col.build(&nz, 3, rows);
+        let (mut idx, mut vals) = (Vec::new(), Vec::new());
+        for c in 0..3 {
+            by_col.terms_into(c, &x, 3, &mut idx, &mut vals);
+            let want: Vec<u32> = (0..rows as u32)
+                .filter(|&r| x[r as usize * 3 + c] != 0.0)
+                .collect();
+            assert_eq!(idx, want, "column {c}");
+            let want_vals: Vec<f32> = want.iter().map(|&r| x[r as usize * 3 + c]).collect();
+            assert_eq!(vals, want_vals, "column {c}");
+        }
     }
 }

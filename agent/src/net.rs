@@ -54,7 +54,7 @@
 pub use crate::kernels::WIDE;
 use crate::kernels::{
     self, accumulate_in, accumulate_pair_in, axpy_in, dot, narrow_in, relu, relu_mask, transpose,
-    NonZeros, Simd, Start,
+    ByColumn, NonZeros, Simd, Start,
 };
 use crate::Error;
 use rand::Rng;
@@ -566,7 +566,7 @@ impl QNetwork {
                 dy,
                 nout,
             );
-            gw.fill(0.0);
+            // every row of `gw` is written below, empty sums as 0
             if l == 0 {
                 // dW[i] += x[b][i] * dy[b] over the non-zero inputs of each sample
                 let nz = &mut ws.nonzero_inputs[0];
@@ -575,17 +575,23 @@ impl QNetwork {
                     nz.build_in(simd, x, nin, batch);
                 }
                 // by input: the samples where input i is non-zero, in sample order,
-                // so that each row of dW is summed in registers
+                // so that each row of dW is summed in registers; two rows at a
+                // time, so that twice the sums are in flight
                 let by_input = &mut ws.nonzero_by_input;
-                by_input.transpose_of(nz, nin, batch);
-                for (i, row) in gw.chunks_exact_mut(nout).enumerate() {
-                    let samples = by_input.row(i);
-                    if !samples.is_empty() {
-                        let terms = samples
-                            .iter()
-                            .map(|&s| (s as usize, x[s as usize * nin + i]));
-                        accumulate_in(simd, row, Start::Zero, terms, dy, nout);
-                    }
+                by_input.build(nz, nin, batch);
+                let [(i0, v0), (i1, v1)] = &mut ws.column_terms;
+                let mut pairs = gw.chunks_exact_mut(2 * nout);
+                for (p, two) in pairs.by_ref().enumerate() {
+                    let (o0, o1) = two.split_at_mut(nout);
+                    by_input.terms_into(2 * p, x, nin, i0, v0);
+                    by_input.terms_into(2 * p + 1, x, nin, i1, v1);
+                    accumulate_pair_in(simd, o0, o1, Start::Zero, i0, v0, i1, v1, dy, nout);
+                }
+                let last = pairs.into_remainder();
+                if !last.is_empty() {
+                    by_input.terms_into(nin - 1, x, nin, i0, v0);
+                    let terms = i0.iter().zip(v0.iter()).map(|(&s, &c)| (s as usize, c));
+                    accumulate_in(simd, last, Start::Zero, terms, dy, nout);
                 }
             } else {
                 let nzd = &mut ws.nonzero_deltas;
@@ -783,8 +789,11 @@ pub struct Workspace {
     nonzero_inputs: Vec<NonZeros>,
     /// The non-zero output gradients of the layer being back-propagated.
     nonzero_deltas: NonZeros,
-    /// The first layer's non-zero inputs listed by input (the samples per input).
-    nonzero_by_input: NonZeros,
+    /// The first layer's non-zero inputs by input (the samples per input).
+    nonzero_by_input: ByColumn,
+    /// Two inputs' terms (samples and input values) for the first layer's
+    /// weight gradient.
+    column_terms: [(Vec<u32>, Vec<f32>); 2],
     /// A layer's weights transposed (`outputs x inputs`).
     weights_t: Vec<f32>,
     /// A layer's weight gradient, transposed.

@@ -9,6 +9,7 @@
 //! views: 525 bytes, 53 MB).
 
 use crate::config::{ReplayConfig, ReplayKind, Truncation};
+use crate::kernels::Simd;
 use crate::Error;
 use rand::Rng;
 
@@ -179,28 +180,37 @@ impl Store {
         self.meta.push(src.meta[j]);
     }
 
-    /// Writes record `i` into row `row` of the batch, views through `table`.
-    fn decode(
+    /// Starts loading record `i` into the cache ([`crate::kernels::prefetch`]).
+    fn prefetch(&self, i: usize) {
+        let (bs, fs) = (self.bytes_stride(), self.floats_stride());
+        crate::kernels::prefetch(&self.bytes[i * bs..(i + 1) * bs]);
+        crate::kernels::prefetch(&self.floats[i * fs..(i + 1) * fs]);
+        crate::kernels::prefetch(&self.meta[i..i + 1]);
+    }
+
+    /// Writes record `i` into row `row` of the batch, views through `table`
+    /// (`small`: every code is below 16).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn decode<S: Simd>(
         &self,
+        s: S,
         i: usize,
         row: usize,
         out: &mut Batch,
         truncation: Truncation,
         table: &[f32; 256],
+        small: bool,
     ) {
         let (ol, hl) = (self.obs_len, self.hist_len);
         let n = ol + hl;
         let b = &self.bytes[i * 2 * ol..(i + 1) * 2 * ol];
         let f = &self.floats[i * (2 * hl + 1)..(i + 1) * (2 * hl + 1)];
         let x = &mut out.x[row * n..(row + 1) * n];
-        for (v, &l) in x[..ol].iter_mut().zip(&b[..ol]) {
-            *v = table[l as usize];
-        }
+        s.lookup(table, small, &b[..ol], &mut x[..ol]);
         copy_short(&mut x[ol..], &f[..hl]);
         let x = &mut out.x_next[row * n..(row + 1) * n];
-        for (v, &l) in x[..ol].iter_mut().zip(&b[ol..]) {
-            *v = table[l as usize];
-        }
+        s.lookup(table, small, &b[ol..], &mut x[..ol]);
         copy_short(&mut x[ol..], &f[hl..2 * hl]);
         let m = self.meta[i];
         out.actions[row] = (m & 3) as usize;
@@ -283,6 +293,8 @@ pub struct Batch {
     pub rewards: Vec<f32>,
     /// True where the target is `r + gamma * V(s')`, false where it is `r`.
     pub bootstrap: Vec<bool>,
+    /// The record drawn for each row, in row order (scratch of [`Replay::sample`]).
+    picks: Vec<usize>,
 }
 
 impl Batch {
@@ -448,15 +460,33 @@ impl Replay {
         let input_len = self.other.store.obs_len + self.other.store.hist_len;
         out.fit(rows, input_len);
         let table = self.codec.table();
-        for row in 0..rows {
-            let ring = if row < from_rewarding {
+        let ring = |row: usize| {
+            if row < from_rewarding {
                 &self.rewarding
             } else {
                 &self.other
-            };
+            }
+        };
+        // all rows drawn first (the same draws in the same order), each
+        // record's cache lines requested as it is drawn, so that the misses
+        // overlap instead of coming one row after another
+        let mut picks = std::mem::take(&mut out.picks);
+        picks.clear();
+        for row in 0..rows {
+            let ring = ring(row);
             let i = rng.random_range(0..ring.len());
-            ring.store.decode(i, row, out, truncation, table);
+            ring.store.prefetch(i);
+            picks.push(i);
         }
+        let small = self.codec.values().len() <= 16;
+        crate::kernels::with_simd!(|simd| {
+            for (row, &i) in picks.iter().enumerate() {
+                ring(row)
+                    .store
+                    .decode(simd, i, row, out, truncation, table, small);
+            }
+        });
+        out.picks = picks;
         rows
     }
 }
