@@ -41,6 +41,28 @@ Examples:
     };
 }
 
+macro_rules! tune_help {
+    () => {
+        "\
+The space is JSON: config field paths (as `bench-suite show PRESET` prints
+them, keys joined by dots) and a distribution each:
+  {\"optimizer.lr\": {\"log-uniform\": [1e-5, 1e-2]},
+   \"dqn.batch_size\": {\"int-uniform\": [16, 64]},
+   \"loss.l2\": {\"uniform\": [0.0, 0.001]},
+   \"history\": {\"choice\": [\"none\", \"average:4\"]}}
+Trial t draws from ChaCha8 stream t of --search-seed. Trials are scored on the
+validation set: held-out worlds of the training kind from seeds 2^63 + 2^32 + i
+(the test set is 2^63 + i), so nothing is tuned on the test set. Resume by
+running the same command again; with --shard i/n run every shard, then the
+command again, at each rung of --method halving.
+
+Examples:
+  bench-suite tune best --space space.json --trials 20 --seeds 0..3 --out results/tune-best
+  bench-suite tune visit-trace --space space.json --trials 27 --method halving --rungs 3 --eta 3 --out results/tune-vt
+  bench-suite run --agent results/tune-best/best.json --world multi-corner"
+    };
+}
+
 /// The exit codes, stated in every `--help`.
 macro_rules! exit_status {
     () => {
@@ -96,6 +118,14 @@ pub enum Command {
     /// experiment root, from the stored seeds without training.
     #[command(after_help = concat!("Example:\n  bench-suite redraw bench-suite/runs/2026-12-16/fig1", exit_status!()))]
     Redraw(DirsArgs),
+    /// Search hyperparameters of a preset (random search or successive
+    /// halving), scoring every trial on held-out validation worlds that are
+    /// never the test set, and write the best config as a file `--agent` takes.
+    #[command(
+        after_help = concat!(tune_help!(), exit_status!()),
+        mut_arg("seeds", |a| a.default_value("0..3"))
+    )]
+    Tune(TuneArgs),
     /// Print a preset's full config as JSON (a file `--agent` accepts).
     #[command(
         after_help = concat!("Examples:\n  bench-suite show best\n  bench-suite show prop-ah --base text > prop-ah-text.json", exit_status!())
@@ -206,6 +236,61 @@ pub struct RunArgs {
     /// The options every training command takes.
     #[command(flatten)]
     pub sweep: SweepArgs,
+}
+
+/// The options of `tune`.
+#[derive(Args, Debug)]
+pub struct TuneArgs {
+    /// The preset whose config the trials vary (see `bench-suite list`).
+    pub preset: String,
+    /// The search space, a JSON file (see below).
+    #[arg(long, value_name = "SPACE.json")]
+    pub space: PathBuf,
+    /// Trials to draw, 1..=10000.
+    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = trials_arg)]
+    pub trials: usize,
+    /// `random` (every trial for the full budget) or `halving` (successive
+    /// halving over --rungs budgets, keeping the best 1/--eta at each).
+    #[arg(long, default_value = "random", value_name = "METHOD")]
+    pub method: String,
+    /// halving: budgets, 2..=8; rung k trains --episodes / eta^(rungs-1-k).
+    #[arg(long, default_value_t = 3, value_name = "R", value_parser = clap::value_parser!(u32).range(2..=8))]
+    pub rungs: u32,
+    /// halving: keep the best 1/eta of each rung, 2..=16.
+    #[arg(long, default_value_t = 3, value_name = "E", value_parser = clap::value_parser!(u32).range(2..=16))]
+    pub eta: u32,
+    /// Seed of the trials' draws.
+    #[arg(long, default_value_t = 0, value_name = "SEED", allow_hyphen_values = true, value_parser = whole_u64)]
+    pub search_seed: u64,
+    /// Training world kind (one with random worlds: its validation worlds are
+    /// held out).
+    #[arg(long, default_value = "multi-corner", value_name = "KIND")]
+    pub world: String,
+    /// `fresh` or N training worlds, as for `run`.
+    #[arg(long, default_value = "fresh", value_name = "N|fresh")]
+    pub train_worlds: String,
+    /// Validation worlds, 1..=1000 (10 starts each).
+    #[arg(long, default_value_t = 100, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub validation_worlds: u32,
+    /// The search's folder (default `results/tune-<preset>-<UTC time>/`); an
+    /// existing one of the same settings is resumed.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// The options every training command takes (`--seeds`: the seeds of
+    /// every trial, default `0..3` here).
+    #[command(flatten)]
+    pub sweep: SweepArgs,
+}
+
+/// `--trials`: 1..=[`crate::tune::MAX_TRIALS`].
+pub fn trials_arg(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if (1..=crate::tune::MAX_TRIALS).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "must be a whole number of trials in 1..={}",
+            crate::tune::MAX_TRIALS
+        )),
+    }
 }
 
 /// The options of `merge`.

@@ -1,7 +1,7 @@
 //! The subcommands: [`run`] does what the parsed command line ([`Cli`]) asks,
 //! calling the modules that do the work.
 
-use crate::args::{base_from_name, set_episodes, Cli, Command, ExperimentArgs, RunArgs};
+use crate::args::{base_from_name, set_episodes, Cli, Command, ExperimentArgs, RunArgs, TuneArgs};
 use crate::arm::{check_rerun_sets, parse_agent_arg, read_run_config_file, AgentArg, Arm};
 use crate::error::usage;
 use crate::files::utc_stamp;
@@ -9,7 +9,7 @@ use crate::redraw;
 use crate::sets::{default_sets, load_testset};
 use crate::sweep::execute;
 use crate::train_worlds::TrainWorlds;
-use crate::{compare_output, experiments, generalization, output, store};
+use crate::{compare_output, experiments, generalization, output, store, tune};
 use anyhow::{bail, Context, Result};
 use std::path::PathBuf;
 
@@ -18,6 +18,7 @@ pub fn run(cli: Cli) -> Result<()> {
     match &cli.command {
         Command::Run(a) => set_kernels(a.sweep.kernels)?,
         Command::Experiment(a) => set_kernels(a.sweep.kernels)?,
+        Command::Tune(a) => set_kernels(a.sweep.kernels)?,
         _ => {}
     }
     match cli.command {
@@ -27,6 +28,7 @@ pub fn run(cli: Cli) -> Result<()> {
             compare_output::run(&a.dirs, &a.sets, a.reps, a.seed, a.out.as_deref())
         }
         Command::Experiment(a) => experiment_cmd(a),
+        Command::Tune(a) => tune_cmd(a),
         Command::Pack(a) => store::pack(&a.dirs),
         Command::Unpack(a) => store::unpack(&a.dirs),
         Command::Redraw(a) => redraw::redraw(&a.dirs),
@@ -187,6 +189,51 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         report.skipped
     );
     Ok(())
+}
+
+/// `bench-suite tune`.
+fn tune_cmd(a: TuneArgs) -> Result<()> {
+    let base = match agent::preset(&a.preset) {
+        Ok(c) => c,
+        Err(e) => usage!("{e}"),
+    };
+    let method = match a.method.as_str() {
+        "random" => tune::Method::Random,
+        "halving" => tune::Method::Halving {
+            rungs: a.rungs,
+            eta: a.eta,
+        },
+        other => usage!("--method '{other}': use random or halving"),
+    };
+    let space = tune::Space::read(&a.space, &base)?;
+    let seeds = a.sweep.seeds.list.clone();
+    let episodes = a.sweep.episodes.unwrap_or(base.episodes);
+    let settings = tune::TuneSettings {
+        preset: a.preset.clone(),
+        space: serde_json::to_value(&space.0)?,
+        trials: a.trials,
+        method,
+        search_seed: a.search_seed,
+        world: a.world.clone(),
+        train_worlds: a.train_worlds.clone(),
+        seeds,
+        episodes,
+        validation_worlds: a.validation_worlds,
+    };
+    let out = a.out.unwrap_or_else(|| {
+        PathBuf::from("results").join(format!("tune-{}-{}", a.preset, utc_stamp()))
+    });
+    tune::tune(
+        &settings,
+        &base,
+        &space,
+        tune::TuneRun {
+            out: &out,
+            shard: a.sweep.shard,
+            threads: a.sweep.threads,
+            quiet: a.sweep.quiet,
+        },
+    )
 }
 
 /// Sets the kernel path of `--kernels` for the whole process.

@@ -89,3 +89,4 @@ pub mod sweep;
 pub mod tables;
 pub mod tidy;
 pub mod train_worlds;
+pub mod tune;
