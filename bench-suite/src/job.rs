@@ -53,9 +53,11 @@ pub fn run_job(
     let mut curve = Vec::new();
     let mut eval_error = None;
     let mut played = 0u64;
+    let mut env_steps = 0u64;
     let result = agent::train(config, &worlds, seed, None, |event| match event {
-        Event::Episode(_) => {
+        Event::Episode(stats) => {
             played += 1;
+            env_steps += u64::from(stats.steps);
             on_episodes(1);
         }
         Event::Checkpoint { checkpoint, .. } => {
@@ -70,6 +72,7 @@ pub fn run_job(
             ) {
                 Ok(evals) => curve.push(CurvePoint {
                     episode: checkpoint.episode,
+                    env_steps: Some(env_steps),
                     sets: evals.iter().map(|e| (e.set.clone(), score(e))).collect(),
                 }),
                 Err(e) => {
@@ -128,6 +131,7 @@ pub fn run_job(
     {
         curve.push(CurvePoint {
             episode: trained,
+            env_steps: Some(env_steps),
             sets: final_scores.clone(),
         });
     }
@@ -215,6 +219,7 @@ fn run_reference(arm: &Arm, r: Scripted, seed: u64) -> Result<SeedResult> {
         final_max_q: 0.0,
         curve: vec![CurvePoint {
             episode: 0,
+            env_steps: None,
             sets: final_scores.clone(),
         }],
         final_scores,

@@ -212,12 +212,45 @@ fn draw_figures(
             };
             let title = format!("{}: learning curve on {set}", summary.agent);
             let lower = (!steps.points.is_empty()).then_some(&steps);
-            plots::learning_curve(&title, &success, lower)?
+            plots::learning_curve(&title, "episode", &success, lower)?
                 .save(&dir.join("learning_curve.png"))?;
             figures.push((
                 "learning_curve.png".into(),
                 "learning curve (Fig. 4)".into(),
             ));
+            // the same success against environment steps, where every seed
+            // file records them: x is the mean over seeds at each checkpoint
+            let env: Vec<(f64, Vec<f64>)> = summary
+                .curve
+                .iter()
+                .filter(|c| &c.set == set)
+                .filter_map(|c| Some((c.env_steps_mean?, per.get(&c.episode)?.0.clone())))
+                .collect();
+            let recorded = results
+                .iter()
+                .all(|r| r.curve.iter().all(|c| c.env_steps.is_some()));
+            if recorded && !env.is_empty() {
+                let (points, band) = plots::bootstrap_mean(&env, CURVE_BOOTSTRAP_SEED);
+                let success = plots::Series {
+                    label: format!("success on {set}: mean over {n} seeds"),
+                    points,
+                    band: Some(band),
+                    band_label: Some(plots::bootstrap_label(n)),
+                    ..Default::default()
+                };
+                let title = format!("{}: success on {set} against training steps", summary.agent);
+                plots::learning_curve(
+                    &title,
+                    "environment steps (mean over seeds at each checkpoint)",
+                    &success,
+                    None,
+                )?
+                .save(&dir.join("learning_curve_env_steps.png"))?;
+                figures.push((
+                    "learning_curve_env_steps.png".into(),
+                    "success against environment steps".into(),
+                ));
+            }
         }
     }
     // Fig. 5: the lowest seed's example episode

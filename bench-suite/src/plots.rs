@@ -257,7 +257,12 @@ pub type Pt = (f64, f64);
 /// `Err`; a single point is drawn as a dot; a single x value gets an x range
 /// of ± 0.5 (or ± 10 %) around it; values beyond an axis are drawn at its
 /// edge.
-pub fn learning_curve(title: &str, success: &Series, steps: Option<&Series>) -> Result<Figure> {
+pub fn learning_curve(
+    title: &str,
+    x_label: &str,
+    success: &Series,
+    steps: Option<&Series>,
+) -> Result<Figure> {
     let top = Prepared::new(success, &|_| true);
     ensure!(
         !top.is_empty(),
@@ -284,7 +289,7 @@ pub fn learning_curve(title: &str, success: &Series, steps: Option<&Series>) -> 
         items.extend(legend_items(s, 1, p));
     }
     let top_chart = LineChart {
-        x_label: if bottom.is_some() { "" } else { "episode" },
+        x_label: if bottom.is_some() { "" } else { x_label },
         y_label: "success",
         y: (0.0, 1.0),
         series: vec![(top.limited((0.0, 1.0)), line_color(0), Stroke::Solid)],
@@ -297,7 +302,7 @@ pub fn learning_curve(title: &str, success: &Series, steps: Option<&Series>) -> 
             let (lo, hi) = p.y_extent().context("learning_curve: no finite steps")?;
             let y = zero_based_axis(lo, hi)?;
             Some(LineChart {
-                x_label: "episode",
+                x_label,
                 y_label: "steps",
                 y,
                 series: vec![(p.limited(y), line_color(1), Stroke::Solid)],
@@ -1685,7 +1690,7 @@ mod tests {
     #[test]
     fn learning_curve_has_two_panels_bands_and_labelled_legend() {
         let (left, right) = curves();
-        let fig = learning_curve("best agent", &left, Some(&right)).unwrap();
+        let fig = learning_curve("best agent", "episode", &left, Some(&right)).unwrap();
         let img = check_figure(
             &fig,
             CURVE_SIZE,
@@ -1715,19 +1720,19 @@ mod tests {
             "steps panel below"
         );
         // without steps: one panel of the chart size
-        let one = learning_curve("", &left, None).unwrap();
+        let one = learning_curve("", "episode", &left, None).unwrap();
         check_figure(&one, CHART_SIZE, &["episode"]);
     }
 
     #[test]
     fn learning_curve_degenerate_inputs() {
         let empty = series("e", vec![]);
-        assert!(learning_curve("t", &empty, None).is_err());
+        assert!(learning_curve("t", "episode", &empty, None).is_err());
         let nan = series("n", vec![(0.0, f64::NAN), (1.0, f64::NAN)]);
-        assert!(learning_curve("t", &nan, None).is_err());
+        assert!(learning_curve("t", "episode", &nan, None).is_err());
         let one = series("one", vec![(5.0, 0.5)]);
-        assert!(learning_curve("t", &one, Some(&empty)).is_err());
-        let img = decode(&learning_curve("t", &one, Some(&one)).unwrap());
+        assert!(learning_curve("t", "episode", &one, Some(&empty)).is_err());
+        let img = decode(&learning_curve("t", "episode", &one, Some(&one)).unwrap());
         assert!(
             count(&img, line_color(0), 10) > 10,
             "a single point is a dot"
@@ -1741,16 +1746,16 @@ mod tests {
                 (2.0, 1e300),
             ],
         );
-        learning_curve("t", &wild, Some(&wild)).unwrap();
+        learning_curve("t", "episode", &wild, Some(&wild)).unwrap();
         let huge = series("huge", vec![(-f64::MAX, 0.5), (f64::MAX, 0.5)]);
-        assert!(learning_curve("t", &huge, None).is_err());
+        assert!(learning_curve("t", "episode", &huge, None).is_err());
     }
 
     #[test]
     fn figures_are_the_same_bytes_twice() {
         let (left, right) = curves();
-        let a = learning_curve("t", &left, Some(&right)).unwrap();
-        let b = learning_curve("t", &left, Some(&right)).unwrap();
+        let a = learning_curve("t", "episode", &left, Some(&right)).unwrap();
+        let b = learning_curve("t", "episode", &left, Some(&right)).unwrap();
         assert_eq!(a.svg, b.svg);
         assert_eq!(a.png, b.png);
         let world = line_world();

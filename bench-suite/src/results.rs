@@ -21,6 +21,10 @@ use std::collections::BTreeMap;
 pub struct CurvePoint {
     /// Episodes trained when evaluated.
     pub episode: u32,
+    /// Environment steps trained when evaluated (absent in seed files written
+    /// before it was recorded, and for reference policies).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub env_steps: Option<u64>,
     /// Score per test set name.
     pub sets: BTreeMap<String, SetScore>,
 }
@@ -200,6 +204,10 @@ pub struct CurveSummary {
     pub success_std: f64,
     /// Mean over seeds of the mean steps of successful episodes (`null` if none).
     pub steps_mean: Option<f64>,
+    /// Mean over seeds of the environment steps trained at this checkpoint
+    /// (absent when no seed file records them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub env_steps_mean: Option<f64>,
 }
 
 impl Summary {
@@ -216,19 +224,21 @@ impl Summary {
             sets.insert(name.clone(), SetSummary::from_scores(scores));
         }
         let max_q: Vec<f64> = results.iter().map(|r| r.final_max_q).collect();
-        let mut points: BTreeMap<(u32, String), (Vec<f64>, Vec<f64>)> = BTreeMap::new();
+        type Point = (Vec<f64>, Vec<f64>, Vec<f64>);
+        let mut points: BTreeMap<(u32, String), Point> = BTreeMap::new();
         for r in &results {
             for c in &r.curve {
                 for (set, sc) in &c.sets {
                     let e = points.entry((c.episode, set.clone())).or_default();
                     e.0.push(sc.success);
                     e.1.extend(sc.steps_success);
+                    e.2.extend(c.env_steps.map(|s| s as f64));
                 }
             }
         }
         let curve = points
             .into_iter()
-            .map(|((episode, set), (succ, steps))| {
+            .map(|((episode, set), (succ, steps, env))| {
                 let (m, sd) = mean_std(&succ);
                 CurveSummary {
                     episode,
@@ -236,6 +246,7 @@ impl Summary {
                     success_mean: m,
                     success_std: sd,
                     steps_mean: (!steps.is_empty()).then(|| mean_std(&steps).0),
+                    env_steps_mean: (!env.is_empty()).then(|| mean_std(&env).0),
                 }
             })
             .collect();

@@ -203,7 +203,7 @@ mod tests {
         ) {
             use serde_json::Value;
             let mut r = seed(3, 0.5, Some(12.0));
-            r.curve.push(CurvePoint { episode: 100, sets: r.final_scores.clone() });
+            r.curve.push(CurvePoint { episode: 100, env_steps: None, sets: r.final_scores.clone() });
             let mut v = serde_json::to_value(&r).unwrap();
             for (k1, k2, which) in edits {
                 let new = [
@@ -251,6 +251,7 @@ mod tests {
         r.env_steps = 500 + 125 + 21;
         r.curve = vec![CurvePoint {
             episode: 20,
+            env_steps: None,
             sets: r.final_scores.clone(),
         }];
         r
