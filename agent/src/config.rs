@@ -46,6 +46,15 @@ pub struct Config {
     /// reckoning; a move never fails, since leaving the map ends the episode), so
     /// it needs no knowledge of the world. Default off.
     pub visit_trace: bool,
+    /// A seen map (our addition for aliasing, not in the report): an
+    /// egocentric map of what the agent has seen in this episode, `size x size`
+    /// cells per channel around it, after the history features and the visit
+    /// trace in the network input (see [`SeenMapConfig`]). Computed by the agent
+    /// from its own views and moves (dead reckoning), never from the world.
+    /// `None` (default, and when the field is missing from JSON; it is then
+    /// also left out of the JSON written): no seen map.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seen_map: Option<SeenMapConfig>,
     /// How an episode picks its training world when `train` is given several.
     pub world_order: WorldOrder,
     /// Exploration schedule during training.
@@ -81,6 +90,7 @@ impl Default for Config {
             history: History::Average(4),
             history_storage: HistoryStorage::True,
             visit_trace: false,
+            seen_map: None,
             world_order: WorldOrder::Uniform,
             epsilon: EpsilonSchedule::default(),
             episodes: 1000,
@@ -127,6 +137,63 @@ impl Default for NetworkConfig {
             conv: Vec::new(),
             recurrent: None,
         }
+    }
+}
+
+/// The seen map of [`Config::seen_map`]: every cell the agent has had in view
+/// in this episode, in a window of `size x size` cells centred on the agent
+/// (row-major, `y` down, like the view), one channel after another in the order
+/// pixels, seen, visits (channels switched off are left out).
+///
+/// Positions are by dead reckoning: the start is (0, 0) and each action moves
+/// the agent one cell (a move never fails, since leaving the map ends the
+/// episode). Every cell seen in the episode is kept, also once it has left the
+/// window, and comes back when the agent returns; a new episode forgets them
+/// all. Replay stores each cell as one byte (see [`crate::Replay`]).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct SeenMapConfig {
+    /// Side of the window, in cells (pixels of the world): odd, at least the
+    /// view (`env.view`) and at most [`MAX_SEEN_MAP`] (default 15).
+    pub size: u32,
+    /// The pixel channel: the value last seen at each cell (the observation's
+    /// value, so on the config's observation scale), 0 where nothing was seen
+    /// (default true).
+    pub pixels: bool,
+    /// The seen channel: 1 where the cell has been in view in this episode, 0
+    /// elsewhere, so that seen background and unseen cells differ (default true).
+    pub seen: bool,
+    /// The visit channel: 1 where the agent has stood in this episode (the
+    /// current cell included), 0 elsewhere; the visit trace of
+    /// [`Config::visit_trace`] over the map's window (default true).
+    pub visits: bool,
+}
+
+impl Default for SeenMapConfig {
+    fn default() -> Self {
+        SeenMapConfig {
+            size: 15,
+            pixels: true,
+            seen: true,
+            visits: true,
+        }
+    }
+}
+
+impl SeenMapConfig {
+    /// Number of channels switched on (0 to 3).
+    pub fn channels(&self) -> usize {
+        self.pixels as usize + self.seen as usize + self.visits as usize
+    }
+
+    /// Number of network inputs: `channels() * size * size`.
+    pub fn len(&self) -> usize {
+        self.channels() * (self.size as usize).pow(2)
+    }
+
+    /// True when the map adds no input (no channel switched on).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
 }
 
@@ -605,6 +672,9 @@ pub const MAX_EPISODES: u32 = 10_000_000;
 pub const MAX_VIEW: u32 = 63;
 /// The longest episode (steps).
 pub const MAX_STEPS: u32 = 1_000_000;
+/// The widest seen map (`seen_map.size`, cells per side; 3 x 127 x 127 = 48 387
+/// inputs with every channel).
+pub const MAX_SEEN_MAP: u32 = 127;
 
 impl Config {
     /// Parses a JSON config (unknown fields refused, missing ones defaulted) and
@@ -636,10 +706,16 @@ impl Config {
             }
     }
 
+    /// Length of the seen-map part of the network input (0 without
+    /// [`Config::seen_map`]): [`SeenMapConfig::len`].
+    pub fn seen_map_len(&self) -> usize {
+        self.seen_map.as_ref().map_or(0, SeenMapConfig::len)
+    }
+
     /// Number of network inputs: view pixels, then history features, then the
-    /// visit trace (if on).
+    /// visit trace (if on), then the seen map (if on).
     pub fn input_len(&self) -> usize {
-        self.observation_len() + self.memory_len()
+        self.observation_len() + self.memory_len() + self.seen_map_len()
     }
 
     /// The network's convolutional front-end ([`FrontEnd::none`] when
@@ -795,6 +871,21 @@ impl Config {
                 "env.max_steps must be in 1..={MAX_STEPS}"
             )));
         }
+        if let Some(m) = &self.seen_map {
+            if m.size.is_multiple_of(2) || m.size < self.env.view || m.size > MAX_SEEN_MAP {
+                return Err(Error::SeenMapSize {
+                    size: m.size,
+                    view: self.env.view,
+                    max: MAX_SEEN_MAP,
+                });
+            }
+            if m.channels() == 0 {
+                return err("seen_map: at least one of pixels, seen and visits must be on");
+            }
+            if self.network.recurrent.is_some() {
+                return err("seen_map is not implemented for network.recurrent");
+            }
+        }
         if !unit(self.eval_epsilon) {
             return err("eval_epsilon must be in [0, 1]");
         }
@@ -934,5 +1025,72 @@ mod tests {
         assert_eq!(c.layer_sizes()[0], 8 + 16);
         c.env.view = 1;
         assert!(c.validate().is_err());
+    }
+
+    #[test]
+    fn seen_map_size_must_be_odd_at_least_the_view_and_at_most_the_limit() {
+        // (size, view) -> refused with the typed error, or accepted
+        let check = |size: u32, view: u32, ok: bool| {
+            let json = format!(r#"{{"seen_map": {{"size": {size}}}, "env": {{"view": {view}}}}}"#);
+            match Config::from_json(&json) {
+                Ok(c) => {
+                    assert!(ok, "{json} was accepted");
+                    assert_eq!(c.seen_map_len(), 3 * (size * size) as usize);
+                    assert_eq!(
+                        c.input_len(),
+                        (view * view) as usize + 16 + c.seen_map_len()
+                    );
+                }
+                Err(e) => {
+                    assert!(!ok, "{json}: {e}");
+                    assert_eq!(
+                        e,
+                        Error::SeenMapSize {
+                            size,
+                            view,
+                            max: MAX_SEEN_MAP
+                        },
+                        "{json}"
+                    );
+                    assert!(e.to_string().contains("seen_map.size"), "{e}");
+                }
+            }
+        };
+        check(15, 7, true);
+        check(7, 7, true);
+        check(MAX_SEEN_MAP, 7, true);
+        check(3, 3, true);
+        check(14, 7, false);
+        check(5, 7, false);
+        check(0, 7, false);
+        check(MAX_SEEN_MAP + 2, 7, false);
+        check(13, 15, false);
+        // a missing field is the default, 15 with all three channels
+        let c = Config::from_json(r#"{"seen_map": {}}"#).unwrap();
+        assert_eq!(c.seen_map, Some(SeenMapConfig::default()));
+        assert_eq!(c.seen_map_len(), 675);
+        // channels: each can be left out, not all
+        let c = Config::from_json(r#"{"seen_map": {"size": 9, "pixels": false}}"#).unwrap();
+        assert_eq!(c.seen_map_len(), 2 * 81);
+        let e =
+            Config::from_json(r#"{"seen_map": {"pixels": false, "seen": false, "visits": false}}"#)
+                .unwrap_err();
+        assert!(
+            matches!(&e, Error::Config(m) if m.contains("seen_map")),
+            "{e}"
+        );
+        // not with the recurrent network; unknown fields refused
+        let e = Config::from_json(r#"{"seen_map": {}, "network": {"recurrent": {}}}"#).unwrap_err();
+        assert!(
+            matches!(&e, Error::Config(m) if m.contains("seen_map")),
+            "{e}"
+        );
+        assert!(matches!(
+            Config::from_json(r#"{"seen_map": {"size": 15, "grid": 64}}"#).unwrap_err(),
+            Error::ConfigJson(_)
+        ));
+        // without one: no field in the JSON, no inputs
+        assert!(!Config::default().to_json().contains("seen_map"));
+        assert_eq!(Config::default().seen_map_len(), 0);
     }
 }

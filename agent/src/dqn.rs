@@ -86,8 +86,12 @@ pub struct Agent {
     epsilon: f32,
     in_episode: bool,
     last_action: usize,
+    /// Seen-map inputs ([`Config::seen_map_len`]; 0 without a seen map).
+    map_len: usize,
+    /// The codes of `s`: its view, then its seen map.
     cur_obs: Vec<u8>,
     cur_hist: Vec<f32>,
+    /// The codes of `s'`, as `cur_obs`.
     next_obs: Vec<u8>,
     /// The memory stored for `s'` (the history's, or zeros for a terminal `s'`
     /// under [`HistoryStorage::Code`]).
@@ -217,10 +221,11 @@ impl Agent {
         }
         let obs_len = config.observation_len();
         let hist_len = config.memory_len();
+        let map_len = config.seen_map_len();
         let b = config.dqn.batch_size;
         Ok(Agent {
             optimizer: RmsProp::new(&config.optimizer, network.params().len()),
-            replay: Replay::new(&config.replay, obs_len, hist_len),
+            replay: Replay::with_seen_map(&config.replay, obs_len, hist_len, map_len),
             history: ActionHistory::for_config(config),
             eps_rng: rng::stream(seed, rng::EPSILON),
             action_rng: rng::stream(seed, rng::ACTION),
@@ -228,11 +233,12 @@ impl Agent {
             epsilon: 1.0,
             in_episode: false,
             last_action: 0,
-            cur_obs: vec![0; obs_len],
+            map_len,
+            cur_obs: vec![0; obs_len + map_len],
             cur_hist: vec![0.0; hist_len],
-            next_obs: vec![0; obs_len],
+            next_obs: vec![0; obs_len + map_len],
             next_hist: vec![0.0; hist_len],
-            input: vec![0.0; obs_len + hist_len],
+            input: vec![0.0; obs_len + hist_len + map_len],
             steps: Steps::default(),
             ws_act: Workspace::new(&sizes, 1),
             ws_online: Workspace::new(&sizes, b),
@@ -243,7 +249,7 @@ impl Agent {
             d_out: vec![0.0; b * Action::COUNT],
             targets: vec![0.0; b],
             stats: LearnStats::default(),
-            pending: NStep::new(config.dqn.n_step as usize, obs_len, hist_len),
+            pending: NStep::new(config.dqn.n_step as usize, obs_len + map_len, hist_len),
             target: network.clone(),
             online: network,
             config: config.clone(),
@@ -276,20 +282,25 @@ impl Agent {
             self.obs_len,
             &mut self.next_obs,
         )?;
+        self.history.see(obs);
+        self.encode_seen_map(false);
         let end_ = end.unwrap_or(EpisodeEnd {
             terminated: false,
             truncated: false,
             reached_target: false,
         });
-        self.next_hist.copy_from_slice(self.history.features());
+        let hl = self.next_hist.len();
+        self.next_hist
+            .copy_from_slice(&self.history.features()[..hl]);
         let code = self.config.history_storage == HistoryStorage::Code;
         let hf = self.config.history.features();
         if code {
             // the code stores the history after the action for s as well
             self.cur_hist[..hf].copy_from_slice(&self.next_hist[..hf]);
             if end_.terminated {
-                // a terminal s' is stored as zeros, view and history
-                self.next_obs.fill(0);
+                // a terminal s' is stored as zeros, view and history (the
+                // trace and the seen map are kept, as under `true`)
+                self.next_obs[..self.obs_len].fill(0);
                 self.next_hist[..hf].fill(0.0);
             }
         }
@@ -351,8 +362,11 @@ impl Agent {
         let a = if explore {
             self.action_rng.random_range(0..Action::COUNT)
         } else {
-            self.input[..self.obs_len].copy_from_slice(obs);
-            self.input[self.obs_len..].copy_from_slice(&self.cur_hist);
+            let (ol, hl) = (self.obs_len, self.cur_hist.len());
+            self.input[..ol].copy_from_slice(obs);
+            self.input[ol..ol + hl].copy_from_slice(&self.cur_hist);
+            // the seen map: the history's own, current for this state
+            self.input[ol + hl..].copy_from_slice(&self.history.features()[hl..]);
             let mut q = [0.0f32; Action::COUNT];
             self.online.q_values(&self.input, &mut self.ws_act, &mut q);
             self.check_q(&q)?;
@@ -362,6 +376,26 @@ impl Agent {
         let action = Action::from_index(a);
         self.history.push(action);
         Ok(action)
+    }
+
+    /// Codes the seen map of the current state (the history's, after its last
+    /// [`ActionHistory::see`]) into the map part of `cur_obs` (`current`) or
+    /// `next_obs`. Its values are views' values (met by the codec already) and
+    /// 0 or 1, so coding cannot fail.
+    fn encode_seen_map(&mut self, current: bool) {
+        if self.map_len == 0 {
+            return;
+        }
+        let hl = self.cur_hist.len();
+        let out = if current {
+            &mut self.cur_obs
+        } else {
+            &mut self.next_obs
+        };
+        self.replay
+            .codec_mut()
+            .encode(&self.history.features()[hl..], &mut out[self.obs_len..])
+            .expect("seen-map values are view values, 0 or 1");
     }
 
     /// Updates the |Q| statistic; errors on a non-finite or too large value.
@@ -484,7 +518,11 @@ impl Policy for Agent {
             self.obs_len,
             &mut self.cur_obs,
         )?;
-        self.cur_hist.copy_from_slice(self.history.features());
+        self.history.see(obs);
+        self.encode_seen_map(true);
+        let hl = self.cur_hist.len();
+        self.cur_hist
+            .copy_from_slice(&self.history.features()[..hl]);
         self.in_episode = true;
         self.act(obs)
     }
@@ -493,7 +531,9 @@ impl Policy for Agent {
     fn step(&mut self, reward: f32, obs: &[f32]) -> Result<Action, Error> {
         self.observe(reward, obs, None)?;
         std::mem::swap(&mut self.cur_obs, &mut self.next_obs);
-        self.cur_hist.copy_from_slice(self.history.features());
+        let hl = self.cur_hist.len();
+        self.cur_hist
+            .copy_from_slice(&self.history.features()[..hl]);
         self.act(obs)
     }
 
@@ -802,6 +842,83 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// The preset `seen-map` with uniform replay (transitions stored at once),
+    /// no learning, and views of one path pixel at `t` (so the view tells
+    /// the state) and image-max levels (150/255) at `t + 1` and `2 t`.
+    fn seen_map_view(t: usize) -> Vec<f32> {
+        let mut v = vec![0.0f32; 49];
+        v[(2 * t) % 49] = 150.0 / 255.0;
+        v[(t + 1) % 49] = 1.0;
+        v[t] = 0.5;
+        v
+    }
+
+    #[test]
+    fn stored_seen_maps_decode_to_the_maps_the_agent_acted_on() {
+        for kind in [ReplayKind::Uniform, ReplayKind::Proportional] {
+            let mut c = crate::preset("seen-map").unwrap();
+            c.replay.kind = kind;
+            // full batches from the one section filled
+            c.replay.shrink_batches = false;
+            c.dqn.learning_starts = 1_000_000;
+            let steps = 30;
+            let mut agent = Agent::new(&c, 4).unwrap();
+            assert_eq!(agent.network().sizes(), &[49 + 16 + 675, 64, 4]);
+            assert_eq!(agent.network().input_len(), c.input_len());
+            let mut actions = vec![agent.begin_episode(&seen_map_view(0)).unwrap()];
+            for t in 1..steps {
+                actions.push(agent.step(0.0, &seen_map_view(t)).unwrap());
+            }
+            let end = EpisodeEnd {
+                terminated: false,
+                truncated: true,
+                reached_target: false,
+            };
+            agent.end_episode(0.0, &seen_map_view(steps), end).unwrap();
+            assert_eq!(agent.replay().len(), steps);
+            // 2 x (49 + 675) codes, 2 x 16 + 1 floats and a byte per transition
+            assert_eq!(agent.replay().stored_bytes(), steps * 1581);
+            // the same views and actions through a memory of its own
+            let mut h = ActionHistory::for_config(&c);
+            h.see(&seen_map_view(0));
+            let mut features = vec![h.features().to_vec()];
+            for (t, &a) in actions.iter().enumerate() {
+                h.push(a);
+                h.see(&seen_map_view(t + 1));
+                features.push(h.features().to_vec());
+            }
+            let bits = |x: &[f32]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_ne!(features[1][16..], features[steps][16..]);
+            let n = c.input_len();
+            let mut batch = Batch::default();
+            let mut r = rng::stream(1, 9);
+            let mut drawn = std::collections::BTreeSet::new();
+            for _ in 0..20 {
+                assert_eq!(
+                    agent
+                        .replay
+                        .sample(32, &mut r, &mut batch, Truncation::Bootstrap),
+                    32
+                );
+                for i in 0..32 {
+                    let x = &batch.x[i * n..(i + 1) * n];
+                    let xn = &batch.x_next[i * n..(i + 1) * n];
+                    let t = x[..49].iter().position(|&v| v == 0.5).unwrap();
+                    assert_eq!(bits(&x[..49]), bits(&seen_map_view(t)), "{kind:?} t {t}");
+                    // the seen map after the history, s and s', bit for bit
+                    assert_eq!(bits(&x[65..]), bits(&features[t][16..]), "{kind:?} t {t}");
+                    assert_eq!(
+                        bits(&xn[65..]),
+                        bits(&features[t + 1][16..]),
+                        "{kind:?} t {t}"
+                    );
+                    drawn.insert(t);
+                }
+            }
+            assert!(drawn.len() > steps / 2, "{kind:?}: {drawn:?}");
         }
     }
 

@@ -21,6 +21,16 @@ pub enum Error {
     /// A configuration value is out of its range (the message names the field).
     #[error("invalid config: {0}")]
     Config(String),
+    /// `seen_map.size` is even, smaller than the view or larger than the limit.
+    #[error("invalid config: seen_map.size {size} must be odd, at least env.view ({view}) and at most {max}")]
+    SeenMapSize {
+        /// The size asked for, in cells.
+        size: u32,
+        /// The config's view, in cells.
+        view: u32,
+        /// The largest size accepted ([`crate::MAX_SEEN_MAP`]).
+        max: u32,
+    },
     /// A configuration could not be parsed from JSON.
     #[error("config JSON: {0}")]
     ConfigJson(String),

@@ -141,6 +141,7 @@ impl Evaluator {
             env.reset(st.point())?;
             let mut history = self.history.clone();
             history.reset();
+            history.see(env.observation());
             lanes.push(Lane {
                 env,
                 history,
@@ -300,7 +301,8 @@ impl StepRecord for EvalEpisode {
 
 /// A trained network acting in the task without learning: epsilon-greedy on
 /// its Q-values (the explore draw, then the random action when exploring, both
-/// from its stream), with the config's action history and, for a recurrent
+/// from its stream), with the config's action history (and visit trace and
+/// seen map, if on) and, for a recurrent
 /// network, the hidden state carried through the episode from zero.
 #[derive(Clone, Debug)]
 pub struct NetworkPolicy<'n> {
@@ -339,6 +341,7 @@ impl<'n> NetworkPolicy<'n> {
     }
 
     fn act(&mut self, obs: &[f32]) -> Action {
+        self.history.see(obs);
         self.input.clear();
         self.input.extend_from_slice(obs);
         self.input.extend_from_slice(self.history.features());
@@ -401,6 +404,7 @@ impl Lane {
         let action = epsilon_greedy(&mut self.rng, &q, epsilon);
         self.history.push(action);
         let s = self.env.step(action);
+        self.history.see(self.env.observation());
         self.episode.record(action, Some(q), self.env.position());
         if s.done() {
             self.episode.finish(s.outcome, self.env.steps());

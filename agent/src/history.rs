@@ -1,8 +1,10 @@
 //! [`ActionHistory`]: the agent's memory of its own moves in an episode: the
 //! running state of a [`History`] function (II-B) and, optionally, the visit
-//! trace ([`crate::Config::visit_trace`]).
+//! trace ([`crate::Config::visit_trace`]) and the seen map
+//! ([`crate::Config::seen_map`], which also remembers the views it is shown).
 
 use crate::config::{Config, History};
+use crate::seen::SeenMap;
 use worldgen::task::Action;
 
 /// Side of the square grid of visit stamps; positions are taken modulo this, so
@@ -83,8 +85,14 @@ impl Trace {
 ///
 /// Layout: the history function's rows of 4 values (Up, Down, Left, Right), row 0
 /// first, then, with a visit trace, `view * view` cells (1 = visited in this
-/// episode). The history part is all zeros after [`ActionHistory::reset`], i.e.
-/// before an episode's first action; the trace then marks the start cell only.
+/// episode), then, with a seen map, its channels
+/// ([`crate::SeenMapConfig`]). The history part is all zeros after
+/// [`ActionHistory::reset`], i.e. before an episode's first action; the trace
+/// then marks the start cell only.
+///
+/// A seen map also needs the views: call [`ActionHistory::see`] with the
+/// observation after [`ActionHistory::reset`] and after every
+/// [`ActionHistory::push`] (without a seen map it does nothing).
 #[derive(Clone, Debug)]
 pub struct ActionHistory {
     kind: History,
@@ -92,6 +100,7 @@ pub struct ActionHistory {
     counts: [u32; Action::COUNT],
     taken: u32,
     trace: Option<Trace>,
+    seen: Option<SeenMap>,
 }
 
 impl ActionHistory {
@@ -103,18 +112,26 @@ impl ActionHistory {
             counts: [0; Action::COUNT],
             taken: 0,
             trace: None,
+            seen: None,
         }
     }
 
     /// The memory a config asks for: its history function and, if
-    /// `config.visit_trace`, a trace of the view's size. Call
-    /// [`ActionHistory::reset`] before the first episode.
+    /// `config.visit_trace`, a trace of the view's size, and, if
+    /// `config.seen_map`, a seen map. Call [`ActionHistory::reset`] before the
+    /// first episode.
     pub fn for_config(config: &Config) -> ActionHistory {
         let mut h = ActionHistory::new(config.history);
         if config.visit_trace {
             let view = config.env.view as usize;
-            h.features.resize(config.memory_len(), 0.0);
             h.trace = Some(Trace::new(view));
+        }
+        if let Some(m) = &config.seen_map {
+            h.seen = Some(SeenMap::new(m, config.env.view));
+        }
+        if h.trace.is_some() || h.seen.is_some() {
+            h.features
+                .resize(config.memory_len() + config.seen_map_len(), 0.0);
             h.reset();
         }
         h
@@ -131,9 +148,28 @@ impl ActionHistory {
         self.counts = [0; Action::COUNT];
         self.taken = 0;
         let n = self.kind.features();
+        let mut k = n;
         if let Some(t) = &mut self.trace {
             t.reset();
-            t.write(&mut self.features[n..]);
+            k += t.view * t.view;
+            t.write(&mut self.features[n..k]);
+        }
+        if let Some(s) = &mut self.seen {
+            s.reset();
+            s.write(&mut self.features[k..]);
+        }
+    }
+
+    /// Records the observation `obs` (`view * view` values) of the current
+    /// position in the seen map, if there is one: call it after
+    /// [`ActionHistory::reset`] with the episode's first observation and after
+    /// each [`ActionHistory::push`] with the observation the action led to.
+    /// Without a seen map it does nothing.
+    pub fn see(&mut self, obs: &[f32]) {
+        if let Some(s) = &mut self.seen {
+            s.see(obs);
+            let k = self.features.len() - s.len();
+            s.write(&mut self.features[k..]);
         }
     }
 
@@ -176,13 +212,20 @@ impl ActionHistory {
                 f[a] = 1.0;
             }
         }
+        let mut k = n;
         if let Some(t) = &mut self.trace {
             t.step(action);
-            t.write(&mut self.features[n..]);
+            k += t.view * t.view;
+            t.write(&mut self.features[n..k]);
+        }
+        if let Some(s) = &mut self.seen {
+            s.step(action);
+            s.write(&mut self.features[k..]);
         }
     }
 
-    /// The current features (`Config::memory_len()` values: history, then trace).
+    /// The current features (`Config::memory_len() + Config::seen_map_len()`
+    /// values: history, then trace, then seen map).
     pub fn features(&self) -> &[f32] {
         &self.features
     }
@@ -471,5 +514,281 @@ mod tests {
                 }
             }
         }
+    }
+
+    fn mapped(size: u32, view: u32) -> ActionHistory {
+        let c = Config {
+            history: History::None,
+            seen_map: Some(crate::SeenMapConfig {
+                size,
+                ..Default::default()
+            }),
+            env: worldgen::task::EnvConfig {
+                view,
+                ..Default::default()
+            },
+            ..Config::default()
+        };
+        ActionHistory::for_config(&c)
+    }
+
+    /// The seen map's three channels as pictures, top row first: pixels
+    /// ('.' 0, else the digit of 10 x value), seen ('#' 1) and visits ('#' 1).
+    fn map_picture(h: &ActionHistory, size: usize) -> [Vec<String>; 3] {
+        let m = &h.features()[h.features().len() - 3 * size * size..];
+        let rows = |ch: &[f32], f: &dyn Fn(f32) -> char| -> Vec<String> {
+            ch.chunks(size)
+                .map(|r| r.iter().map(|&v| f(v)).collect())
+                .collect()
+        };
+        let n = size * size;
+        let digit = |v: f32| {
+            if v == 0.0 {
+                '.'
+            } else {
+                char::from_digit((v * 10.0) as u32, 10).unwrap()
+            }
+        };
+        let flag = |v: f32| if v == 1.0 { '#' } else { '.' };
+        [
+            rows(&m[..n], &digit),
+            rows(&m[n..2 * n], &flag),
+            rows(&m[2 * n..], &flag),
+        ]
+    }
+
+    /// A 3 x 3 view whose cells are 0.1 .. 0.9, row-major.
+    fn ramp() -> Vec<f32> {
+        (1..=9).map(|k| k as f32 / 10.0).collect()
+    }
+
+    #[test]
+    fn seen_map_places_each_view_around_the_agent_and_keeps_what_left_the_window() {
+        let mut h = mapped(5, 3);
+        assert_eq!(h.features().len(), 3 * 25);
+        // before the first view: nothing seen, the start visited
+        let [p, s, v] = map_picture(&h, 5);
+        assert_eq!(p, [".....", ".....", ".....", ".....", "....."]);
+        assert_eq!(s, p);
+        assert_eq!(v, [".....", ".....", "..#..", ".....", "....."]);
+        h.see(&ramp());
+        let [p, s, _] = map_picture(&h, 5);
+        assert_eq!(p, [".....", ".123.", ".456.", ".789.", "....."]);
+        assert_eq!(s, [".....", ".###.", ".###.", ".###.", "....."]);
+        // one step right: the map moves left, the new view overwrites its cells
+        h.push(Right);
+        h.see(&[0.0; 9]);
+        let [p, s, v] = map_picture(&h, 5);
+        assert_eq!(p, [".....", "1....", "4....", "7....", "....."]);
+        assert_eq!(s, [".....", "####.", "####.", "####.", "....."]);
+        assert_eq!(v, [".....", ".....", ".##..", ".....", "....."]);
+        // three more right: the first view has left the 5 x 5 window ...
+        for _ in 0..3 {
+            h.push(Right);
+            h.see(&[0.0; 9]);
+        }
+        let [p, s, _] = map_picture(&h, 5);
+        assert_eq!(p, [".....", ".....", ".....", ".....", "....."]);
+        assert_eq!(s, [".....", "####.", "####.", "####.", "....."]);
+        // ... and comes back unchanged when the agent does (seeing nothing new)
+        for _ in 0..4 {
+            h.push(Left);
+        }
+        let [p, s, v] = map_picture(&h, 5);
+        assert_eq!(p, [".....", ".1...", ".4...", ".7...", "....."]);
+        assert_eq!(s, [".....", ".####", ".####", ".####", "....."]);
+        assert_eq!(v, [".....", ".....", "..###", ".....", "....."]);
+    }
+
+    #[test]
+    fn seen_map_forgets_the_last_episode_on_reset() {
+        let mut h = mapped(5, 3);
+        h.see(&ramp());
+        for a in [Up, Left, Left, Down] {
+            h.push(a);
+            h.see(&ramp());
+        }
+        h.reset();
+        let [p, s, v] = map_picture(&h, 5);
+        assert_eq!(p, [".....", ".....", ".....", ".....", "....."]);
+        assert_eq!(s, p);
+        assert_eq!(v, [".....", ".....", "..#..", ".....", "....."]);
+        h.see(&[0.5; 9]);
+        let [p, s, _] = map_picture(&h, 5);
+        assert_eq!(p, [".....", ".555.", ".555.", ".555.", "....."]);
+        assert_eq!(s, [".....", ".###.", ".###.", ".###.", "....."]);
+        // the map follows the history and the trace in the features
+        let mut c = Config {
+            visit_trace: true,
+            seen_map: Some(crate::SeenMapConfig::default()),
+            ..Config::default()
+        };
+        c.history = History::Last(1);
+        let mut h = ActionHistory::for_config(&c);
+        assert_eq!(h.features().len(), 4 + 49 + 3 * 225);
+        assert_eq!(c.input_len(), 49 + h.features().len());
+        h.see(&[1.0; 49]);
+        h.push(Down);
+        assert_eq!(&h.features()[..4], &[0.0, 1.0, 0.0, 0.0]);
+        assert_eq!(h.features()[4..4 + 49].iter().sum::<f32>(), 2.0);
+        let m = &h.features()[4 + 49..];
+        // 7 x 7 seen, one row above the centre: pixels and seen both 49 ones
+        assert_eq!(m[..225].iter().sum::<f32>(), 49.0);
+        assert_eq!(m[225..450].iter().sum::<f32>(), 49.0);
+        // the start's view reaches 3 rows below the start, 2 below the agent
+        assert_eq!(m[225 + 9 * 15 + 7], 1.0);
+        assert_eq!(m[225 + 10 * 15 + 7], 0.0);
+        assert_eq!(m[225 + 3 * 15 + 7], 1.0);
+        assert_eq!(m[225 + 2 * 15 + 7], 0.0);
+        assert_eq!(m[450..].iter().sum::<f32>(), 2.0);
+    }
+
+    #[test]
+    fn seen_map_keeps_cells_as_its_grid_grows_in_every_direction() {
+        // a world of digits 1..9 at (x, y) relative to the start, seen 3 x 3
+        let world = |x: i32, y: i32| ((x * 3 + y * 5).rem_euclid(9) + 1) as f32 / 10.0;
+        let view = |(x, y): (i32, i32)| -> Vec<f32> {
+            (0..9)
+                .map(|k| world(x + k % 3 - 1, y + k / 3 - 1))
+                .collect()
+        };
+        // 300 cells each way and back leaves the first grid (64 cells) in
+        // every direction; what was seen stays, at its place
+        let mut h = mapped(7, 3);
+        let mut pos = (0, 0);
+        h.see(&view(pos));
+        let rounds = [
+            (Right, Left, [0, 0, 2, 2, 2, 0, 0], "...####"),
+            (Left, Right, [0, 0, 1, 1, 1, 0, 0], "#######"),
+            (Down, Up, [0, 0, 1, 1, 1, 3, 3], "#######"),
+            (Up, Down, [3, 3, 1, 1, 1, 3, 3], "#######"),
+        ];
+        for (there, back, seen_rows, visited_row) in rounds {
+            for a in [there; 300].into_iter().chain([back; 300]) {
+                h.push(a);
+                let d = a.delta();
+                pos = (pos.0 + d.x, pos.1 + d.y);
+                h.see(&view(pos));
+            }
+            assert_eq!(pos, (0, 0));
+            // seen rows: 0 none, 1 all, 2 from x = -1 on, 3 the middle three
+            let seen = |x: i32, y: i32| match seen_rows[(y + 3) as usize] {
+                0 => false,
+                1 => true,
+                2 => x >= -1,
+                _ => x.abs() <= 1,
+            };
+            let [p, s, v] = map_picture(&h, 7);
+            for y in -3..=3i32 {
+                let (want_p, want_s): (String, String) = (-3..=3)
+                    .map(|x| {
+                        if seen(x, y) {
+                            (
+                                char::from_digit((world(x, y) * 10.0) as u32, 10).unwrap(),
+                                '#',
+                            )
+                        } else {
+                            ('.', '.')
+                        }
+                    })
+                    .unzip();
+                let row = (y + 3) as usize;
+                assert_eq!(p[row], want_p, "{there:?}: pixels, y {y}");
+                assert_eq!(s[row], want_s, "{there:?}: seen, y {y}");
+            }
+            // visited: the lines walked so far
+            assert_eq!(v[3], format!("{visited_row:.<7}"), "{there:?}");
+            let column: String = v.iter().map(|r| r.as_bytes()[3] as char).collect();
+            let want = match there {
+                Right | Left => "...#...",
+                Down => "...####",
+                Up => "#######",
+            };
+            assert_eq!(column, want, "{there:?}");
+        }
+    }
+
+    #[test]
+    fn seen_map_equals_the_worlds_pixels_at_every_cell_seen() {
+        use rand::Rng;
+        use std::collections::{BTreeMap, BTreeSet};
+        use worldgen::task::{Env, EnvConfig, ObservationScale};
+        use worldgen::{Cell, Kind, WorldParams, WorldSpec};
+        let (size, view) = (15i32, 7i32);
+        let c = Config {
+            history: History::None,
+            seen_map: Some(crate::SeenMapConfig::default()),
+            env: EnvConfig {
+                observation: ObservationScale::ImageMax,
+                ..EnvConfig::default()
+            },
+            ..Config::default()
+        };
+        let mut h = ActionHistory::for_config(&c);
+        let mut rng = crate::rng::stream(4, 0);
+        let (mut checked, mut path_seen) = (0usize, 0usize);
+        for seed in 0..3 {
+            let world = WorldSpec::new(Kind::MultiCorner, seed, &WorldParams::default())
+                .unwrap()
+                .generate();
+            let values = c.env.observation.values(&world);
+            // the ground truth: the world's value at (x, y), background off the map
+            let truth = |x: i32, y: i32| {
+                let p = glam::IVec2::new(x, y);
+                if !world.contains(p) {
+                    return 0.0;
+                }
+                match world.get(p) {
+                    Cell::Background => values[0],
+                    Cell::Path => values[1],
+                    Cell::Target => values[2],
+                }
+            };
+            let mut env = Env::new(&world, c.env).unwrap();
+            for episode in 0..10 {
+                let start = glam::IVec2::new(20 + 3 * episode, 25 + 2 * episode);
+                env.reset(start).unwrap();
+                h.reset();
+                h.see(env.observation());
+                let mut seen = BTreeMap::new();
+                let mut walked = BTreeSet::new();
+                loop {
+                    let p = env.position();
+                    walked.insert((p.x, p.y));
+                    let r = view / 2;
+                    for y in p.y - r..=p.y + r {
+                        for x in p.x - r..=p.x + r {
+                            seen.insert((x, y), truth(x, y));
+                        }
+                    }
+                    let m = h.features();
+                    let n = (size * size) as usize;
+                    for k in 0..n {
+                        let (dx, dy) = ((k as i32 % size) - 7, (k as i32 / size) - 7);
+                        let at = (p.x + dx, p.y + dy);
+                        let want = seen.get(&at).copied();
+                        let case = format!("world {seed}, episode {episode}, cell {k}");
+                        assert_eq!(m[k].to_bits(), want.unwrap_or(0.0).to_bits(), "{case}");
+                        assert_eq!(m[n + k] == 1.0, want.is_some(), "{case}");
+                        assert_eq!(m[2 * n + k] == 1.0, walked.contains(&at), "{case}");
+                        checked += 1;
+                        path_seen += (m[k] != 0.0) as usize;
+                    }
+                    if env.steps() >= 200 {
+                        break;
+                    }
+                    let a = Action::from_index(rng.random_range(0..4));
+                    let s = env.step(a);
+                    h.push(a);
+                    h.see(env.observation());
+                    if s.done() {
+                        break;
+                    }
+                }
+            }
+        }
+        assert!(checked > 100_000, "{checked}");
+        // the walks saw the path (150/255) and the target (1), not only background
+        assert!(path_seen > 1000, "{path_seen} of {checked}");
     }
 }

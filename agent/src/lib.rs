@@ -115,13 +115,14 @@ mod replay;
 pub mod rng;
 mod runner;
 pub mod scripted;
+mod seen;
 
 pub use checkpoint::Checkpoint;
 pub use config::{
     Config, DqnConfig, EpsilonSchedule, History, HistoryStorage, L2Form, LossConfig, LossKind,
-    NetworkConfig, RecurrentConfig, ReplayConfig, ReplayKind, RmsPropConfig, StartCount,
-    Truncation, WorldOrder, MAX_BATCH, MAX_CAPACITY, MAX_EPISODES, MAX_HISTORY, MAX_LAYERS,
-    MAX_STEPS, MAX_VIEW, MAX_WIDTH,
+    NetworkConfig, RecurrentConfig, ReplayConfig, ReplayKind, RmsPropConfig, SeenMapConfig,
+    StartCount, Truncation, WorldOrder, MAX_BATCH, MAX_CAPACITY, MAX_EPISODES, MAX_HISTORY,
+    MAX_LAYERS, MAX_SEEN_MAP, MAX_STEPS, MAX_VIEW, MAX_WIDTH,
 };
 pub use dqn::{add_l2_gradient, argmax, td_loss, Agent};
 pub use drqn::{add_l2_gradient_gru, DrqnAgent, EpisodeReplay};

@@ -63,7 +63,9 @@
 //!   taken as the norm `l2 * ||w||` rather than its square (the report's words
 //!   read literally; see [`crate::L2Form`]).
 //! * Memory against aliasing (beyond the report): `visit-trace`, `best` plus the
-//!   visit trace channel of [`crate::Config::visit_trace`].
+//!   visit trace channel of [`crate::Config::visit_trace`]; `seen-map`, `best`
+//!   plus a 15 x 15 seen map with all three channels (pixels, seen, visits:
+//!   675 inputs after the history; [`crate::Config::seen_map`], no visit trace).
 //! * `conv`: `best` with a convolutional front-end over the view (V-D (1)): one
 //!   layer of 8 filters 3x3, stride 1, valid padding, ReLU ([`ConvLayer::DEFAULT`]);
 //!   its 5x5x8 = 200 features and the 16 history features feed the 64-neuron
@@ -76,7 +78,7 @@ use worldgen::task::{ObservationScale, OutOfBounds, StartRule};
 
 /// Every preset name, in a fixed order: one name per configuration (the
 /// names the report's tables give a configuration again are [`ALIASES`]).
-pub const PRESETS: [&str; 25] = [
+pub const PRESETS: [&str; 26] = [
     "best",
     "text",
     "clean",
@@ -100,6 +102,7 @@ pub const PRESETS: [&str; 25] = [
     "best-l2-norm",
     "replay-l2-norm",
     "visit-trace",
+    "seen-map",
     "conv",
     "drqn",
 ];
@@ -224,6 +227,10 @@ pub fn preset_on(name: &str, base: Base) -> Result<Config, Error> {
         }
         "visit-trace" => Config {
             visit_trace: true,
+            ..best
+        },
+        "seen-map" => Config {
+            seen_map: Some(crate::config::SeenMapConfig::default()),
             ..best
         },
         "double-dqn" => {
@@ -356,6 +363,17 @@ mod tests {
             assert_eq!(p("large").layer_sizes(), vec![65, 128, 128, 4]);
             // view, average:4, trace
             assert_eq!(p("visit-trace").input_len(), 49 + 16 + 49);
+            // view, average:4, 15 x 15 x (pixels, seen, visits)
+            let m = p("seen-map");
+            assert_eq!(m.input_len(), 49 + 16 + 3 * 225);
+            assert_eq!(m.layer_sizes(), vec![49 + 16 + 675, 64, 4]);
+            assert!(!m.visit_trace);
+            let mut b = m.clone();
+            b.seen_map = None;
+            assert_eq!(b, best);
+            // the seen map is left out of JSON without one
+            assert!(!best.to_json().contains("seen_map"));
+            assert!(m.to_json().contains("\"seen_map\""));
             let c = p("conv");
             assert_eq!(c.input_len(), 65);
             assert_eq!(c.layer_sizes(), vec![200 + 16, 64, 4]);

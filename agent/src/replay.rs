@@ -6,7 +6,11 @@
 //! and one byte for the action and the `terminated` / `truncated` flags, kept
 //! apart so that the truncation policy is applied when targets are computed. For
 //! `best` that is 98 + 132 + 1 = 231 bytes a transition, 23 MB for 100 000 (f32
-//! views: 525 bytes, 53 MB).
+//! views: 525 bytes, 53 MB). A seen map ([`crate::Config::seen_map`]) is
+//! stored as codes of the same table after each view, one byte a cell (its
+//! seen and visit channels, 0 or 1, are codes 0 and 2): for `seen-map` (15 x 15,
+//! three channels) 2 x (49 + 675) + 132 + 1 = 1581 bytes a transition, 158 MB
+//! for 100 000 (f32: 5921 bytes, 592 MB).
 
 use crate::config::{ReplayConfig, ReplayKind, Truncation};
 use crate::Error;
@@ -75,7 +79,9 @@ const TRUNCATED: u8 = 1 << 3;
 /// One transition as given to [`Replay::push`].
 #[derive(Clone, Copy, Debug)]
 pub struct Transition<'a> {
-    /// The view of `s` as codes of the replay's [`ObsCodec`] ([`Replay::encode`]).
+    /// The view of `s` as codes of the replay's [`ObsCodec`] ([`Replay::encode`]),
+    /// followed by its seen map's codes when the replay has one
+    /// ([`Replay::with_seen_map`]).
     pub obs: &'a [u8],
     /// The action history of `s`.
     pub hist: &'a [f32],
@@ -83,7 +89,7 @@ pub struct Transition<'a> {
     pub action: u8,
     /// Reward of the step.
     pub reward: f32,
-    /// The view of `s'` as codes.
+    /// The view of `s'` as codes (then its seen map's, as `obs`).
     pub next_obs: &'a [u8],
     /// The action history of `s'`.
     pub next_hist: &'a [f32],
@@ -96,18 +102,23 @@ pub struct Transition<'a> {
 /// Transitions in flat arrays (one record per transition).
 #[derive(Clone, Debug)]
 struct Store {
+    /// View codes per state.
     obs_len: usize,
+    /// History (and visit trace) floats per state.
     hist_len: usize,
+    /// Seen-map codes per state, after the view's in `bytes`.
+    map_len: usize,
     bytes: Vec<u8>,
     floats: Vec<f32>,
     meta: Vec<u8>,
 }
 
 impl Store {
-    fn new(obs_len: usize, hist_len: usize) -> Store {
+    fn new(obs_len: usize, hist_len: usize, map_len: usize) -> Store {
         Store {
             obs_len,
             hist_len,
+            map_len,
             bytes: Vec::new(),
             floats: Vec::new(),
             meta: Vec::new(),
@@ -125,7 +136,7 @@ impl Store {
     }
 
     fn push(&mut self, t: &Transition) {
-        debug_assert_eq!(t.obs.len(), self.obs_len);
+        debug_assert_eq!(t.obs.len(), self.obs_len + self.map_len);
         debug_assert_eq!(t.hist.len(), self.hist_len);
         self.bytes.extend_from_slice(t.obs);
         self.bytes.extend_from_slice(t.next_obs);
@@ -137,7 +148,7 @@ impl Store {
 
     /// Overwrites record `i` with `t`.
     fn write(&mut self, i: usize, t: &Transition) {
-        let (ol, hl) = (self.obs_len, self.hist_len);
+        let (ol, hl) = (self.obs_len + self.map_len, self.hist_len);
         let b = &mut self.bytes[i * 2 * ol..(i + 1) * 2 * ol];
         b[..ol].copy_from_slice(t.obs);
         b[ol..].copy_from_slice(t.next_obs);
@@ -155,7 +166,7 @@ impl Store {
     }
 
     fn bytes_stride(&self) -> usize {
-        2 * self.obs_len
+        2 * (self.obs_len + self.map_len)
     }
 
     fn floats_stride(&self) -> usize {
@@ -188,20 +199,28 @@ impl Store {
         truncation: Truncation,
         table: &[f32; 256],
     ) {
-        let (ol, hl) = (self.obs_len, self.hist_len);
-        let n = ol + hl;
-        let b = &self.bytes[i * 2 * ol..(i + 1) * 2 * ol];
+        let (ol, hl, ml) = (self.obs_len, self.hist_len, self.map_len);
+        let n = ol + hl + ml;
+        let bs = ol + ml;
+        let b = &self.bytes[i * 2 * bs..(i + 1) * 2 * bs];
         let f = &self.floats[i * (2 * hl + 1)..(i + 1) * (2 * hl + 1)];
-        let x = &mut out.x[row * n..(row + 1) * n];
-        for (v, &l) in x[..ol].iter_mut().zip(&b[..ol]) {
-            *v = table[l as usize];
+        // input: view, history (and trace), seen map
+        for (x, b, f) in [
+            (&mut out.x[row * n..(row + 1) * n], &b[..bs], &f[..hl]),
+            (
+                &mut out.x_next[row * n..(row + 1) * n],
+                &b[bs..],
+                &f[hl..2 * hl],
+            ),
+        ] {
+            for (v, &l) in x[..ol].iter_mut().zip(&b[..ol]) {
+                *v = table[l as usize];
+            }
+            copy_short(&mut x[ol..ol + hl], f);
+            for (v, &l) in x[ol + hl..].iter_mut().zip(&b[ol..]) {
+                *v = table[l as usize];
+            }
         }
-        copy_short(&mut x[ol..], &f[..hl]);
-        let x = &mut out.x_next[row * n..(row + 1) * n];
-        for (v, &l) in x[..ol].iter_mut().zip(&b[ol..]) {
-            *v = table[l as usize];
-        }
-        copy_short(&mut x[ol..], &f[hl..2 * hl]);
         let m = self.meta[i];
         out.actions[row] = (m & 3) as usize;
         out.rewards[row] = f[2 * hl];
@@ -237,9 +256,9 @@ struct Ring {
 }
 
 impl Ring {
-    fn new(cap: usize, obs_len: usize, hist_len: usize) -> Ring {
+    fn new(cap: usize, store: Store) -> Ring {
         Ring {
-            store: Store::new(obs_len, hist_len),
+            store,
             cap,
             next: 0,
         }
@@ -269,7 +288,7 @@ impl Ring {
 }
 
 /// A minibatch, decoded for the network: inputs of `s` and `s'` (row-major,
-/// `batch x (view + history)`), actions, rewards, and whether each target
+/// `batch x (view + history + seen map)`), actions, rewards, and whether each target
 /// bootstraps from `s'`.
 #[derive(Clone, Debug, Default)]
 pub struct Batch {
@@ -315,16 +334,31 @@ pub struct Replay {
 impl Replay {
     /// An empty replay for views of `obs_len` pixels and `hist_len` history features.
     pub fn new(config: &ReplayConfig, obs_len: usize, hist_len: usize) -> Replay {
+        Replay::with_seen_map(config, obs_len, hist_len, 0)
+    }
+
+    /// An empty replay for views of `obs_len` pixels, `hist_len` history
+    /// features and a seen map of `map_len` cells
+    /// ([`crate::Config::seen_map_len`]), stored as codes after the view's
+    /// (a [`Transition`]'s `obs` holds `obs_len + map_len` codes) and decoded
+    /// after the history in the batch's inputs.
+    pub fn with_seen_map(
+        config: &ReplayConfig,
+        obs_len: usize,
+        hist_len: usize,
+        map_len: usize,
+    ) -> Replay {
         let (other_cap, rew_cap) = match config.kind {
             ReplayKind::Uniform => (config.capacity, 1),
             ReplayKind::Proportional => (config.capacity / 2, config.capacity / 2),
         };
+        let store = || Store::new(obs_len, hist_len, map_len);
         Replay {
             kind: config.kind,
             portion: config.portion,
-            other: Ring::new(other_cap.max(1), obs_len, hist_len),
-            rewarding: Ring::new(rew_cap.max(1), obs_len, hist_len),
-            pending: Store::new(obs_len, hist_len),
+            other: Ring::new(other_cap.max(1), store()),
+            rewarding: Ring::new(rew_cap.max(1), store()),
+            pending: store(),
             shrink: config.shrink_batches,
             codec: ObsCodec::default(),
         }
@@ -406,6 +440,16 @@ impl Replay {
         a + b
     }
 
+    /// Bytes the stored transitions take (views and seen maps as codes,
+    /// histories and rewards as f32, a byte of action and flags each), in both
+    /// sections and the current episode's, without the vectors' spare capacity.
+    pub fn stored_bytes(&self) -> usize {
+        [&self.other.store, &self.rewarding.store, &self.pending]
+            .iter()
+            .map(|s| s.bytes.len() + 4 * s.floats.len() + s.meta.len())
+            .sum()
+    }
+
     /// True when nothing can be sampled yet.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
@@ -445,7 +489,8 @@ impl Replay {
             // shrink_batches with a share of 0 from the only non-empty section
             return 0;
         }
-        let input_len = self.other.store.obs_len + self.other.store.hist_len;
+        let st = &self.other.store;
+        let input_len = st.obs_len + st.hist_len + st.map_len;
         out.fit(rows, input_len);
         let table = self.codec.table();
         for row in 0..rows {

@@ -1,7 +1,8 @@
 //! The evaluator's two ways of playing a test set agree: the batched
 //! [`Evaluator::run`] (every start in lockstep, one forward pass per step) is the
 //! episode loop [`agent::run_episode`] played by a [`NetworkPolicy`] for each
-//! start, bit for bit, for the MLP and the recurrent network.
+//! start, bit for bit, for the MLP (with and without a seen map) and the
+//! recurrent network.
 
 use agent::{preset, train, Evaluation, Evaluator, NetworkPolicy, Policy, PolicyStart};
 use worldgen::{TestSet, WorldSpec};
@@ -40,6 +41,13 @@ fn check_batched_equals_episode_loop(name: &str, episodes: u32) {
 #[test]
 fn batched_mlp_evaluation_is_the_episode_loop_in_lockstep() {
     check_batched_equals_episode_loop("best", 60);
+}
+
+/// The seen map is fed every view in both loops: the batched lanes after each
+/// step, the policy before each action.
+#[test]
+fn batched_seen_map_evaluation_is_the_episode_loop_in_lockstep() {
+    check_batched_equals_episode_loop("seen-map", 30);
 }
 
 #[test]

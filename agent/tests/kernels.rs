@@ -80,6 +80,11 @@ fn visit_trace_trains_to_the_same_bits_on_every_kernel_path() {
     check_paths_agree("visit-trace", 20);
 }
 
+#[test]
+fn seen_map_trains_to_the_same_bits_on_every_kernel_path() {
+    check_paths_agree("seen-map", 20);
+}
+
 /// The starts of `set`, run one by one with single-input forward passes: the
 /// definition the batched evaluator must match.
 fn one_by_one(

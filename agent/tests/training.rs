@@ -86,6 +86,25 @@ fn conv_runs_are_bit_identical_for_a_seed_and_differ_across_seeds() {
     assert_ne!(bits(&init.into())[..72], bits(&a.checkpoint.network)[..72]);
 }
 
+/// A short `seen-map` run (675 more inputs, stored as codes) is as
+/// deterministic as `best`, and its network takes `Config::input_len` inputs.
+#[test]
+fn seen_map_runs_are_bit_identical_for_a_seed_and_differ_across_seeds() {
+    let mut config = short(30);
+    config.seen_map = preset("seen-map").unwrap().seen_map;
+    let a = run(&config, 11);
+    let b = run(&config, 11);
+    assert!(a.learn_steps > 1000, "{}", a.learn_steps);
+    assert!(!a.is_diverged());
+    assert_eq!(a.checkpoint.network.sizes(), &[49 + 16 + 675, 64, 4]);
+    assert_eq!(mlp(&a.checkpoint.network).input_len(), config.input_len());
+    assert_eq!(bits(&a.checkpoint.network), bits(&b.checkpoint.network));
+    assert_eq!(a.episodes, b.episodes);
+    let c = run(&config, 12);
+    assert_ne!(bits(&c.checkpoint.network), bits(&a.checkpoint.network));
+    assert_ne!(c.episodes, a.episodes);
+}
+
 #[test]
 fn callbacks_get_every_episode_and_checkpoints_with_evaluations() {
     let mut config = short(20);
