@@ -1,5 +1,5 @@
 //! Benchmarks of the agent crate: the core's FMA peak, environment steps, one
-//! learning step (of `best`, `visit-trace`, `conv` and `drqn`) and one whole
+//! learning step (of `best`, `visit-trace`, `seen-map`, `conv` and `drqn`) and one whole
 //! training run. Each checks its own result so that a fast wrong answer fails.
 //!
 //! `agent/peak/fma` and the MLP learning steps report their throughput in
@@ -157,6 +157,32 @@ fn learn_step(c: &mut Criterion) {
     assert_eq!(agent.network().sizes(), &[49 + 16 + 49, 64, 4]);
     g.throughput(Throughput::Elements(dense_learn_flops(&[114, 64, 4], 32)));
     g.bench_function("trace-114-64-4", |b| {
+        b.iter(|| {
+            let loss = agent.learn().unwrap().expect("the replay is not empty");
+            assert!(loss.is_finite() && loss >= 0.0, "{loss}");
+            black_box(loss)
+        })
+    });
+    // `seen-map`: the 15 x 15 map's pixels, seen mask and visits (675 inputs)
+    // follow the view and the 16 history features, 740 inputs; a stored
+    // state's map is decoded from its codes into the batch
+    let mut agent = trained_agent("seen-map");
+    assert_eq!(agent.network().sizes(), &[49 + 16 + 675, 64, 4]);
+    let mut batch = agent::Batch::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let rows = agent
+        .replay()
+        .sample(32, &mut rng, &mut batch, agent::Truncation::Bootstrap);
+    assert!(rows > 0);
+    for row in batch.x.chunks_exact(740).take(rows) {
+        // every stored map has the state's own view in its seen mask, and the
+        // agent's cell among its visits
+        let (seen, visits) = (&row[65 + 225..65 + 450], &row[65 + 450..]);
+        assert!(seen.iter().sum::<f32>() >= 49.0);
+        assert_eq!(visits[7 * 15 + 7], 1.0);
+    }
+    g.throughput(Throughput::Elements(dense_learn_flops(&[740, 64, 4], 32)));
+    g.bench_function("seen-map-740-64-4", |b| {
         b.iter(|| {
             let loss = agent.learn().unwrap().expect("the replay is not empty");
             assert!(loss.is_finite() && loss >= 0.0, "{loss}");

@@ -4,12 +4,13 @@
 //! # The algorithm, as this file runs it (III, Table IV)
 //! Each step of an episode ([`Policy`] for [`Agent`]):
 //! 1. **Act** (`act`): the input is the 7 x 7 view followed by the action
-//!    history ([`ActionHistory`], II-B); with probability epsilon (drawn from
+//!    history ([`ActionHistory`], II-B; then the visit trace and the seen map,
+//!    if on); with probability epsilon (drawn from
 //!    stream [`rng::EPSILON`]) a uniform action (stream [`rng::ACTION`]), else
 //!    the first action of highest `Q(s, a)` of the online network.
 //! 2. **Store** (`observe`): the transition `(s, a, r, s')` goes into the
 //!    [`Replay`] (uniform, or proportional: rewarding and other episodes in
-//!    separate sections, III-A), views as u8 codes; with `dqn.n_step > 1` the
+//!    separate sections, III-A), views (and seen maps) as u8 codes; with `dqn.n_step > 1` the
 //!    n-step return is stored instead. Under `history_storage: code` the
 //!    history stored for `s` is the one after the action, and a terminal `s'`
 //!    is stored as zeros, as the authors' code did.

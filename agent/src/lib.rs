@@ -22,7 +22,9 @@
 //! * [`Agent`]: sees only observations, rewards and its own actions. It builds the
 //!   network input from the view and an [`ActionHistory`] (the report's action
 //!   history and, with [`Config::visit_trace`], a channel of the cells in view it
-//!   has visited, by dead reckoning from its own moves), acts epsilon-greedily
+//!   has visited, by dead reckoning from its own moves; with
+//!   [`Config::seen_map`], an egocentric map of the pixels it has seen in the
+//!   episode, placed by the same dead reckoning), acts epsilon-greedily
 //!   with its [`QNetwork`] (an MLP, optionally behind a convolutional
 //!   [`FrontEnd`] over the view: `network.conv`, preset `conv`), stores
 //!   transitions in a [`Replay`] (uniform or proportional; one-step or, with

@@ -12,7 +12,7 @@ const START_SIDE: usize = 64;
 
 /// One cell of the per-episode grid.
 #[derive(Clone, Copy, Debug, Default)]
-struct Cell {
+struct MapCell {
     /// Stamp of the last episode that had the cell in view (0: never).
     seen: u32,
     /// Stamp of the last episode that stood on the cell (0: never).
@@ -44,7 +44,7 @@ pub(crate) struct SeenMap {
     width: usize,
     height: usize,
     /// `height` rows of `width` cells.
-    cells: Vec<Cell>,
+    cells: Vec<MapCell>,
     /// Stamp of the current episode (never 0).
     stamp: u32,
 }
@@ -64,7 +64,7 @@ impl SeenMap {
             origin: (-half, -half),
             width: side,
             height: side,
-            cells: vec![Cell::default(); side * side],
+            cells: vec![MapCell::default(); side * side],
             stamp: 0,
         }
     }
@@ -77,7 +77,7 @@ impl SeenMap {
     /// Forgets the episode: back at (0, 0), nothing seen, the start visited.
     pub(crate) fn reset(&mut self) {
         if self.stamp == u32::MAX {
-            self.cells.fill(Cell::default());
+            self.cells.fill(MapCell::default());
             self.stamp = 0;
         }
         self.stamp += 1;
@@ -116,7 +116,7 @@ impl SeenMap {
         assert_eq!(out.len(), self.len());
         let mut k = 0;
         let stamp = self.stamp;
-        let channels: [(bool, fn(&Cell, u32) -> f32); 3] = [
+        let channels: [(bool, fn(&MapCell, u32) -> f32); 3] = [
             (
                 self.config.pixels,
                 |c, s| {
@@ -187,7 +187,7 @@ impl SeenMap {
             if (nox, noy, nw, nh) == (ox, oy, w, h) {
                 return;
             }
-            let mut cells = vec![Cell::default(); (nw * nh) as usize];
+            let mut cells = vec![MapCell::default(); (nw * nh) as usize];
             for row in 0..h {
                 let to = ((row + oy - noy) * nw + (ox - nox)) as usize;
                 let from = (row * w) as usize;

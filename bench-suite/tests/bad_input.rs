@@ -10,7 +10,7 @@ fn fixture(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("bench-bad-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    let files: [(&str, &[u8]); 5] = [
+    let files: [(&str, &[u8]); 6] = [
         ("bad.json", br#"{"episodes": "many"}"#),
         ("notjson.json", b"not json"),
         ("bad.png", b"\x89PNG garbage"),
@@ -19,6 +19,7 @@ fn fixture(tag: &str) -> PathBuf {
             br#"{"name":"x","description":"","view":7,"worlds":[],"starts":[]}"#,
         ),
         ("wrongfield.json", br#"{"episodes": 5, "no_such_field": 1}"#),
+        ("even-seen-map.json", br#"{"seen_map": {"size": 8}}"#),
     ];
     for (name, bytes) in files {
         std::fs::write(d.join(name), bytes).unwrap();
@@ -207,6 +208,10 @@ fn unreadable_or_invalid_files_are_runtime_failures() {
             "agent config notjson.json",
         ),
         (&["run", "--agent", "wrongfield.json"], "no_such_field"),
+        (
+            &["run", "--agent", "even-seen-map.json"],
+            "seen_map.size 8 must be odd, at least env.view (7) and at most 127",
+        ),
         (
             &["run", "--agent", "/dev/zero"],
             "larger than 16777216 bytes",
