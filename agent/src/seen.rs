@@ -21,6 +21,9 @@ struct MapCell {
     value: f32,
 }
 
+/// A channel's value of a cell, given the current episode's stamp.
+type ChannelValue = fn(&MapCell, u32) -> f32;
+
 /// The seen map of one agent, reset per episode.
 ///
 /// The grid holds every cell seen in the episode, not only the window: it
@@ -116,7 +119,7 @@ impl SeenMap {
         assert_eq!(out.len(), self.len());
         let mut k = 0;
         let stamp = self.stamp;
-        let channels: [(bool, fn(&MapCell, u32) -> f32); 3] = [
+        let channels: [(bool, ChannelValue); 3] = [
             (
                 self.config.pixels,
                 |c, s| {
