@@ -695,8 +695,10 @@ impl Config {
         (self.env.view * self.env.view) as usize
     }
 
-    /// Length of the agent's memory part of the network input: the history
-    /// features, then (with [`Config::visit_trace`]) `view * view` trace cells.
+    /// Length of the agent's memory part of the network input that replay
+    /// stores as f32: the history features, then (with
+    /// [`Config::visit_trace`]) `view * view` trace cells. The seen map follows
+    /// them ([`Config::seen_map_len`]).
     pub fn memory_len(&self) -> usize {
         self.history.features()
             + if self.visit_trace {

@@ -846,9 +846,9 @@ mod tests {
         }
     }
 
-    /// The preset `seen-map` with uniform replay (transitions stored at once),
-    /// no learning, and views of one path pixel at `t` (so the view tells
-    /// the state) and image-max levels (150/255) at `t + 1` and `2 t`.
+    /// The view of state `t`: one path pixel (0.5) at `t`, so that the view
+    /// tells the state, a target pixel (1) at `t + 1` and the code's path level
+    /// (150/255) at `2 t`, so that the map holds more than the default codes.
     fn seen_map_view(t: usize) -> Vec<f32> {
         let mut v = vec![0.0f32; 49];
         v[(2 * t) % 49] = 150.0 / 255.0;
