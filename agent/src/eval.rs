@@ -338,6 +338,14 @@ impl<'n> NetworkPolicy<'n> {
         })
     }
 
+    /// The network input the last action was chosen on: the observation,
+    /// then the memory features (history, visit trace) as they stood before
+    /// that action (empty before the first action). A relevance map explains
+    /// this input ([`crate::relevance`]).
+    pub fn last_input(&self) -> &[f32] {
+        &self.input
+    }
+
     fn act(&mut self, obs: &[f32]) -> Action {
         self.input.clear();
         self.input.extend_from_slice(obs);

@@ -43,6 +43,9 @@
 //!   network with every start advancing together (one batched forward pass per
 //!   step), any [`Policy`] start by start ([`Evaluator::run_policy`]), or a
 //!   scripted reference policy ([`scripted`]: random, oracle, follow).
+//! * [`relevance`]: relevance maps (VI-A-2), the share of each input (view
+//!   pixel, memory feature) in one action's Q-value by gradient x input or
+//!   LRP-epsilon ([`RelevanceMethod`]), for the MLP and its conv front-end.
 //!
 //! Underneath, [`kernels`] holds every f32 kernel of the networks and the
 //! optimiser: fused multiply-add chains in a fixed order per output, run on the
@@ -111,6 +114,7 @@ mod network;
 mod optim;
 mod policy;
 mod presets;
+mod relevance;
 mod replay;
 pub mod rng;
 mod runner;
@@ -136,5 +140,6 @@ pub use policy::{
     run_episode, AgentEpisodeStats, EpisodeEnd, EpisodeRun, Learner, Policy, StepRecord,
 };
 pub use presets::{preset, preset_names, preset_on, resolve_alias, Base, ALIASES, PRESETS};
+pub use relevance::{relevance, relevance_mlp, Relevance, RelevanceError, RelevanceMethod};
 pub use replay::{Batch, ObsCodec, Replay, Transition};
 pub use runner::{train, EpisodeStats, EvalTarget, Event, TrainResult};
