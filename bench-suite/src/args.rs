@@ -20,6 +20,7 @@ Examples:
   bench-suite experiment table1
   bench-suite experiment table1 --base text
   bench-suite show best
+  bench-suite explain results/best-ckpt --start 15,44 --out results/explain
   bench-suite compare results/best results/text --out results/best-vs-text
   bench-suite list"
     };
@@ -38,6 +39,24 @@ Examples:
   bench-suite compare results/best results/text
   bench-suite compare results/best results/text --sets corner,below
   bench-suite compare results/experiments/ablation-code-minus-lr results/best --out results/lr"
+    };
+}
+
+macro_rules! explain_help {
+    () => {
+        "\
+RUN is a run folder written with `run --checkpoints`. The episode is played
+from --start on the run's world (Fig. 1 for static runs; for runs on random
+worlds, world I of the kind's held-out set with --world I, or a PNG with
+--world FILE.png), greedily unless --eval-epsilon is given (its draws from
+stream 2^32 of the seed, as the evaluation's first start). Writes
+explain.json (every step: position, action, Q-values, input, relevances),
+explain.png and explain.svg to --out.
+
+Examples:
+  bench-suite run --agent best --seeds 0..4 --checkpoints --out results/best-ckpt
+  bench-suite explain results/best-ckpt --start 15,44 --out results/explain
+  bench-suite explain results/mc --world 3 --start 20,31 --method lrp-epsilon --out results/explain-mc"
     };
 }
 
@@ -96,6 +115,11 @@ pub enum Command {
     /// experiment root, from the stored seeds without training.
     #[command(after_help = concat!("Example:\n  bench-suite redraw bench-suite/runs/2026-12-16/fig1", exit_status!()))]
     Redraw(DirsArgs),
+    /// Draw relevance maps along one episode of a run's checkpoint: at each
+    /// step the 7 x 7 view, the relevance of every view pixel and memory
+    /// feature for the Q-value of the action taken, and the Q-values.
+    #[command(after_help = concat!(explain_help!(), exit_status!()))]
+    Explain(ExplainArgs),
     /// Print a preset's full config as JSON (a file `--agent` accepts).
     #[command(
         after_help = concat!("Examples:\n  bench-suite show best\n  bench-suite show prop-ah --base text > prop-ah-text.json", exit_status!())
@@ -206,6 +230,99 @@ pub struct RunArgs {
     /// The options every training command takes.
     #[command(flatten)]
     pub sweep: SweepArgs,
+}
+
+/// The options of `explain`.
+#[derive(Args, Debug)]
+pub struct ExplainArgs {
+    /// A run folder with checkpoints (`bench-suite run --checkpoints`).
+    #[arg(value_name = "RUN")]
+    pub run: PathBuf,
+    /// Start position `X,Y` in pixels: a valid start (its view shows the
+    /// path and not the target).
+    #[arg(long, value_name = "X,Y", allow_hyphen_values = true, value_parser = start_arg)]
+    pub start: (i32, i32),
+    /// The run seed whose checkpoint is explained.
+    #[arg(long, default_value_t = 0, value_name = "S", allow_hyphen_values = true, value_parser = whole_u64)]
+    pub seed: u64,
+    /// The checkpoint's training episode (default: the seed's last, the final
+    /// network).
+    #[arg(long, value_name = "E", allow_hyphen_values = true, value_parser = whole_u32)]
+    pub episode: Option<u32>,
+    /// The world: for a run on random worlds, I (world I of the kind's
+    /// held-out set) or FILE.png; for a run on one world, FILE.png or
+    /// nothing (the run's world).
+    #[arg(long, value_name = "I|FILE.png")]
+    pub world: Option<String>,
+    /// grad-input (gradient x input), lrp-epsilon, or gradient (the
+    /// sensitivity dQ/dx, not a decomposition of Q).
+    #[arg(long, default_value = "grad-input", value_name = "METHOD", value_parser = method_arg)]
+    pub method: agent::RelevanceMethod,
+    /// The stabiliser of lrp-epsilon (> 0).
+    #[arg(long, default_value_t = 0.01, value_name = "X", allow_hyphen_values = true, value_parser = positive_f64)]
+    pub lrp_epsilon: f64,
+    /// Exploration probability while playing the episode, in [0, 1] (0:
+    /// greedy; the run's evaluation used its config's eval_epsilon).
+    #[arg(long, default_value_t = 0.0, value_name = "P", allow_hyphen_values = true, value_parser = probability)]
+    pub eval_epsilon: f32,
+    /// The first step drawn (0-based); explain.json holds every step.
+    #[arg(long, default_value_t = 0, value_name = "K", allow_hyphen_values = true, value_parser = whole_u32)]
+    pub first: u32,
+    /// How many steps the figure draws, 1..=64.
+    #[arg(long, default_value_t = 12, value_name = "N", allow_hyphen_values = true, value_parser = steps_arg)]
+    pub steps: u32,
+    /// Output folder (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+/// `--start X,Y`: two whole numbers (either may be negative: a start off
+/// the map is refused later, naming the map's size).
+pub fn start_arg(s: &str) -> Result<(i32, i32), String> {
+    let bad = || format!("'{s}' is not X,Y (two whole numbers, e.g. 15,44)");
+    let (x, y) = s.split_once(',').ok_or_else(bad)?;
+    Ok((
+        x.trim().parse().map_err(|_| bad())?,
+        y.trim().parse().map_err(|_| bad())?,
+    ))
+}
+
+/// `--method`: a relevance method's name.
+pub fn method_arg(s: &str) -> Result<agent::RelevanceMethod, String> {
+    s.parse().map_err(|e: agent::RelevanceError| e.to_string())
+}
+
+/// A whole number >= 0 that fits 32 bits.
+pub fn whole_u32(s: &str) -> Result<u32, String> {
+    let n = whole_u64(s)?;
+    u32::try_from(n).map_err(|_| format!("'{s}' is larger than {}", u32::MAX))
+}
+
+/// A positive finite number (`--lrp-epsilon`).
+pub fn positive_f64(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        _ => Err(format!("'{s}' is not a positive number (e.g. 0.01)")),
+    }
+}
+
+/// A probability in [0, 1] (`--eval-epsilon`).
+pub fn probability(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
+        _ => Err(format!("'{s}' is not a probability in [0, 1]")),
+    }
+}
+
+/// The most steps `explain --steps` draws.
+pub const MAX_EXPLAIN_STEPS: u32 = 64;
+
+/// `--steps` of `explain`: 1..=[`MAX_EXPLAIN_STEPS`].
+pub fn steps_arg(s: &str) -> Result<u32, String> {
+    match whole_u32(s)? {
+        n if (1..=MAX_EXPLAIN_STEPS).contains(&n) => Ok(n),
+        _ => Err(format!("must be in 1..={MAX_EXPLAIN_STEPS}")),
+    }
 }
 
 /// The options of `merge`.

@@ -1,7 +1,9 @@
 //! The subcommands: [`run`] does what the parsed command line ([`Cli`]) asks,
 //! calling the modules that do the work.
 
-use crate::args::{base_from_name, set_episodes, Cli, Command, ExperimentArgs, RunArgs};
+use crate::args::{
+    base_from_name, set_episodes, Cli, Command, ExperimentArgs, ExplainArgs, RunArgs,
+};
 use crate::arm::{check_rerun_sets, parse_agent_arg, read_run_config_file, AgentArg, Arm};
 use crate::error::usage;
 use crate::files::utc_stamp;
@@ -9,7 +11,7 @@ use crate::redraw;
 use crate::sets::{default_sets, load_testset};
 use crate::sweep::execute;
 use crate::train_worlds::TrainWorlds;
-use crate::{compare_output, experiments, generalization, output, store};
+use crate::{compare_output, experiments, explain, generalization, output, store};
 use anyhow::{bail, Context, Result};
 use std::path::PathBuf;
 
@@ -30,6 +32,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Pack(a) => store::pack(&a.dirs),
         Command::Unpack(a) => store::unpack(&a.dirs),
         Command::Redraw(a) => redraw::redraw(&a.dirs),
+        Command::Explain(a) => explain_cmd(a),
         Command::Show(a) => {
             let base = parse_base(&a.base)?;
             let config = match agent::preset_on(&a.preset, base) {
@@ -115,6 +118,32 @@ fn experiment_cmd(a: ExperimentArgs) -> Result<()> {
         a.variants
     };
     generalization::run(&world, &variants, &a.out, &a.sweep)
+}
+
+/// `bench-suite explain`.
+fn explain_cmd(a: ExplainArgs) -> Result<()> {
+    let req = explain::Request {
+        run: a.run,
+        start: glam::IVec2::new(a.start.0, a.start.1),
+        seed: a.seed,
+        episode: a.episode,
+        world: a.world,
+        method: a.method,
+        lrp_epsilon: a.lrp_epsilon,
+        eval_epsilon: a.eval_epsilon,
+        first: a.first,
+        steps: a.steps,
+    };
+    let e = explain::run(&req, &a.out)?;
+    outln!(
+        "{} steps from ({}, {}), {}: {}",
+        e.steps.len(),
+        e.start[0],
+        e.start[1],
+        e.outcome,
+        a.out.join("explain.png").display()
+    );
+    Ok(())
 }
 
 /// `bench-suite run`.

@@ -18,7 +18,9 @@
 //!    tidy tables ([`tidy`]) and figures ([`plots`]); an experiment turns its
 //!    arms' summaries into one of the report's tables ([`tables`]).
 //! 5. Afterwards: [`compare`] sets run folders side by side, [`store`] packs
-//!    and unpacks them, [`redraw`] rebuilds every file from the stored seeds.
+//!    and unpacks them, [`redraw`] rebuilds every file from the stored seeds,
+//!    and [`explain`] draws relevance maps along an episode of a stored
+//!    checkpoint ([`explain_plot`]).
 //!
 //! The binary (`src/main.rs`) only parses the command line, calls
 //! [`commands::run`] and maps errors to exit codes ([`error`]).
@@ -70,6 +72,8 @@ pub mod compare_output;
 pub mod compare_plot;
 pub mod error;
 pub mod experiments;
+pub mod explain;
+pub mod explain_plot;
 pub mod files;
 pub mod generalization;
 pub mod job;
