@@ -134,7 +134,12 @@ fn explain_cmd(a: ExplainArgs) -> Result<()> {
         first: a.first,
         steps: a.steps,
     };
-    let e = explain::run(&req, &a.out)?;
+    let (e, world) = explain::explain(&req)?;
+    let figure = crate::explain_plot::figure(&e, &world, req.first, req.steps)?;
+    let out = &a.out;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    crate::files::write_json(&out.join("explain.json"), &e)?;
+    figure.save(&out.join("explain.png"))?;
     outln!(
         "{} steps from ({}, {}), {}: {}",
         e.steps.len(),

@@ -8,13 +8,13 @@
 //! epsilon-greedy from stream [`agent::rng::EVAL`] of the seed, so it is the
 //! evaluator's episode of a one-start set), and scores at every step the
 //! relevance of each input for the Q-value of the action taken
-//! ([`agent::relevance`]). The result ([`Explanation`]) is written as
-//! `explain.json`, and drawn ([`crate::explain_plot`]) as `explain.png` and
-//! `explain.svg`; everything is computed before the first file is written.
+//! ([`agent::relevance`]). The command (`commands.rs`) writes the result
+//! ([`Explanation`]) as `explain.json` and its figure
+//! ([`crate::explain_plot`]) as `explain.png` and `explain.svg`, after
+//! computing both.
 
 use crate::arm::read_run_config_file;
 use crate::error::usage;
-use crate::files::write_json;
 use crate::sets::LoadedSet;
 use crate::train_worlds::TrainWorlds;
 use agent::{Checkpoint, Network, NetworkPolicy, Policy, RelevanceMethod, StepRecord};
@@ -141,26 +141,12 @@ fn outcome_name(o: Outcome) -> &'static str {
     }
 }
 
-/// Runs `explain`: computes the explanation and its figure, then writes
-/// `explain.json`, `explain.png` and `explain.svg` to `out` (created if
-/// missing), each atomically. Returns the explanation.
-pub fn run(req: &Request, out: &Path) -> Result<Explanation> {
-    let (explanation, world) = explain(req)?;
-    let n = explanation.steps.len();
-    if req.first as usize >= n {
-        usage!(
-            "--first {}: the episode has {n} steps (0..{n}); draw from an earlier step",
-            req.first
-        );
-    }
-    let figure = crate::explain_plot::figure(&explanation, &world, req.first, req.steps)?;
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    write_json(&out.join("explain.json"), &explanation)?;
-    figure.save(&out.join("explain.png"))?;
-    Ok(explanation)
-}
-
 /// The explanation of `req` and its world, touching no file but those read.
+/// Errors, each one message: no run folder or `config.json`, a reference
+/// policy's run, no checkpoint of the seed (or episode), a recurrent
+/// network, a `--world` that does not fit the run, a start off the map or
+/// not valid, and `req.first` at or past the episode's end (nothing to
+/// draw).
 pub fn explain(req: &Request) -> Result<(Explanation, World)> {
     let run = &req.run;
     if !run.is_dir() {
@@ -246,6 +232,13 @@ pub fn explain(req: &Request) -> Result<(Explanation, World)> {
             relevance: r.scores,
         });
         position = track.positions[t];
+    }
+    let n = steps.len();
+    if req.first as usize >= n {
+        usage!(
+            "--first {}: the episode has {n} steps (0..{n}); draw from an earlier step",
+            req.first
+        );
     }
     let history_features = config.history.features();
     let explanation = Explanation {

@@ -28,8 +28,10 @@ pub const COLUMNS: usize = 8;
 const FONT: &str = "sans-serif";
 /// Side of a view or relevance cell, in pixels.
 const CELL: i32 = 14;
-/// Width of a step's column.
-const COL_W: i32 = 140;
+/// Width of a step's column, in pixels: each drawn step widens the figure
+/// by this much, up to [`COLUMNS`] steps.
+pub const COLUMN_WIDTH: u32 = 140;
+const COL_W: i32 = COLUMN_WIDTH as i32;
 /// Width of the row labels left of the columns.
 const LABEL_W: i32 = 92;
 /// Scale of the world map: pixels a cell.

@@ -36,6 +36,10 @@ mod tests {
                 schema_for!(crate::results::SeedResult),
             ),
             ("summary.schema.json", schema_for!(Summary)),
+            (
+                "explain.schema.json",
+                schema_for!(crate::explain::Explanation),
+            ),
         ]
     }
 
