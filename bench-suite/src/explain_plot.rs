@@ -148,7 +148,7 @@ fn text(root: &Area<'_>, s: &str, (x, y): (i32, i32), size: u32, h: HPos, v: VPo
 
 fn title(root: &Area<'_>, e: &Explanation, first: usize, drawn: usize, w: i32) -> Result<()> {
     let method = match e.lrp_epsilon {
-        Some(eps) => format!("{} (epsilon {eps})", e.method),
+        Some(eps) => format!("{}, epsilon {eps}", e.method),
         None => e.method.clone(),
     };
     let line1 = format!(
@@ -286,6 +286,14 @@ fn row_labels(root: &Area<'_>, e: &Explanation, b: &Block, x: i32, y: i32) -> Re
             HPos::Right,
             VPos::Center,
         )?;
+    }
+    if b.hist_rows > 0 {
+        // the history's layout: columns are actions, rows go back in time
+        let ly = y + b.hist_y + b.hist_rows * CELL / 2 + 16;
+        for (i, l) in ["cols U D L R,", "newest on top"].iter().enumerate() {
+            let at = (x + LABEL_W - 8, ly + 13 * i as i32);
+            text(root, l, at, 11, HPos::Right, VPos::Center)?;
+        }
     }
     Ok(())
 }
