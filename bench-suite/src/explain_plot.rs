@@ -11,7 +11,7 @@
 //! left, right, most recent on top; then the visit trace as a view-sized
 //! map); and the four Q-values, the action taken filled. Relevance uses one
 //! diverging scale (ColorBrewer's RdBu from the `colorous` crate: red
-//! positive, white 0, blue negative) shared by every drawn map, shown by the
+//! positive, near-white 0, blue negative) shared by every drawn map, shown by the
 //! colour bar on the right. Drawn once as SVG, rasterized to PNG
 //! ([`crate::plots::render`]).
 
@@ -52,7 +52,8 @@ const TAKEN_COLOR: RGBColor = RGBColor(253, 219, 160);
 const FRAME: RGBColor = RGBColor(120, 120, 120);
 
 /// The diverging colour of `v` on the scale `[-scale, scale]` (clamped):
-/// RdBu, red for positive, white for 0, blue for negative.
+/// RdBu, red for positive, a near-white light gray for 0, blue for
+/// negative.
 pub fn relevance_color(v: f64, scale: f64) -> RGBColor {
     let t = if scale > 0.0 && v.is_finite() {
         (0.5 - 0.5 * v / scale).clamp(0.0, 1.0)
@@ -490,10 +491,12 @@ mod tests {
         };
         check(1.0, 1.0, |c| c.0 > 100 && c.2 < 60);
         check(-1.0, 1.0, |c| c.2 > 90 && c.0 < 60);
-        check(0.0, 1.0, |c| c.0 > 240 && c.1 > 240 && c.2 > 240);
+        // RdBu's centre: a near-white, near-neutral light gray
+        let light = |c: RGBColor| c.0.min(c.1).min(c.2) > 230 && c.0.max(c.1).max(c.2) < 250;
+        check(0.0, 1.0, light);
         // beyond the scale is clamped; a zero scale is white
         assert_eq!(relevance_color(5.0, 1.0), relevance_color(1.0, 1.0));
-        check(0.3, 0.0, |c| c.0 > 240 && c.1 > 240 && c.2 > 240);
+        check(0.3, 0.0, light);
     }
 
     #[test]
