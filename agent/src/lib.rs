@@ -140,6 +140,8 @@ pub use policy::{
     run_episode, AgentEpisodeStats, EpisodeEnd, EpisodeRun, Learner, Policy, StepRecord,
 };
 pub use presets::{preset, preset_names, preset_on, resolve_alias, Base, ALIASES, PRESETS};
-pub use relevance::{relevance, relevance_mlp, Relevance, RelevanceError, RelevanceMethod};
+pub use relevance::{
+    relevance, relevance_contrast, relevance_mlp, Relevance, RelevanceError, RelevanceMethod,
+};
 pub use replay::{Batch, ObsCodec, Replay, Transition};
 pub use runner::{train, EpisodeStats, EvalTarget, Event, TrainResult};

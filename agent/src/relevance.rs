@@ -123,6 +123,9 @@ pub enum RelevanceError {
         /// Outputs of the network.
         outputs: usize,
     },
+    /// A contrast of an action with itself.
+    #[error("action {0} cannot be contrasted with itself")]
+    SameAction(usize),
     /// LRP's epsilon is not a positive finite number.
     #[error("the LRP epsilon {0} must be a positive finite number, for example 0.01")]
     Epsilon(f64),
@@ -135,6 +138,10 @@ pub struct Relevance {
     pub method: RelevanceMethod,
     /// The action explained (an output index: Up, Down, Left, Right).
     pub action: usize,
+    /// For a contrast ([`relevance_contrast`]), the action `action` is
+    /// weighed against: the scores are then those of `Q(s, action) - Q(s,
+    /// versus)`.
+    pub versus: Option<usize>,
     /// Every output's Q-value by the f64 forward pass the scores come from.
     pub q: Vec<f64>,
     /// One score per input, in the input's order (the view row-major, then the
@@ -145,9 +152,16 @@ pub struct Relevance {
 impl Relevance {
     /// The sum of the scores. For `lrp-epsilon` it is `q[action]` less what
     /// the biases and epsilon absorbed; for `grad-input`, `q[action]` less the
-    /// biases' share (the two agree as epsilon goes to 0).
+    /// biases' share (the two agree as epsilon goes to 0). For a contrast,
+    /// the same of `q[action] - q[versus]`.
     pub fn total(&self) -> f64 {
         self.scores.iter().sum()
+    }
+
+    /// The value explained: `q[action]`, or `q[action] - q[versus]` for a
+    /// contrast.
+    pub fn explained(&self) -> f64 {
+        self.q[self.action] - self.versus.map_or(0.0, |b| self.q[b])
     }
 }
 
@@ -209,8 +223,38 @@ pub fn relevance_mlp(
     Ok(Relevance {
         method,
         action,
+        versus: None,
         q,
         scores,
+    })
+}
+
+/// The relevance of each value of `input` for the difference `Q(s, action) -
+/// Q(s, versus)`: what makes the network prefer `action` to `versus` (a
+/// relevance map of one Q-value does not say that when the values are
+/// close). Every method is linear in the explained output (the gradient is;
+/// LRP's backward pass is linear in the output relevance for fixed
+/// activations), so the scores are `action`'s less `versus`'s, and for
+/// `grad-input` and `lrp-epsilon` they add up to the difference of the
+/// values less the biases' (and epsilon's) shares. Errors as [`relevance`],
+/// and [`RelevanceError::SameAction`] when `versus == action`.
+pub fn relevance_contrast(
+    network: &Network,
+    input: &[f32],
+    action: usize,
+    versus: usize,
+    method: RelevanceMethod,
+    epsilon: f64,
+) -> Result<Relevance, RelevanceError> {
+    if versus == action {
+        return Err(RelevanceError::SameAction(action));
+    }
+    let a = relevance(network, input, action, method, epsilon)?;
+    let b = relevance(network, input, versus, method, epsilon)?;
+    Ok(Relevance {
+        versus: Some(versus),
+        scores: a.scores.iter().zip(&b.scores).map(|(x, y)| x - y).collect(),
+        ..a
     })
 }
 
@@ -657,6 +701,43 @@ mod tests {
             assert_eq!(scores(&net, &x, 0, m, 0.01), scores(&other, &x, 0, m, 0.01));
             assert_ne!(scores(&net, &x, 1, m, 0.01), scores(&other, &x, 1, m, 0.01));
         }
+    }
+
+    /// A contrast explains Q(s, a) - Q(s, b): its gradient matches central
+    /// differences of that difference (tolerance as [`check_gradient`]),
+    /// and with zero biases and a tiny epsilon it adds up to it.
+    #[test]
+    fn a_contrast_explains_the_difference_of_two_q_values() {
+        let net = Network::Mlp(random_net(&FrontEnd::none(), &[65, 64, 4], 15));
+        let Network::Mlp(mlp) = &net else {
+            unreachable!()
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(16);
+        let x = view_like_input(&mut rng, 16);
+        let xd: Vec<f64> = x.iter().map(|&v| f64::from(v)).collect();
+        let (a, b, h) = (2, 0, 1e-6);
+        let c = relevance_contrast(&net, &x, a, b, Gradient, 0.0).unwrap();
+        assert_eq!((c.action, c.versus), (a, Some(b)));
+        assert_eq!(c.explained(), c.q[a] - c.q[b]);
+        for i in 0..x.len() {
+            let (mut up, mut down) = (xd.clone(), xd.clone());
+            up[i] += h;
+            down[i] -= h;
+            let diff = |p: &[f64]| q_of(mlp, p, a) - q_of(mlp, p, b);
+            let numeric = (diff(&up) - diff(&down)) / (2.0 * h);
+            assert!((numeric - c.scores[i]).abs() < 1e-7, "input {i}");
+        }
+        let zero_bias = Network::Mlp(QNetwork::new(&[65, 64, 4], &mut rng));
+        let c = relevance_contrast(&zero_bias, &x, a, b, LrpEpsilon, 1e-12).unwrap();
+        assert!(
+            c.explained().abs() > 1e-4,
+            "a zero difference proves nothing"
+        );
+        assert!((c.total() - c.explained()).abs() < 1e-9, "{c:?}");
+        assert_eq!(
+            relevance_contrast(&net, &x, 1, 1, GradInput, 0.0),
+            Err(RelevanceError::SameAction(1))
+        );
     }
 
     #[test]

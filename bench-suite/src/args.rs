@@ -258,6 +258,10 @@ pub struct ExplainArgs {
     /// sensitivity dQ/dx, not a decomposition of Q).
     #[arg(long, default_value = "grad-input", value_name = "METHOD", value_parser = method_arg)]
     pub method: agent::RelevanceMethod,
+    /// Explain Q(s, a) - Q(s, b), b the best other action at each step,
+    /// instead of Q(s, a): what decides the choice between close values.
+    #[arg(long)]
+    pub contrast: bool,
     /// The stabiliser of lrp-epsilon (> 0).
     #[arg(long, default_value_t = 0.01, value_name = "X", allow_hyphen_values = true, value_parser = positive_f64)]
     pub lrp_epsilon: f64,

@@ -129,6 +129,7 @@ fn explain_cmd(a: ExplainArgs) -> Result<()> {
         episode: a.episode,
         world: a.world,
         method: a.method,
+        contrast: a.contrast,
         lrp_epsilon: a.lrp_epsilon,
         eval_epsilon: a.eval_epsilon,
         first: a.first,

@@ -45,6 +45,9 @@ pub struct Request {
     pub world: Option<String>,
     /// The relevance method.
     pub method: RelevanceMethod,
+    /// Explain `Q(s, a) - Q(s, b)`, `b` the best other action, instead of
+    /// `Q(s, a)`.
+    pub contrast: bool,
     /// LRP's epsilon (used by `lrp-epsilon` only).
     pub lrp_epsilon: f64,
     /// Exploration probability while playing (0: greedy).
@@ -88,6 +91,10 @@ pub struct Explanation {
     pub method: String,
     /// LRP's epsilon, for `lrp-epsilon`.
     pub lrp_epsilon: Option<f64>,
+    /// The relevances are of `Q(s, a) - Q(s, b)`, `b` each step's best other
+    /// action (`versus`), not of `Q(s, a)`.
+    #[serde(default)]
+    pub contrast: bool,
     /// The exploration probability the episode was played with (0: greedy).
     pub eval_epsilon: f32,
     /// How the episode ended: `target`, `out-of-bounds` or `time-limit`.
@@ -111,18 +118,24 @@ pub struct ExplainedStep {
     /// The action was the greedy one (highest Q, first on ties); false when
     /// exploring chose another.
     pub greedy: bool,
+    /// With `contrast`, the action weighed against: the best of the others
+    /// (highest Q, first on ties).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub versus: Option<String>,
     /// The network's Q-values (up, down, left, right), f32.
     pub q: [f32; 4],
     /// The network input: the view (row-major, y down), then the memory
     /// features.
     pub input: Vec<f32>,
-    /// The relevance of every input for the Q-value of the action taken, in
-    /// the input's order.
+    /// The relevance of every input for the Q-value of the action taken
+    /// (with `contrast`: for its difference to `versus`'s), in the input's
+    /// order.
     pub relevance: Vec<f64>,
     /// The sum of `relevance`.
     pub relevance_sum: f64,
-    /// The action's Q-value by the f64 forward pass the relevances come
-    /// from (equal to `q` to rounding).
+    /// The value explained, `Q(s, a)` (with `contrast`: `Q(s, a) - Q(s,
+    /// b)`), by the f64 forward pass the relevances come from (equal to `q`'s
+    /// to rounding).
     pub q_explained: f64,
 }
 
@@ -219,16 +232,25 @@ pub fn explain(req: &Request) -> Result<(Explanation, World)> {
         .zip(&policy.inputs)
         .enumerate()
     {
-        let r = agent::relevance(network, input, action.index(), req.method, req.lrp_epsilon)?;
+        let a = action.index();
+        let (r, versus) = if req.contrast {
+            let b = best_other(&q, a);
+            let r = agent::relevance_contrast(network, input, a, b, req.method, req.lrp_epsilon)?;
+            (r, Some(action_name(Action::from_index(b)).to_string()))
+        } else {
+            let r = agent::relevance(network, input, a, req.method, req.lrp_epsilon)?;
+            (r, None)
+        };
         steps.push(ExplainedStep {
             t: t as u32,
             position: [position.x, position.y],
             action: action_name(action).to_string(),
-            greedy: agent::argmax(&q) == action.index(),
+            greedy: agent::argmax(&q) == a,
+            versus,
             q,
             input: input.clone(),
             relevance_sum: r.total(),
-            q_explained: r.q[action.index()],
+            q_explained: r.explained(),
             relevance: r.scores,
         });
         position = track.positions[t];
@@ -256,12 +278,24 @@ pub fn explain(req: &Request) -> Result<(Explanation, World)> {
         trace_features: config.memory_len() - history_features,
         method: req.method.to_string(),
         lrp_epsilon: (req.method == RelevanceMethod::LrpEpsilon).then_some(req.lrp_epsilon),
+        contrast: req.contrast,
         eval_epsilon: req.eval_epsilon,
         outcome: outcome_name(episode.outcome).to_string(),
         end: [position.x, position.y],
         steps,
     };
     Ok((explanation, world))
+}
+
+/// The action of highest Q other than `a` (the first on ties).
+pub fn best_other(q: &[f32; 4], a: usize) -> usize {
+    (0..q.len())
+        .filter(|&b| b != a)
+        .fold(None, |best: Option<usize>, b| match best {
+            Some(k) if q[k] >= q[b] => Some(k),
+            _ => Some(b),
+        })
+        .expect("four actions")
 }
 
 /// The checkpoint of run seed `seed` at `episode` (default: its last) in
@@ -415,5 +449,22 @@ impl StepRecord for Track {
         self.actions.push(action);
         self.q.push(q.unwrap_or([f32::NAN; 4]));
         self.positions.push(position);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_best_other_action_is_the_highest_q_but_the_taken_first_on_ties() {
+        let check = |q: [f32; 4], a: usize, expected: usize| {
+            assert_eq!(best_other(&q, a), expected, "{q:?} without {a}");
+        };
+        check([0.1, 0.5, 0.3, 0.2], 1, 2);
+        check([0.1, 0.5, 0.3, 0.2], 2, 1);
+        check([0.4, 0.4, 0.4, 0.4], 0, 1);
+        check([0.4, 0.4, 0.4, 0.4], 1, 0);
+        check([0.1, 0.2, 0.3, 0.9], 3, 2);
     }
 }

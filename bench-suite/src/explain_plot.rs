@@ -9,7 +9,8 @@
 //! relevance of every view pixel for the Q-value of the action taken; the
 //! relevance of the memory features (the history's rows of 4, up, down,
 //! left, right, most recent on top; then the visit trace as a view-sized
-//! map); and the four Q-values, the action taken filled. Relevance uses one
+//! map); and the four Q-values, the action taken filled orange (with
+//! `--contrast`, the action it is weighed against light blue). Relevance uses one
 //! diverging scale (ColorBrewer's RdBu from the `colorous` crate: red
 //! positive, near-white 0, blue negative) shared by every drawn map, shown by the
 //! colour bar on the right. Drawn once as SVG, rasterized to PNG
@@ -49,6 +50,7 @@ const PATH_COLOR: RGBColor = OKABE_ITO[1].1;
 const VIEW_COLOR: RGBColor = OKABE_ITO[2].1;
 const START_COLOR: RGBColor = OKABE_ITO[3].1;
 const TAKEN_COLOR: RGBColor = RGBColor(253, 219, 160);
+const VERSUS_COLOR: RGBColor = RGBColor(204, 226, 242);
 const FRAME: RGBColor = RGBColor(120, 120, 120);
 
 /// The diverging colour of `v` on the scale `[-scale, scale]` (clamped):
@@ -152,10 +154,12 @@ fn title(root: &Area<'_>, e: &Explanation, first: usize, drawn: usize, w: i32) -
         Some(eps) => format!("{}, epsilon {eps}", e.method),
         None => e.method.clone(),
     };
-    let line1 = format!(
-        "{}: relevance ({method}) of each input for Q(s, a) of the action taken",
-        e.agent
-    );
+    let what = if e.contrast {
+        "Q(s, a) - Q(s, b), a the action taken, b the best other"
+    } else {
+        "Q(s, a) of the action taken"
+    };
+    let line1 = format!("{}: relevance ({method}) of each input for {what}", e.agent);
     let play = if e.eval_epsilon > 0.0 {
         format!("epsilon-greedy {}", e.eval_epsilon)
     } else {
@@ -344,11 +348,13 @@ fn step_column(
     let view_len = (e.view * e.view) as usize;
     let map = e.view as i32 * CELL;
     let mx = x + (COL_W - map) / 2 - 8;
-    let label = if s.greedy {
-        format!("t = {}: {}", s.t, s.action)
-    } else {
-        format!("t = {}: {} (explored)", s.t, s.action)
-    };
+    let mut label = format!("t = {}: {}", s.t, s.action);
+    if let Some(b) = &s.versus {
+        label += &format!(" vs {b}");
+    }
+    if !s.greedy {
+        label += " (explored)";
+    }
     text(
         root,
         &label,
@@ -387,8 +393,14 @@ fn step_column(
     let qy = y + b.q_y;
     for (a, (name, q)) in ["U", "D", "L", "R"].iter().zip(s.q).enumerate() {
         let cx = qx + a as i32 * Q_W;
-        let taken = crate::explain::action_name(worldgen::task::Action::from_index(a)) == s.action;
-        let fill = if taken { TAKEN_COLOR } else { WHITE };
+        let name_a = crate::explain::action_name(worldgen::task::Action::from_index(a));
+        let fill = if name_a == s.action {
+            TAKEN_COLOR
+        } else if s.versus.as_deref() == Some(name_a) {
+            VERSUS_COLOR
+        } else {
+            WHITE
+        };
         root.draw(&Rectangle::new(
             [(cx, qy), (cx + Q_W, qy + Q_H)],
             fill.filled(),

@@ -160,8 +160,22 @@ fn check_against_replay(run: &Path, world: &worldgen::World, e: &Value, eval_eps
         let mut input = env.reset(IVec2::new(x, y)).unwrap().to_vec();
         input.extend_from_slice(history.features());
         assert_eq!(f32s(&s["input"]), input, "step {t}");
-        let r = agent::relevance(&ckpt.network, &input, action.index(), method, lrp_eps).unwrap();
+        let a = action.index();
+        let r = if e["contrast"] == true {
+            let b = bench_suite::explain::best_other(&ep.q_values[t], a);
+            let name = bench_suite::explain::action_name(worldgen::task::Action::from_index(b));
+            assert_eq!(s["versus"], name, "step {t}");
+            agent::relevance_contrast(&ckpt.network, &input, a, b, method, lrp_eps).unwrap()
+        } else {
+            assert_eq!(s.get("versus"), None, "step {t}");
+            agent::relevance(&ckpt.network, &input, a, method, lrp_eps).unwrap()
+        };
         assert_eq!(f64s(&s["relevance"]), r.scores, "step {t}");
+        assert_eq!(
+            s["q_explained"].as_f64().unwrap(),
+            r.explained(),
+            "step {t}"
+        );
         history.push(action);
     }
     let end = ep.path.last().unwrap();
@@ -250,6 +264,24 @@ fn explain_with_exploration_and_lrp_follows_the_evaluators_stream() {
         "epsilon 0.5 explored no step in {} steps",
         steps.len()
     );
+}
+
+#[test]
+fn a_contrast_explains_the_choice_against_the_best_other_action() {
+    let run = static_run();
+    let out = temp_dir("contrast").join("out");
+    let e = explain(
+        run,
+        &out,
+        &["--start", "15,44", "--contrast", "--steps", "2"],
+    );
+    assert_eq!(e["contrast"], true);
+    let world = worldgen::WorldSpec::static_world().generate();
+    check_against_replay(run, &world, &e, 0.0);
+    // greedy: the action taken is the best, so the contrast is >= 0
+    for s in e["steps"].as_array().unwrap() {
+        assert!(s["q_explained"].as_f64().unwrap() >= 0.0, "{s}");
+    }
 }
 
 #[test]
