@@ -44,8 +44,9 @@
 //!   step), any [`Policy`] start by start ([`Evaluator::run_policy`]), or a
 //!   scripted reference policy ([`scripted`]: random, oracle, follow).
 //! * [`relevance`]: relevance maps (VI-A-2), the share of each input (view
-//!   pixel, memory feature) in one action's Q-value by gradient x input or
-//!   LRP-epsilon ([`RelevanceMethod`]), for the MLP and its conv front-end.
+//!   pixel, memory feature) in one action's Q-value, or in the difference
+//!   of two ([`relevance_contrast`]), by gradient x input or LRP-epsilon
+//!   ([`RelevanceMethod`]), for the MLP and its conv front-end.
 //!
 //! Underneath, [`kernels`] holds every f32 kernel of the networks and the
 //! optimiser: fused multiply-add chains in a fixed order per output, run on the
