@@ -193,14 +193,18 @@ fn draw_figures(
                 .iter()
                 .map(|(e, v)| (f64::from(*e), v.1.clone()))
                 .collect();
-            let (points, band) = plots::bootstrap_mean(&succ, CURVE_BOOTSTRAP_SEED);
-            let success = plots::Series {
-                label: format!("success on {set}: mean over {n} seeds"),
-                points,
-                band: Some(band),
-                band_label: Some(plots::bootstrap_label(n)),
-                ..Default::default()
+            // success over seeds at each x, with its bootstrap band
+            let success_series = |per_x: &[(f64, Vec<f64>)]| {
+                let (points, band) = plots::bootstrap_mean(per_x, CURVE_BOOTSTRAP_SEED);
+                plots::Series {
+                    label: format!("success on {set}: mean over {n} seeds"),
+                    points,
+                    band: Some(band),
+                    band_label: Some(plots::bootstrap_label(n)),
+                    ..Default::default()
+                }
             };
+            let success = success_series(&succ);
             let (points, band) = plots::bootstrap_mean(&steps, CURVE_BOOTSTRAP_SEED);
             let steps = plots::Series {
                 label: "steps of successful episodes: mean over seeds".into(),
@@ -230,14 +234,7 @@ fn draw_figures(
                 .iter()
                 .all(|r| r.curve.iter().all(|c| c.env_steps.is_some()));
             if recorded && !env.is_empty() {
-                let (points, band) = plots::bootstrap_mean(&env, CURVE_BOOTSTRAP_SEED);
-                let success = plots::Series {
-                    label: format!("success on {set}: mean over {n} seeds"),
-                    points,
-                    band: Some(band),
-                    band_label: Some(plots::bootstrap_label(n)),
-                    ..Default::default()
-                };
+                let success = success_series(&env);
                 let title = format!("{}: success on {set} against training steps", summary.agent);
                 plots::learning_curve(
                     &title,

@@ -9,6 +9,7 @@ use worldgen::testset::{GeneratedSize, StartFilter, TestSet, WorldSource};
 use worldgen::{World, WorldParams};
 
 /// A test set with its worlds in memory.
+#[derive(Clone)]
 pub struct LoadedSet {
     /// The set.
     pub set: TestSet,

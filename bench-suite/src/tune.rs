@@ -377,7 +377,7 @@ pub fn tune(
                 format!("trial-{t:03}"),
                 config,
                 train.clone(),
-                vec![clone_set(&validation)?],
+                vec![validation.clone()],
                 dir,
             )?);
         }
@@ -418,15 +418,6 @@ pub fn tune(
         }
     }
     finish(settings, &configs, &all, run.out)
-}
-
-/// A copy of a loaded set (its worlds regenerated from the set).
-fn clone_set(s: &LoadedSet) -> Result<LoadedSet> {
-    Ok(LoadedSet {
-        set: s.set.clone(),
-        worlds: s.worlds.clone(),
-        sha256: s.sha256.clone(),
-    })
 }
 
 /// `a = 1, b = 0.0001234` (fractions to 4 significant digits; `tune.json`
