@@ -1,6 +1,7 @@
 //! Benchmarks of the agent crate: the core's FMA peak, environment steps, one
-//! learning step (of `best`, `visit-trace`, `seen-map`, `conv` and `drqn`) and one whole
-//! training run. Each checks its own result so that a fast wrong answer fails.
+//! learning step (of `best`, `visit-trace`, `seen-map`, `conv` and `drqn`), one
+//! actor-critic update (`a2c-gru`, `ppo-gru`) and whole training runs (`best`,
+//! `a2c-gru`). Each checks its own result so that a fast wrong answer fails.
 //!
 //! `agent/peak/fma` and the MLP learning steps report their throughput in
 //! floating-point operations per second (criterion's "elem/s"): the learning
@@ -13,7 +14,7 @@
 //! Run with `cargo bench -p pathsearch-benches --bench agent`.
 
 use agent::kernels::{self, KernelPath};
-use agent::{preset, run_episode, train, Agent, DrqnAgent, Learner};
+use agent::{preset, run_episode, train, ActorCritic, Agent, DrqnAgent, Learner};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -246,6 +247,52 @@ fn learn_step_drqn(c: &mut Criterion) {
     g.finish();
 }
 
+/// One A2C update of `a2c-gru` (and one PPO update of `ppo-gru`): 16 environments x 16 steps, the GRU of 64
+/// units run over the rollout (forward, then BPTT over all 16 steps), GAE,
+/// the loss gradient and RMSProp. The learner first trains for 40 rollouts
+/// on the static world; every iteration then updates on the same rollout.
+fn update_a2c(c: &mut Criterion) {
+    let config = preset("a2c-gru").unwrap();
+    let worlds = [WorldSpec::static_world().generate()];
+    let mut learner = ActorCritic::new(&config, &worlds, 3).unwrap();
+    for _ in 0..40 {
+        learner.collect().unwrap();
+        learner.update().unwrap();
+    }
+    learner.collect().unwrap();
+    assert_eq!(learner.network().sizes(), &[65, 64, 5]);
+    let mut g = c.benchmark_group("agent/a2c-update");
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("gru64-16x16", |b| {
+        b.iter(|| {
+            let s = learner.update().unwrap().expect("a full rollout");
+            assert_eq!(s.transitions, 16 * 16);
+            assert!(s.loss.is_finite() && s.grad_norm.is_finite() && s.grad_norm > 0.0);
+            black_box(s)
+        })
+    });
+    g.finish();
+    // PPO: 4 epochs x 4 minibatches of 2 lanes x 128 steps (`ppo-gru`)
+    let config = preset("ppo-gru").unwrap();
+    let mut learner = ActorCritic::new(&config, &worlds, 3).unwrap();
+    for _ in 0..5 {
+        learner.collect().unwrap();
+        learner.update().unwrap();
+    }
+    learner.collect().unwrap();
+    let mut g = c.benchmark_group("agent/ppo-update");
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("gru64-8x128-4x4", |b| {
+        b.iter(|| {
+            let s = learner.update().unwrap().expect("a full rollout");
+            assert_eq!((s.transitions, s.steps), (8 * 128, 16));
+            assert!(s.loss.is_finite() && s.grad_norm.is_finite() && s.grad_norm > 0.0);
+            black_box(s)
+        })
+    });
+    g.finish();
+}
+
 fn train_best(c: &mut Criterion) {
     let config = preset("best").unwrap();
     let worlds = [WorldSpec::static_world().generate()];
@@ -264,6 +311,16 @@ fn train_best(c: &mut Criterion) {
             black_box(r.env_steps)
         })
     });
+    let config = preset("a2c-gru").unwrap();
+    g.bench_function("a2c-gru/static-1000", |b| {
+        b.iter(|| {
+            let r = train(&config, &worlds, 0, None, |_| {}).unwrap();
+            assert_eq!(r.episodes.len(), 1000);
+            let successes = r.episodes.iter().filter(|e| e.success).count();
+            assert!(successes > 500 && !r.is_diverged(), "{successes}");
+            black_box(r.env_steps)
+        })
+    });
     g.finish();
 }
 
@@ -273,6 +330,7 @@ criterion_group!(
     env_step,
     learn_step,
     learn_step_drqn,
+    update_a2c,
     train_best
 );
 criterion_main!(benches);

@@ -199,7 +199,7 @@ impl Checkpoint {
         }
         let m = r.u32()? as usize;
         let count = if kind == KIND_RECURRENT {
-            gru_param_count(sizes[0], sizes[1])
+            gru_param_count(sizes[0], sizes[1], sizes[2])
         } else {
             front.param_count() + param_count(&sizes)
         };

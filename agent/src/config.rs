@@ -55,6 +55,18 @@ pub struct Config {
     /// also left out of the JSON written): no seen map.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub seen_map: Option<SeenMapConfig>,
+    /// The learner: `None` (default, and when the field is missing from JSON;
+    /// it is then also left out of the JSON written) is Q-learning (the DQN, or
+    /// DRQN with `network.recurrent`); `Some` is the synchronous advantage
+    /// actor-critic (A2C) over a vector of environments, our addition after
+    /// the report's A3C proposal (VI-B). It needs `network.recurrent` (its
+    /// GRU core; `burn_in` and `train_len` are unused) and uses `optimizer`,
+    /// `loss.l2` / `loss.l2_form`, `history`, `visit_trace`, `env`, `episodes`,
+    /// `expansion_episodes`, `world_order` and the evaluation fields;
+    /// `dqn`, `replay`, `epsilon` and `loss.kind` do not apply (see
+    /// [`ActorCriticConfig`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub actor_critic: Option<ActorCriticConfig>,
     /// How an episode picks its training world when `train` is given several.
     pub world_order: WorldOrder,
     /// Exploration schedule during training.
@@ -91,6 +103,7 @@ impl Default for Config {
             history_storage: HistoryStorage::True,
             visit_trace: false,
             seen_map: None,
+            actor_critic: None,
             world_order: WorldOrder::Uniform,
             epsilon: EpsilonSchedule::default(),
             episodes: 1000,
@@ -224,6 +237,107 @@ impl Default for RecurrentConfig {
             units: 64,
             burn_in: 8,
             train_len: 16,
+        }
+    }
+}
+
+/// The actor-critic learner of [`Config::actor_critic`] (A2C, Mnih et al.
+/// 2016, synchronous): `envs` environments advance in lockstep; every
+/// `rollout` steps of each, one update on the `envs x rollout` transitions
+/// just collected, back-propagated through time over the rollout from the
+/// GRU states it started with (the states carry on across rollouts, their
+/// gradient stops at the rollout's start). The head gives 4 action logits
+/// and a state value; acting samples the softmax policy (stream
+/// [`crate::rng::ACTION`]). The loss, a mean over the transitions, is
+/// `-log pi(a|s) A + value_coef (V(s) - R)^2 / 2 - entropy_coef H(pi(.|s))`
+/// with GAE(lambda) advantages `A` and returns `R = A + V(s)`, plus the L2
+/// penalty of `loss.l2`; the gradient is clipped to a global norm of
+/// `max_grad_norm` and applied by RMSProp (`optimizer`).
+///
+/// Evaluation is the protocol's, as for every agent: the argmax of the 4
+/// logits with `eval_epsilon` random actions.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct ActorCriticConfig {
+    /// Environments run in lockstep (default 16; 1..=1024). Each takes the next
+    /// episode (world, start) when its episode ends, until `episodes` have
+    /// started.
+    pub envs: usize,
+    /// Steps of every environment per update (default 16; 1..=4096): the BPTT
+    /// length.
+    pub rollout: usize,
+    /// Discount (default 0.99).
+    pub gamma: f32,
+    /// GAE's lambda (default 0.95; 1 = Monte-Carlo returns within the rollout,
+    /// bootstrapped at its end).
+    pub gae_lambda: f32,
+    /// Weight of the value loss (default 0.5).
+    pub value_coef: f32,
+    /// Weight of the entropy bonus (default 0.01).
+    pub entropy_coef: f32,
+    /// The gradient's global L2 norm is clipped to this (default 0.5; 0 = no
+    /// clipping).
+    pub max_grad_norm: f32,
+    /// A step-limit cut: `terminal` (no bootstrap, as the report's DQN) or
+    /// `bootstrap` (default: the value of the last observation, from the state
+    /// the episode reached, stands for the rest).
+    pub truncation: Truncation,
+    /// PPO (Schulman et al. 2017) instead of A2C's single step per rollout:
+    /// several epochs over the rollout in minibatches of whole lanes, with the
+    /// clipped surrogate. `None` (default, and when the field is missing from
+    /// JSON; it is then also left out of the JSON written): A2C, which is PPO
+    /// with 1 epoch, 1 minibatch and no advantage normalisation (the ratio is
+    /// then exactly 1, so the clip never acts).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ppo: Option<PpoConfig>,
+}
+
+/// PPO's part of [`ActorCriticConfig`]: each update runs `epochs` passes over
+/// the rollout; each pass splits the lanes into `minibatches` groups (a fresh
+/// order per pass from stream [`crate::rng::MINIBATCH`], contiguous groups of
+/// that order, sizes differing by at most one) and takes one optimiser step
+/// per group on its lanes' whole sequences, from the states they started the
+/// rollout with. The policy term is `-min(r A, clip(r, 1 - clip, 1 + clip) A)`
+/// with `r = pi(a|s) / pi_old(a|s)` (`pi_old`: the policy that acted); the
+/// advantages and returns are computed once, from the values that acted.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct PpoConfig {
+    /// Passes over each rollout (default 4; 1..=64).
+    pub epochs: usize,
+    /// Groups of lanes per pass, one optimiser step each (default 4; 1 to
+    /// `envs`).
+    pub minibatches: usize,
+    /// The ratio's clip range (default 0.1; in (0, 1)).
+    pub clip: f32,
+    /// Normalise the advantages of each minibatch to mean 0 and standard
+    /// deviation 1 (over its transitions; default true).
+    pub normalize_advantages: bool,
+}
+
+impl Default for PpoConfig {
+    fn default() -> Self {
+        PpoConfig {
+            epochs: 4,
+            minibatches: 4,
+            clip: 0.1,
+            normalize_advantages: true,
+        }
+    }
+}
+
+impl Default for ActorCriticConfig {
+    fn default() -> Self {
+        ActorCriticConfig {
+            envs: 16,
+            rollout: 16,
+            gamma: 0.99,
+            gae_lambda: 0.95,
+            value_coef: 0.5,
+            entropy_coef: 0.01,
+            max_grad_norm: 0.5,
+            truncation: Truncation::Bootstrap,
+            ppo: None,
         }
     }
 }
@@ -728,10 +842,14 @@ impl Config {
     }
 
     /// The network's sizes: for the MLP its layer sizes ([`Config::layer_sizes`]),
-    /// for the recurrent network inputs, GRU units, 4.
+    /// for the recurrent network inputs, GRU units and outputs (4 Q-values, or with
+    /// [`Config::actor_critic`] 4 logits and a value).
     pub fn network_sizes(&self) -> Vec<usize> {
         match &self.network.recurrent {
-            Some(r) => vec![self.input_len(), r.units, Action::COUNT],
+            Some(r) => {
+                let heads = if self.actor_critic.is_some() { 1 } else { 0 };
+                vec![self.input_len(), r.units, Action::COUNT + heads]
+            }
             None => self.layer_sizes(),
         }
     }
@@ -886,6 +1004,45 @@ impl Config {
             }
             if self.network.recurrent.is_some() {
                 return err("seen_map is not implemented for network.recurrent");
+            }
+        }
+        if let Some(a) = &self.actor_critic {
+            if self.network.recurrent.is_none() {
+                return err("actor_critic needs network.recurrent (its GRU core); add \"network\": {\"recurrent\": {}}");
+            }
+            if !(1..=1024).contains(&a.envs) {
+                return err("actor_critic.envs must be in 1..=1024");
+            }
+            if !(1..=4096).contains(&a.rollout) {
+                return err("actor_critic.rollout must be in 1..=4096");
+            }
+            if !unit(a.gamma) {
+                return err("actor_critic.gamma must be in [0, 1]");
+            }
+            if !unit(a.gae_lambda) {
+                return err("actor_critic.gae_lambda must be in [0, 1]");
+            }
+            for (v, name) in [
+                (a.value_coef, "value_coef"),
+                (a.entropy_coef, "entropy_coef"),
+                (a.max_grad_norm, "max_grad_norm"),
+            ] {
+                if !(v >= 0.0 && v.is_finite()) {
+                    return Err(Error::Config(format!(
+                        "actor_critic.{name} must be finite and at least 0"
+                    )));
+                }
+            }
+            if let Some(p) = &a.ppo {
+                if !(1..=64).contains(&p.epochs) {
+                    return err("actor_critic.ppo.epochs must be in 1..=64");
+                }
+                if p.minibatches == 0 || p.minibatches > a.envs {
+                    return err("actor_critic.ppo.minibatches must be in 1..=actor_critic.envs");
+                }
+                if !(p.clip > 0.0 && p.clip < 1.0) {
+                    return err("actor_critic.ppo.clip must be in (0, 1)");
+                }
             }
         }
         if !unit(self.eval_epsilon) {

@@ -178,8 +178,11 @@ impl Evaluator {
                     }
                 }
             }
+            // the first 4 outputs are the action preferences (Q-values, or an
+            // actor-critic's logits, after which comes its value)
+            let no = *network.sizes().last().expect("sizes are never empty");
             for (row, &i) in running.iter().enumerate() {
-                let qs: [f32; 4] = q[row * 4..(row + 1) * 4].try_into().expect("4 Q-values");
+                let qs: [f32; 4] = q[row * no..row * no + 4].try_into().expect("4 Q-values");
                 lanes[i].step(qs, epsilon);
             }
             running.retain(|&i| lanes[i].episode.outcome == Outcome::Running);

@@ -1,5 +1,7 @@
-//! [`GruNetwork`]: the recurrent Q-network of [`crate::DrqnAgent`], one GRU layer
-//! followed by a linear layer to the 4 Q-values, with hand-written f32 kernels.
+//! [`GruNetwork`]: the recurrent network of [`crate::DrqnAgent`] and of the
+//! actor-critic learner ([`crate::ActorCriticConfig`]), one GRU layer followed
+//! by a linear head (4 Q-values, or 4 action logits and a state value), with
+//! hand-written f32 kernels.
 //!
 //! # The cell
 //! For input `x` (the same input the MLP gets: view, then history features) and
@@ -10,7 +12,8 @@
 //! r  = sigmoid(x Wr + h Ur + br)          reset gate
 //! n  = tanh(x Wn + (r * h) Un + bn)       candidate
 //! h' = (1 - z) * n + z * h                new state
-//! Q  = h' V + c                           4 Q-values, in `Action` order
+//! Q  = h' V + c                           the head: 4 Q-values in `Action` order
+//!                                         (or 4 logits, then a value)
 //! ```
 //!
 //! (Cho et al.'s GRU, the reset gate applied before the recurrent product.)
@@ -27,11 +30,11 @@
 //! | `W` input weights | `n x G`, row `i` from input `i` | `0` |
 //! | `U` recurrent weights | `H x G`, row `j` from `h[j]` (`z`, `r`) and `(r * h)[j]` (`n`) | `n G` |
 //! | `b` gate biases | `G` | `(n + H) G` |
-//! | `V` head weights | `H x 4`, row `j` from `h'[j]` | `(n + H + 1) G` |
-//! | `c` head biases | `4` | `(n + H + 1) G + 4H` |
+//! | `V` head weights | `H x O` (`O` outputs), row `j` from `h'[j]` | `(n + H + 1) G` |
+//! | `c` head biases | `O` | `(n + H + 1) G + O H` |
 //!
 //! Initialisation: Glorot uniform `U(-l, l)`, `l = sqrt(6 / (fan_in + fan_out))`,
-//! for `W` (fan `n`, `G`), then `U` (fan `H`, `G`), then `V` (fan `H`, 4), drawn in
+//! for `W` (fan `n`, `G`), then `U` (fan `H`, `G`), then `V` (fan `H`, `O`), drawn in
 //! that order from the given rng; zero biases.
 //!
 //! # Kernels and bit-identical results
@@ -58,14 +61,15 @@ const NA: usize = Action::COUNT;
 /// module doc).
 #[derive(Clone, Debug, PartialEq)]
 pub struct GruNetwork {
-    /// `[inputs, units, 4]`.
+    /// `[inputs, units, outputs]`.
     sizes: Vec<usize>,
     params: Vec<f32>,
 }
 
-/// Number of parameters of a [`GruNetwork`] with `inputs` inputs and `units` units.
-pub fn gru_param_count(inputs: usize, units: usize) -> usize {
-    (inputs + units + 1) * 3 * units + units * NA + NA
+/// Number of parameters of a [`GruNetwork`] with `inputs` inputs, `units`
+/// units and `outputs` head outputs.
+pub fn gru_param_count(inputs: usize, units: usize, outputs: usize) -> usize {
+    (inputs + units + 1) * 3 * units + units * outputs + outputs
 }
 
 /// `e^x` for `x` clamped to [-87, 87] (NaN stays NaN), within about 2 ulp:
@@ -74,7 +78,7 @@ pub fn gru_param_count(inputs: usize, units: usize) -> usize {
 /// (no `mul_add`, rounding by the `1.5 * 2^23` trick), so the compiler can
 /// vectorise it and every SIMD level gives the same bits.
 #[inline(always)]
-fn exp(x: f32) -> f32 {
+pub(crate) fn exp(x: f32) -> f32 {
     const SHIFT: f32 = 12_582_912.0; // 1.5 * 2^23
     let x = x.clamp(-87.0, 87.0); // NaN stays NaN
     let k = (x * std::f32::consts::LOG2_E + SHIFT) - SHIFT;
@@ -115,12 +119,30 @@ fn nonzero(v: &[f32], out: &mut Vec<(usize, f32)>) {
 }
 
 impl GruNetwork {
-    /// A network for `inputs` inputs and `units` GRU units, Glorot uniform weights
-    /// from `rng`, zero biases. Panics on a zero size.
+    /// A Q-network for `inputs` inputs and `units` GRU units (a head of 4
+    /// Q-values), Glorot uniform weights from `rng`, zero biases. Panics on a
+    /// zero size.
     pub fn new<R: Rng + ?Sized>(inputs: usize, units: usize, rng: &mut R) -> GruNetwork {
-        assert!(inputs > 0 && units > 0, "bad sizes {inputs} {units}");
+        GruNetwork::with_outputs(inputs, units, NA, rng)
+    }
+
+    /// A network with a head of `outputs` values: 4 Q-values
+    /// ([`GruNetwork::new`]), or the actor-critic's 4 action logits and a
+    /// state value ([`crate::ActorCriticConfig`]). The head's first 4 outputs
+    /// are always the action preferences, in `Action` order, that acting and
+    /// evaluation take the argmax of. Panics on a zero size.
+    pub fn with_outputs<R: Rng + ?Sized>(
+        inputs: usize,
+        units: usize,
+        outputs: usize,
+        rng: &mut R,
+    ) -> GruNetwork {
+        assert!(
+            inputs > 0 && units > 0 && outputs >= NA,
+            "bad sizes {inputs} {units} {outputs}"
+        );
         let g = 3 * units;
-        let mut params = Vec::with_capacity(gru_param_count(inputs, units));
+        let mut params = Vec::with_capacity(gru_param_count(inputs, units, outputs));
         let mut glorot = |params: &mut Vec<f32>, fan_in: usize, fan_out: usize| {
             let limit = (6.0 / (fan_in + fan_out) as f64).sqrt() as f32;
             for _ in 0..fan_in * fan_out {
@@ -130,21 +152,22 @@ impl GruNetwork {
         glorot(&mut params, inputs, g);
         glorot(&mut params, units, g);
         params.extend(std::iter::repeat_n(0.0, g));
-        glorot(&mut params, units, NA);
-        params.extend(std::iter::repeat_n(0.0, NA));
+        glorot(&mut params, units, outputs);
+        params.extend(std::iter::repeat_n(0.0, outputs));
         GruNetwork {
-            sizes: vec![inputs, units, NA],
+            sizes: vec![inputs, units, outputs],
             params,
         }
     }
 
-    /// A network from its sizes (`[inputs, units, 4]`) and flat parameters.
+    /// A network from its sizes (`[inputs, units, outputs]`, 4 or 5 outputs)
+    /// and flat parameters.
     pub fn from_parts(sizes: Vec<usize>, params: Vec<f32>) -> Result<GruNetwork, Error> {
         let ok = sizes.len() == 3
             && sizes[0] > 0
             && sizes[1] > 0
-            && sizes[2] == NA
-            && gru_param_count(sizes[0], sizes[1]) == params.len();
+            && (sizes[2] == NA || sizes[2] == NA + 1)
+            && gru_param_count(sizes[0], sizes[1], sizes[2]) == params.len();
         if !ok {
             return Err(Error::ShapeMismatch {
                 expected: sizes.clone(),
@@ -154,7 +177,7 @@ impl GruNetwork {
         Ok(GruNetwork { sizes, params })
     }
 
-    /// `[inputs, units, 4]`.
+    /// `[inputs, units, outputs]`.
     pub fn sizes(&self) -> &[usize] {
         &self.sizes
     }
@@ -167,6 +190,11 @@ impl GruNetwork {
     /// Size of the hidden state.
     pub fn units(&self) -> usize {
         self.sizes[1]
+    }
+
+    /// Number of head outputs: 4 Q-values, or 4 logits and a value.
+    pub fn outputs(&self) -> usize {
+        self.sizes[2]
     }
 
     /// All parameters, flat (layout in the module doc).
@@ -191,7 +219,7 @@ impl GruNetwork {
         let (n, h) = (self.sizes[0], self.sizes[1]);
         let g = 3 * h;
         let v = (n + h + 1) * g;
-        [0..(n + h) * g, v..v + h * NA]
+        [0..(n + h) * g, v..v + h * self.sizes[2]]
     }
 
     /// Sum of the squared weights (biases excluded), the L2 penalty's base.
@@ -210,11 +238,11 @@ impl GruNetwork {
         let u = n * g;
         let b = u + h * g;
         let v = b + g;
-        let c = v + h * NA;
+        let c = v + h * self.sizes[2];
         [0, u, b, v, c]
     }
 
-    /// One step for acting: Q-values of `input` into `q` (4 values) with the state
+    /// One step for acting: the outputs of `input` into `q` (`outputs()` values) with the state
     /// `h` (`units()` values), which becomes the new state. Bit-identical to the
     /// same step of [`GruNetwork::forward_seq`].
     pub fn step(&self, input: &[f32], h: &mut [f32], q: &mut [f32], ws: &mut GruWorkspace) {
@@ -228,7 +256,7 @@ impl GruNetwork {
     /// `t * batch + b`). The state starts at `h0` (`batch x units()`) or zero;
     /// where `reset[t * batch + b]` is true (an empty `reset` means never), the
     /// state entering step `t` of sequence `b` is zero instead (an episode starts
-    /// there). Returns the Q-values, time-major (`steps x batch x 4`); what
+    /// there). Returns the outputs, time-major (`steps x batch x outputs()`); what
     /// [`GruNetwork::backward_seq`] needs stays in `ws`.
     pub fn forward_seq<'w>(
         &self,
@@ -240,7 +268,7 @@ impl GruNetwork {
         ws: &'w mut GruWorkspace,
     ) -> &'w [f32] {
         kernels::with_simd!(|simd| self.forward_seq_body(simd, input, steps, batch, h0, reset, ws));
-        &ws.q[..steps * batch * NA]
+        &ws.q[..steps * batch * self.sizes[2]]
     }
 
     #[inline(always)]
@@ -255,11 +283,11 @@ impl GruNetwork {
         reset: &[bool],
         ws: &mut GruWorkspace,
     ) {
-        let (n, hu) = (self.sizes[0], self.sizes[1]);
+        let (n, hu, no) = (self.sizes[0], self.sizes[1], self.sizes[2]);
         let g = 3 * hu;
         assert_eq!(input.len(), steps * batch * n);
         assert!(reset.is_empty() || reset.len() == steps * batch);
-        ws.fit(steps, batch, hu);
+        ws.fit(steps, batch, hu, no);
         let bh = batch * hu;
         match h0 {
             Some(h0) => ws.h[..bh].copy_from_slice(&h0[..bh]),
@@ -272,7 +300,7 @@ impl GruNetwork {
             &p[ou..ob],
             &p[ob..ov],
             &p[ov..oc],
-            &p[oc..oc + NA],
+            &p[oc..oc + no],
         );
         ws.pre.resize(batch * g, 0.0);
         for t in 0..steps {
@@ -326,7 +354,7 @@ impl GruNetwork {
                     nn[k] = tanh(pre[2 * hu + k]);
                     hn[k] = (1.0 - z[k]) * nn[k] + z[k] * hp[k];
                 }
-                let q = &mut ws.q[row * NA..(row + 1) * NA];
+                let q = &mut ws.q[row * no..(row + 1) * no];
                 q.copy_from_slice(c);
                 accumulate_in(
                     simd,
@@ -334,15 +362,15 @@ impl GruNetwork {
                     Start::Current,
                     hn.iter().copied().enumerate(),
                     v,
-                    NA,
+                    no,
                 );
             }
         }
     }
 
     /// Backpropagation through time after [`GruNetwork::forward_seq`] of the same
-    /// `input`, `steps`, `batch` and `reset`: given `d_q` (`steps x batch x 4`, the
-    /// loss gradient with respect to every Q-value), writes the gradient with
+    /// `input`, `steps`, `batch` and `reset`: given `d_q` (`steps x batch x
+    /// outputs()`, the loss gradient with respect to every output), writes the gradient with
     /// respect to every parameter into `grads` (layout of
     /// [`GruNetwork::params`]). Steps before `first` are constants: gradients run
     /// back to step `first` and not into the state entering it (a burn-in).
@@ -377,10 +405,10 @@ impl GruNetwork {
         ws: &mut GruWorkspace,
         grads: &mut [f32],
     ) {
-        let (n, hu) = (self.sizes[0], self.sizes[1]);
+        let (n, hu, no) = (self.sizes[0], self.sizes[1], self.sizes[2]);
         let g = 3 * hu;
         assert_eq!(grads.len(), self.params.len());
-        assert_eq!(d_q.len(), steps * batch * NA);
+        assert_eq!(d_q.len(), steps * batch * no);
         assert_eq!(input.len(), steps * batch * n);
         assert!(reset.is_empty() || reset.len() == steps * batch);
         let [_, ou, ob, ov, oc] = self.offsets();
@@ -394,14 +422,14 @@ impl GruNetwork {
                 ws.ut[k * hu + j] = u[j * g + k];
             }
         }
-        ws.vt.resize(NA * hu, 0.0);
+        ws.vt.resize(no * hu, 0.0);
         for j in 0..hu {
-            for a in 0..NA {
-                ws.vt[a * hu + j] = v[j * NA + a];
+            for a in 0..no {
+                ws.vt[a * hu + j] = v[j * no + a];
             }
         }
         ws.dvt.clear();
-        ws.dvt.resize(NA * hu, 0.0);
+        ws.dvt.resize(no * hu, 0.0);
         let bh = batch * hu;
         ws.dh.clear();
         ws.dh.resize(bh, 0.0);
@@ -409,11 +437,11 @@ impl GruNetwork {
         ws.dhp.resize(hu, 0.0);
         ws.dpre_all.resize(steps * batch * g, 0.0);
         ws.order.clear();
-        let gc = &mut grads[oc..oc + NA];
+        let gc = &mut grads[oc..oc + no];
         for t in (first..steps).rev() {
             for s in 0..batch {
                 let row = t * batch + s;
-                let dq = &d_q[row * NA..(row + 1) * NA];
+                let dq = &d_q[row * no..(row + 1) * no];
                 let dh = &mut ws.dh[s * hu..(s + 1) * hu];
                 if dq.iter().all(|&d| d == 0.0) && dh.iter().all(|&d| d == 0.0) {
                     continue;
@@ -519,8 +547,8 @@ impl GruNetwork {
         }
         let gv = &mut grads[ov..oc];
         for j in 0..hu {
-            for a in 0..NA {
-                gv[j * NA + a] = ws.dvt[a * hu + j];
+            for a in 0..no {
+                gv[j * no + a] = ws.dvt[a * hu + j];
             }
         }
     }
@@ -543,13 +571,13 @@ pub struct GruWorkspace {
     n: Vec<f32>,
     /// `r * h_prev` of each step, `steps x batch x units`.
     rh: Vec<f32>,
-    /// The Q-values of each step, `steps x batch x 4`.
+    /// The head's outputs of each step, `steps x batch x outputs`.
     q: Vec<f32>,
     /// The gates' pre-activations of one step, `batch x 3 units` (z, r, n).
     pre: Vec<f32>,
     /// The recurrent weights `U` transposed, `3 units x units`.
     ut: Vec<f32>,
-    /// The Q head's weights `V` transposed, `4 x units`.
+    /// The head's weights `V` transposed, `outputs x units`.
     vt: Vec<f32>,
     /// The gradient of `V`, transposed like [`GruWorkspace::vt`].
     dvt: Vec<f32>,
@@ -573,7 +601,7 @@ impl GruWorkspace {
         GruWorkspace::default()
     }
 
-    fn fit(&mut self, steps: usize, batch: usize, units: usize) {
+    fn fit(&mut self, steps: usize, batch: usize, units: usize, outputs: usize) {
         let cells = steps * batch * units;
         for v in [
             &mut self.hp,
@@ -589,8 +617,8 @@ impl GruWorkspace {
         if self.h.len() < cells + batch * units {
             self.h.resize(cells + batch * units, 0.0);
         }
-        if self.q.len() < steps * batch * NA {
-            self.q.resize(steps * batch * NA, 0.0);
+        if self.q.len() < steps * batch * outputs {
+            self.q.resize(steps * batch * outputs, 0.0);
         }
     }
 
@@ -602,13 +630,13 @@ impl GruWorkspace {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
     /// f64 reference forward pass: Q-values time-major.
-    fn forward_f64(
+    pub(crate) fn forward_f64(
         net: &GruNetwork,
         p: &[f64],
         x: &[f32],
@@ -651,10 +679,11 @@ mod tests {
                     let nk = pre[2 * hu + k].tanh();
                     hs[k] = (1.0 - z[k]) * nk + z[k] * hs[k];
                 }
-                for a in 0..NA {
+                let no = net.outputs();
+                for a in 0..no {
                     let mut q = p[oc + a];
                     for j in 0..hu {
-                        q += hs[j] * p[ov + j * NA + a];
+                        q += hs[j] * p[ov + j * no + a];
                     }
                     out.push(q);
                 }
@@ -676,8 +705,17 @@ mod tests {
     }
 
     fn perturbed(inputs: usize, units: usize, seed: u64) -> (GruNetwork, ChaCha8Rng) {
+        perturbed_with(inputs, units, NA, seed)
+    }
+
+    fn perturbed_with(
+        inputs: usize,
+        units: usize,
+        outputs: usize,
+        seed: u64,
+    ) -> (GruNetwork, ChaCha8Rng) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut net = GruNetwork::new(inputs, units, &mut rng);
+        let mut net = GruNetwork::with_outputs(inputs, units, outputs, &mut rng);
         // non-zero biases so that every parameter matters
         for v in net.params_mut().iter_mut() {
             *v += 0.1 * (rng.random::<f32>() - 0.5);
@@ -711,7 +749,7 @@ mod tests {
     fn init_is_glorot_with_zero_biases() {
         let net = GruNetwork::new(65, 64, &mut ChaCha8Rng::seed_from_u64(3));
         assert_eq!(net.params().len(), (65 + 64 + 1) * 192 + 64 * 4 + 4);
-        assert_eq!(net.params().len(), gru_param_count(65, 64));
+        assert_eq!(net.params().len(), gru_param_count(65, 64, 4));
         let [_, ou, ob, ov, oc] = net.offsets();
         let lw = (6.0f32 / (65.0 + 192.0)).sqrt();
         assert!(net.params()[..ou].iter().all(|w| w.abs() <= lw));
@@ -747,15 +785,22 @@ mod tests {
     /// Finite differences (f64 reference, central, h = 1e-6) of
     /// `L = sum_t,b,a G[t][b][a] Q[t][b][a]` against `backward_seq` for every
     /// parameter of every group (W, U, b, V, c), over 6 steps with a reset in
-    /// the middle of one sequence.
+    /// the middle of one sequence, for the Q head (4 outputs) and the
+    /// actor-critic head (4 logits and a value).
     #[test]
     fn bptt_matches_finite_differences_for_every_parameter() {
-        let (net, mut rng) = perturbed(5, 4, 2);
+        for no in [NA, NA + 1] {
+            bptt_matches_finite_differences(no);
+        }
+    }
+
+    fn bptt_matches_finite_differences(no: usize) {
+        let (net, mut rng) = perturbed_with(5, 4, no, 2);
         let (steps, batch) = (6, 2);
         let x = random_input(&mut rng, steps * batch * 5);
         let mut reset = vec![false; steps * batch];
         reset[3 * batch] = true;
-        let gq: Vec<f32> = (0..steps * batch * NA)
+        let gq: Vec<f32> = (0..steps * batch * no)
             .map(|_| rng.random::<f32>() - 0.5)
             .collect();
         let mut ws = GruWorkspace::new();
@@ -791,7 +836,7 @@ mod tests {
                 .position(|&o| i < o)
                 .unwrap()] += 1;
         }
-        assert_eq!(checked, [5 * 12, 4 * 12, 12, 4 * 4, 4]);
+        assert_eq!(checked, [5 * 12, 4 * 12, 12, 4 * no, no]);
     }
 
     #[test]

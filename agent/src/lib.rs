@@ -15,7 +15,8 @@
 //! * [`train`]: the runner. It owns the loop between the task
 //!   ([`worldgen::task::Env`] and [`worldgen::task::StartSampler`], one per
 //!   training world) and the learner ([`Agent`], or [`DrqnAgent`] when
-//!   [`NetworkConfig::recurrent`] is set), reports [`EpisodeStats`] and
+//!   [`NetworkConfig::recurrent`] is set, or the vector of environments of
+//!   [`ActorCritic`] when [`Config::actor_critic`] is), reports [`EpisodeStats`] and
 //!   [`Checkpoint`]s (with an optional [`Evaluation`]) to a callback as
 //!   [`Event`]s, and returns a [`TrainResult`] (flagged `diverged` when Q-values
 //!   blew up).
@@ -36,6 +37,15 @@
 //!   (proportional split kept), and learning steps on windows of burn-in +
 //!   training steps with backpropagation through time. Same protocol, streams,
 //!   loss, penalty, optimiser and divergence checks as [`Agent`].
+//! * [`ActorCritic`]: the synchronous advantage actor-critic (A2C, preset
+//!   `a2c-gru`; the modern form of the report's A3C proposal, VI-B): `envs`
+//!   environments in lockstep, a [`GruNetwork`] core with a head of 4 action
+//!   logits and a value, an update every `rollout` steps with GAE(lambda),
+//!   entropy bonus, backpropagation through the rollout, gradient-norm
+//!   clipping and [`RmsProp`]; with [`ActorCriticConfig::ppo`], PPO's
+//!   epochs of minibatches on the clipped surrogate instead (preset
+//!   `ppo-gru`). It sees what the other learners see and is bit-for-bit
+//!   reproducible in the same way.
 //! * [`Network`]: the trained network of either kind, [`Network::Mlp`] or
 //!   [`Network::Recurrent`], as checkpoints hold it and evaluation takes it.
 //! * [`Checkpoint`]: network, config, seed and episode as bytes
@@ -103,10 +113,12 @@
 /// rounding; subnormal arithmetic would make learning steps several times slower.
 pub const TINY: f32 = 1.0 / (1u64 << 40) as f32;
 
+mod a2c;
 mod checkpoint;
 mod config;
 mod dqn;
 mod drqn;
+mod episodes;
 mod error;
 mod eval;
 mod gru;
@@ -124,15 +136,17 @@ mod runner;
 pub mod scripted;
 mod seen;
 
+pub use a2c::{ActorCritic, UpdateStats};
 pub use checkpoint::Checkpoint;
 pub use config::{
-    Config, DqnConfig, EpsilonSchedule, History, HistoryStorage, L2Form, LossConfig, LossKind,
-    NetworkConfig, RecurrentConfig, ReplayConfig, ReplayKind, RmsPropConfig, SeenMapConfig,
-    StartCount, Truncation, WorldOrder, MAX_BATCH, MAX_CAPACITY, MAX_EPISODES, MAX_HISTORY,
-    MAX_LAYERS, MAX_SEEN_MAP, MAX_STEPS, MAX_VIEW, MAX_WIDTH,
+    ActorCriticConfig, Config, DqnConfig, EpsilonSchedule, History, HistoryStorage, L2Form,
+    LossConfig, LossKind, NetworkConfig, PpoConfig, RecurrentConfig, ReplayConfig, ReplayKind,
+    RmsPropConfig, SeenMapConfig, StartCount, Truncation, WorldOrder, MAX_BATCH, MAX_CAPACITY,
+    MAX_EPISODES, MAX_HISTORY, MAX_LAYERS, MAX_SEEN_MAP, MAX_STEPS, MAX_VIEW, MAX_WIDTH,
 };
 pub use dqn::{add_l2_gradient, argmax, td_loss, Agent};
 pub use drqn::{add_l2_gradient_gru, DrqnAgent, EpisodeReplay};
+pub use episodes::EpisodeStats;
 pub use error::{CheckpointError, Divergence, Error};
 pub use eval::{evaluate, EvalEpisode, Evaluation, Evaluator, NetworkPolicy, PolicyStart};
 pub use gru::{gru_param_count, GruNetwork, GruWorkspace};
@@ -148,4 +162,4 @@ pub use relevance::{
     relevance, relevance_contrast, relevance_mlp, Relevance, RelevanceError, RelevanceMethod,
 };
 pub use replay::{Batch, ObsCodec, Replay, Transition};
-pub use runner::{train, EpisodeStats, EvalTarget, Event, TrainResult};
+pub use runner::{train, EvalTarget, Event, TrainResult};

@@ -17,7 +17,8 @@ pub enum Network {
 }
 
 impl Network {
-    /// Sizes: the MLP's layer sizes, or `[inputs, units, 4]`.
+    /// Sizes: the MLP's layer sizes, or `[inputs, units, outputs]` (4 Q-values,
+    /// or an actor-critic's 4 logits and a value).
     pub fn sizes(&self) -> &[usize] {
         match self {
             Network::Mlp(n) => n.sizes(),

@@ -59,6 +59,20 @@
 //!   is not in the code and implements neither `history_storage` `code` nor
 //!   `replay.shrink_batches`, so on the code's base it has `clean`'s `true`, full
 //!   batches and learning from environment step 1000.
+//! * `a2c-gru`: the synchronous advantage actor-critic with a GRU core
+//!   (beyond the report, after its A3C proposal, VI-B; [`crate::ActorCritic`],
+//!   [`crate::ActorCriticConfig`]'s defaults: 16 environments, rollouts of 16
+//!   steps, gamma 0.99, GAE lambda 0.95, value weight 0.5, entropy weight 0.01,
+//!   gradient norm clipped to 0.5). `best`'s inputs (view, average:4 history)
+//!   and episode rules, one GRU layer of 64 units with a head of 4 logits and
+//!   a value, and A2C's usual optimiser instead of the DQN's: RMSProp lr 7e-4,
+//!   rho 0.99, eps 1e-5 after the square root, no L2 (the baselines' and
+//!   Stable-Baselines3's defaults). `dqn`, `replay` and `epsilon` do not apply.
+//! * `ppo-gru`: `a2c-gru` with PPO's update ([`crate::PpoConfig`]'s defaults:
+//!   4 epochs of 4 minibatches of lanes, clip 0.1, advantages normalised per
+//!   minibatch) on 8 environments x rollouts of 128 steps and lr 2.5e-4:
+//!   CleanRL's recurrent PPO (`ppo_atari_lstm.py`) settings, except that the
+//!   optimiser stays RMSProp (rho 0.99, eps 1e-5) where CleanRL uses Adam.
 //! * `best-l2-norm`, `replay-l2-norm`: `best` and `replay-l2` with the penalty
 //!   taken as the norm `l2 * ||w||` rather than its square (the report's words
 //!   read literally; see [`crate::L2Form`]).
@@ -78,7 +92,7 @@ use worldgen::task::{ObservationScale, OutOfBounds, StartRule};
 
 /// Every preset name, in a fixed order: one name per configuration (the
 /// names the report's tables give a configuration again are [`ALIASES`]).
-pub const PRESETS: [&str; 26] = [
+pub const PRESETS: [&str; 28] = [
     "best",
     "text",
     "clean",
@@ -105,6 +119,8 @@ pub const PRESETS: [&str; 26] = [
     "seen-map",
     "conv",
     "drqn",
+    "a2c-gru",
+    "ppo-gru",
 ];
 
 /// Names under which a report's table lists a configuration that another
@@ -268,6 +284,34 @@ pub fn preset_on(name: &str, base: Base) -> Result<Config, Error> {
             c.dqn.learning_starts_count = StartCount::EnvSteps;
             c.dqn.learn_every = 4;
             c.dqn.target_update = 100;
+            c
+        }
+        "a2c-gru" => {
+            let mut c = best;
+            c.network.recurrent = Some(crate::config::RecurrentConfig::default());
+            c.actor_critic = Some(crate::config::ActorCriticConfig::default());
+            // replay rules the recurrent network refuses (unused by A2C)
+            c.history_storage = HistoryStorage::True;
+            c.replay.shrink_batches = false;
+            // A2C's usual optimiser (Mnih et al. 2016; OpenAI baselines and
+            // Stable-Baselines3 defaults): RMSProp lr 7e-4, decay 0.99, eps
+            // 1e-5 added after the square root, no weight penalty
+            c.optimizer.lr = 7e-4;
+            c.optimizer.rho = 0.99;
+            c.optimizer.eps = 1e-5;
+            c.optimizer.eps_inside_sqrt = false;
+            c.loss.l2 = 0.0;
+            c
+        }
+        "ppo-gru" => {
+            let mut c = preset_on("a2c-gru", base)?;
+            // CleanRL's recurrent PPO (ppo_atari_lstm.py) defaults, but for
+            // the optimiser, RMSProp in place of its Adam (eps 1e-5)
+            let ac = c.actor_critic.as_mut().expect("a2c-gru sets it");
+            ac.envs = 8;
+            ac.rollout = 128;
+            ac.ppo = Some(crate::config::PpoConfig::default());
+            c.optimizer.lr = 2.5e-4;
             c
         }
         "large" => {

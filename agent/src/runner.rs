@@ -1,50 +1,21 @@
 //! [`train`]: the runner that owns the loop between the task
 //! ([`worldgen::task::Env`] and [`worldgen::task::StartSampler`]) and the
 //! learner ([`Agent`], or [`crate::DrqnAgent`] when the config's network is
-//! recurrent), as Dopamine's `Runner` does.
+//! recurrent), as Dopamine's `Runner` does; with `actor_critic` it drives
+//! the A2C learner's vector of environments ([`crate::ActorCritic`]) instead.
 
+use crate::a2c::ActorCritic;
 use crate::checkpoint::Checkpoint;
 use crate::dqn::Agent;
 use crate::drqn::DrqnAgent;
+use crate::episodes::{envs_and_samplers, pick_world, EpisodeStats};
 use crate::error::Divergence;
 use crate::eval::{Evaluation, Evaluator};
 use crate::policy::{run_episode, Learner};
 use crate::rng;
-use crate::{Config, Error, WorldOrder};
-use rand::Rng;
-use serde::{Deserialize, Serialize};
-use worldgen::task::{Env, Outcome, StartSampler};
+use crate::{Config, Error};
+use worldgen::task::Outcome;
 use worldgen::{TestSet, World};
-
-/// What happened in one training episode.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct EpisodeStats {
-    /// Episode index, from 0.
-    pub episode: u32,
-    /// Index of the training world it ran on.
-    pub world: usize,
-    /// Start position `(x, y)`, in pixels.
-    pub start: (i32, i32),
-    /// Sum of the rewards (shaping included).
-    pub ret: f32,
-    /// Steps taken.
-    pub steps: u32,
-    /// The episode reached the target.
-    pub success: bool,
-    /// How it ended (`running` for the episode in which the run diverged).
-    pub outcome: Outcome,
-    /// Exploration probability used.
-    pub epsilon: f32,
-    /// Learning steps in the episode.
-    pub learn_steps: u32,
-    /// Mean TD loss (without the L2 term) of those learning steps; `None` without any.
-    pub loss_mean: Option<f32>,
-    /// Mean absolute TD error of those learning steps' samples; `None` without any.
-    pub td_abs_mean: Option<f32>,
-    /// Largest |Q| the online network produced in the episode (greedy choices and
-    /// learning batches); `None` if it produced none.
-    pub max_abs_q: Option<f32>,
-}
 
 /// What [`train`] reports to its callback.
 #[derive(Debug)]
@@ -117,16 +88,10 @@ where
     if worlds.is_empty() {
         return Err(Error::NoWorlds);
     }
-    let mut envs = Vec::with_capacity(worlds.len());
-    let mut samplers = Vec::with_capacity(worlds.len());
-    for w in worlds {
-        envs.push(Env::new(w, config.env)?);
-        samplers.push(StartSampler::from_config(
-            w,
-            &config.env,
-            config.expansion_episodes,
-        )?);
+    if config.actor_critic.is_some() {
+        return train_actor_critic(config, worlds, seed, eval, on_event);
     }
+    let (mut envs, samplers) = envs_and_samplers(config, worlds)?;
     let mut evaluator = match eval {
         Some(t) => Some(Evaluator::new(t.set, t.worlds, config)?),
         None => None,
@@ -142,11 +107,7 @@ where
         network: agent.snapshot(),
     };
     for e in 0..config.episodes {
-        let wi = match config.world_order {
-            _ if worlds.len() == 1 => 0,
-            WorldOrder::Uniform => start_rng.random_range(0..worlds.len()),
-            WorldOrder::InOrder => e as usize % worlds.len(),
-        };
+        let wi = pick_world(config.world_order, worlds.len(), e, &mut start_rng);
         let start = samplers[wi].sample(e, &mut start_rng);
         let env = &mut envs[wi];
         let epsilon = config.epsilon.at(e, config.episodes);
@@ -200,6 +161,72 @@ where
         diverged,
         env_steps: agent.env_steps(),
         learn_steps: agent.learn_steps(),
+    })
+}
+
+/// [`train`] for a config with `actor_critic`: the A2C learner's rollouts and
+/// updates ([`ActorCritic`]) until every episode has ended, the episodes
+/// reported in order with the checkpoints between them.
+fn train_actor_critic<F>(
+    config: &Config,
+    worlds: &[World],
+    seed: u64,
+    eval: Option<EvalTarget<'_>>,
+    mut on_event: F,
+) -> Result<TrainResult, Error>
+where
+    F: FnMut(Event<'_>),
+{
+    let mut evaluator = match eval {
+        Some(t) => Some(Evaluator::new(t.set, t.worlds, config)?),
+        None => None,
+    };
+    let mut learner = ActorCritic::new(config, worlds, seed)?;
+    let mut episodes: Vec<EpisodeStats> = Vec::with_capacity(config.episodes as usize);
+    let mut diverged = None;
+    let checkpoint = |learner: &ActorCritic, episode: u32| Checkpoint {
+        config: config.clone(),
+        seed,
+        episode,
+        network: learner.snapshot(),
+    };
+    while learner.running() {
+        let step = learner.collect();
+        for stats in learner.take_finished(episodes.len() as u32) {
+            on_event(Event::Episode(&stats));
+            episodes.push(stats);
+            let done = episodes.len() as u32;
+            if step.is_ok()
+                && config.checkpoint_every > 0
+                && done.is_multiple_of(config.checkpoint_every)
+            {
+                let c = checkpoint(&learner, done);
+                let evaluation = evaluator
+                    .as_mut()
+                    .map(|ev| ev.run(&c.network, config.eval_epsilon, seed))
+                    .transpose()?;
+                on_event(Event::Checkpoint {
+                    checkpoint: &c,
+                    evaluation: evaluation.as_ref(),
+                });
+            }
+        }
+        let step = step.and_then(|()| learner.update().map(|_| ()));
+        match step {
+            Ok(()) => {}
+            Err(Error::Diverged(d)) => {
+                diverged = Some(d);
+                break;
+            }
+            Err(other) => return Err(other),
+        }
+    }
+    Ok(TrainResult {
+        checkpoint: checkpoint(&learner, episodes.len() as u32),
+        episodes,
+        diverged,
+        env_steps: learner.env_steps(),
+        learn_steps: learner.updates(),
     })
 }
 

@@ -76,6 +76,16 @@ fn drqn_trains_to_the_same_bits_on_every_kernel_path() {
 }
 
 #[test]
+fn a2c_gru_trains_to_the_same_bits_on_every_kernel_path() {
+    check_paths_agree("a2c-gru", 40);
+}
+
+#[test]
+fn ppo_gru_trains_to_the_same_bits_on_every_kernel_path() {
+    check_paths_agree("ppo-gru", 20);
+}
+
+#[test]
 fn visit_trace_trains_to_the_same_bits_on_every_kernel_path() {
     check_paths_agree("visit-trace", 20);
 }
