@@ -27,9 +27,18 @@ pub fn finish_run(dir: &Path, label: &str) -> Result<Summary> {
     )?;
     let eps = &rc.config.epsilon;
     let episodes = rc.config.episodes;
+    // the actor-critic explores by sampling its policy: no epsilon
+    let greedy_share = rc.config.actor_critic.is_none();
+    let epsilon_at = |e| {
+        if greedy_share {
+            eps.at(e, episodes)
+        } else {
+            0.0
+        }
+    };
     write_file(
         &dir.join("train.csv"),
-        &crate::files::to_csv(&tidy::train_rows(label, &results, |e| eps.at(e, episodes)))?,
+        &crate::files::to_csv(&tidy::train_rows(label, &results, epsilon_at))?,
     )?;
     let (figures, no_curve) = draw_figures(dir, &rc, &summary, &results, rc.reference.is_some())?;
     let mut md = format!(
@@ -283,11 +292,18 @@ fn draw_figures(
             ));
             let actions: Vec<usize> = ex.actions.iter().map(|&a| a as usize).collect();
             if !ex.q.is_empty() {
-                let title = format!("Q-values along that path (seed {seed})");
-                plots::qvalue_figure(&title, &ex.q, &actions)?.save(&dir.join("qvalues.png"))?;
+                // the actor-critic's 4 preferences are its action logits
+                let (what, label) = if rc.config.actor_critic.is_some() {
+                    ("Action logits", "logit")
+                } else {
+                    ("Q-values", "Q-value")
+                };
+                let title = format!("{what} along that path (seed {seed})");
+                plots::qvalue_figure(&title, label, &ex.q, &actions)?
+                    .save(&dir.join("qvalues.png"))?;
                 figures.push((
                     "qvalues.png".into(),
-                    "Q-values along that path (Fig. 5b)".into(),
+                    format!("{what} along that path (Fig. 5b)"),
                 ));
             }
         }

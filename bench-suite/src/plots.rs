@@ -700,7 +700,8 @@ pub fn start_map_figure(
     })
 }
 
-/// Fig. 5b, 900 x 560: the four Q-values of `q` (up, down, left, right: the
+/// Fig. 5b, 900 x 560: the four Q-values (or, with `y_label` "logit", an
+/// actor-critic's action logits) of `q` (up, down, left, right: the
 /// agent's action order) against the step index (0-based) as Okabe-Ito
 /// lines, with a small dot on the chosen action's line at each step
 /// (`actions[t]`); below, a strip shows at each step the actions' rank
@@ -711,7 +712,12 @@ pub fn start_map_figure(
 /// (e.g. no action at the final state). Non-finite Q-values are skipped
 /// (lines break; ranks order only the finite ones). A single step is drawn
 /// as dots; all-equal values get a y range of ± 0.5 (or ± 10 %).
-pub fn qvalue_figure(title: &str, q: &[[f32; 4]], actions: &[usize]) -> Result<Figure> {
+pub fn qvalue_figure(
+    title: &str,
+    y_label: &str,
+    q: &[[f32; 4]],
+    actions: &[usize],
+) -> Result<Figure> {
     ensure!(!q.is_empty(), "qvalue_figure: no steps");
     ensure!(
         actions.len() <= q.len(),
@@ -762,7 +768,7 @@ pub fn qvalue_figure(title: &str, q: &[[f32; 4]], actions: &[usize]) -> Result<F
     };
     let chart = LineChart {
         x_label: "",
-        y_label: "Q-value",
+        y_label,
         y,
         series: lines,
         marks,
@@ -2018,7 +2024,7 @@ mod tests {
             })
             .collect();
         let actions: Vec<usize> = (0..30).map(|t| if t % 7 == 3 { 2 } else { 0 }).collect();
-        let fig = qvalue_figure("Q", &q, &actions).unwrap();
+        let fig = qvalue_figure("Q", "Q-value", &q, &actions).unwrap();
         let img = check_figure(
             &fig,
             QVALUE_SIZE,
@@ -2035,13 +2041,19 @@ mod tests {
 
     #[test]
     fn qvalue_figure_degenerate_inputs() {
-        assert!(qvalue_figure("", &[], &[]).is_err());
-        assert!(qvalue_figure("", &[[0.0; 4]], &[0, 1]).is_err());
-        assert!(qvalue_figure("", &[[0.0; 4]], &[4]).is_err());
-        assert!(qvalue_figure("", &[[f32::NAN; 4]], &[0]).is_err());
-        qvalue_figure("", &[[0.5; 4]], &[1]).unwrap();
-        qvalue_figure("", &[[1.0, f32::NAN, 0.0, f32::INFINITY], [0.0; 4]], &[1]).unwrap();
-        qvalue_figure("", &[[f32::MAX, f32::MIN, 0.0, 1.0]; 3], &[]).unwrap();
+        assert!(qvalue_figure("", "Q-value", &[], &[]).is_err());
+        assert!(qvalue_figure("", "Q-value", &[[0.0; 4]], &[0, 1]).is_err());
+        assert!(qvalue_figure("", "Q-value", &[[0.0; 4]], &[4]).is_err());
+        assert!(qvalue_figure("", "Q-value", &[[f32::NAN; 4]], &[0]).is_err());
+        qvalue_figure("", "Q-value", &[[0.5; 4]], &[1]).unwrap();
+        qvalue_figure(
+            "",
+            "Q-value",
+            &[[1.0, f32::NAN, 0.0, f32::INFINITY], [0.0; 4]],
+            &[1],
+        )
+        .unwrap();
+        qvalue_figure("", "Q-value", &[[f32::MAX, f32::MIN, 0.0, 1.0]; 3], &[]).unwrap();
     }
 
     #[test]

@@ -61,7 +61,8 @@ pub struct TrainRow {
     pub steps_mean: f64,
     /// Largest |Q| the agent computed in the block.
     pub max_q: f64,
-    /// Exploration rate of the block's last episode (the config's schedule).
+    /// Exploration rate of the block's last episode (the config's schedule;
+    /// 0 for the actor-critic, which explores by sampling its policy).
     pub epsilon: f32,
     /// Environment steps of training completed at the end of the block.
     pub env_steps: u64,
