@@ -299,7 +299,8 @@ pub struct ActorCriticConfig {
 /// per group on its lanes' whole sequences, from the states they started the
 /// rollout with. The policy term is `-min(r A, clip(r, 1 - clip, 1 + clip) A)`
 /// with `r = pi(a|s) / pi_old(a|s)` (`pi_old`: the policy that acted); the
-/// advantages and returns are computed once, from the values that acted.
+/// advantages and returns are computed once, from the values that acted. The
+/// value loss is not clipped (CleanRL's `clip_vloss` is not implemented).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct PpoConfig {
@@ -311,7 +312,8 @@ pub struct PpoConfig {
     /// The ratio's clip range (default 0.1; in (0, 1)).
     pub clip: f32,
     /// Normalise the advantages of each minibatch to mean 0 and standard
-    /// deviation 1 (over its transitions; default true).
+    /// deviation 1 (over its transitions, the population standard deviation
+    /// plus 1e-8; default true).
     pub normalize_advantages: bool,
 }
 

@@ -72,7 +72,8 @@
 //!   4 epochs of 4 minibatches of lanes, clip 0.1, advantages normalised per
 //!   minibatch) on 8 environments x rollouts of 128 steps and lr 2.5e-4:
 //!   CleanRL's recurrent PPO (`ppo_atari_lstm.py`) settings, except that the
-//!   optimiser stays RMSProp (rho 0.99, eps 1e-5) where CleanRL uses Adam.
+//!   optimiser stays RMSProp (rho 0.99, eps 1e-5) where CleanRL uses Adam, and
+//!   the value loss is not clipped.
 //! * `best-l2-norm`, `replay-l2-norm`: `best` and `replay-l2` with the penalty
 //!   taken as the norm `l2 * ||w||` rather than its square (the report's words
 //!   read literally; see [`crate::L2Form`]).

@@ -387,7 +387,7 @@ fn every_preset_trains_a_few_episodes() {
         );
         assert_eq!(
             r.checkpoint.network.is_recurrent(),
-            name == "drqn" || name == "a2c-gru",
+            name == "drqn" || name.ends_with("-gru"),
             "{name}"
         );
     }
