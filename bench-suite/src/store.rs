@@ -13,7 +13,13 @@ use std::path::{Path, PathBuf};
 /// Files of a run folder that `redraw` makes again from its seeds (PNG or SVG
 /// for the figures).
 const RUN_DERIVED: [&str; 4] = ["summary.csv", "scores.csv", "train.csv", "report.md"];
-const RUN_FIGURES: [&str; 4] = ["learning_curve", "path", "qvalues", "start_map"];
+const RUN_FIGURES: [&str; 5] = [
+    "learning_curve",
+    "learning_curve_env_steps",
+    "path",
+    "qvalues",
+    "start_map",
+];
 
 /// True when `dir` is a run folder: a `config.json` with seeds beside it.
 fn is_run_folder(dir: &Path) -> bool {

@@ -139,7 +139,14 @@ fn pack_is_deterministic_and_unpack_reverses_it() {
         gunzip(&pa),
         gunzip(&std::fs::read(stored.join("seeds.jsonl.gz")).unwrap())
     );
-    for f in ["seeds", "report.md", "scores.csv", "learning_curve.png"] {
+    for f in [
+        "seeds",
+        "report.md",
+        "scores.csv",
+        "learning_curve.png",
+        "learning_curve_env_steps.png",
+        "learning_curve_env_steps.svg",
+    ] {
         assert!(!a.join(f).exists(), "pack left {f}");
     }
     for f in ["config.json", "version.json", "summary.json"] {
@@ -152,6 +159,34 @@ fn pack_is_deterministic_and_unpack_reverses_it() {
     assert!(std::fs::read(a.join("seeds.jsonl.gz")).unwrap() == pa);
     ok(&["unpack", s(&a)]);
     assert!(std::fs::read(a.join("seeds/7.json")).unwrap() == one);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Regression: `pack` left the learning curve against environment steps
+/// (which `redraw` draws again) in the folder.
+#[test]
+fn pack_drops_the_learning_curve_against_environment_steps() {
+    let d = temp_dir("pack-env-steps");
+    let a = d.join("a");
+    let stored = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("runs/2026-12-17/multi-corner/seen-map/seen-map-mc");
+    copy_dir(&stored, &a);
+    ok(&["redraw", s(&a)]);
+    for f in [
+        "learning_curve_env_steps.png",
+        "learning_curve_env_steps.svg",
+    ] {
+        assert!(a.join(f).is_file(), "redraw did not draw {f}");
+    }
+    ok(&["unpack", s(&a)]);
+    ok(&["pack", s(&a)]);
+    for f in [
+        "learning_curve_env_steps.png",
+        "learning_curve_env_steps.svg",
+    ] {
+        assert!(!a.join(f).exists(), "pack left {f}");
+    }
+    assert!(a.join("seeds.jsonl.gz").is_file());
     let _ = std::fs::remove_dir_all(&d);
 }
 
