@@ -26,12 +26,12 @@ fn success(config: &Config, seed: u64) -> f64 {
 /// environments, rollouts of 16 steps) on the static world (Fig. 1) with
 /// seeds 0 to 3 (two at a time), scored on `standard` with epsilon 0.1, as
 /// `bench-suite run --agent a2c-gru --seeds 0..4` does. Measured (this
-/// build): 0.848, 0.848, 0.818 and 0.758, a mean of 0.818 with a standard
-/// error of 0.021 (sample standard deviation 0.043 over 4); the floor is
-/// that mean minus one standard error, 0.796.
+/// build): 1.000, 0.848, 0.879 and 0.848, a mean of 0.894 with a standard
+/// error of 0.036 (sample standard deviation 0.072 over 4); the floor is
+/// that mean minus one standard error, 0.858.
 #[test]
 fn a2c_gru_learns_the_static_world() {
-    const THRESHOLD: f64 = 0.796;
+    const THRESHOLD: f64 = 0.858;
     let config = preset("a2c-gru").unwrap();
     let mut rates = Vec::new();
     for pair in [[0u64, 1], [2, 3]] {

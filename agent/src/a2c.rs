@@ -13,8 +13,15 @@
 //! all lanes, then each lane, in order, samples its action from the softmax
 //! of its 4 logits (stream [`rng::ACTION`]) and steps its environment. A lane
 //! whose episode ends takes the next one at once (its state starts from
-//! zero); once `episodes` have started, lanes whose episode ends stay idle
-//! (their rows are padding, outside the loss). [`ActorCritic::update`] runs
+//! zero). Lanes never idle, so every update has `envs x rollout`
+//! transitions: the episodes from `episodes` on are played and learned from
+//! but never reported (the runner stops once episodes `0..episodes` have all
+//! ended; with fresh training worlds, played in order, they meet the first
+//! worlds again). Letting lanes go idle instead made the last updates of a
+//! run steps on the few transitions of its last, longest episodes, which
+//! undid much of what a long run had learned (measured on 24 000-episode
+//! one-corner runs: 0.94 at the last checkpoint before that tail, 0.81 at the
+//! end). [`ActorCritic::update`] runs
 //! the rollout again as one sequence batch from the states it started with
 //! (bit-identical to the acting passes, see [`crate::GruNetwork`]), computes
 //! GAE(lambda) advantages backwards per lane, back-propagates the loss
@@ -129,7 +136,9 @@ pub(crate) struct Rollout {
     x: Vec<f32>,
     /// True where a lane's episode starts at the step (its state is zero there).
     reset: Vec<bool>,
-    /// True where the row is a transition (false: an idle lane's padding).
+    /// True where the row is a transition (false: padding of a lane without
+    /// an episode, which the vector never has now; kept so that a minibatch
+    /// of such rows would be skipped rather than divide by zero).
     valid: Vec<bool>,
     actions: Vec<u8>,
     rewards: Vec<f32>,
@@ -301,19 +310,9 @@ impl ActorCritic {
         self.steps.learn
     }
 
-    /// True while some lane has an episode running.
-    pub fn running(&self) -> bool {
-        self.lanes.iter().any(|l| l.episode.is_some())
-    }
-
-    /// Places the next episode on lane `l`, or leaves it idle once every
-    /// episode has started.
+    /// Places the next episode on lane `l`.
     fn begin_episode(&mut self, l: usize) -> Result<(), Error> {
         let lane = &mut self.lanes[l];
-        if self.started >= self.config.episodes {
-            lane.episode = None;
-            return Ok(());
-        }
         let e = self.started;
         self.started += 1;
         let wi = crate::episodes::pick_world(
@@ -351,9 +350,9 @@ impl ActorCritic {
         }
     }
 
-    /// Advances every lane `rollout` steps (fewer if every episode ends
-    /// before), storing the transitions for [`ActorCritic::update`]. Episodes
-    /// that end are kept for [`ActorCritic::take_finished`].
+    /// Advances every lane `rollout` steps, storing the transitions for
+    /// [`ActorCritic::update`]. Episodes `0..episodes` that end are kept for
+    /// [`ActorCritic::take_finished`].
     pub fn collect(&mut self) -> Result<(), Error> {
         let (n, t_max, ni) = (self.ac.envs, self.ac.rollout, self.input_len);
         let units = self.net.units();
@@ -370,9 +369,6 @@ impl ActorCritic {
         ro.h0.clone_from(&self.states);
         let mut input = std::mem::take(&mut self.input);
         for _ in 0..t_max {
-            if !self.running() {
-                break;
-            }
             self.inputs(&mut input);
             let reset: Vec<bool> = self
                 .lanes
@@ -445,23 +441,25 @@ impl ActorCritic {
                     }
                     let a = self.stats.take();
                     let steps = lane.env.steps();
-                    self.finished.insert(
-                        ep.index,
-                        EpisodeStats {
-                            episode: ep.index,
-                            world: ep.world,
-                            start: ep.start,
-                            ret: ep.ret,
-                            steps,
-                            success: s.outcome == Outcome::Target,
-                            outcome: s.outcome,
-                            epsilon: 0.0,
-                            learn_steps: a.learn_steps,
-                            loss_mean: a.loss_mean,
-                            td_abs_mean: a.td_abs_mean,
-                            max_abs_q: a.max_abs_q,
-                        },
-                    );
+                    if ep.index < self.config.episodes {
+                        self.finished.insert(
+                            ep.index,
+                            EpisodeStats {
+                                episode: ep.index,
+                                world: ep.world,
+                                start: ep.start,
+                                ret: ep.ret,
+                                steps,
+                                success: s.outcome == Outcome::Target,
+                                outcome: s.outcome,
+                                epsilon: 0.0,
+                                learn_steps: a.learn_steps,
+                                loss_mean: a.loss_mean,
+                                td_abs_mean: a.td_abs_mean,
+                                max_abs_q: a.max_abs_q,
+                            },
+                        );
+                    }
                     self.begin_episode(l)?;
                 }
             }

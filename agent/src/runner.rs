@@ -165,8 +165,10 @@ where
 }
 
 /// [`train`] for a config with `actor_critic`: the A2C learner's rollouts and
-/// updates ([`ActorCritic`]) until every episode has ended, the episodes
-/// reported in order with the checkpoints between them.
+/// updates ([`ActorCritic`]) until episodes `0..episodes` have all ended, the
+/// episodes reported in order with the checkpoints between them (the
+/// learner's lanes go on with further episodes meanwhile; they are learned
+/// from but not reported).
 fn train_actor_critic<F>(
     config: &Config,
     worlds: &[World],
@@ -190,7 +192,7 @@ where
         episode,
         network: learner.snapshot(),
     };
-    while learner.running() {
+    while (episodes.len() as u32) < config.episodes {
         let step = learner.collect();
         for stats in learner.take_finished(episodes.len() as u32) {
             on_event(Event::Episode(&stats));

@@ -40,7 +40,8 @@ fn one_corner_worlds(n: u64) -> Vec<World> {
 /// Episode `e` of an A2C run starts in the world and at the place where
 /// episode `e` of a DQN run with the same seed does; episodes come out in
 /// order, each once, with a checkpoint after every `checkpoint_every`; the
-/// step counts add up.
+/// step counts add up (regression: lanes used to go idle at the end of a
+/// run, so that its last updates were on a few transitions each).
 #[test]
 fn episodes_start_as_the_dqn_runners_and_come_out_in_order() {
     let worlds = one_corner_worlds(5);
@@ -55,10 +56,15 @@ fn episodes_start_as_the_dqn_runners_and_come_out_in_order() {
     let idx: Vec<u32> = r.episodes.iter().map(|e| e.episode).collect();
     assert_eq!(idx, (0..config.episodes).collect::<Vec<_>>());
     assert_eq!(checkpoints, vec![10, 20, 30]);
+    // lanes never idle: every update is on a full rollout of 3 x 5 steps,
+    // and the episodes past the last one reported add steps of their own
+    assert_eq!(r.env_steps, 15 * r.learn_steps);
     let steps: u64 = r.episodes.iter().map(|e| u64::from(e.steps)).sum();
-    assert_eq!(r.env_steps, steps);
-    // an update after every rollout of 3 x 5 steps (the last may be short)
-    assert!(r.learn_steps >= steps / 15 && r.learn_steps <= steps / 5 + 1);
+    assert!(
+        steps <= r.env_steps && r.env_steps < steps + 15 * 500,
+        "{steps} {}",
+        r.env_steps
+    );
     assert!(r.episodes.iter().all(|e| e.epsilon == 0.0));
     // the DQN runner with the same seed and worlds
     let mut dqn = preset("best").unwrap();
