@@ -336,6 +336,15 @@ impl ActorCritic {
         Ok(())
     }
 
+    /// Per lane, whether its state starts from zero at the next step: its
+    /// episode has just begun (or it has none).
+    fn reset_flags(&self) -> Vec<bool> {
+        self.lanes
+            .iter()
+            .map(|l| l.fresh || l.episode.is_none())
+            .collect()
+    }
+
     /// Writes every lane's network input (its observation and memory
     /// features; zeros for an idle lane) into `out`.
     fn inputs(&self, out: &mut Vec<f32>) {
@@ -370,11 +379,7 @@ impl ActorCritic {
         let mut input = std::mem::take(&mut self.input);
         for _ in 0..t_max {
             self.inputs(&mut input);
-            let reset: Vec<bool> = self
-                .lanes
-                .iter()
-                .map(|l| l.fresh || l.episode.is_none())
-                .collect();
+            let reset = self.reset_flags();
             let out =
                 self.net
                     .forward_seq(&input, 1, n, Some(&self.states), &reset, &mut self.ws_act);
@@ -467,11 +472,7 @@ impl ActorCritic {
         }
         // the value of every lane's next observation (its state unchanged)
         self.inputs(&mut input);
-        let reset: Vec<bool> = self
-            .lanes
-            .iter()
-            .map(|l| l.fresh || l.episode.is_none())
-            .collect();
+        let reset = self.reset_flags();
         let out = self
             .net
             .forward_seq(&input, 1, n, Some(&self.states), &reset, &mut self.ws_act);
