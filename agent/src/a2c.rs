@@ -531,6 +531,11 @@ impl ActorCritic {
                 p.normalize_advantages,
             ),
         };
+        self.optimizer.set_lr(self.ac.lr_schedule.lr(
+            self.config.optimizer.lr,
+            u64::from(self.started),
+            u64::from(self.config.episodes),
+        ));
         let mut order: Vec<usize> = (0..n).collect();
         let (mut loss_sum, mut norm_sum, mut steps) = (0.0f64, 0.0f64, 0usize);
         for _ in 0..epochs {
@@ -1170,6 +1175,67 @@ mod tests {
             "only {big} of {} gradients are sizeable",
             p.len()
         );
+    }
+
+    #[test]
+    fn the_linear_schedule_runs_the_rate_down_to_zero_over_the_episodes() {
+        use crate::LrSchedule::{Constant, Linear};
+        let check = |sched: crate::LrSchedule, started: u64, want: f32| {
+            assert_eq!(sched.lr(0.5, started, 1000), want, "{sched:?} at {started}");
+        };
+        check(Constant, 0, 0.5);
+        check(Constant, 5000, 0.5);
+        check(Linear, 0, 0.5);
+        check(Linear, 250, 0.375);
+        check(Linear, 500, 0.25);
+        check(Linear, 1000, 0.0);
+        // lanes go on beginning episodes after the last reported one
+        check(Linear, 1016, 0.0);
+    }
+
+    /// With `linear`, an update once every episode has begun has rate 0 and
+    /// leaves the weights alone; the same update with `constant` moves them.
+    #[test]
+    fn a_linear_schedule_stops_learning_once_every_episode_has_begun() {
+        let worlds = static_world();
+        for (sched, moves) in [
+            (crate::LrSchedule::Constant, true),
+            (crate::LrSchedule::Linear, false),
+        ] {
+            let mut config = small();
+            // every episode is placed on a lane at the start
+            config.episodes = 3;
+            config.checkpoint_every = 3;
+            config.actor_critic.as_mut().unwrap().lr_schedule = sched;
+            let mut ac = ActorCritic::new(&config, &worlds, 5).unwrap();
+            let before = ac.network().params().to_vec();
+            ac.collect().unwrap();
+            let stats = ac.update().unwrap().unwrap();
+            assert!(stats.grad_norm > 0.0);
+            let after = ac.network().params();
+            let same = before
+                .iter()
+                .zip(after)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+            assert_eq!(!same, moves, "{sched:?}");
+        }
+    }
+
+    /// A config without the field reads as `constant` and is written without
+    /// it (so that every stored config.json reads as before); `linear` round-trips.
+    #[test]
+    fn the_schedule_is_left_out_of_json_when_constant() {
+        let c = crate::preset("a2c-gru").unwrap();
+        let json = serde_json::to_string(&c).unwrap();
+        assert!(!json.contains("lr_schedule"), "{json}");
+        let back: Config = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, c);
+        let mut c = c;
+        c.actor_critic.as_mut().unwrap().lr_schedule = crate::LrSchedule::Linear;
+        let json = serde_json::to_string(&c).unwrap();
+        assert!(json.contains("\"lr_schedule\":\"linear\""), "{json}");
+        let back: Config = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, c);
     }
 
     #[test]

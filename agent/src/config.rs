@@ -290,6 +290,48 @@ pub struct ActorCriticConfig {
     /// then exactly 1, so the clip never acts).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ppo: Option<PpoConfig>,
+    /// The learning rate over the run: `constant` (default, and when the field
+    /// is missing from JSON; it is then also left out of the JSON written) or
+    /// `linear`, [`RmsPropConfig::lr`] times `1 - started / episodes` at each
+    /// update (`started`: episodes begun before it; 0 once every reported
+    /// episode has begun), the annealing of CleanRL's PPO (`anneal_lr`). See
+    /// [`LrSchedule`].
+    #[serde(skip_serializing_if = "LrSchedule::is_constant")]
+    pub lr_schedule: LrSchedule,
+}
+
+/// How [`ActorCriticConfig::lr_schedule`] sets the learning rate of each update.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum LrSchedule {
+    /// [`RmsPropConfig::lr`] throughout (SB3's A2C).
+    #[default]
+    Constant,
+    /// Linear decay from [`RmsPropConfig::lr`] to 0 over the run's episodes:
+    /// `lr * (1 - started / episodes)`, in f64 and then rounded to f32, with
+    /// `started` the episodes begun before the update (at most `episodes`).
+    Linear,
+}
+
+impl LrSchedule {
+    /// True for [`LrSchedule::Constant`] (serde leaves it out of written JSON).
+    pub fn is_constant(&self) -> bool {
+        *self == LrSchedule::Constant
+    }
+
+    /// The learning rate of an update after `started` of `episodes` episodes
+    /// have begun, for base rate `lr`.
+    pub fn lr(self, lr: f32, started: u64, episodes: u64) -> f32 {
+        match self {
+            LrSchedule::Constant => lr,
+            LrSchedule::Linear => {
+                let frac = 1.0 - started.min(episodes) as f64 / episodes.max(1) as f64;
+                (f64::from(lr) * frac) as f32
+            }
+        }
+    }
 }
 
 /// PPO's part of [`ActorCriticConfig`]: each update runs `epochs` passes over
@@ -340,6 +382,7 @@ impl Default for ActorCriticConfig {
             max_grad_norm: 0.5,
             truncation: Truncation::Bootstrap,
             ppo: None,
+            lr_schedule: LrSchedule::Constant,
         }
     }
 }

@@ -39,6 +39,12 @@ impl RmsProp {
         }
     }
 
+    /// The learning rate of the next steps (a schedule's: see
+    /// [`crate::config::LrSchedule`]).
+    pub fn set_lr(&mut self, lr: f32) {
+        self.lr = lr;
+    }
+
     /// One update of `params` along `grads`.
     pub fn step(&mut self, params: &mut [f32], grads: &[f32]) {
         assert_eq!(params.len(), self.v.len());
