@@ -13,7 +13,7 @@ use crate::error::Divergence;
 use crate::eval::{Evaluation, Evaluator};
 use crate::policy::{run_episode, Learner};
 use crate::rng;
-use crate::{Config, Error};
+use crate::{Config, Error, Network};
 use worldgen::task::Outcome;
 use worldgen::{TestSet, World};
 
@@ -92,20 +92,11 @@ where
         return train_actor_critic(config, worlds, seed, eval, on_event);
     }
     let (mut envs, samplers) = envs_and_samplers(config, worlds)?;
-    let mut evaluator = match eval {
-        Some(t) => Some(Evaluator::new(t.set, t.worlds, config)?),
-        None => None,
-    };
+    let mut checkpoints = Checkpoints::new(config, seed, eval)?;
     let mut agent = learner(config, seed)?;
     let mut start_rng = rng::stream(seed, rng::START);
     let mut episodes = Vec::with_capacity(config.episodes as usize);
     let mut diverged = None;
-    let checkpoint = |agent: &dyn Learner, episode: u32| Checkpoint {
-        config: config.clone(),
-        seed,
-        episode,
-        network: agent.snapshot(),
-    };
     for e in 0..config.episodes {
         let wi = pick_world(config.world_order, worlds.len(), e, &mut start_rng);
         let start = samplers[wi].sample(e, &mut start_rng);
@@ -143,20 +134,12 @@ where
             break;
         }
         let done = e + 1;
-        if config.checkpoint_every > 0 && done % config.checkpoint_every == 0 {
-            let c = checkpoint(&*agent, done);
-            let evaluation = evaluator
-                .as_mut()
-                .map(|ev| ev.run(&c.network, config.eval_epsilon, seed))
-                .transpose()?;
-            on_event(Event::Checkpoint {
-                checkpoint: &c,
-                evaluation: evaluation.as_ref(),
-            });
+        if checkpoints.due(done) {
+            checkpoints.report(agent.snapshot(), done, &mut on_event)?;
         }
     }
     Ok(TrainResult {
-        checkpoint: checkpoint(&*agent, episodes.len() as u32),
+        checkpoint: checkpoints.make(agent.snapshot(), episodes.len() as u32),
         episodes,
         diverged,
         env_steps: agent.env_steps(),
@@ -179,38 +162,18 @@ fn train_actor_critic<F>(
 where
     F: FnMut(Event<'_>),
 {
-    let mut evaluator = match eval {
-        Some(t) => Some(Evaluator::new(t.set, t.worlds, config)?),
-        None => None,
-    };
+    let mut checkpoints = Checkpoints::new(config, seed, eval)?;
     let mut learner = ActorCritic::new(config, worlds, seed)?;
     let mut episodes: Vec<EpisodeStats> = Vec::with_capacity(config.episodes as usize);
     let mut diverged = None;
-    let checkpoint = |learner: &ActorCritic, episode: u32| Checkpoint {
-        config: config.clone(),
-        seed,
-        episode,
-        network: learner.snapshot(),
-    };
     while (episodes.len() as u32) < config.episodes {
         let step = learner.collect();
         for stats in learner.take_finished(episodes.len() as u32) {
             on_event(Event::Episode(&stats));
             episodes.push(stats);
             let done = episodes.len() as u32;
-            if step.is_ok()
-                && config.checkpoint_every > 0
-                && done.is_multiple_of(config.checkpoint_every)
-            {
-                let c = checkpoint(&learner, done);
-                let evaluation = evaluator
-                    .as_mut()
-                    .map(|ev| ev.run(&c.network, config.eval_epsilon, seed))
-                    .transpose()?;
-                on_event(Event::Checkpoint {
-                    checkpoint: &c,
-                    evaluation: evaluation.as_ref(),
-                });
+            if step.is_ok() && checkpoints.due(done) {
+                checkpoints.report(learner.snapshot(), done, &mut on_event)?;
             }
         }
         let step = step.and_then(|()| learner.update().map(|_| ()));
@@ -224,12 +187,71 @@ where
         }
     }
     Ok(TrainResult {
-        checkpoint: checkpoint(&learner, episodes.len() as u32),
+        checkpoint: checkpoints.make(learner.snapshot(), episodes.len() as u32),
         episodes,
         diverged,
         env_steps: learner.env_steps(),
         learn_steps: learner.updates(),
     })
+}
+
+/// The checkpoints of one run, for both runner loops: each is the network so
+/// far with the config, seed and episodes completed, scored on the test set
+/// if the run has one (epsilon `config.eval_epsilon`, the run's seed), and
+/// reported to the callback as [`Event::Checkpoint`].
+struct Checkpoints<'a> {
+    config: &'a Config,
+    seed: u64,
+    evaluator: Option<Evaluator>,
+}
+
+impl<'a> Checkpoints<'a> {
+    fn new(config: &'a Config, seed: u64, eval: Option<EvalTarget<'_>>) -> Result<Self, Error> {
+        let evaluator = match eval {
+            Some(t) => Some(Evaluator::new(t.set, t.worlds, config)?),
+            None => None,
+        };
+        Ok(Checkpoints {
+            config,
+            seed,
+            evaluator,
+        })
+    }
+
+    /// True if a checkpoint falls after `done` episodes (every
+    /// `checkpoint_every`; never with 0).
+    fn due(&self, done: u32) -> bool {
+        let every = self.config.checkpoint_every;
+        every > 0 && done.is_multiple_of(every)
+    }
+
+    /// The checkpoint of `network` after `episode` episodes.
+    fn make(&self, network: Network, episode: u32) -> Checkpoint {
+        Checkpoint {
+            config: self.config.clone(),
+            seed: self.seed,
+            episode,
+            network,
+        }
+    }
+
+    /// Makes, scores and reports the checkpoint after `done` episodes.
+    fn report<F>(&mut self, network: Network, done: u32, on_event: &mut F) -> Result<(), Error>
+    where
+        F: FnMut(Event<'_>),
+    {
+        let c = self.make(network, done);
+        let evaluation = self
+            .evaluator
+            .as_mut()
+            .map(|ev| ev.run(&c.network, self.config.eval_epsilon, self.seed))
+            .transpose()?;
+        on_event(Event::Checkpoint {
+            checkpoint: &c,
+            evaluation: evaluation.as_ref(),
+        });
+        Ok(())
+    }
 }
 
 /// The learner of a run: the MLP agent or the recurrent one, by the config.
