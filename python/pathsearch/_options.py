@@ -42,6 +42,7 @@ def env_options(
     size: Optional[Sequence[int]] = None,
     history: str = "none",
     visit_trace: bool = False,
+    seen_map: Optional[Dict[str, Any]] = None,
     max_steps: int = 500,
     expansion_episodes: int = 250,
     rules: Optional[Dict[str, Any]] = None,
@@ -56,6 +57,8 @@ def env_options(
         "visit_trace": visit_trace,
         "expansion_episodes": expansion_episodes,
     }
+    if seen_map is not None:
+        options["seen_map"] = seen_map  # read and checked by the Rust config
     if world_seed is not None:
         options["world_seed"] = world_seed
     if world_file is not None:
@@ -91,18 +94,21 @@ def _pair(value: Any, name: str) -> Any:
         return value
 
 
-def spaces(layout: Tuple[int, int, bool]) -> gymnasium.spaces.Space:
+def spaces(layout: Tuple[int, int, bool, Optional[Tuple[int, int, int]]]) -> gymnasium.spaces.Space:
     """The observation space of one environment: ``Box(0, 1, (view, view))``, or
-    a ``Dict`` of ``view``, ``history`` and ``trace`` when those are on."""
-    view, history, trace = layout
+    a ``Dict`` of ``view``, ``history``, ``trace`` and ``seen_map`` (``(channels,
+    size, size)``) when those are on."""
+    view, history, trace, seen_map = layout
     image = gymnasium.spaces.Box(0.0, 1.0, (view, view), np.float32)
-    if history == 0 and not trace:
+    if history == 0 and not trace and seen_map is None:
         return image
     parts: Dict[str, gymnasium.spaces.Space] = {"view": image}
     if history > 0:
         parts["history"] = gymnasium.spaces.Box(0.0, 1.0, (history,), np.float32)
     if trace:
         parts["trace"] = gymnasium.spaces.Box(0.0, 1.0, (view, view), np.float32)
+    if seen_map is not None:
+        parts["seen_map"] = gymnasium.spaces.Box(0.0, 1.0, tuple(seen_map), np.float32)
     return gymnasium.spaces.Dict(parts)
 
 

@@ -39,8 +39,12 @@ class PathSearchEnv(gymnasium.Env):
     or ``"code"``, multi-corner), ``size=(width, height)``.
 
     The agent's memory in the observation: ``history`` (``"none"``,
-    ``"last:N"``, ``"sum"``, ``"normed-sum"``, ``"average:N"``) and
-    ``visit_trace``, computed by ``agent::ActionHistory`` from the actions taken.
+    ``"last:N"``, ``"sum"``, ``"normed-sum"``, ``"average:N"``),
+    ``visit_trace`` and ``seen_map`` (``None`` or a dict of the fields of
+    ``agent::SeenMapConfig``: ``size`` (15, odd, at least the view), ``pixels``,
+    ``seen``, ``visits`` (each True); an egocentric ``(channels, size, size)``
+    map of the cells seen in the episode), computed by ``agent::ActionHistory``
+    from the actions taken and the views seen.
 
     Task rules (``worldgen::task::EnvConfig``, Rust defaults): ``max_steps``
     (500 steps), ``view`` (7 pixels, odd), ``target_reward`` (1.0),
@@ -79,6 +83,7 @@ class PathSearchEnv(gymnasium.Env):
         size: Optional[Sequence[int]] = None,
         history: str = "none",
         visit_trace: bool = False,
+        seen_map: Optional[Dict[str, Any]] = None,
         max_steps: int = 500,
         expansion_episodes: int = 250,
         render_scale: int = 4,
@@ -103,6 +108,7 @@ class PathSearchEnv(gymnasium.Env):
             size=size,
             history=history,
             visit_trace=visit_trace,
+            seen_map=seen_map,
             max_steps=max_steps,
             expansion_episodes=expansion_episodes,
             rules=rules,

@@ -4,7 +4,7 @@ and statistics (``bench-suite run``'s ``summary.json`` for one set)."""
 from __future__ import annotations
 
 import os
-from typing import Any, Callable, Dict, Iterable, List, Sequence, Union
+from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence, Union
 
 from . import _core
 from ._options import check_seed, rule_options
@@ -21,6 +21,7 @@ def evaluate(
     *,
     history: str = "none",
     visit_trace: bool = False,
+    seen_map: Optional[Dict[str, Any]] = None,
     batched: bool = False,
     max_steps: int = 500,
     **rules: Any,
@@ -28,7 +29,8 @@ def evaluate(
     """Scores ``policy`` on every start of ``testset``, once per evaluation seed.
 
     ``policy``: a callable ``observation -> action`` (the observation as the
-    environments give it with the same ``history``, ``visit_trace`` and rules;
+    environments give it with the same ``history``, ``visit_trace``,
+    ``seen_map`` and rules;
     with ``batched=True`` it gets a batch of the still-running starts and returns
     one action per row), the name of a reference policy (``"random"``,
     ``"oracle"``, ``"follow"``), or one of those per seed (for example one
@@ -79,6 +81,8 @@ def evaluate(
         "visit_trace": visit_trace,
         "rules": rule_options(max_steps, rules),
     }
+    if seen_map is not None:
+        options["seen_map"] = seen_map
     per_seed = [
         _core.score(p, ts._core, float(epsilon), s, options, bool(batched))
         for p, s in zip(policies, seeds)

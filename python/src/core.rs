@@ -1,7 +1,9 @@
 //! [`Core`]: N environments stepped together, each a [`Lane`]: the task of
 //! `worldgen::task` ([`Env`], [`StartSampler`]) on worlds chosen as the Rust
 //! runner (`agent::train`) chooses them, and the agent's memory
-//! ([`agent::ActionHistory`]) for the history and visit-trace observations.
+//! ([`agent::ActionHistory`]) for the history, visit-trace and seen-map
+//! observations (shown each view as the Rust agent is: after the reset and
+//! after every step).
 //!
 //! Random streams (as `agent::train`): `reset(seed=s)` starts lane's stream
 //! `agent::rng::stream(s, agent::rng::START)`. Each episode then draws, from that
@@ -272,6 +274,7 @@ impl Core {
         env.reset(p)?;
         lane.world = Some(world);
         lane.memory.reset();
+        lane.memory.see(env.observation());
         lane.episode = episode.wrapping_add(1);
         lane.done = false;
         lane.outcome = Outcome::Running;
@@ -291,6 +294,7 @@ impl Core {
         };
         let s = env.step(a);
         lane.memory.push(a);
+        lane.memory.see(env.observation());
         lane.done = s.done();
         lane.outcome = s.outcome;
         Ok(s)
@@ -298,7 +302,8 @@ impl Core {
 }
 
 impl Lane {
-    /// The view, the history features and the trace of the current state.
+    /// The view and the memory features (history, trace, seen map) of the
+    /// current state.
     pub fn observation(&self) -> (&[f32], &[f32]) {
         let view = self.env.as_ref().map_or(&[][..], |e| e.observation());
         (view, self.memory.features())

@@ -6,7 +6,7 @@
 
 use crate::core::{action, outcome_code, outcome_name, Core, Lane, OUTCOMES};
 use crate::error::{Error, Result};
-use crate::options::{from_json, py_to_json, EnvOptions, Setup};
+use crate::options::{from_json, py_to_json, seen_map_shape, EnvOptions, Setup};
 use numpy::ndarray::{Dim, Dimension, IntoDimension};
 use numpy::{Element, PyArray, PyArrayMethods, PyReadonlyArray1};
 use pyo3::intern;
@@ -33,7 +33,8 @@ where
     }
 }
 
-/// What an observation holds besides the view.
+/// What an observation holds besides the view. The memory features of
+/// `agent::ActionHistory` are laid out in this order: history, trace, seen map.
 #[derive(Clone, Copy, Debug)]
 pub struct Layout {
     /// Side of the view, in pixels.
@@ -42,26 +43,69 @@ pub struct Layout {
     pub history: usize,
     /// Whether the visit trace is on.
     pub trace: bool,
+    /// `(channels, size)` of the seen map, `None` without one.
+    pub seen_map: Option<(usize, usize)>,
 }
 
 impl Layout {
     /// The layout of `setup`'s observations.
     pub fn of(setup: &Setup) -> Layout {
+        Layout::of_agent(&setup.agent)
+    }
+
+    /// The layout of the observations of an agent-side config.
+    pub fn of_agent(config: &agent::Config) -> Layout {
         Layout {
-            view: setup.config.view as usize,
-            history: setup.history_len(),
-            trace: setup.agent.visit_trace,
+            view: config.env.view as usize,
+            history: config.history.features(),
+            trace: config.visit_trace,
+            seen_map: seen_map_shape(config),
         }
     }
 
     /// True when the observation is the view alone (a `Box`), not a `Dict`.
     pub fn bare(&self) -> bool {
-        self.history == 0 && !self.trace
+        self.history == 0 && !self.trace && self.seen_map.is_none()
+    }
+
+    /// Number of trace values (0 without the trace).
+    pub fn trace_len(&self) -> usize {
+        if self.trace {
+            self.view * self.view
+        } else {
+            0
+        }
+    }
+
+    /// Where the seen map begins in the memory features.
+    pub fn seen_map_start(&self) -> usize {
+        self.history + self.trace_len()
+    }
+
+    /// Number of seen-map values (0 without the seen map).
+    pub fn seen_map_len(&self) -> usize {
+        self.seen_map.map_or(0, |(c, s)| c * s * s)
+    }
+
+    /// `(channels, size, size)` of the seen map, `(0, 0, 0)` without one.
+    pub fn seen_map_dims(&self) -> [usize; 3] {
+        self.seen_map.map_or([0, 0, 0], |(c, s)| [c, s, s])
+    }
+
+    /// `(view, history features, trace on, seen-map shape)` as Python's
+    /// `layout()` returns it.
+    pub fn to_python(self) -> (usize, usize, bool, Option<(usize, usize, usize)>) {
+        (
+            self.view,
+            self.history,
+            self.trace,
+            self.seen_map.map(|(c, s)| (c, s, s)),
+        )
     }
 }
 
 /// One observation: the `(view, view)` array, or a dict of `view`, `history`,
-/// `trace` when the memory is on.
+/// `trace`, `seen_map` when the memory is on.
 pub fn observation<'py>(
     py: Python<'py>,
     layout: Layout,
@@ -84,7 +128,18 @@ pub fn observation<'py>(
     if layout.trace {
         d.set_item(
             intern!(py, "trace"),
-            array(py, [v, v], &memory[layout.history..]),
+            array(py, [v, v], &memory[layout.history..layout.seen_map_start()]),
+        )?;
+    }
+    if layout.seen_map.is_some() {
+        let k = layout.seen_map_start();
+        d.set_item(
+            intern!(py, "seen_map"),
+            array(
+                py,
+                layout.seen_map_dims(),
+                &memory[k..k + layout.seen_map_len()],
+            ),
         )?;
     }
     Ok(d.into_any())
@@ -99,6 +154,7 @@ pub fn observation_batch<'py>(
     views: &[f32],
     histories: &[f32],
     traces: &[f32],
+    seen_maps: &[f32],
 ) -> PyResult<Bound<'py, PyAny>> {
     let v = layout.view;
     let image = array(py, [n, v, v], views);
@@ -115,6 +171,10 @@ pub fn observation_batch<'py>(
     }
     if layout.trace {
         d.set_item(intern!(py, "trace"), array(py, [n, v, v], traces))?;
+    }
+    if layout.seen_map.is_some() {
+        let [c, s, _] = layout.seen_map_dims();
+        d.set_item(intern!(py, "seen_map"), array(py, [n, c, s, s], seen_maps))?;
     }
     Ok(d.into_any())
 }
@@ -238,9 +298,10 @@ impl Env {
         })
     }
 
-    /// `(view, history features, trace on)` of the observations.
-    fn layout(&self) -> (usize, usize, bool) {
-        (self.layout.view, self.layout.history, self.layout.trace)
+    /// `(view, history features, trace on, seen-map shape or None)` of the
+    /// observations.
+    fn layout(&self) -> (usize, usize, bool, Option<(usize, usize, usize)>) {
+        self.layout.to_python()
     }
 
     /// The task rules as JSON (every `EnvConfig` field).
@@ -346,7 +407,11 @@ pub fn extract_action(a: &Bound<'_, PyAny>) -> Result<i64> {
 /// Most environments of a [`VecEnv`].
 pub const MAX_ENVS: usize = 1 << 16;
 /// Most environments of a [`VecEnv`] with the visit trace (the agent's trace
-/// keeps a 512 x 512 grid of visit stamps, 1 MiB, per environment).
+/// keeps a 512 x 512 grid of visit stamps, 1 MiB, per environment) or the seen
+/// map (the agent's seen map keeps a grid of every cell its episodes reached,
+/// 12 bytes a cell: 48 KiB at first, growing by doubling a side to cover the
+/// episodes; on 70 x 70 worlds up to 256 x 256 cells, 0.75 MiB, for sizes up
+/// to 31 and 512 x 512, 3 MiB, for the largest; more on larger worlds).
 pub const MAX_TRACED_ENVS: usize = 4096;
 
 /// N environments stepped in one call, with numpy arrays in and out.
@@ -370,9 +435,12 @@ impl VecEnv {
     ) -> PyResult<Bound<'py, PyTuple>> {
         let (n, l) = (self.n(), self.layout);
         let (v, vv, k) = (l.view, l.view * l.view, l.history);
+        let (ms, ml) = (l.seen_map_start(), l.seen_map_len());
+        let [mc, mside, _] = l.seen_map_dims();
         let views = empty::<f32, _, _>(py, [n, v, v]);
         let histories = empty::<f32, _, _>(py, [n, k]);
         let traces = empty::<f32, _, _>(py, [n, if l.trace { v } else { 0 }, v]);
+        let seen_maps = empty::<f32, _, _>(py, [n, mc, mside, mside]);
         let seeds = empty::<u64, _, _>(py, [n]);
         let has_seed = empty::<bool, _, _>(py, [n]);
         let pos = empty::<i64, _, _>(py, [n, 2]);
@@ -382,10 +450,11 @@ impl VecEnv {
         // Python until this function returns; each slice is the only reference to
         // its array while it is written, and every element is written below.
         unsafe {
-            let (ov, oh, ot) = (
+            let (ov, oh, ot, om) = (
                 views.as_slice_mut().map_err(not_contiguous)?,
                 histories.as_slice_mut().map_err(not_contiguous)?,
                 traces.as_slice_mut().map_err(not_contiguous)?,
+                seen_maps.as_slice_mut().map_err(not_contiguous)?,
             );
             let (os, oq, op, od, oo) = (
                 seeds.as_slice_mut().map_err(not_contiguous)?,
@@ -405,6 +474,9 @@ impl VecEnv {
                 oh[i * k..(i + 1) * k].copy_from_slice(&memory[..k]);
                 if l.trace {
                     ot[i * vv..(i + 1) * vv].copy_from_slice(&memory[k..k + vv]);
+                }
+                if ml > 0 {
+                    om[i * ml..(i + 1) * ml].copy_from_slice(&memory[ms..ms + ml]);
                 }
                 let seed = lane.world_seed();
                 os[i] = seed.unwrap_or(0);
@@ -426,6 +498,9 @@ impl VecEnv {
             }
             if l.trace {
                 d.set_item(intern!(py, "trace"), traces)?;
+            }
+            if ml > 0 {
+                d.set_item(intern!(py, "seen_map"), seen_maps)?;
             }
             d.into_any()
         };
@@ -491,6 +566,12 @@ impl VecEnv {
             ))
             .into());
         }
+        if setup.agent.seen_map.is_some() && num_envs > MAX_TRACED_ENVS {
+            return Err(Error::arg(format!(
+                "num_envs {num_envs}: with seen_map each environment keeps a grid of every cell its episodes reached (0.75 to 3 MiB on 70 x 70 worlds); at most {MAX_TRACED_ENVS} environments"
+            ))
+            .into());
+        }
         let layout = Layout::of(&setup);
         Ok(VecEnv {
             core: Core::new(setup, num_envs)?,
@@ -498,9 +579,10 @@ impl VecEnv {
         })
     }
 
-    /// `(view, history features, trace on)` of one environment's observations.
-    fn layout(&self) -> (usize, usize, bool) {
-        (self.layout.view, self.layout.history, self.layout.trace)
+    /// `(view, history features, trace on, seen-map shape or None)` of one
+    /// environment's observations.
+    fn layout(&self) -> (usize, usize, bool, Option<(usize, usize, usize)>) {
+        self.layout.to_python()
     }
 
     /// Number of environments.

@@ -23,7 +23,7 @@ pub enum Error {
     /// Task rules that cannot be used on a world.
     #[error(transparent)]
     Task(#[from] worldgen::task::TaskError),
-    /// An agent-side setting (history, visit trace) that cannot be used.
+    /// An agent-side setting (history, visit trace, seen map) that cannot be used.
     #[error(transparent)]
     Agent(#[from] agent::Error),
     /// A test set that cannot be built.

@@ -9,7 +9,9 @@
 //!   each step the policy is asked for an action, then with probability
 //!   `epsilon` a uniformly random action replaces it (`random::<f32>() <
 //!   epsilon`, then `random_range(0..4)`, as the agent's evaluator draws). The
-//!   history and visit trace in its observation follow the actions taken.
+//!   history, visit trace and seen map in its observation follow the actions
+//!   taken (and the views seen, for the seen map), as `agent::Evaluator`
+//!   keeps them.
 //!
 //! [`summarize`] gives the bench-suite's statistics over seeds: the same code,
 //! [`pathsearch_stats::SetSummary::from_scores`].
@@ -18,7 +20,7 @@ use crate::core::{action, outcome_code};
 use crate::data::LoadedSet;
 use crate::env::{extract_action, observation, observation_batch, Layout};
 use crate::error::{Error, Result};
-use crate::options::{agent_config, env_config, from_json, py_to_json};
+use crate::options::{agent_config, env_config, from_json, py_to_json, seen_map_config};
 use agent::scripted::Scripted;
 use agent::ActionHistory;
 use numpy::PyReadonlyArray1;
@@ -42,6 +44,10 @@ struct EvalOptions {
     /// The visit-trace channel in the policy's observation.
     #[serde(default)]
     visit_trace: bool,
+    /// The seen map in the policy's observation: `None` or the fields of
+    /// `agent::SeenMapConfig`.
+    #[serde(default)]
+    seen_map: Option<serde_json::Value>,
     /// Fields of `worldgen::task::EnvConfig`, each defaulting to the Rust default.
     #[serde(default = "empty")]
     rules: serde_json::Value,
@@ -150,6 +156,7 @@ fn play_python(
         env.reset(st.point())?;
         let mut m = memory.clone();
         m.reset();
+        m.see(env.observation());
         Ok(PolicyLane {
             env,
             memory: m,
@@ -167,6 +174,7 @@ fn play_python(
         };
         lane.memory.push(a);
         let s = lane.env.step(a);
+        lane.memory.see(lane.env.observation());
         if s.done() {
             lane.done = Some(Episode {
                 success: s.outcome == Outcome::Target,
@@ -186,19 +194,23 @@ fn play_python(
             r.call1((infos,))?;
         }
         let mut running: Vec<usize> = (0..n).collect();
-        let (mut views, mut hist, mut trace) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut views, mut hist, mut trace, mut seen) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let ms = layout.seen_map_start();
         while !running.is_empty() {
             views.clear();
             hist.clear();
             trace.clear();
+            seen.clear();
             for &i in &running {
                 let l = &lanes[i];
                 views.extend_from_slice(l.env.observation());
                 let f = l.memory.features();
                 hist.extend_from_slice(&f[..layout.history]);
-                trace.extend_from_slice(&f[layout.history..]);
+                trace.extend_from_slice(&f[layout.history..ms]);
+                seen.extend_from_slice(&f[ms..ms + layout.seen_map_len()]);
             }
-            let obs = observation_batch(py, layout, running.len(), &views, &hist, &trace)?;
+            let obs = observation_batch(py, layout, running.len(), &views, &hist, &trace, &seen)?;
             let actions = ask_batch(policy, obs, running.len())?;
             for (&i, a) in running.iter().zip(actions) {
                 act(&mut lanes[i], a);
@@ -292,9 +304,12 @@ pub fn score<'py>(
             ))
             .into());
         }
-        if o.history != "none" || o.visit_trace {
+        if o.history != "none"
+            || o.visit_trace
+            || !matches!(o.seen_map, None | Some(serde_json::Value::Null))
+        {
             return Err(Error::arg(
-                "reference policies see the view only: history and visit_trace do not apply",
+                "reference policies see the view only: history, visit_trace and seen_map do not apply",
             )
             .into());
         }
@@ -306,13 +321,10 @@ pub fn score<'py>(
             )
             .into());
         }
-        let agent = agent_config(&o.history, o.visit_trace, config, 0)?;
+        let seen_map = seen_map_config(o.seen_map)?;
+        let agent = agent_config(&o.history, o.visit_trace, seen_map, config, 0)?;
         let memory = ActionHistory::for_config(&agent);
-        let layout = Layout {
-            view: config.view as usize,
-            history: agent.history.features(),
-            trace: agent.visit_trace,
-        };
+        let layout = Layout::of_agent(&agent);
         play_python(
             py,
             policy,

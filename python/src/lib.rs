@@ -2,8 +2,8 @@
 //!
 //! It calls the workspace's crates and re-implements none of the task: worlds
 //! come from `worldgen::WorldSpec` and `worldgen::World::from_png`, the rules from
-//! `worldgen::task` (`Env`, `EnvConfig`, `StartSampler`), the agent's history and
-//! visit trace from `agent::ActionHistory`, the random streams from
+//! `worldgen::task` (`Env`, `EnvConfig`, `StartSampler`), the agent's history,
+//! visit trace and seen map from `agent::ActionHistory`, the random streams from
 //! `agent::rng`, the reference policies and their scoring from
 //! `agent::scripted` and `agent::Evaluator`, the statistics over seeds from
 //! `pathsearch_stats` (the crate bench-suite computes its summaries with). The Python files of the package (`pathsearch/*.py`) hold

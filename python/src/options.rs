@@ -9,7 +9,7 @@
 //! made.
 
 use crate::error::{Error, Result};
-use agent::{ActionHistory, History};
+use agent::{ActionHistory, History, SeenMapConfig};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use serde::Deserialize;
@@ -137,6 +137,11 @@ pub struct EnvOptions {
     /// the episode.
     #[serde(default)]
     pub visit_trace: bool,
+    /// The agent's seen map in the observation: `None` (default) or the fields
+    /// of `agent::SeenMapConfig` (`size`, `pixels`, `seen`, `visits`), read and
+    /// checked by [`seen_map_config`] and `agent::Config::validate`.
+    #[serde(default)]
+    pub seen_map: Option<Value>,
     /// Episodes over which expansive sampling grows the start area (default 250,
     /// the Rust agent's; used by `start_rule` `expansive` only), in episodes.
     #[serde(default = "default_expansion")]
@@ -200,8 +205,8 @@ pub struct Setup {
     pub config: EnvConfig,
     /// Episodes of the expansive schedule.
     pub expansion: u32,
-    /// The agent-side config holding `history`, `visit_trace` and `env`
-    /// (for [`ActionHistory::for_config`]).
+    /// The agent-side config holding `history`, `visit_trace`, `seen_map` and
+    /// `env` (for [`ActionHistory::for_config`]).
     pub agent: agent::Config,
 }
 
@@ -247,10 +252,23 @@ pub fn env_config(rules: Value) -> Result<EnvConfig> {
     Ok(config)
 }
 
-/// The agent-side config for the history and visit trace of the observation.
+/// The seen map of a `seen_map` option: `None` for a missing or null value,
+/// else the JSON object read as `agent::SeenMapConfig` (unknown fields
+/// refused, missing ones defaulted; the ranges are checked with the rest of
+/// the agent config by [`agent_config`]).
+pub fn seen_map_config(value: Option<Value>) -> Result<Option<SeenMapConfig>> {
+    match value {
+        None | Some(Value::Null) => Ok(None),
+        Some(v) => Ok(Some(from_json(v, "seen_map")?)),
+    }
+}
+
+/// The agent-side config for the history, visit trace and seen map of the
+/// observation, checked by `agent::Config::validate`.
 pub fn agent_config(
     history: &str,
     visit_trace: bool,
+    seen_map: Option<SeenMapConfig>,
     config: EnvConfig,
     expansion: u32,
 ) -> Result<agent::Config> {
@@ -265,6 +283,7 @@ pub fn agent_config(
     let c = agent::Config {
         history,
         visit_trace,
+        seen_map,
         env: config,
         expansion_episodes: expansion,
         ..agent::Config::default()
@@ -345,7 +364,14 @@ impl Setup {
             }
         };
         let config = env_config(o.rules)?;
-        let agent = agent_config(&o.history, o.visit_trace, config, o.expansion_episodes)?;
+        let seen_map = seen_map_config(o.seen_map)?;
+        let agent = agent_config(
+            &o.history,
+            o.visit_trace,
+            seen_map,
+            config,
+            o.expansion_episodes,
+        )?;
         Ok(Setup {
             source,
             config,
@@ -354,7 +380,7 @@ impl Setup {
         })
     }
 
-    /// A fresh memory (history and trace) for this setup.
+    /// A fresh memory (history, trace and seen map) for this setup.
     pub fn memory(&self) -> ActionHistory {
         ActionHistory::for_config(&self.agent)
     }
@@ -363,4 +389,17 @@ impl Setup {
     pub fn history_len(&self) -> usize {
         self.agent.history.features()
     }
+
+    /// `(channels, size)` of the seen map, `None` without one.
+    pub fn seen_map_shape(&self) -> Option<(usize, usize)> {
+        seen_map_shape(&self.agent)
+    }
+}
+
+/// `(channels, size)` of `config`'s seen map, `None` without one.
+pub fn seen_map_shape(config: &agent::Config) -> Option<(usize, usize)> {
+    config
+        .seen_map
+        .as_ref()
+        .map(|m| (m.channels(), m.size as usize))
 }

@@ -2,7 +2,8 @@
 //! that the Python tests can compare the environments with them:
 //!
 //! * [`rust_episode`]: `worldgen::task::Env` and `agent::ActionHistory` stepped
-//!   through a list of actions from a start;
+//!   through a list of actions from a start (the memory shown each view as
+//!   `agent::Evaluator` shows it);
 //! * [`rust_train_starts`]: the worlds and starts `agent::train` draws for a
 //!   seed (the Rust runner itself, training a real agent for a few episodes).
 //!
@@ -43,6 +44,7 @@ pub fn rust_episode<'py>(
     let obs = env
         .reset(IVec2::new(start.0, start.1))
         .map_err(Error::from)?;
+    memory.see(obs);
     let mut views = vec![obs.to_vec()];
     let mut mem = vec![memory.features().to_vec()];
     let (mut rewards, mut term, mut trunc, mut outcomes, mut positions) =
@@ -51,6 +53,7 @@ pub fn rust_episode<'py>(
         let a = action(a)?;
         let s = env.step(a);
         memory.push(a);
+        memory.see(env.observation());
         views.push(env.observation().to_vec());
         mem.push(memory.features().to_vec());
         rewards.push(f64::from(s.reward));

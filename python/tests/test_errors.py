@@ -52,6 +52,15 @@ BAD_KWARGS = [
     ({"kind": "static", "history": "last:100000"}, "at most"),
     ({"kind": "static", "history": "lstm"}, "history 'lstm'"),
     ({"kind": "static", "history": 4}, "expected a string"),
+    ({"kind": "static", "seen_map": {"size": 8}}, "seen_map.size 8 must be odd, at least env.view (7)"),
+    ({"kind": "static", "seen_map": {"size": 5}}, "seen_map.size 5 must be odd, at least env.view (7)"),
+    ({"kind": "static", "seen_map": {"size": 7}, "view": 9}, "seen_map.size 7 must be odd, at least env.view (9)"),
+    ({"kind": "static", "seen_map": {"size": 129}}, "at most 127"),
+    ({"kind": "static", "seen_map": {"pixels": False, "seen": False, "visits": False}}, "seen_map: at least one of pixels, seen and visits must be on"),
+    ({"kind": "static", "seen_map": {"size": 15, "grid": 64}}, "seen_map: unknown field `grid`"),
+    ({"kind": "static", "seen_map": {"size": -1}}, "seen_map: invalid value"),
+    ({"kind": "static", "seen_map": {"seen": "yes"}}, "seen_map: invalid type"),
+    ({"kind": "static", "seen_map": 15}, "seen_map: invalid type"),
     ({"kind": "static", "num_levels": 5}, "kind static has one world"),
     ({"kind": "one-corner", "start_level": 5}, "start_level applies with num_levels"),
     ({"kind": "one-corner", "num_levels": -1}, "invalid value"),
@@ -184,6 +193,7 @@ def test_bad_vector_actions_and_seeds() -> None:
     raises(ValueError, "num_envs 0", lambda: pathsearch.VectorEnv(0, "static"))
     raises(ValueError, "num_envs 100000", lambda: pathsearch.VectorEnv(100_000, "static"))
     raises(ValueError, "at most 4096", lambda: pathsearch.VectorEnv(5000, "static", visit_trace=True))
+    raises(ValueError, "with seen_map each environment", lambda: pathsearch.VectorEnv(5000, "static", seen_map={}))
     raises(ValueError, "environment 3 does not exist", lambda: envs.world(3))
     raises(ValueError, "environment -1 does not exist", lambda: envs.world(-1))
     envs.step(np.array([0, 1, 2], np.int8))  # any integer dtype is fine
@@ -192,6 +202,9 @@ def test_bad_vector_actions_and_seeds() -> None:
 def test_bad_evaluate_arguments(tmp_path: Path) -> None:
     raises(ValueError, "epsilon=0", lambda: pathsearch.evaluate("follow", "standard"))
     raises(ValueError, "unknown reference policy 'greedy'", lambda: pathsearch.evaluate("greedy", "standard", epsilon=0))
+    raises(ValueError, "seen_map do not apply", lambda: pathsearch.evaluate("follow", "standard", epsilon=0, seen_map={}))
+    raises(ValueError, "seen_map.size 4", lambda: pathsearch.evaluate(lambda o: 0, "standard", seen_map={"size": 4}))
+    raises(ValueError, "seen_map: unknown field `side`", lambda: pathsearch.evaluate(lambda o: 0, "standard", seen_map={"side": 9}))
     raises(ValueError, "epsilon 1.5", lambda: pathsearch.evaluate(lambda o: 0, "standard", epsilon=1.5))
     raises(ValueError, "policy must be a callable", lambda: pathsearch.evaluate(5, "standard"))
     raises(ValueError, "for view 7", lambda: pathsearch.evaluate(lambda o: 0, "standard", view=5))
