@@ -11,6 +11,12 @@
 //!   last place where unvisited path continued: a depth-first search of the path,
 //!   what "a human can immediately think of" (V-D (0)). When the target is in view
 //!   it walks straight to it.
+//! * [`Scripted::Guided`]: the follower told, at each of its choices, which way
+//!   along the path the target lies (from the world's along-the-path distances,
+//!   [`path_distances_to_target`]). It never turns back, so its steps are what a
+//!   path follower takes when it guesses every direction right: set beside
+//!   `follow`'s, they show how much of the gap to the oracle is the direction
+//!   guess. Like the oracle it knows the world; no agent can be given that.
 //!
 //! [`Scripted`] names them. Each draws from the random stream it is given, one
 //! per start ([`crate::rng::EVAL`]` + i` of the evaluation seed, the rule every
@@ -49,11 +55,23 @@ pub enum Scripted {
     /// Follows the path by view and own track, turning back at dead ends
     /// ([`FollowPolicy`]).
     Follow,
+    /// The follower, told at each choice which way along the path the target
+    /// lies ([`FollowPolicy::guided`]).
+    Guided,
 }
 
 impl Scripted {
     /// Every scripted policy, in the order they are listed.
-    pub const ALL: [Scripted; 3] = [Scripted::Random, Scripted::Oracle, Scripted::Follow];
+    pub const ALL: [Scripted; 4] = [
+        Scripted::Random,
+        Scripted::Oracle,
+        Scripted::Follow,
+        Scripted::Guided,
+    ];
+
+    /// The reference policies every generalization experiment scores beside
+    /// its agents (`guided` is scored on its own, by name).
+    pub const REFERENCES: [Scripted; 3] = [Scripted::Random, Scripted::Oracle, Scripted::Follow];
 
     /// Its name: `random`, `oracle` or `follow`.
     pub fn name(self) -> &'static str {
@@ -61,6 +79,7 @@ impl Scripted {
             Scripted::Random => "random",
             Scripted::Oracle => "oracle",
             Scripted::Follow => "follow",
+            Scripted::Guided => "guided",
         }
     }
 
@@ -75,6 +94,9 @@ impl Scripted {
             Scripted::Random => "a uniformly random move every step",
             Scripted::Oracle => "a shortest route, knowing the whole world",
             Scripted::Follow => "follows the path by view and own track, turns back at dead ends",
+            Scripted::Guided => {
+                "follow, told at each choice which way along the path the target lies"
+            }
         }
     }
 }
@@ -86,7 +108,8 @@ impl Scripted {
 pub struct ScriptedFactory {
     kind: Scripted,
     view: u32,
-    /// The oracle's distances to the target, per world; empty for the others.
+    /// The oracle's distances to the target (for `guided`, along the path),
+    /// per world; empty for the others.
     distances: Vec<Vec<u32>>,
 }
 
@@ -96,6 +119,7 @@ impl ScriptedFactory {
     pub fn new(kind: Scripted, worlds: &[World], view: u32) -> ScriptedFactory {
         let distances = match kind {
             Scripted::Oracle => worlds.iter().map(worldgen::distances_to_target).collect(),
+            Scripted::Guided => worlds.iter().map(path_distances_to_target).collect(),
             _ => Vec::new(),
         };
         ScriptedFactory {
@@ -122,6 +146,13 @@ impl ScriptedFactory {
                 start,
             )),
             Scripted::Follow => Box::new(FollowPolicy::new(self.view, rng)),
+            Scripted::Guided => Box::new(FollowPolicy::guided(
+                self.view,
+                rng,
+                world,
+                &self.distances[world_index],
+                start,
+            )),
         }
     }
 }
@@ -192,11 +223,59 @@ impl Policy for OraclePolicy<'_> {
     }
 }
 
+/// Moves from every cell to the nearest target cell walking on path and target
+/// cells only (breadth-first, the agent's four moves); `u32::MAX` for background
+/// cells and for path cells cut off from every target. Row-major, one entry per
+/// cell. [`Scripted::Guided`] steers by it.
+pub fn path_distances_to_target(world: &World) -> Vec<u32> {
+    let mut dist = vec![u32::MAX; world.cells().len()];
+    let mut queue = std::collections::VecDeque::new();
+    for t in world.targets() {
+        dist[world.index(t)] = 0;
+        queue.push_back(t);
+    }
+    while let Some(p) = queue.pop_front() {
+        let dp = dist[world.index(p)];
+        for d in worldgen::geom::DIRS {
+            let q = p + d;
+            if world.contains(q) && world.get(q) != worldgen::Cell::Background {
+                let j = world.index(q);
+                if dist[j] == u32::MAX {
+                    dist[j] = dp + 1;
+                    queue.push_back(q);
+                }
+            }
+        }
+    }
+    dist
+}
+
+/// What [`FollowPolicy::guided`] is told: the world's along-the-path distances
+/// and where the start is on the map.
+#[derive(Clone, Debug)]
+struct Guide<'a> {
+    world: &'a World,
+    dist: &'a [u32],
+    start: IVec2,
+}
+
+impl Guide<'_> {
+    /// The along-the-path distance of `cell` (relative to the start).
+    fn distance(&self, cell: IVec2) -> u32 {
+        let p = self.start + cell;
+        if self.world.contains(p) {
+            self.dist[self.world.index(p)]
+        } else {
+            u32::MAX
+        }
+    }
+}
+
 /// Follows the path by what it sees and where it has been (see the module docs).
 /// Positions are kept relative to the start: the policy never knows where on the
-/// map it is.
+/// map it is (unless it is [`FollowPolicy::guided`]).
 #[derive(Clone, Debug)]
-pub struct FollowPolicy {
+pub struct FollowPolicy<'a> {
     /// Its tie-breaking and fallback draws.
     rng: ChaCha8Rng,
     view: usize,
@@ -208,11 +287,13 @@ pub struct FollowPolicy {
     visited: HashSet<IVec2>,
     /// Own path cells in the order first stood on, for turning back.
     trail: Vec<IVec2>,
+    /// For [`FollowPolicy::guided`]: which way the target lies.
+    guide: Option<Guide<'a>>,
 }
 
-impl FollowPolicy {
+impl<'a> FollowPolicy<'a> {
     /// A follower for a `view` x `view` observation, drawing from `rng`.
-    pub fn new(view: u32, rng: ChaCha8Rng) -> FollowPolicy {
+    pub fn new(view: u32, rng: ChaCha8Rng) -> FollowPolicy<'a> {
         FollowPolicy {
             rng,
             view: view as usize,
@@ -220,6 +301,35 @@ impl FollowPolicy {
             seen: HashMap::new(),
             visited: Default::default(),
             trail: Vec::new(),
+            guide: None,
+        }
+    }
+
+    /// The follower of [`FollowPolicy::new`], told which way the target lies:
+    /// where it would draw among fresh path cells next to it, or among the
+    /// nearest path cells seen, it takes the one nearest the target along the
+    /// path (`dist`, from [`path_distances_to_target`] of `world`), and only
+    /// among equally near ones does it draw. `start` is where the episode
+    /// starts on `world`.
+    pub fn guided(
+        view: u32,
+        rng: ChaCha8Rng,
+        world: &'a World,
+        dist: &'a [u32],
+        start: IVec2,
+    ) -> FollowPolicy<'a> {
+        FollowPolicy {
+            guide: Some(Guide { world, dist, start }),
+            ..FollowPolicy::new(view, rng)
+        }
+    }
+
+    /// Keeps those of `cells` nearest the target along the path, when guided.
+    fn steer(&self, cells: &mut Vec<IVec2>) {
+        if let Some(g) = &self.guide {
+            if let Some(best) = cells.iter().map(|&c| g.distance(c)).min() {
+                cells.retain(|&c| g.distance(c) == best);
+            }
         }
     }
 
@@ -272,7 +382,7 @@ impl FollowPolicy {
     }
 }
 
-impl FollowPolicy {
+impl FollowPolicy<'_> {
     /// Forgets the last episode and looks at the first observation.
     fn reset(&mut self, obs: &[f32]) {
         self.pos = IVec2::ZERO;
@@ -309,22 +419,22 @@ impl FollowPolicy {
                 let a = Action::from_index(self.rng.random_range(0..Action::COUNT));
                 return self.step(a);
             }
+            self.steer(&mut best);
             let goal = best[self.rng.random_range(0..best.len())];
             return self.step(Self::toward(self.pos, goal));
         }
         if self.visited.insert(self.pos) {
             self.trail.push(self.pos);
         }
-        let fresh: Vec<Action> = Action::ALL
+        let mut fresh: Vec<IVec2> = Action::ALL
             .into_iter()
-            .filter(|a| {
-                let c = self.pos + a.delta();
-                self.is_path(c) && !self.visited.contains(&c)
-            })
+            .map(|a| self.pos + a.delta())
+            .filter(|&c| self.is_path(c) && !self.visited.contains(&c))
             .collect();
+        self.steer(&mut fresh);
         if !fresh.is_empty() {
-            let a = fresh[self.rng.random_range(0..fresh.len())];
-            return self.step(a);
+            let c = fresh[self.rng.random_range(0..fresh.len())];
+            return self.step(Self::toward(self.pos, c));
         }
         // dead end: go back along the trail to the latest cell with unvisited path
         // next to it, one move at a time
@@ -357,7 +467,7 @@ impl FollowPolicy {
     }
 }
 
-impl Policy for FollowPolicy {
+impl Policy for FollowPolicy<'_> {
     fn begin_episode(&mut self, obs: &[f32]) -> Result<Action, Error> {
         self.reset(obs);
         Ok(self.choose(obs))

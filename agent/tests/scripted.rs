@@ -61,3 +61,84 @@ fn scripted_names_round_trip() {
     }
     assert_eq!(Scripted::from_name("best"), None);
 }
+
+/// A U: path from (2, 2) down to (2, 8), across to (8, 8), up to (8, 3), and
+/// the target at (8, 2).
+fn u_world() -> World {
+    use glam::IVec2;
+    use worldgen::Cell;
+    let mut w = World::blank(12, 12).unwrap();
+    for y in 2..=8 {
+        w.set(IVec2::new(2, y), Cell::Path);
+        w.set(IVec2::new(8, y), Cell::Path);
+    }
+    for x in 2..=8 {
+        w.set(IVec2::new(x, 8), Cell::Path);
+    }
+    w.set(IVec2::new(8, 2), Cell::Target);
+    w
+}
+
+#[test]
+fn path_distances_walk_the_path_not_the_background() {
+    use agent::scripted::path_distances_to_target;
+    use glam::IVec2;
+    let w = u_world();
+    let d = path_distances_to_target(&w);
+    let check = |x: i32, y: i32, expected: u32| {
+        assert_eq!(d[w.index(IVec2::new(x, y))], expected, "({x}, {y})");
+    };
+    check(8, 2, 0);
+    check(8, 8, 6);
+    check(2, 8, 12);
+    // the far end of the U: 18 along the path, 6 across the background
+    check(2, 2, 18);
+    assert_eq!(
+        worldgen::distances_to_target(&w)[w.index(IVec2::new(2, 2))],
+        6
+    );
+    check(5, 5, u32::MAX);
+}
+
+#[test]
+fn guided_never_walks_away_from_the_target_and_beats_follow() {
+    use agent::scripted::path_distances_to_target;
+    let size = GeneratedSize {
+        worlds: 20,
+        starts: 10,
+        first: 0,
+    };
+    for kind in [Kind::OneCorner, Kind::MultiCorner] {
+        let set = TestSet::generated(kind, size, &WorldParams::default()).unwrap();
+        let guided = run(&set, Scripted::Guided);
+        let follow = run(&set, Scripted::Follow);
+        let mut turned = 0;
+        for (ep, st) in guided.episodes.iter().zip(&set.starts) {
+            assert!(ep.success, "{kind}: guided fails from {:?}", ep.start);
+            assert!(ep.steps >= st.distance);
+            let w = match &set.worlds[st.world].source {
+                WorldSource::Spec(s) => s.generate(),
+                _ => unreachable!("built-in sets are generated"),
+            };
+            let d = path_distances_to_target(&w);
+            let along: Vec<u32> = ep
+                .path
+                .iter()
+                .map(|&(x, y)| glam::IVec2::new(x, y))
+                .filter(|&p| w.contains(p) && d[w.index(p)] != u32::MAX)
+                .map(|p| d[w.index(p)])
+                .collect();
+            if along.windows(2).any(|p| p[1] > p[0]) {
+                turned += 1;
+            }
+        }
+        assert_eq!(turned, 0, "{kind}: guided walked away from the target");
+        let steps = |e: &Evaluation| e.episodes.iter().map(|e| e.steps).sum::<u32>();
+        assert!(
+            steps(&guided) < steps(&follow),
+            "{kind}: guided {} steps, follow {}",
+            steps(&guided),
+            steps(&follow)
+        );
+    }
+}

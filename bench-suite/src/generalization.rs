@@ -128,7 +128,7 @@ pub fn folders(root: &Path, recorded: &Recorded) -> Result<Vec<std::path::PathBu
             }));
         }
     }
-    for r in Scripted::ALL {
+    for r in Scripted::REFERENCES {
         out.push(base.join(r.name()));
     }
     Ok(out)
@@ -189,7 +189,7 @@ fn plan(
             points.push((v.clone(), config.clone(), tw, base.join(v).join(folder)));
         }
     }
-    for r in Scripted::ALL {
+    for r in Scripted::REFERENCES {
         points.push((
             r.name().to_string(),
             agent::Config::default(),

@@ -52,6 +52,7 @@ def same_summary(got: Dict[str, Any], want: Dict[str, Any], what: Any) -> None:
 @pytest.mark.parametrize("agent,seeds,extra", [
     ("follow", range(20), "one-corner"),
     ("oracle", range(2), "multi-corner"),
+    ("guided", range(3), "multi-corner"),
     ("random", range(8), "rotated"),
 ])
 def test_reference_policies_score_as_bench_suite_run(agent: str, seeds: range, extra: str, bins: Dict[str, Path],

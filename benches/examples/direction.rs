@@ -1,0 +1,261 @@
+//! How much of the scripted follower's distance from the oracle is its guess of
+//! which way along the path the target lies, on a checked-in held-out set:
+//! `cargo run --release -p pathsearch-benches --example direction -- multi-corner 20`.
+//!
+//! For every start it runs `oracle`, `guided` (the follower told the direction)
+//! and `follow` (which guesses, seeds `0..N`), and splits the follower's
+//! episodes into those that went the right way and those that walked away from
+//! the target along the path first (some position's nearest path cell is
+//! farther from the target, along the path, than the start's, by more than
+//! [`SLACK`] moves). A start is *forced* when the follower went the right way
+//! on every seed (its view leaves one way open: it stands at a path end, say).
+//! From the means it prints the share of right guesses a follower would need on
+//! the other starts for its mean steps to reach 2x the oracle's.
+//!
+//! With a folder of checkpoints (`bench-suite run --checkpoints`) and an
+//! exploration probability as third and fourth arguments, it also scores each
+//! seed's last checkpoint on the set (evaluation seed = the run seed, as `run`
+//! scores) and splits its successful episodes the same way, on the open starts.
+use agent::scripted::{path_distances_to_target, Scripted};
+use agent::{Checkpoint, Config, EvalEpisode, Evaluator};
+use std::collections::BTreeMap;
+use std::path::Path;
+use worldgen::{TestSet, World};
+
+/// How far a wrong-way walk must go (moves along the path, past the start's
+/// own place on it) before it counts as one: corners make the nearest path cell
+/// of a cell beside the path ambiguous by a move or two.
+const SLACK: u32 = 3;
+
+/// Every cell labelled with the along-the-path distance (`dist`) of its
+/// nearest path or target cell: a breadth-first search from all of them at
+/// once, seeded in order of their label, so that of equally near ones the
+/// nearer to the target wins.
+fn projected(world: &World, dist: &[u32]) -> Vec<u32> {
+    let mut label = vec![u32::MAX; dist.len()];
+    let mut sources: Vec<usize> = (0..dist.len()).filter(|&i| dist[i] != u32::MAX).collect();
+    sources.sort_by_key(|&i| (dist[i], i));
+    let mut queue = std::collections::VecDeque::new();
+    for i in sources {
+        label[i] = dist[i];
+        queue.push_back(world.point(i));
+    }
+    while let Some(p) = queue.pop_front() {
+        let l = label[world.index(p)];
+        for d in worldgen::geom::DIRS {
+            let q = p + d;
+            if world.contains(q) && label[world.index(q)] == u32::MAX {
+                label[world.index(q)] = l;
+                queue.push_back(q);
+            }
+        }
+    }
+    label
+}
+
+/// Did the episode walk away from the target along the path: is the
+/// along-the-path distance of the path cell nearest some position more than
+/// [`SLACK`] above that of the start's? (Projecting every position onto the
+/// path counts a walk beside the path the same as one on it.)
+fn walked_away(ep: &EvalEpisode, worlds: &[World], label: &[Vec<u32>]) -> bool {
+    let w = &worlds[ep.world];
+    let l = &label[ep.world];
+    let at = |(x, y): (i32, i32)| {
+        let p = glam::IVec2::new(x, y);
+        w.contains(p).then(|| l[w.index(p)])
+    };
+    let Some(d0) = at(ep.path[0]) else {
+        return false;
+    };
+    ep.path
+        .iter()
+        .filter_map(|&p| at(p))
+        .any(|d| d > d0.saturating_add(SLACK))
+}
+
+fn main() {
+    let name = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "multi-corner".into());
+    let seeds: u64 = std::env::args()
+        .nth(2)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(20);
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../datasets/sets");
+    let set = TestSet::read(&dir.join(format!("{name}.json"))).expect("a checked-in set");
+    let worlds = set.load_worlds(&dir).expect("its worlds");
+    let eval = Evaluator::new(&set, &worlds, &Config::default()).expect("an evaluator");
+    let dist: Vec<Vec<u32>> = worlds
+        .iter()
+        .map(|w| projected(w, &path_distances_to_target(w)))
+        .collect();
+    let oracle = eval.run_scripted(Scripted::Oracle, 0).expect("oracle");
+    let guided = eval.run_scripted(Scripted::Guided, 0).expect("guided");
+    let n = set.starts.len();
+    // per start: steps of the right-way and wrong-way follower episodes
+    let mut right: Vec<Vec<u32>> = vec![Vec::new(); n];
+    let mut wrong: Vec<Vec<u32>> = vec![Vec::new(); n];
+    let mut follow_steps = 0.0;
+    for seed in 0..seeds {
+        let f = eval.run_scripted(Scripted::Follow, seed).expect("follow");
+        for (i, ep) in f.episodes.iter().enumerate() {
+            assert!(ep.success, "follow solves every start");
+            follow_steps += ep.steps as f64;
+            if walked_away(ep, &worlds, &dist) {
+                wrong[i].push(ep.steps);
+            } else {
+                right[i].push(ep.steps);
+            }
+        }
+    }
+    let mean = |v: &[u32]| v.iter().map(|&x| x as f64).sum::<f64>() / v.len() as f64;
+    let o: f64 = oracle.episodes.iter().map(|e| e.steps as f64).sum::<f64>() / n as f64;
+    let g: Vec<f64> = guided.episodes.iter().map(|e| e.steps as f64).collect();
+    assert!(
+        guided.episodes.iter().all(|e| e.success),
+        "guided solves every start"
+    );
+    let forced: Vec<usize> = (0..n).filter(|&i| wrong[i].is_empty()).collect();
+    let open: Vec<usize> = (0..n).filter(|&i| !wrong[i].is_empty()).collect();
+    let right_share = open.iter().map(|&i| right[i].len()).sum::<usize>() as f64
+        / (open.len() as f64 * seeds as f64);
+    // on open starts, the guided steps stand for a right guess and the mean
+    // wrong-way follower episode for a wrong one
+    let r_open: f64 = open.iter().map(|&i| g[i]).sum::<f64>() / n as f64;
+    let w_open: f64 = open.iter().map(|&i| mean(&wrong[i])).sum::<f64>() / n as f64;
+    let r_forced: f64 = forced.iter().map(|&i| g[i]).sum::<f64>() / n as f64;
+    // mean steps = r_forced + p * r_open + (1 - p) * w_open <= 2 o
+    let need = (w_open + r_forced - 2.0 * o) / (w_open - r_open);
+    println!("set {name}: {n} starts, follow over seeds 0..{seeds}");
+    println!("oracle steps          {o:.1}");
+    println!(
+        "guided steps          {:.1} ({:.2}x oracle)",
+        g.iter().sum::<f64>() / n as f64,
+        g.iter().sum::<f64>() / n as f64 / o
+    );
+    println!(
+        "follow steps          {:.1} ({:.2}x oracle)",
+        follow_steps / (n as f64 * seeds as f64),
+        follow_steps / (n as f64 * seeds as f64) / o
+    );
+    println!(
+        "forced starts         {} of {n} ({:.2})",
+        forced.len(),
+        forced.len() as f64 / n as f64
+    );
+    println!("follow right-way share on the open starts {right_share:.3}");
+    println!(
+        "open starts: guided {:.1} steps, follow going the wrong way first {:.1} steps (per open start)",
+        r_open * n as f64 / open.len() as f64,
+        w_open * n as f64 / open.len() as f64
+    );
+    println!("right guesses needed on the open starts for 2x the oracle's steps: {need:.3}");
+    let Some(ckpts) = std::env::args().nth(3) else {
+        return;
+    };
+    let epsilon: f32 = std::env::args()
+        .nth(4)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(0.1);
+    // the last checkpoint of every seed
+    let mut last: BTreeMap<u64, (u32, std::path::PathBuf)> = BTreeMap::new();
+    for e in std::fs::read_dir(&ckpts).expect("a checkpoint folder") {
+        let path = e.expect("an entry").path();
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
+        let Some((seed, episode)) = stem.split_once('-') else {
+            continue;
+        };
+        let (Ok(seed), Ok(episode)) = (seed.parse::<u64>(), episode.parse::<u32>()) else {
+            continue;
+        };
+        if last.get(&seed).is_none_or(|(e, _)| *e < episode) {
+            last.insert(seed, (episode, path));
+        }
+    }
+    let is_open: Vec<bool> = (0..n).map(|i| !wrong[i].is_empty()).collect();
+    // open starts whose first view shows an end of the path (a path cell with
+    // at most one path or target neighbour): a cue for the way not to go
+    let end_in_view: Vec<bool> = set
+        .starts
+        .iter()
+        .map(|st| {
+            let w = &worlds[st.world];
+            let r = (set.view / 2) as i32;
+            (-r..=r).any(|dy| {
+                (-r..=r).any(|dx| {
+                    let q = st.point() + glam::IVec2::new(dx, dy);
+                    w.get(q) == worldgen::Cell::Path
+                        && worldgen::geom::DIRS
+                            .iter()
+                            .filter(|&&d| w.get(q + d) != worldgen::Cell::Background)
+                            .count()
+                            <= 1
+                })
+            })
+        })
+        .collect();
+    for flag in [true, false] {
+        let idx: Vec<usize> = (0..n)
+            .filter(|&i| is_open[i] && end_in_view[i] == flag)
+            .collect();
+        let right_n: usize = idx.iter().map(|&i| right[i].len()).sum();
+        println!(
+            "open starts with {} path end in the first view: {}, follow's right-way share {:.3}",
+            if flag { "a" } else { "no" },
+            idx.len(),
+            right_n as f64 / (idx.len() as f64 * seeds as f64)
+        );
+    }
+    println!("checkpoints of {ckpts}, scored with epsilon {epsilon}:");
+    println!("seed | episode | success | steps (successful) | open starts: right way first / wrong way first / failed | right-way share (failures as wrong) | the same, no path end in view | steps right way | steps wrong way first");
+    let mut shares = Vec::new();
+    for (seed, (episode, path)) in &last {
+        let bytes = std::fs::read(path).expect("a checkpoint");
+        let ckpt = Checkpoint::from_bytes(&bytes).expect("a valid checkpoint");
+        let mut ev = Evaluator::new(&set, &worlds, &ckpt.config).expect("an evaluator");
+        let e = ev
+            .run(&ckpt.network, epsilon, *seed)
+            .expect("an evaluation");
+        let ok: Vec<&EvalEpisode> = e.episodes.iter().filter(|e| e.success).collect();
+        let steps = ok.iter().map(|e| e.steps as f64).sum::<f64>() / ok.len() as f64;
+        let (mut r, mut w, mut failed) = (Vec::new(), Vec::new(), 0);
+        let (mut r_blind, mut n_blind) = (0, 0);
+        for (i, ep) in e.episodes.iter().enumerate() {
+            if !is_open[i] {
+                continue;
+            }
+            let right_way = ep.success && !walked_away(ep, &worlds, &dist);
+            if !end_in_view[i] {
+                n_blind += 1;
+                r_blind += right_way as usize;
+            }
+            if !ep.success {
+                failed += 1;
+            } else if right_way {
+                r.push(ep.steps);
+            } else {
+                w.push(ep.steps);
+            }
+        }
+        let share = r.len() as f64 / (r.len() + w.len() + failed) as f64;
+        let blind = r_blind as f64 / n_blind as f64;
+        shares.push((share, blind));
+        println!(
+            "{seed} | {episode} | {:.3} | {steps:.1} | {} / {} / {failed} | {share:.3} | {blind:.3} | {:.1} | {:.1}",
+            e.success_rate,
+            r.len(),
+            w.len(),
+            mean(&r),
+            mean(&w)
+        );
+    }
+    if !shares.is_empty() {
+        let k = shares.len() as f64;
+        println!(
+            "mean over {} seeds: right-way share of the open starts {:.3}; of those without a path end in view {:.3}",
+            shares.len(),
+            shares.iter().map(|s| s.0).sum::<f64>() / k,
+            shares.iter().map(|s| s.1).sum::<f64>() / k
+        );
+    }
+}
