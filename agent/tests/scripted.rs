@@ -31,15 +31,25 @@ fn oracle_takes_exactly_the_shortest_distance() {
     }
 }
 
-#[test]
-fn follow_reaches_the_target_on_every_start_of_random_worlds() {
+/// One-corner and multi-corner sets of 20 generated worlds, 10 starts each.
+fn random_sets() -> Vec<(Kind, TestSet)> {
     let size = GeneratedSize {
         worlds: 20,
         starts: 10,
         first: 0,
     };
-    for kind in [Kind::OneCorner, Kind::MultiCorner] {
-        let set = TestSet::generated(kind, size, &WorldParams::default()).unwrap();
+    [Kind::OneCorner, Kind::MultiCorner]
+        .into_iter()
+        .map(|kind| {
+            let set = TestSet::generated(kind, size, &WorldParams::default()).unwrap();
+            (kind, set)
+        })
+        .collect()
+}
+
+#[test]
+fn follow_reaches_the_target_on_every_start_of_random_worlds() {
+    for (kind, set) in random_sets() {
         let e = run(&set, Scripted::Follow);
         let ok = e.episodes.iter().filter(|e| e.success).count();
         assert_eq!(ok, e.episodes.len(), "{kind}: {ok} of {}", e.episodes.len());
@@ -103,13 +113,7 @@ fn path_distances_walk_the_path_not_the_background() {
 #[test]
 fn guided_never_walks_away_from_the_target_and_beats_follow() {
     use agent::scripted::path_distances_to_target;
-    let size = GeneratedSize {
-        worlds: 20,
-        starts: 10,
-        first: 0,
-    };
-    for kind in [Kind::OneCorner, Kind::MultiCorner] {
-        let set = TestSet::generated(kind, size, &WorldParams::default()).unwrap();
+    for (kind, set) in random_sets() {
         let guided = run(&set, Scripted::Guided);
         let follow = run(&set, Scripted::Follow);
         let mut turned = 0;

@@ -73,6 +73,83 @@ fn walked_away(ep: &EvalEpisode, worlds: &[World], label: &[Vec<u32>]) -> bool {
         .any(|d| d > d0.saturating_add(SLACK))
 }
 
+/// A model of a blind path follower that turns back after `t` moves along the
+/// path if it has seen neither the target nor the path's end: each start is
+/// `off` moves from its nearest path cell, which lies `a` moves from the target
+/// along the path and `b` from the path's other end. The view shows `r` cells
+/// ahead, so the target is in sight at `a - r` and the end at `b - r`. With a
+/// fair coin for the first way (none better was found), the expected moves of
+/// a start are `off + (right + wrong) / 2`, where going the right way first
+/// costs `a` if `a - r <= t` and else `2t + 2(b - r) + a`, and going the wrong
+/// way first costs `2(b - r) + a` if `b - r <= t` and else `2t + a`; a start
+/// that sees the path's end (`b <= r`) knows the way (`off + a`). It prints the
+/// model's mean against `t` and its best fixed `t`, chosen here on the test set
+/// itself (so an optimistic figure for the rule, not a trained result).
+fn turnaround(set: &TestSet, worlds: &[World], oracle: f64) {
+    let r = (set.view / 2) as f64;
+    let mut starts = Vec::new();
+    for st in &set.starts {
+        let w = &worlds[st.world];
+        let d = path_distances_to_target(w);
+        let far = d
+            .iter()
+            .copied()
+            .filter(|&x| x != u32::MAX)
+            .max()
+            .unwrap_or(0);
+        let p = st.point();
+        let (off, a) = w
+            .points()
+            .filter(|&q| d[w.index(q)] != u32::MAX)
+            .map(|q| (worldgen::geom::manhattan(p, q), d[w.index(q)]))
+            .min()
+            .expect("a world has a path");
+        starts.push((off as f64, a as f64, (far - a) as f64));
+    }
+    let cost = |t: f64| {
+        starts
+            .iter()
+            .map(|&(off, a, b)| {
+                if b <= r {
+                    return off + a;
+                }
+                let right = if a - r <= t {
+                    a
+                } else {
+                    2.0 * t + 2.0 * (b - r) + a
+                };
+                let wrong = if b - r <= t {
+                    2.0 * (b - r) + a
+                } else {
+                    2.0 * t + a
+                };
+                off + (right + wrong) / 2.0
+            })
+            .sum::<f64>()
+            / starts.len() as f64
+    };
+    let known: f64 = starts.iter().map(|&(off, a, _)| off + a).sum::<f64>() / starts.len() as f64;
+    println!(
+        "turnaround model: the way known {known:.1} ({:.2}x oracle); never turning early {:.1} ({:.2}x)",
+        known / oracle,
+        cost(f64::INFINITY),
+        cost(f64::INFINITY) / oracle
+    );
+    let (best_t, best) = (0..=140)
+        .map(|t| (t, cost(t as f64)))
+        .min_by(|x, y| x.1.total_cmp(&y.1))
+        .expect("a range");
+    let curve: Vec<String> = [5, 10, 20, 30, 40, 60, 80, 100]
+        .iter()
+        .map(|&t| format!("t={t}: {:.1}", cost(t as f64)))
+        .collect();
+    println!("turnaround model: {}", curve.join(", "));
+    println!(
+        "turnaround model: best fixed t = {best_t} moves: {best:.1} steps ({:.2}x oracle)",
+        best / oracle
+    );
+}
+
 fn main() {
     let name = std::env::args()
         .nth(1)
@@ -150,6 +227,7 @@ fn main() {
         w_open * n as f64 / open.len() as f64
     );
     println!("right guesses needed on the open starts for 2x the oracle's steps: {need:.3}");
+    turnaround(&set, &worlds, o);
     let Some(ckpts) = std::env::args().nth(3) else {
         return;
     };
