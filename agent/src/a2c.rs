@@ -478,7 +478,7 @@ impl ActorCritic {
             .forward_seq(&input, 1, n, Some(&self.states), &reset, &mut self.ws_act);
         self.rollout.last_value = (0..n).map(|l| out[l * NO + NA]).collect();
         self.input = input;
-        debug_assert_eq!(self.rollout.x.len(), self.rollout.len * n * ni);
+        assert_eq!(self.rollout.x.len(), self.rollout.len * n * ni);
         Ok(())
     }
 
@@ -567,7 +567,7 @@ impl ActorCritic {
                     &mb.reset,
                     &mut self.ws_learn,
                 );
-                debug_assert!(
+                assert!(
                     self.ac.ppo.is_some()
                         || out
                             .iter()

@@ -144,7 +144,7 @@ impl NStep {
     }
 
     fn push(&mut self, obs: &[u8], hist: &[f32], action: u8, reward: f32) {
-        debug_assert!(self.len < self.n);
+        assert!(self.len < self.n);
         let i = (self.head + self.len) % self.n;
         self.obs[i * self.obs_len..(i + 1) * self.obs_len].copy_from_slice(obs);
         self.hist[i * self.hist_len..(i + 1) * self.hist_len].copy_from_slice(hist);

@@ -676,7 +676,7 @@ pub(crate) fn accumulate_pair_in<S: Simd>(
     stride: usize,
 ) {
     let (n, l) = (out0.len(), S::LANES);
-    debug_assert_eq!(n, out1.len());
+    assert_eq!(n, out1.len());
     let terms = [(idx0, vals0), (idx1, vals1)];
     let mut j = 0;
     while j + 4 * l <= n {

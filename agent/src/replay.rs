@@ -43,7 +43,7 @@ impl ObsCodec {
     /// Codes `obs` into `out` (same length), adding values not met before.
     /// [`Error::ObservationValue`] for a NaN, or for a 257th distinct value.
     pub fn encode(&mut self, obs: &[f32], out: &mut [u8]) -> Result<(), Error> {
-        debug_assert_eq!(obs.len(), out.len());
+        assert_eq!(obs.len(), out.len());
         for (o, &v) in out.iter_mut().zip(obs) {
             let bits = v.to_bits();
             let k = match self.values[..self.len]
@@ -137,8 +137,8 @@ impl Store {
     }
 
     fn push(&mut self, t: &Transition) {
-        debug_assert_eq!(t.obs.len(), self.obs_len + self.map_len);
-        debug_assert_eq!(t.hist.len(), self.hist_len);
+        assert_eq!(t.obs.len(), self.obs_len + self.map_len);
+        assert_eq!(t.hist.len(), self.hist_len);
         self.bytes.extend_from_slice(t.obs);
         self.bytes.extend_from_slice(t.next_obs);
         self.floats.extend_from_slice(t.hist);

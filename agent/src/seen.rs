@@ -159,8 +159,8 @@ impl SeenMap {
     /// Index of the cell at `(x, y)`, which must lie in the grid.
     fn index(&self, x: i32, y: i32) -> usize {
         let (cx, cy) = (x - self.origin.0, y - self.origin.1);
-        debug_assert!(cx >= 0 && (cx as usize) < self.width);
-        debug_assert!(cy >= 0 && (cy as usize) < self.height);
+        assert!(cx >= 0 && (cx as usize) < self.width);
+        assert!(cy >= 0 && (cy as usize) < self.height);
         cy as usize * self.width + cx as usize
     }
 
