@@ -216,7 +216,11 @@ fn learn_step(c: &mut Criterion) {
 /// A `drqn` learner after a few training episodes on the static world (replay
 /// with rewarding and other episodes, trained weights).
 fn trained_drqn() -> DrqnAgent {
-    let config = preset("drqn").unwrap();
+    let mut config = preset("drqn").unwrap();
+    // a learning step every 32 environment steps while warming up, not every
+    // 4: a step costs the same whatever the weights, and the 60 episodes'
+    // steps took 30 s of every run of this bench, also in CI's test mode
+    config.dqn.learn_every = 32;
     let mut agent = DrqnAgent::new(&config, 3).unwrap();
     warm_up(&mut agent, &config);
     let (rewarding, other) = agent.replay().lens();

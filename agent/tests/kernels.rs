@@ -7,10 +7,14 @@ use rand::Rng;
 use worldgen::task::{Action, Env, Outcome};
 use worldgen::{TestSet, WorldSpec};
 
-/// `preset` trained for `episodes` episodes on the static world with seed 5.
-fn trained(preset_name: &str, episodes: u32) -> TrainResult {
+/// `preset` trained for `episodes` episodes on the static world with seed 5,
+/// with minibatches of `batch_size` rows where given.
+fn trained(preset_name: &str, episodes: u32, batch_size: Option<usize>) -> TrainResult {
     let mut config = preset(preset_name).unwrap();
     config.episodes = episodes;
+    if let Some(b) = batch_size {
+        config.dqn.batch_size = b;
+    }
     let worlds = [WorldSpec::static_world().generate()];
     train(&config, &worlds, 5, None, |_| {}).unwrap()
 }
@@ -23,10 +27,18 @@ fn bits(v: &[f32]) -> Vec<u32> {
 /// that the final weights, the episode statistics and the step counts are the
 /// same bits everywhere.
 fn check_paths_agree(preset_name: &str, episodes: u32) {
+    check_paths_agree_with(preset_name, episodes, None)
+}
+
+/// [`check_paths_agree`] with minibatches of `batch_size` rows where given.
+fn check_paths_agree_with(preset_name: &str, episodes: u32, batch_size: Option<usize>) {
     let paths = KernelPath::supported();
     let runs: Vec<(KernelPath, TrainResult)> = paths
         .iter()
-        .map(|&p| (p, with_path(p, || trained(preset_name, episodes)).unwrap()))
+        .map(|&p| {
+            let run = with_path(p, || trained(preset_name, episodes, batch_size));
+            (p, run.unwrap())
+        })
         .collect();
     let (first_path, first) = &runs[0];
     assert!(first.learn_steps > 0, "{preset_name}: the run must learn");
@@ -72,7 +84,11 @@ fn conv_trains_to_the_same_bits_on_every_kernel_path() {
 
 #[test]
 fn drqn_trains_to_the_same_bits_on_every_kernel_path() {
-    check_paths_agree("drqn", 12);
+    // minibatches of 6 windows, not 32: one group of four samples and a tail
+    // of two, so that both code paths of the batched kernels run, at a fifth
+    // of the cost on the portable path (whose one-lane `fmaf` calls made this
+    // the longest test of CI's fast tier, about 50 s on a 2-core EPYC)
+    check_paths_agree_with("drqn", 12, Some(6));
 }
 
 #[test]
@@ -92,7 +108,9 @@ fn visit_trace_trains_to_the_same_bits_on_every_kernel_path() {
 
 #[test]
 fn seen_map_trains_to_the_same_bits_on_every_kernel_path() {
-    check_paths_agree("seen-map", 20);
+    // minibatches of 6 rows, as for drqn above (32 s on the portable path
+    // with 32 rows)
+    check_paths_agree_with("seen-map", 20, Some(6));
 }
 
 /// The starts of `set`, run one by one with single-input forward passes: the
@@ -141,7 +159,7 @@ fn one_by_one(
 
 #[test]
 fn batched_evaluation_equals_running_the_starts_one_by_one() {
-    let run = trained("best", 60);
+    let run = trained("best", 60, None);
     let config = &run.checkpoint.config;
     let world = WorldSpec::static_world().generate();
     let set = TestSet::standard();
