@@ -85,9 +85,10 @@ fn conv_trains_to_the_same_bits_on_every_kernel_path() {
 #[test]
 fn drqn_trains_to_the_same_bits_on_every_kernel_path() {
     // minibatches of 6 windows, not 32: one group of four samples and a tail
-    // of two, so that both code paths of the batched kernels run, at a fifth
-    // of the cost on the portable path (whose one-lane `fmaf` calls made this
-    // the longest test of CI's fast tier, about 50 s on a 2-core EPYC)
+    // of two, so that both code paths of the batched kernels run; on the
+    // portable path (one-lane `fmaf` calls) this test was the longest of CI's
+    // fast tier: 102.7 s with 32 (a build sharing the 2-core EPYC), 24 s
+    // alone with 6
     check_paths_agree_with("drqn", 12, Some(6));
 }
 
@@ -108,8 +109,8 @@ fn visit_trace_trains_to_the_same_bits_on_every_kernel_path() {
 
 #[test]
 fn seen_map_trains_to_the_same_bits_on_every_kernel_path() {
-    // minibatches of 6 rows, as for drqn above (32 s on the portable path
-    // with 32 rows)
+    // minibatches of 6 rows, as for drqn above (alone: 32.8 s with 32 rows,
+    // 2.3 s with 6)
     check_paths_agree_with("seen-map", 20, Some(6));
 }
 
