@@ -11,7 +11,8 @@ use crate::progress::Progress;
 use crate::results::Summary;
 use crate::seed_files::{is_packed, seeds_present};
 use anyhow::{bail, Context, Result};
-use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// What [`execute`] did.
@@ -79,26 +80,23 @@ pub fn execute<'a>(
         .build()
         .context("cannot start worker threads")?;
     let start = Instant::now();
-    let outcomes: Vec<Result<()>> = pool.install(|| {
-        todo.par_iter()
-            .map(|&(a, seed)| {
-                let arm = &arms[a];
-                let (result, checkpoints) = run_job(arm, seed, &|n| progress.episodes(n))?;
-                if arm.save_checkpoints && !checkpoints.is_empty() {
-                    let dir = arm.dir.join("checkpoints");
-                    std::fs::create_dir_all(&dir)
-                        .with_context(|| format!("cannot create {}", dir.display()))?;
-                    for (episode, bytes) in &checkpoints {
-                        write_file(&dir.join(format!("{seed}-{episode}.ckpt")), bytes)?;
-                    }
-                }
-                // the seed file last: its presence means the seed is complete
-                write_json(&arm.seed_path(seed), &result)?;
-                progress.run_done(&arm.label, seed, &result);
-                Ok(())
-            })
-            .collect()
-    });
+    let job = |&(a, seed): &(usize, u64)| -> Result<()> {
+        let arm = &arms[a];
+        let (result, checkpoints) = run_job(arm, seed, &|n| progress.episodes(n))?;
+        if arm.save_checkpoints && !checkpoints.is_empty() {
+            let dir = arm.dir.join("checkpoints");
+            std::fs::create_dir_all(&dir)
+                .with_context(|| format!("cannot create {}", dir.display()))?;
+            for (episode, bytes) in &checkpoints {
+                write_file(&dir.join(format!("{seed}-{episode}.ckpt")), bytes)?;
+            }
+        }
+        // the seed file last: its presence means the seed is complete
+        write_json(&arm.seed_path(seed), &result)?;
+        progress.run_done(&arm.label, seed, &result);
+        Ok(())
+    };
+    let outcomes = in_order(&pool, &todo, job);
     progress.finish();
     for o in outcomes {
         o?;
@@ -114,4 +112,68 @@ pub fn execute<'a>(
         skipped,
         elapsed_s,
     })
+}
+
+/// Runs `job` on every item of `items` on `pool`'s workers, handing the items
+/// out in order to whichever worker is free (greedy list scheduling), and
+/// returns the outcomes in the items' order.
+///
+/// Measured on a 2-core AMD EPYC (2026-12-21), 20 seeds of `best`: rayon's
+/// `par_iter`, which splits the list in halves and steals halves, finished in
+/// 22.95 s against 42.14 s on one thread (1.84x), the per-job times summing
+/// to 42.6 s; handing out jobs one at a time in order is what a makespan
+/// computed from those job times assumes, 21.55 s.
+fn in_order<T: Sync, R: Send>(
+    pool: &rayon::ThreadPool,
+    items: &[T],
+    job: impl Fn(&T) -> R + Sync,
+) -> Vec<R> {
+    let next = AtomicUsize::new(0);
+    let slots: Vec<Mutex<Option<R>>> = items.iter().map(|_| Mutex::new(None)).collect();
+    let workers = pool.current_num_threads().min(items.len());
+    pool.scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|_| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(item) = items.get(i) else { break };
+                let r = job(item);
+                *slots[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+            });
+        }
+    });
+    slots
+        .into_iter()
+        .map(|m| {
+            m.into_inner()
+                .unwrap_or_else(|e| e.into_inner())
+                .expect("every item was run")
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::in_order;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    #[test]
+    fn in_order_returns_outcomes_in_item_order_and_starts_items_in_order() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        let started = AtomicUsize::new(0);
+        let items: Vec<u64> = (0..50).collect();
+        let out = in_order(&pool, &items, |&x| {
+            let rank = started.fetch_add(1, Ordering::SeqCst);
+            // later items cannot start before earlier ones: at most one per
+            // worker is ahead of its start rank
+            assert!(rank + 3 > x as usize, "item {x} started {rank}th");
+            std::thread::sleep(std::time::Duration::from_micros((x % 7) * 100));
+            x * x
+        });
+        assert_eq!(out, items.iter().map(|x| x * x).collect::<Vec<_>>());
+        let none: Vec<u64> = in_order(&pool, &[] as &[u64], |&x| x);
+        assert!(none.is_empty());
+    }
 }
