@@ -916,10 +916,16 @@ fn narrow_group<S: Simd, const G: usize>(
     let bv = s.load4(bias);
     let mut acc = [bv; G];
     let x = &x[b0 * nin..(b0 + G) * nin];
+    let w = &w[..nin * 4];
     for i in 0..nin {
-        let wr = s.load4(&w[i * 4..]);
+        // SAFETY: `i < nin` and `w` holds `nin * 4` values
+        let wr = s.load4(unsafe { w.get_unchecked(i * 4..i * 4 + 4) });
         for (g, a) in acc.iter_mut().enumerate() {
-            *a = s.fma4(s.splat4(x[g * nin + i]), wr, *a);
+            // SAFETY: `g < G` and `i < nin`, and `x` holds `G * nin` values
+            // (the checked index cost a compare and a branch per term, a
+            // third of the loop's instructions)
+            let v = unsafe { *x.get_unchecked(g * nin + i) };
+            *a = s.fma4(s.splat4(v), wr, *a);
         }
     }
     for (g, a) in acc.iter().enumerate() {
