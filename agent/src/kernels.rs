@@ -749,6 +749,106 @@ fn block_pair<S: Simd, const R: usize>(
     (a0, a1)
 }
 
+/// [`accumulate_pair_in`] over two iterators of terms `(t, c)`: `out0 = start
+/// + sum over terms0 of c * mat[t]` and the same for `out1`, each in its own
+/// order, with both in flight together (bit for bit two [`accumulate_in`]
+/// calls). For terms made on the fly, such as a column's rows read from bit
+/// sets ([`ByColumn::terms`]), without writing them to lists first.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn accumulate_pair_iter_in<S: Simd, I0, I1>(
+    s: S,
+    out0: &mut [f32],
+    out1: &mut [f32],
+    start: Start,
+    terms0: I0,
+    terms1: I1,
+    mat: &[f32],
+    stride: usize,
+) where
+    I0: Iterator<Item = (usize, f32)> + Clone,
+    I1: Iterator<Item = (usize, f32)> + Clone,
+{
+    let (n, l) = (out0.len(), S::LANES);
+    assert_eq!(n, out1.len());
+    let mut j = 0;
+    while j + 4 * l <= n {
+        let (mut a0, mut a1) = ([s.splat(0.0); 4], [s.splat(0.0); 4]);
+        for r in 0..4 {
+            a0[r] = start.vec(s, out0, j + r * l);
+            a1[r] = start.vec(s, out1, j + r * l);
+        }
+        let (mut t0, mut t1) = (terms0.clone(), terms1.clone());
+        // (a function, not a closure: a closure does not inherit the target
+        // features of the function it is made in, and its vector intrinsics
+        // became calls, 3x slower)
+        #[inline(always)]
+        fn add<S: Simd>(s: S, a: &mut [S::V; 4], (t, c): (usize, f32), mat: &[f32], at: usize) {
+            let l = S::LANES;
+            let (row, c) = (&mat[t * at..][..4 * l], s.splat(c));
+            for (r, a) in a.iter_mut().enumerate() {
+                *a = s.fma(c, s.load(&row[r * l..]), *a);
+            }
+        }
+        let m = &mat[j..];
+        loop {
+            match (t0.next(), t1.next()) {
+                (Some(x0), Some(x1)) => {
+                    add(s, &mut a0, x0, m, stride);
+                    add(s, &mut a1, x1, m, stride);
+                }
+                (Some(x0), None) => {
+                    add(s, &mut a0, x0, m, stride);
+                    for x in t0.by_ref() {
+                        add(s, &mut a0, x, m, stride);
+                    }
+                    break;
+                }
+                (None, Some(x1)) => {
+                    add(s, &mut a1, x1, m, stride);
+                    for x in t1.by_ref() {
+                        add(s, &mut a1, x, m, stride);
+                    }
+                    break;
+                }
+                (None, None) => break,
+            }
+        }
+        for r in 0..4 {
+            s.store(&mut out0[j + r * l..], a0[r]);
+            s.store(&mut out1[j + r * l..], a1[r]);
+        }
+        j += 4 * l;
+    }
+    if j < n {
+        accumulate_in(
+            s,
+            &mut out0[j..],
+            start_from(start, j),
+            terms0,
+            &mat[j..],
+            stride,
+        );
+        accumulate_in(
+            s,
+            &mut out1[j..],
+            start_from(start, j),
+            terms1,
+            &mat[j..],
+            stride,
+        );
+    }
+}
+
+/// `start` for the outputs from `j` on.
+#[inline(always)]
+fn start_from(start: Start, j: usize) -> Start {
+    match start {
+        Start::From(b) => Start::From(&b[j..]),
+        other => other,
+    }
+}
+
 /// `out[k] = c * row[k] + out[k]`, one fused multiply-add each.
 #[inline(always)]
 pub(crate) fn axpy_in<S: Simd>(s: S, out: &mut [f32], c: f32, row: &[f32]) {
@@ -1088,31 +1188,49 @@ impl ByColumn {
         }
     }
 
-    /// Column `c`'s rows in ascending order into `idx`, and for each row `r`
-    /// the value `x[r * stride + c]` into `vals` (both cleared first).
+    /// Column `c`'s terms: its rows `r` in ascending order, each with the value
+    /// `x[r * stride + c]`, read from the bit sets as they are used.
     #[inline(always)]
-    pub(crate) fn terms_into(
-        &self,
+    pub(crate) fn terms<'a>(
+        &'a self,
         c: usize,
-        x: &[f32],
+        x: &'a [f32],
         stride: usize,
-        idx: &mut Vec<u32>,
-        vals: &mut Vec<f32>,
-    ) {
-        idx.clear();
-        vals.clear();
-        for (w, &word) in self.bits[c * self.words..(c + 1) * self.words]
-            .iter()
-            .enumerate()
-        {
-            let mut m = word;
-            while m != 0 {
-                let r = w * 64 + m.trailing_zeros() as usize;
-                idx.push(r as u32);
-                vals.push(x[r * stride + c]);
-                m &= m - 1;
-            }
+    ) -> impl Iterator<Item = (usize, f32)> + Clone + 'a {
+        ColumnTerms {
+            words: &self.bits[c * self.words..(c + 1) * self.words],
+            w: 0,
+            cur: self.bits.get(c * self.words).copied().unwrap_or(0),
+            x,
+            stride,
+            c,
         }
+    }
+}
+
+/// The terms of one column of a [`ByColumn`] ([`ByColumn::terms`]).
+#[derive(Clone)]
+struct ColumnTerms<'a> {
+    words: &'a [u64],
+    /// The word at hand and its bits not yet read.
+    w: usize,
+    cur: u64,
+    x: &'a [f32],
+    stride: usize,
+    c: usize,
+}
+
+impl Iterator for ColumnTerms<'_> {
+    type Item = (usize, f32);
+    #[inline(always)]
+    fn next(&mut self) -> Option<(usize, f32)> {
+        while self.cur == 0 {
+            self.w += 1;
+            self.cur = *self.words.get(self.w)?;
+        }
+        let r = self.w * 64 + self.cur.trailing_zeros() as usize;
+        self.cur &= self.cur - 1;
+        Some((r, self.x[r * self.stride + self.c]))
     }
 }
 
@@ -1277,6 +1395,21 @@ mod tests {
                     with_simd!(|s| accumulate_pair_in(
                         s, &mut a, &mut b, start, &i0, &v0, &i1, &v1, &mat, width
                     ));
+                    // the iterator form, with either list the longer one
+                    let (mut c, mut d) = (vec![0.0; width], vec![0.0; width]);
+                    let (mut e, mut f) = (vec![0.0; width], vec![0.0; width]);
+                    let it = |t: &[(u32, f32)]| {
+                        t.iter().map(|&(i, c)| (i as usize, c)).collect::<Vec<_>>()
+                    };
+                    let (u0, u1) = (it(&t0), it(&t1));
+                    with_simd!(|s| {
+                        let (x0, x1) = (u0.iter().copied(), u1.iter().copied());
+                        accumulate_pair_iter_in(s, &mut c, &mut d, start, x0, x1, &mat, width);
+                        let (x0, x1) = (u0.iter().copied(), u1.iter().copied());
+                        accumulate_pair_iter_in(s, &mut f, &mut e, start, x1, x0, &mat, width);
+                    });
+                    assert_eq!((&c, &d), (&a, &b), "iterator form, path {p}, width {width}");
+                    assert_eq!((&e, &f), (&a, &b), "iterator form swapped, path {p}");
                     for (out, t) in [(&a, &t0), (&b, &t1)] {
                         let mut want = vec![0.0; width];
                         let terms = t.iter().map(|&(i, c)| (i as usize, c));
@@ -1340,11 +1473,7 @@ mod tests {
         assert_eq!(nz.terms(0), (&[1u32, 3][..], &[1.5f32, -2.0][..]));
         let mut by_col = ByColumn::default();
         by_col.build(&nz, 4, 2);
-        let column = |c: usize| {
-            let (mut idx, mut vals) = (Vec::new(), Vec::new());
-            by_col.terms_into(c, &x, 4, &mut idx, &mut vals);
-            (idx, vals)
-        };
+        let column = |c: usize| -> (Vec<usize>, Vec<f32>) { by_col.terms(c, &x, 4).unzip() };
         assert_eq!(column(0), (vec![], vec![]));
         assert_eq!(column(1), (vec![0], vec![1.5]));
         assert_eq!(column(2), (vec![1], vec![3.0]));
@@ -1369,14 +1498,11 @@ mod tests {
         nz.build_in(Scalar, &x, 3, rows);
         let mut by_col = ByColumn::default();
         by_col.build(&nz, 3, rows);
-        let (mut idx, mut vals) = (Vec::new(), Vec::new());
         for c in 0..3 {
-            by_col.terms_into(c, &x, 3, &mut idx, &mut vals);
-            let want: Vec<u32> = (0..rows as u32)
-                .filter(|&r| x[r as usize * 3 + c] != 0.0)
-                .collect();
+            let (idx, vals): (Vec<usize>, Vec<f32>) = by_col.terms(c, &x, 3).unzip();
+            let want: Vec<usize> = (0..rows).filter(|&r| x[r * 3 + c] != 0.0).collect();
             assert_eq!(idx, want, "column {c}");
-            let want_vals: Vec<f32> = want.iter().map(|&r| x[r as usize * 3 + c]).collect();
+            let want_vals: Vec<f32> = want.iter().map(|&r| x[r * 3 + c]).collect();
             assert_eq!(vals, want_vals, "column {c}");
         }
     }

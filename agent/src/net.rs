@@ -53,8 +53,8 @@
 
 pub use crate::kernels::WIDE;
 use crate::kernels::{
-    self, accumulate_in, accumulate_pair_in, axpy_in, dot, narrow_in, relu, relu_mask, transpose,
-    ByColumn, NonZeros, Simd, Start,
+    self, accumulate_in, accumulate_pair_in, accumulate_pair_iter_in, axpy_in, dot, narrow_in,
+    relu, relu_mask, transpose, ByColumn, NonZeros, Simd, Start,
 };
 use crate::Error;
 use rand::Rng;
@@ -576,21 +576,25 @@ impl QNetwork {
                 }
                 // by input: the samples where input i is non-zero, in sample order,
                 // so that each row of dW is summed in registers; two rows at a
-                // time, so that twice the sums are in flight
+                // time, so that twice the sums are in flight; the terms are read
+                // from the bit sets as they are summed (listing them first, a
+                // push per entry, took longer than their fused multiply-adds:
+                // 2026-12-21, `learn_profile` on a Zen 4 EPYC, 8 interleaved
+                // runs each, minimum 15.3 -> 14.0 us per `best` step)
                 let by_input = &mut ws.nonzero_by_input;
                 by_input.build(nz, nin, batch);
-                let [(i0, v0), (i1, v1)] = &mut ws.column_terms;
                 let mut pairs = gw.chunks_exact_mut(2 * nout);
                 for (p, two) in pairs.by_ref().enumerate() {
                     let (o0, o1) = two.split_at_mut(nout);
-                    by_input.terms_into(2 * p, x, nin, i0, v0);
-                    by_input.terms_into(2 * p + 1, x, nin, i1, v1);
-                    accumulate_pair_in(simd, o0, o1, Start::Zero, i0, v0, i1, v1, dy, nout);
+                    let (t0, t1) = (
+                        by_input.terms(2 * p, x, nin),
+                        by_input.terms(2 * p + 1, x, nin),
+                    );
+                    accumulate_pair_iter_in(simd, o0, o1, Start::Zero, t0, t1, dy, nout);
                 }
                 let last = pairs.into_remainder();
                 if !last.is_empty() {
-                    by_input.terms_into(nin - 1, x, nin, i0, v0);
-                    let terms = i0.iter().zip(v0.iter()).map(|(&s, &c)| (s as usize, c));
+                    let terms = by_input.terms(nin - 1, x, nin);
                     accumulate_in(simd, last, Start::Zero, terms, dy, nout);
                 }
             } else {
@@ -791,9 +795,6 @@ pub struct Workspace {
     nonzero_deltas: NonZeros,
     /// The first layer's non-zero inputs by input (the samples per input).
     nonzero_by_input: ByColumn,
-    /// Two inputs' terms (samples and input values) for the first layer's
-    /// weight gradient.
-    column_terms: [(Vec<u32>, Vec<f32>); 2],
     /// A layer's weights transposed (`outputs x inputs`).
     weights_t: Vec<f32>,
     /// A layer's weight gradient, transposed.
