@@ -880,8 +880,9 @@ mod tests {
             };
             agent.end_episode(0.0, &seen_map_view(steps), end).unwrap();
             assert_eq!(agent.replay().len(), steps);
-            // 2 x (49 + 675) codes, 2 x 16 + 1 floats and a byte per transition
-            assert_eq!(agent.replay().stored_bytes(), steps * 1581);
+            // 2 x (49 + 675) codes, 2 x 16 + 1 floats and a byte per
+            // transition, 1581 bytes, in 25 cache lines of 64
+            assert_eq!(agent.replay().stored_bytes(), steps * 1600);
             // the same views and actions through a memory of its own
             let mut h = ActionHistory::for_config(&c);
             h.see(&seen_map_view(0));

@@ -4,13 +4,14 @@
 //! ([`ObsCodec`]: an index into a table of the distinct f32 values observed, 49
 //! bytes each instead of 196), the two action histories and the reward as `f32`,
 //! and one byte for the action and the `terminated` / `truncated` flags, kept
-//! apart so that the truncation policy is applied when targets are computed. For
-//! `best` that is 98 + 132 + 1 = 231 bytes a transition, 23 MB for 100 000 (f32
+//! apart so that the truncation policy is applied when targets are computed,
+//! in one record of whole 64-byte cache lines. For `best` that is 98 + 132 + 1
+//! = 231 bytes a transition, 4 lines (256 bytes), 26 MB for 100 000 (f32
 //! views: 525 bytes, 53 MB). A seen map ([`crate::Config::seen_map`]) is
 //! stored as codes of the same table after each view, one byte a cell (its
 //! seen and visit channels, 0 or 1, are codes 0 and 2): for `seen-map` (15 x 15,
-//! three channels) 2 x (49 + 675) + 132 + 1 = 1581 bytes a transition, 158 MB
-//! for 100 000 (f32: 5921 bytes, 592 MB).
+//! three channels) 2 x (49 + 675) + 132 + 1 = 1581 bytes a transition, 25
+//! lines (1600 bytes), 160 MB for 100 000 (f32: 5921 bytes, 592 MB).
 
 use crate::config::{ReplayConfig, ReplayKind, Truncation};
 use crate::kernels::Simd;
@@ -100,103 +101,132 @@ pub struct Transition<'a> {
     pub truncated: bool,
 }
 
-/// Transitions in flat arrays (one record per transition).
+/// One cache line of a [`Store`]; every record starts on one.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+struct Line([u8; LINE]);
+
+/// Bytes per cache line.
+const LINE: usize = 64;
+
+/// Transitions as records of whole cache lines, one record per transition:
+/// the histories and the reward (`f32`, native byte order), the byte of action
+/// and flags, then the view (and seen-map) codes of `s` and `s'`. Records on
+/// line boundaries, in one array, so that a minibatch row is as few cache lines
+/// as its bytes need (`best`: 231 bytes, 4 lines; as three arrays, views,
+/// floats and flags, it was 6 or 7, each row's lines a cache miss of the
+/// learning step on a replay of tens of megabytes).
 #[derive(Clone, Debug)]
 struct Store {
     /// View codes per state.
     obs_len: usize,
     /// History (and visit trace) floats per state.
     hist_len: usize,
-    /// Seen-map codes per state, after the view's in `bytes`.
+    /// Seen-map codes per state, after the view's.
     map_len: usize,
-    bytes: Vec<u8>,
-    floats: Vec<f32>,
-    meta: Vec<u8>,
+    /// Lines per record.
+    lines_per: usize,
+    lines: Vec<Line>,
 }
 
 impl Store {
     fn new(obs_len: usize, hist_len: usize, map_len: usize) -> Store {
+        let bytes = 4 * (2 * hist_len + 1) + 1 + 2 * (obs_len + map_len);
         Store {
             obs_len,
             hist_len,
             map_len,
-            bytes: Vec::new(),
-            floats: Vec::new(),
-            meta: Vec::new(),
+            lines_per: bytes.div_ceil(LINE),
+            lines: Vec::new(),
         }
     }
 
     fn len(&self) -> usize {
-        self.meta.len()
+        self.lines.len() / self.lines_per
     }
 
     fn clear(&mut self) {
-        self.bytes.clear();
-        self.floats.clear();
-        self.meta.clear();
+        self.lines.clear();
+    }
+
+    /// Where the flags byte and the codes start in a record.
+    fn meta_at(&self) -> usize {
+        4 * (2 * self.hist_len + 1)
+    }
+
+    /// Record `i` as bytes.
+    fn record(&self, i: usize) -> &[u8] {
+        let l = &self.lines[i * self.lines_per..(i + 1) * self.lines_per];
+        // SAFETY: `Line` is `repr(C)` around `[u8; LINE]`, so its size is
+        // `LINE` with no padding and every byte is an initialised `u8`; the
+        // borrow of `l` covers exactly these bytes
+        unsafe { std::slice::from_raw_parts(l.as_ptr().cast::<u8>(), l.len() * LINE) }
+    }
+
+    fn record_mut(&mut self, i: usize) -> &mut [u8] {
+        let l = &mut self.lines[i * self.lines_per..(i + 1) * self.lines_per];
+        // SAFETY: as for `record`; any byte values are valid for `Line`
+        unsafe { std::slice::from_raw_parts_mut(l.as_mut_ptr().cast::<u8>(), l.len() * LINE) }
+    }
+
+    /// The action and flags of record `i`.
+    fn meta(&self, i: usize) -> u8 {
+        self.record(i)[self.meta_at()]
     }
 
     fn push(&mut self, t: &Transition) {
         assert_eq!(t.obs.len(), self.obs_len + self.map_len);
         assert_eq!(t.hist.len(), self.hist_len);
-        self.bytes.extend_from_slice(t.obs);
-        self.bytes.extend_from_slice(t.next_obs);
-        self.floats.extend_from_slice(t.hist);
-        self.floats.extend_from_slice(t.next_hist);
-        self.floats.push(t.reward);
-        self.meta.push(Self::meta(t));
+        let n = self.len();
+        self.lines.resize((n + 1) * self.lines_per, Line([0; LINE]));
+        self.write(n, t);
     }
 
     /// Overwrites record `i` with `t`.
     fn write(&mut self, i: usize, t: &Transition) {
-        let (ol, hl) = (self.obs_len + self.map_len, self.hist_len);
-        let b = &mut self.bytes[i * 2 * ol..(i + 1) * 2 * ol];
-        b[..ol].copy_from_slice(t.obs);
-        b[ol..].copy_from_slice(t.next_obs);
-        let f = &mut self.floats[i * (2 * hl + 1)..(i + 1) * (2 * hl + 1)];
-        f[..hl].copy_from_slice(t.hist);
-        f[hl..2 * hl].copy_from_slice(t.next_hist);
-        f[2 * hl] = t.reward;
-        self.meta[i] = Self::meta(t);
+        let (ol, hl, m) = (self.obs_len + self.map_len, self.hist_len, self.meta_at());
+        let r = self.record_mut(i);
+        put_floats(&mut r[..4 * hl], t.hist);
+        put_floats(&mut r[4 * hl..8 * hl], t.next_hist);
+        r[8 * hl..8 * hl + 4].copy_from_slice(&t.reward.to_ne_bytes());
+        r[m] = Self::meta_of(t);
+        r[m + 1..m + 1 + ol].copy_from_slice(t.obs);
+        r[m + 1 + ol..m + 1 + 2 * ol].copy_from_slice(t.next_obs);
     }
 
-    fn meta(t: &Transition) -> u8 {
+    fn meta_of(t: &Transition) -> u8 {
         t.action
             | if t.terminated { TERMINATED } else { 0 }
             | if t.truncated { TRUNCATED } else { 0 }
     }
 
-    fn bytes_stride(&self) -> usize {
-        2 * (self.obs_len + self.map_len)
-    }
-
-    fn floats_stride(&self) -> usize {
-        2 * self.hist_len + 1
+    /// Overwrites the first `k` history values of record `j`'s `s` (and, unless
+    /// it is terminal, of its `s'`) with `history`.
+    fn set_history(&mut self, j: usize, history: &[f32]) {
+        let (hl, k) = (self.hist_len, history.len());
+        let terminal = self.meta(j) & TERMINATED != 0;
+        let r = self.record_mut(j);
+        put_floats(&mut r[..4 * k], history);
+        if !terminal {
+            put_floats(&mut r[4 * hl..4 * (hl + k)], history);
+        }
     }
 
     /// Overwrites record `i` with record `j` of `src` (same shape).
     fn set_from(&mut self, i: usize, src: &Store, j: usize) {
-        let (bs, fs) = (self.bytes_stride(), self.floats_stride());
-        self.bytes[i * bs..(i + 1) * bs].copy_from_slice(&src.bytes[j * bs..(j + 1) * bs]);
-        self.floats[i * fs..(i + 1) * fs].copy_from_slice(&src.floats[j * fs..(j + 1) * fs]);
-        self.meta[i] = src.meta[j];
+        let lp = self.lines_per;
+        self.lines[i * lp..(i + 1) * lp].copy_from_slice(&src.lines[j * lp..(j + 1) * lp]);
     }
 
     fn push_from(&mut self, src: &Store, j: usize) {
-        let (bs, fs) = (self.bytes_stride(), self.floats_stride());
-        self.bytes
-            .extend_from_slice(&src.bytes[j * bs..(j + 1) * bs]);
-        self.floats
-            .extend_from_slice(&src.floats[j * fs..(j + 1) * fs]);
-        self.meta.push(src.meta[j]);
+        let lp = self.lines_per;
+        self.lines
+            .extend_from_slice(&src.lines[j * lp..(j + 1) * lp]);
     }
 
     /// Starts loading record `i` into the cache ([`crate::kernels::prefetch`]).
     fn prefetch(&self, i: usize) {
-        let (bs, fs) = (self.bytes_stride(), self.floats_stride());
-        crate::kernels::prefetch(&self.bytes[i * bs..(i + 1) * bs]);
-        crate::kernels::prefetch(&self.floats[i * fs..(i + 1) * fs]);
-        crate::kernels::prefetch(&self.meta[i..i + 1]);
+        crate::kernels::prefetch(&self.lines[i * self.lines_per..(i + 1) * self.lines_per]);
     }
 
     /// Writes record `i` into row `row` of the batch, views through `table`
@@ -216,44 +246,51 @@ impl Store {
         let (ol, hl, ml) = (self.obs_len, self.hist_len, self.map_len);
         let n = ol + hl + ml;
         let bs = ol + ml;
-        let b = &self.bytes[i * 2 * bs..(i + 1) * 2 * bs];
-        let f = &self.floats[i * (2 * hl + 1)..(i + 1) * (2 * hl + 1)];
+        let at = self.meta_at();
+        let r = self.record(i);
+        let codes = &r[at + 1..at + 1 + 2 * bs];
         // input: view, history (and trace), seen map
         for (x, b, f) in [
-            (&mut out.x[row * n..(row + 1) * n], &b[..bs], &f[..hl]),
+            (
+                &mut out.x[row * n..(row + 1) * n],
+                &codes[..bs],
+                &r[..4 * hl],
+            ),
             (
                 &mut out.x_next[row * n..(row + 1) * n],
-                &b[bs..],
-                &f[hl..2 * hl],
+                &codes[bs..],
+                &r[4 * hl..8 * hl],
             ),
         ] {
             s.lookup(table, small, &b[..ol], &mut x[..ol]);
-            copy_short(&mut x[ol..ol + hl], f);
+            get_floats(&mut x[ol..ol + hl], f);
             s.lookup(table, small, &b[ol..], &mut x[ol + hl..]);
         }
-        let m = self.meta[i];
+        let m = r[at];
         out.actions[row] = (m & 3) as usize;
-        out.rewards[row] = f[2 * hl];
+        out.rewards[row] = f32::from_ne_bytes(r[8 * hl..8 * hl + 4].try_into().expect("4 bytes"));
         out.bootstrap[row] =
             m & TERMINATED == 0 && (m & TRUNCATED == 0 || truncation == Truncation::Bootstrap);
     }
 }
 
-/// `dst.copy_from_slice(src)` for the few values of a history, 8 at a time in
-/// fixed-size moves (a `copy_from_slice` of 16 values is a call to `memcpy`,
-/// measured as 6% of a learning step).
+/// `dst` (4 bytes a value) = `src` in native byte order.
 #[inline]
-fn copy_short(dst: &mut [f32], src: &[f32]) {
-    assert_eq!(dst.len(), src.len());
-    let mut d = dst.chunks_exact_mut(8);
-    let mut s = src.chunks_exact(8);
-    for (d, s) in d.by_ref().zip(s.by_ref()) {
-        let s: &[f32; 8] = s.try_into().expect("8 values");
-        let d: &mut [f32; 8] = d.try_into().expect("8 values");
-        *d = *s;
+fn put_floats(dst: &mut [u8], src: &[f32]) {
+    assert_eq!(dst.len(), 4 * src.len());
+    for (d, &v) in dst.chunks_exact_mut(4).zip(src) {
+        d.copy_from_slice(&v.to_ne_bytes());
     }
-    for (d, &s) in d.into_remainder().iter_mut().zip(s.remainder()) {
-        *d = s;
+}
+
+/// `dst` = the values of `src` (4 bytes each, native byte order), bit for bit;
+/// fixed-size moves (a `copy_from_slice` of the 16 values of a history was a
+/// call to `memcpy`, measured as 6% of a learning step).
+#[inline]
+fn get_floats(dst: &mut [f32], src: &[u8]) {
+    assert_eq!(4 * dst.len(), src.len());
+    for (d, s) in dst.iter_mut().zip(src.chunks_exact(4)) {
+        *d = f32::from_ne_bytes(s.try_into().expect("4 bytes"));
     }
 }
 
@@ -399,15 +436,9 @@ impl Replay {
     /// history array until their episode is filed.
     pub fn set_pending_history(&mut self, history: &[f32]) {
         let p = &mut self.pending;
-        let (hl, fs) = (p.hist_len, p.floats_stride());
-        assert!(history.len() <= hl);
-        let k = history.len();
+        assert!(history.len() <= p.hist_len);
         for j in 0..p.len() {
-            let f = &mut p.floats[j * fs..(j + 1) * fs];
-            f[..k].copy_from_slice(history);
-            if p.meta[j] & TERMINATED == 0 {
-                f[hl..hl + k].copy_from_slice(history);
-            }
+            p.set_history(j, history);
         }
     }
 
@@ -453,12 +484,13 @@ impl Replay {
     }
 
     /// Bytes the stored transitions take (views and seen maps as codes,
-    /// histories and rewards as f32, a byte of action and flags each), in both
-    /// sections and the current episode's, without the vectors' spare capacity.
+    /// histories and rewards as f32, a byte of action and flags each, every
+    /// record padded to whole 64-byte cache lines), in both sections and the
+    /// current episode's, without the vectors' spare capacity.
     pub fn stored_bytes(&self) -> usize {
         [&self.other.store, &self.rewarding.store, &self.pending]
             .iter()
-            .map(|s| s.bytes.len() + 4 * s.floats.len() + s.meta.len())
+            .map(|s| s.lines.len() * LINE)
             .sum()
     }
 
@@ -743,6 +775,60 @@ mod tests {
         let mut r = Replay::new(&u, 2, 1);
         push_episode(&mut r, 3, 1.0, true);
         assert_eq!(r.sample(32, &mut rng, &mut b, Truncation::Terminal), 32);
+    }
+
+    #[test]
+    fn records_are_whole_cache_lines_and_every_field_round_trips() {
+        // 49 view codes and 3 history values a state: 4 * 7 + 1 + 98 = 127
+        // bytes, 2 lines
+        let mut r = Replay::new(&config(ReplayKind::Uniform, 100, 0.5), 49, 3);
+        let odd = [-0.0f32, f32::from_bits(0x7fc0_1234), 1.0e-30];
+        let n = 5;
+        for k in 0..n {
+            let obs: Vec<u8> = (0..49).map(|c| ((c + k) % 3) as u8).collect();
+            let next: Vec<u8> = (0..49).map(|c| ((2 * c + k) % 3) as u8).collect();
+            let hist = [odd[k % 3], k as f32, -(k as f32)];
+            let next_hist = [k as f32 + 0.5, odd[(k + 1) % 3], 7.0];
+            r.push(&Transition {
+                obs: &obs,
+                hist: &hist,
+                action: (k % 4) as u8,
+                reward: -(k as f32) - 0.25,
+                next_obs: &next,
+                next_hist: &next_hist,
+                terminated: k == 3,
+                truncated: k == 4,
+            });
+        }
+        assert_eq!(r.stored_bytes(), n * 2 * 64);
+        let mut b = Batch::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let rows = r.sample(64, &mut rng, &mut b, Truncation::Terminal);
+        assert_eq!(rows, 64);
+        let values = r.codec().values().to_vec();
+        for row in 0..rows {
+            let k = b.picks[row];
+            let x = &b.x[row * 52..(row + 1) * 52];
+            let xn = &b.x_next[row * 52..(row + 1) * 52];
+            for c in 0..49 {
+                assert_eq!(x[c].to_bits(), values[(c + k) % 3].to_bits());
+                assert_eq!(xn[c].to_bits(), values[(2 * c + k) % 3].to_bits());
+            }
+            let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&x[49..]), bits(&[odd[k % 3], k as f32, -(k as f32)]));
+            assert_eq!(
+                bits(&xn[49..]),
+                bits(&[k as f32 + 0.5, odd[(k + 1) % 3], 7.0])
+            );
+            assert_eq!(b.actions[row], k % 4);
+            assert_eq!(b.rewards[row], -(k as f32) - 0.25);
+            assert_eq!(b.bootstrap[row], k != 3 && k != 4);
+        }
+        // every record was drawn
+        let mut seen: Vec<usize> = b.picks[..rows].to_vec();
+        seen.sort_unstable();
+        seen.dedup();
+        assert_eq!(seen, (0..n).collect::<Vec<_>>());
     }
 
     #[test]
