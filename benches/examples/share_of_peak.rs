@@ -10,13 +10,10 @@
 //!
 //! `cargo run --release -p pathsearch-benches --example share_of_peak -- [ROUNDS]`
 use agent::kernels;
-use agent::{preset, run_episode, Agent, Learner};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 use std::time::Instant;
-use worldgen::task::{Env, StartSampler};
-use worldgen::WorldSpec;
+
+mod common;
 
 /// Dense floating-point operations of one `best` learning step (65-64-4, batch
 /// 32): `dense_learn_flops` of benches/agent.rs.
@@ -27,17 +24,7 @@ fn main() {
         .nth(1)
         .and_then(|a| a.parse().ok())
         .unwrap_or(40);
-    let config = preset("best").expect("a preset");
-    let mut agent = Agent::new(&config, 3).expect("an agent");
-    let world = WorldSpec::static_world().generate();
-    let mut env = Env::new(&world, config.env).expect("an env");
-    let sampler = StartSampler::new(&world, 7, config.expansion_episodes).expect("a sampler");
-    let mut rng = ChaCha8Rng::seed_from_u64(3);
-    for e in 0..60 {
-        agent.set_epsilon(config.epsilon.at(e, config.episodes));
-        let start = sampler.sample(e, &mut rng);
-        run_episode(&mut agent, &mut env, start, &mut (), &mut 0.0).expect("an episode");
-    }
+    let mut agent = common::trained_agent("best");
     let step = 1.0 / (1u32 << 20) as f32;
     let (peak_iters, learn_steps) = (2_000_000u64, 500u64);
     let mut rows = Vec::new();
