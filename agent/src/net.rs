@@ -579,8 +579,8 @@ impl QNetwork {
                 // time, so that twice the sums are in flight; the terms are read
                 // from the bit sets as they are summed (listing them first, a
                 // push per entry, took longer than their fused multiply-adds:
-                // 2026-12-21, `learn_profile` on a Zen 4 EPYC, 8 interleaved
-                // runs each, minimum 15.3 -> 14.0 us per `best` step)
+                // `learn_profile` on a Zen 4 EPYC, 8 interleaved runs each,
+                // minimum 15.3 -> 14.0 us per `best` step)
                 let by_input = &mut ws.nonzero_by_input;
                 by_input.build(nz, nin, batch);
                 let mut pairs = gw.chunks_exact_mut(2 * nout);

@@ -118,7 +118,7 @@ pub fn execute<'a>(
 /// out in order to whichever worker is free (greedy list scheduling), and
 /// returns the outcomes in the items' order.
 ///
-/// Measured on a 2-core AMD EPYC (2026-12-21), 20 seeds of `best`: rayon's
+/// Measured on a 2-core AMD EPYC (Zen 4), 20 seeds of `best`: rayon's
 /// `par_iter`, which splits the list in halves and steals halves, finished in
 /// 22.95 s against 42.14 s on one thread (1.84x), the per-job times summing
 /// to 42.6 s; handing out jobs one at a time in order is what a makespan
