@@ -50,7 +50,7 @@
 
 use crate::config::{ActorCriticConfig, Config, Truncation};
 use crate::drqn::add_l2_gradient_gru;
-use crate::episodes::EpisodeStats;
+use crate::episodes::{EpisodeStats, Pool, Worlds};
 use crate::gru::{exp, GruNetwork, GruWorkspace};
 use crate::history::ActionHistory;
 use crate::network::Network;
@@ -61,7 +61,7 @@ use crate::Error;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
-use worldgen::task::{Action, Env, Outcome, StartSampler};
+use worldgen::task::{Action, Env, Outcome};
 use worldgen::World;
 
 const NA: usize = Action::COUNT;
@@ -181,9 +181,7 @@ pub struct ActorCritic {
     input_len: usize,
     net: GruNetwork,
     optimizer: RmsProp,
-    envs: Vec<Env>,
-    samplers: Vec<StartSampler>,
-    worlds: usize,
+    pool: Pool,
     start_rng: ChaCha8Rng,
     action_rng: ChaCha8Rng,
     batch_rng: ChaCha8Rng,
@@ -226,6 +224,12 @@ impl ActorCritic {
     /// `network.recurrent` must be set) on `worlds`, its streams from `seed`;
     /// the first `envs` episodes are placed (fewer if `episodes` is smaller).
     pub fn new(config: &Config, worlds: &[World], seed: u64) -> Result<ActorCritic, Error> {
+        ActorCritic::on(config, Worlds::Listed(worlds), seed)
+    }
+
+    /// [`ActorCritic::new`] on worlds listed in full or made one at a time
+    /// ([`Worlds`]): the same bits for the same worlds either way.
+    pub fn on(config: &Config, worlds: Worlds<'_>, seed: u64) -> Result<ActorCritic, Error> {
         config.validate()?;
         let ac = config
             .actor_critic
@@ -237,10 +241,7 @@ impl ActorCritic {
             .as_ref()
             .map(|r| r.units)
             .ok_or_else(|| Error::Config("actor_critic needs network.recurrent".into()))?;
-        if worlds.is_empty() {
-            return Err(Error::NoWorlds);
-        }
-        let (envs, samplers) = crate::episodes::envs_and_samplers(config, worlds)?;
+        let mut pool = Pool::new(config, worlds)?;
         let net = GruNetwork::with_outputs(
             config.input_len(),
             units,
@@ -249,9 +250,11 @@ impl ActorCritic {
         );
         let n = ac.envs;
         let history = ActionHistory::for_config(config);
+        // every lane's environment is replaced by its first episode's
+        let first = pool.get(0)?.0.clone();
         let lanes = (0..n)
             .map(|_| EnvLane {
-                env: envs[0].clone(),
+                env: first.clone(),
                 history: history.clone(),
                 episode: None,
                 fresh: false,
@@ -262,9 +265,7 @@ impl ActorCritic {
             optimizer: RmsProp::new(&config.optimizer, net.params().len()),
             grads: vec![0.0; net.params().len()],
             net,
-            envs,
-            samplers,
-            worlds: worlds.len(),
+            pool,
             start_rng: rng::stream(seed, rng::START),
             action_rng: rng::stream(seed, rng::ACTION),
             batch_rng: rng::stream(seed, rng::MINIBATCH),
@@ -317,12 +318,13 @@ impl ActorCritic {
         self.started += 1;
         let wi = crate::episodes::pick_world(
             self.config.world_order,
-            self.worlds,
+            self.pool.count(),
             e,
             &mut self.start_rng,
         );
-        let start = self.samplers[wi].sample(e, &mut self.start_rng);
-        lane.env.clone_from(&self.envs[wi]);
+        let (env, sampler) = self.pool.get(wi)?;
+        let start = sampler.sample(e, &mut self.start_rng);
+        lane.env.clone_from(env);
         let obs = lane.env.reset(start)?;
         lane.history.reset();
         lane.history.see(obs);

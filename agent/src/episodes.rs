@@ -7,7 +7,8 @@
 use crate::{Config, Error, WorldOrder};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
-use worldgen::task::{Env, Outcome, StartSampler};
+use std::sync::Arc;
+use worldgen::task::{Env, EnvConfig, Outcome, StartSampler};
 use worldgen::World;
 
 /// What happened in one training episode.
@@ -46,22 +47,145 @@ pub struct EpisodeStats {
     pub max_abs_q: Option<f32>,
 }
 
-/// An environment and a start sampler for every world.
-pub(crate) fn envs_and_samplers(
-    config: &Config,
-    worlds: &[World],
-) -> Result<(Vec<Env>, Vec<StartSampler>), Error> {
-    let mut envs = Vec::with_capacity(worlds.len());
-    let mut samplers = Vec::with_capacity(worlds.len());
-    for w in worlds {
-        envs.push(Env::new(w, config.env)?);
-        samplers.push(StartSampler::from_config(
-            w,
-            &config.env,
-            config.expansion_episodes,
-        )?);
+/// A run's training worlds: listed in full, or made one at a time when an
+/// episode needs one.
+///
+/// Both give the same bits for the same worlds: an episode's environment and
+/// start sampler are built from its world's pixels alone, and a run draws its
+/// worlds' indices the same way ([`WorldOrder`]) from either.
+#[derive(Clone)]
+pub enum Worlds<'a> {
+    /// Every training world, held for the whole run: an environment and a
+    /// start sampler are built for each before the first episode (about 45 kB
+    /// a 70 x 70 world).
+    Listed(&'a [World]),
+    /// `count` worlds, world `i` made by `make(i)` when an episode needs it
+    /// and dropped when an episode needs another; memory stays that of one
+    /// world whatever the count (fresh worlds for runs of any length). `make`
+    /// must be a pure function of `i`: a world met again (uniform order, or
+    /// the actor-critic's lanes past the last reported episode) is made again.
+    Made {
+        /// How many worlds, at least 1.
+        count: usize,
+        /// World `i`, for `i < count`.
+        make: Arc<dyn Fn(usize) -> World + Send + Sync>,
+    },
+}
+
+impl Worlds<'_> {
+    /// How many worlds.
+    pub fn count(&self) -> usize {
+        match self {
+            Worlds::Listed(w) => w.len(),
+            Worlds::Made { count, .. } => *count,
+        }
     }
-    Ok((envs, samplers))
+}
+
+impl std::fmt::Debug for Worlds<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Worlds::Listed(w) => write!(f, "Worlds::Listed({} worlds)", w.len()),
+            Worlds::Made { count, .. } => write!(f, "Worlds::Made({count} worlds)"),
+        }
+    }
+}
+
+/// The environments and start samplers of a run's worlds: built for every
+/// world at once ([`Worlds::Listed`]) or for the world last asked for
+/// ([`Worlds::Made`]).
+#[derive(Clone)]
+pub(crate) enum Pool {
+    Built {
+        envs: Vec<Env>,
+        samplers: Vec<StartSampler>,
+    },
+    Made {
+        count: usize,
+        make: Arc<dyn Fn(usize) -> World + Send + Sync>,
+        config: EnvConfig,
+        expansion: u32,
+        current: Option<Box<(usize, Env, StartSampler)>>,
+    },
+}
+
+impl std::fmt::Debug for Pool {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Pool::Built { envs, .. } => write!(f, "Pool::Built({} worlds)", envs.len()),
+            Pool::Made { count, current, .. } => write!(
+                f,
+                "Pool::Made({count} worlds, at {:?})",
+                current.as_ref().map(|c| c.0)
+            ),
+        }
+    }
+}
+
+impl Pool {
+    /// The pool of `worlds` for `config`; every listed world is checked here,
+    /// a made one when it is first needed.
+    pub(crate) fn new(config: &Config, worlds: Worlds<'_>) -> Result<Pool, Error> {
+        if worlds.count() == 0 {
+            return Err(Error::NoWorlds);
+        }
+        Ok(match worlds {
+            Worlds::Listed(worlds) => {
+                let mut envs = Vec::with_capacity(worlds.len());
+                let mut samplers = Vec::with_capacity(worlds.len());
+                for w in worlds {
+                    let (env, sampler) = build(w, config.env, config.expansion_episodes)?;
+                    envs.push(env);
+                    samplers.push(sampler);
+                }
+                Pool::Built { envs, samplers }
+            }
+            Worlds::Made { count, make } => Pool::Made {
+                count,
+                make,
+                config: config.env,
+                expansion: config.expansion_episodes,
+                current: None,
+            },
+        })
+    }
+
+    /// How many worlds.
+    pub(crate) fn count(&self) -> usize {
+        match self {
+            Pool::Built { envs, .. } => envs.len(),
+            Pool::Made { count, .. } => *count,
+        }
+    }
+
+    /// World `wi`'s environment and start sampler (`wi < count`).
+    pub(crate) fn get(&mut self, wi: usize) -> Result<(&mut Env, &StartSampler), Error> {
+        match self {
+            Pool::Built { envs, samplers } => Ok((&mut envs[wi], &samplers[wi])),
+            Pool::Made {
+                make,
+                config,
+                expansion,
+                current,
+                ..
+            } => {
+                if current.as_ref().is_none_or(|c| c.0 != wi) {
+                    let (env, sampler) = build(&make(wi), *config, *expansion)?;
+                    *current = Some(Box::new((wi, env, sampler)));
+                }
+                let (_, env, sampler) = &mut **current.as_mut().expect("just built");
+                Ok((env, &*sampler))
+            }
+        }
+    }
+}
+
+/// A world's environment and start sampler.
+fn build(w: &World, config: EnvConfig, expansion: u32) -> Result<(Env, StartSampler), Error> {
+    Ok((
+        Env::new(w, config)?,
+        StartSampler::from_config(w, &config, expansion)?,
+    ))
 }
 
 /// The world of episode `e` among `count`, by `order`: drawn from `rng` (only

@@ -147,7 +147,7 @@ pub use config::{
 };
 pub use dqn::{add_l2_gradient, argmax, td_loss, Agent};
 pub use drqn::{add_l2_gradient_gru, DrqnAgent, EpisodeReplay};
-pub use episodes::EpisodeStats;
+pub use episodes::{EpisodeStats, Worlds};
 pub use error::{CheckpointError, Divergence, Error};
 pub use eval::{evaluate, EvalEpisode, Evaluation, Evaluator, NetworkPolicy, PolicyStart};
 pub use gru::{gru_param_count, GruNetwork, GruWorkspace};
@@ -163,4 +163,4 @@ pub use relevance::{
     relevance, relevance_contrast, relevance_mlp, Relevance, RelevanceError, RelevanceMethod,
 };
 pub use replay::{Batch, ObsCodec, Replay, Transition};
-pub use runner::{train, EvalTarget, Event, TrainResult};
+pub use runner::{train, train_on, EvalTarget, Event, TrainResult};

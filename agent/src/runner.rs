@@ -8,7 +8,7 @@ use crate::a2c::ActorCritic;
 use crate::checkpoint::Checkpoint;
 use crate::dqn::Agent;
 use crate::drqn::DrqnAgent;
-use crate::episodes::{envs_and_samplers, pick_world, EpisodeStats};
+use crate::episodes::{pick_world, EpisodeStats, Pool, Worlds};
 use crate::error::Divergence;
 use crate::eval::{Evaluation, Evaluator};
 use crate::policy::{run_episode, Learner};
@@ -79,28 +79,43 @@ pub fn train<F>(
     worlds: &[World],
     seed: u64,
     eval: Option<EvalTarget<'_>>,
+    on_event: F,
+) -> Result<TrainResult, Error>
+where
+    F: FnMut(Event<'_>),
+{
+    train_on(config, Worlds::Listed(worlds), seed, eval, on_event)
+}
+
+/// [`train`] on worlds listed in full or made one at a time ([`Worlds`]):
+/// the same bits for the same worlds either way.
+pub fn train_on<F>(
+    config: &Config,
+    worlds: Worlds<'_>,
+    seed: u64,
+    eval: Option<EvalTarget<'_>>,
     mut on_event: F,
 ) -> Result<TrainResult, Error>
 where
     F: FnMut(Event<'_>),
 {
     config.validate()?;
-    if worlds.is_empty() {
+    if worlds.count() == 0 {
         return Err(Error::NoWorlds);
     }
     if config.actor_critic.is_some() {
         return train_actor_critic(config, worlds, seed, eval, on_event);
     }
-    let (mut envs, samplers) = envs_and_samplers(config, worlds)?;
+    let mut pool = Pool::new(config, worlds)?;
     let mut checkpoints = Checkpoints::new(config, seed, eval)?;
     let mut agent = learner(config, seed)?;
     let mut start_rng = rng::stream(seed, rng::START);
     let mut episodes = Vec::with_capacity(config.episodes as usize);
     let mut diverged = None;
     for e in 0..config.episodes {
-        let wi = pick_world(config.world_order, worlds.len(), e, &mut start_rng);
-        let start = samplers[wi].sample(e, &mut start_rng);
-        let env = &mut envs[wi];
+        let wi = pick_world(config.world_order, pool.count(), e, &mut start_rng);
+        let (env, sampler) = pool.get(wi)?;
+        let start = sampler.sample(e, &mut start_rng);
         let epsilon = config.epsilon.at(e, config.episodes);
         agent.set_epsilon(epsilon);
         let mut ret = 0.0f32;
@@ -154,7 +169,7 @@ where
 /// from but not reported).
 fn train_actor_critic<F>(
     config: &Config,
-    worlds: &[World],
+    worlds: Worlds<'_>,
     seed: u64,
     eval: Option<EvalTarget<'_>>,
     mut on_event: F,
@@ -163,7 +178,7 @@ where
     F: FnMut(Event<'_>),
 {
     let mut checkpoints = Checkpoints::new(config, seed, eval)?;
-    let mut learner = ActorCritic::new(config, worlds, seed)?;
+    let mut learner = ActorCritic::on(config, worlds, seed)?;
     let mut episodes: Vec<EpisodeStats> = Vec::with_capacity(config.episodes as usize);
     let mut diverged = None;
     while (episodes.len() as u32) < config.episodes {

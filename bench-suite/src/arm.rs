@@ -7,7 +7,7 @@ use crate::error::usage;
 use crate::files::{remove_stale_temp_files, version_info, write_json};
 use crate::seed_files::SEEDS_DIR;
 use crate::sets::LoadedSet;
-use crate::train_worlds::{TrainWorlds, MAX_TRAIN_WORLDS};
+use crate::train_worlds::TrainWorlds;
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -297,12 +297,6 @@ impl Arm {
         config
             .validate()
             .with_context(|| format!("agent {label}"))?;
-        if matches!(train, TrainWorlds::Fresh { .. }) && config.episodes > MAX_TRAIN_WORLDS {
-            bail!(
-                "agent {label}: {} episodes on fresh worlds; at most {MAX_TRAIN_WORLDS} (each episode's world is generated when the run starts)",
-                config.episodes
-            );
-        }
         let arm = Arm {
             label,
             config,
@@ -390,6 +384,19 @@ mod tests {
             back.world_order = best.world_order;
             assert_eq!(back, best, "{t}: nothing else changes");
         }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// Regression: runs on fresh worlds used to be refused beyond 100000
+    /// episodes, when every episode's world was made before the first.
+    #[test]
+    fn runs_on_fresh_worlds_take_more_episodes_than_a_run_can_hold_worlds() {
+        let dir = std::env::temp_dir().join(format!("bench-arm-big-{}", std::process::id()));
+        let mut config = agent::preset("a2c-gru").unwrap();
+        config.episodes = crate::train_worlds::MAX_TRAIN_WORLDS * 2;
+        let train = TrainWorlds::parse("multi-corner", "fresh").unwrap();
+        let arm = Arm::new("a2c-gru".into(), config, train, Vec::new(), dir.clone()).unwrap();
+        assert_eq!(arm.config.episodes, 200_000);
         let _ = std::fs::remove_dir_all(&dir);
     }
 

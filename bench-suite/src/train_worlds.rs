@@ -132,6 +132,34 @@ impl TrainWorlds {
             .collect())
     }
 
+    /// The training worlds of run `seed` as the agent takes them: fresh ones
+    /// made one at a time as episodes need them (a run of any length holds
+    /// one world, not `episodes`), any other kind listed in `held`, which
+    /// the result borrows. The same worlds as [`TrainWorlds::worlds`].
+    pub fn supply<'a>(
+        &self,
+        seed: u64,
+        episodes: u32,
+        held: &'a mut Vec<worldgen::World>,
+    ) -> Result<agent::Worlds<'a>> {
+        if let TrainWorlds::Fresh { kind, any_angle } = *self {
+            let params = WorldParams {
+                any_angle,
+                ..WorldParams::default()
+            };
+            return Ok(agent::Worlds::Made {
+                count: episodes.max(1) as usize,
+                make: std::sync::Arc::new(move |e| {
+                    WorldSpec::new(kind, fresh_world_seed(seed, e as u32), &params)
+                        .expect("default parameters are valid")
+                        .generate()
+                }),
+            });
+        }
+        *held = self.worlds(seed, episodes)?;
+        Ok(agent::Worlds::Listed(held))
+    }
+
     /// The specs of the training worlds of run `seed` (`episodes` of them for
     /// `Fresh`; none for a world from a file).
     pub fn specs(&self, seed: u64, episodes: u32) -> Vec<WorldSpec> {
@@ -184,9 +212,10 @@ fn read_world(path: &str) -> Result<worldgen::World> {
     Ok(worldgen::World::read_png(Path::new(path), None)?)
 }
 
-/// The most training worlds a run holds in memory (`--train-worlds N`, or the
-/// episodes of a run on fresh worlds, which are generated when it starts):
-/// about 5 KB each on a 70 x 70 map.
+/// The most training worlds a run holds in memory (`--train-worlds N`):
+/// about 45 kB each on a 70 x 70 map, with its environment and start sampler.
+/// Runs on fresh worlds make them one at a time, so their episodes have no
+/// such bound.
 pub const MAX_TRAIN_WORLDS: u32 = 100_000;
 
 /// The largest run seed, 2^31 - 1: run seed `s` trains on fresh world seeds
@@ -243,6 +272,41 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("1..=100000"), "{e}");
+    }
+
+    /// Fresh worlds are made one at a time, the same as the listed ones and
+    /// with no bound on their count; other kinds are listed.
+    #[test]
+    fn fresh_worlds_are_supplied_one_at_a_time_as_the_listed_ones() {
+        let t = TrainWorlds::parse("multi-corner", "fresh").unwrap();
+        let listed = t.worlds(4, 6).unwrap();
+        let mut held = Vec::new();
+        match t.supply(4, 6, &mut held).unwrap() {
+            agent::Worlds::Made { count, make } => {
+                assert_eq!(count, 6);
+                for (i, w) in listed.iter().enumerate() {
+                    assert_eq!(&make(i), w, "world {i}");
+                }
+            }
+            other => panic!("fresh worlds listed: {other:?}"),
+        }
+        assert!(held.is_empty());
+        // more episodes than a run could hold as listed worlds
+        let big = MAX_TRAIN_WORLDS + 1;
+        match t.supply(4, big, &mut held).unwrap() {
+            agent::Worlds::Made { count, make } => {
+                assert_eq!(count, big as usize);
+                let last = make(big as usize - 1);
+                let spec = &t.specs(4, big)[big as usize - 1];
+                assert_eq!(last, spec.generate());
+            }
+            other => panic!("fresh worlds listed: {other:?}"),
+        }
+        let fixed = TrainWorlds::parse("one-corner", "3").unwrap();
+        match fixed.supply(0, 10, &mut held).unwrap() {
+            agent::Worlds::Listed(w) => assert_eq!(w, &fixed.worlds(0, 10).unwrap()[..]),
+            other => panic!("fixed worlds made: {other:?}"),
+        }
     }
 
     #[test]
