@@ -18,6 +18,7 @@
 //! scores) and splits its successful episodes the same way, on the open starts.
 use agent::scripted::{path_distances_to_target, Scripted};
 use agent::{Checkpoint, Config, EvalEpisode, Evaluator};
+use pathsearch_stats::{SetScore, SetSummary};
 use std::collections::BTreeMap;
 use std::path::Path;
 use worldgen::{TestSet, World};
@@ -287,6 +288,7 @@ fn main() {
     println!("checkpoints of {ckpts}, scored with epsilon {epsilon}:");
     println!("seed | episode | success | steps (successful) | open starts: right way first / wrong way first / failed | right-way share (failures as wrong) | the same, no path end in view | steps right way | steps wrong way first");
     let mut shares = Vec::new();
+    let mut scores = Vec::new();
     for (seed, (episode, path)) in &last {
         let bytes = std::fs::read(path).expect("a checkpoint");
         let ckpt = Checkpoint::from_bytes(&bytes).expect("a valid checkpoint");
@@ -294,6 +296,9 @@ fn main() {
         let e = ev
             .run(&ckpt.network, epsilon, *seed)
             .expect("an evaluation");
+        scores.push(SetScore::from_episodes(
+            e.episodes.iter().map(|ep| (ep.success, ep.steps)),
+        ));
         let ok: Vec<&EvalEpisode> = e.episodes.iter().filter(|e| e.success).collect();
         let steps = ok.iter().map(|e| e.steps as f64).sum::<f64>() / ok.len() as f64;
         let (mut r, mut w, mut failed) = (Vec::new(), Vec::new(), 0);
@@ -328,6 +333,19 @@ fn main() {
         );
     }
     if !shares.is_empty() {
+        // the summary `bench-suite run` writes, from the same functions
+        let t = SetSummary::from_scores(&scores);
+        println!(
+            "{} seeds, epsilon {epsilon}: success {:.3} ± {:.3}, IQM {:.3} [{:.3}, {:.3}], steps (successful) {:.1}, {:.2}x the oracle's {o:.1}",
+            scores.len(),
+            t.success_mean,
+            t.success_std,
+            t.success_iqm,
+            t.success_iqm_lo,
+            t.success_iqm_hi,
+            t.steps_mean.unwrap_or(f64::NAN),
+            t.steps_mean.unwrap_or(f64::NAN) / o
+        );
         let k = shares.len() as f64;
         println!(
             "mean over {} seeds: right-way share of the open starts {:.3}; of those without a path end in view {:.3}",
