@@ -3,29 +3,11 @@
 //! that load and evaluate. (Its gradients are checked in `agent/src/a2c.rs`;
 //! its learning regression is in the slow tier, `tests/learning_a2c.rs`.)
 
-use agent::{
-    evaluate, preset, train, Checkpoint, Config, Event, History, PpoConfig, RecurrentConfig,
-    TrainResult,
-};
+use agent::{evaluate, preset, train, Checkpoint, Event, PpoConfig, TrainResult};
 use worldgen::{Kind, TestSet, World, WorldParams, WorldSpec};
 
-/// `a2c-gru` made small: 3 x 3 view, no history, 4 GRU units, 3 lanes of 5
-/// steps, 30 episodes, a checkpoint every 10.
-fn small() -> Config {
-    let mut c = preset("a2c-gru").unwrap();
-    c.env.view = 3;
-    c.history = History::None;
-    c.network.recurrent = Some(RecurrentConfig {
-        units: 4,
-        ..RecurrentConfig::default()
-    });
-    let ac = c.actor_critic.as_mut().unwrap();
-    ac.envs = 3;
-    ac.rollout = 5;
-    c.episodes = 30;
-    c.checkpoint_every = 10;
-    c
-}
+mod common;
+use common::small_a2c as small;
 
 fn one_corner_worlds(n: u64) -> Vec<World> {
     (0..n)

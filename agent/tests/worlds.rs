@@ -3,7 +3,9 @@
 //! order and drawn uniformly; made worlds are made only as episodes need
 //! them.
 
-use agent::{preset, train_on, Config, History, RecurrentConfig, TrainResult, WorldOrder, Worlds};
+mod common;
+
+use agent::{preset, train_on, Config, TrainResult, WorldOrder, Worlds};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use worldgen::{Kind, World, WorldParams, WorldSpec};
@@ -26,19 +28,10 @@ fn dqn(preset_name: &str, episodes: u32, order: WorldOrder) -> Config {
     c
 }
 
-/// `a2c-gru` made small: 3 x 3 view, no history, 4 GRU units, 3 lanes of 5 steps.
+/// The tests' small `a2c-gru` with short episodes, `episodes` of them.
 fn a2c(episodes: u32, order: WorldOrder) -> Config {
-    let mut c = preset("a2c-gru").unwrap();
-    c.env.view = 3;
+    let mut c = common::small_a2c();
     c.env.max_steps = 40;
-    c.history = History::None;
-    c.network.recurrent = Some(RecurrentConfig {
-        units: 4,
-        ..RecurrentConfig::default()
-    });
-    let ac = c.actor_critic.as_mut().unwrap();
-    ac.envs = 3;
-    ac.rollout = 5;
     c.episodes = episodes;
     c.checkpoint_every = episodes / 2;
     c.world_order = order;
