@@ -80,6 +80,14 @@ impl Worlds<'_> {
             Worlds::Made { count, .. } => *count,
         }
     }
+
+    /// World `i` (`i < count`): a copy of the listed one, or made.
+    pub fn world(&self, i: usize) -> World {
+        match self {
+            Worlds::Listed(w) => w[i].clone(),
+            Worlds::Made { make, .. } => make(i),
+        }
+    }
 }
 
 impl std::fmt::Debug for Worlds<'_> {

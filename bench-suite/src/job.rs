@@ -43,7 +43,6 @@ pub fn run_job(
     let config = &arm.config;
     let mut held = Vec::new();
     let worlds = arm.train.supply(seed, config.episodes, &mut held)?;
-    let world_count = worlds.count();
     let mut evaluators = arm
         .sets
         .iter()
@@ -56,7 +55,7 @@ pub fn run_job(
     let mut eval_error = None;
     let mut played = 0u64;
     let mut env_steps = 0u64;
-    let result = agent::train_on(config, worlds, seed, None, |event| match event {
+    let result = agent::train_on(config, worlds.clone(), seed, None, |event| match event {
         Event::Episode(stats) => {
             played += 1;
             env_steps += u64::from(stats.steps);
@@ -113,17 +112,13 @@ pub fn run_job(
     };
     if arm.score_train_worlds && !arm.train.is_static() {
         // the first worlds of a fixed set; the last (most recently met) of fresh ones
-        let k = world_count.min(TRAIN_SET_WORLDS);
-        let pick: Vec<World> = match arm.train {
-            TrainWorlds::Fresh { .. } => arm
-                .train
-                .specs(seed, world_count as u32)
-                .iter()
-                .skip(world_count - k)
-                .map(|s| s.generate())
-                .collect(),
-            _ => held[..k].to_vec(),
+        let n = worlds.count();
+        let k = n.min(TRAIN_SET_WORLDS);
+        let range = match arm.train {
+            TrainWorlds::Fresh { .. } => n - k..n,
+            _ => 0..k,
         };
+        let pick: Vec<World> = range.map(|i| worlds.world(i)).collect();
         let set = train_world_set(&pick)?;
         let e = Evaluator::new(&set.set, &set.worlds, config)?.run(
             &result.checkpoint.network,

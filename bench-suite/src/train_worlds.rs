@@ -143,16 +143,10 @@ impl TrainWorlds {
         held: &'a mut Vec<worldgen::World>,
     ) -> Result<agent::Worlds<'a>> {
         if let TrainWorlds::Fresh { kind, any_angle } = *self {
-            let params = WorldParams {
-                any_angle,
-                ..WorldParams::default()
-            };
             return Ok(agent::Worlds::Made {
                 count: episodes.max(1) as usize,
                 make: std::sync::Arc::new(move |e| {
-                    WorldSpec::new(kind, fresh_world_seed(seed, e as u32), &params)
-                        .expect("default parameters are valid")
-                        .generate()
+                    spec(kind, any_angle, fresh_world_seed(seed, e as u32)).generate()
                 }),
             });
         }
@@ -163,13 +157,6 @@ impl TrainWorlds {
     /// The specs of the training worlds of run `seed` (`episodes` of them for
     /// `Fresh`; none for a world from a file).
     pub fn specs(&self, seed: u64, episodes: u32) -> Vec<WorldSpec> {
-        let params = |any_angle: bool| WorldParams {
-            any_angle,
-            ..WorldParams::default()
-        };
-        let spec = |kind: Kind, any_angle: bool, s: u64| {
-            WorldSpec::new(kind, s, &params(any_angle)).expect("default parameters are valid")
-        };
         match *self {
             TrainWorlds::Static => vec![WorldSpec::static_world()],
             TrainWorlds::StaticTarget { target } => vec![WorldSpec::static_with(target)],
@@ -204,6 +191,16 @@ impl TrainWorlds {
             )),
         }
     }
+}
+
+/// The spec of a random world of `kind` with world seed `s`, default
+/// parameters otherwise.
+fn spec(kind: Kind, any_angle: bool, s: u64) -> WorldSpec {
+    let params = WorldParams {
+        any_angle,
+        ..WorldParams::default()
+    };
+    WorldSpec::new(kind, s, &params).expect("default parameters are valid")
 }
 
 /// Reads and validates a PNG world.
