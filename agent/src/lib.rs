@@ -54,7 +54,8 @@
 //!   and gives success, steps, path and Q-values per start ([`Evaluation`]): a
 //!   network with every start advancing together (one batched forward pass per
 //!   step), any [`Policy`] start by start ([`Evaluator::run_policy`]), or a
-//!   scripted reference policy ([`scripted`]: random, oracle, follow, guided).
+//!   scripted reference policy ([`scripted`]: random, oracle, follow, guided,
+//!   and the map reader of [`planner`]).
 //! * [`relevance`]: relevance maps (VI-A-2), the share of each input (view
 //!   pixel, memory feature) in one action's Q-value, or in the difference
 //!   of two ([`relevance_contrast`]), by gradient x input or LRP-epsilon
@@ -127,6 +128,7 @@ pub mod kernels;
 mod net;
 mod network;
 mod optim;
+pub mod planner;
 mod policy;
 mod presets;
 mod relevance;

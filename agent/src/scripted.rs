@@ -17,11 +17,17 @@
 //!   path follower takes when it guesses every direction right: set beside
 //!   `follow`'s, they show how much of the gap to the oracle is the direction
 //!   guess. Like the oracle it knows the world; no agent can be given that.
+//! * [`Scripted::Planner`]: the map reader of [`crate::planner`]: knows every
+//!   pixel of the world but the target's, and the generators' rule for where
+//!   the target may be, and walks the path in the order that minimises its
+//!   expected steps. Set beside `follow` (same view, no map) it shows what
+//!   knowing the map is worth.
 //!
 //! [`Scripted`] names them. Each draws from the random stream it is given, one
 //! per start ([`crate::rng::EVAL`]` + i` of the evaluation seed, the rule every
 //! evaluated policy follows).
 
+use crate::planner::{toward, PathMap, PlannerPolicy};
 use crate::policy::Policy;
 use crate::Error;
 use glam::IVec2;
@@ -58,19 +64,23 @@ pub enum Scripted {
     /// The follower, told at each choice which way along the path the target
     /// lies ([`FollowPolicy::guided`]).
     Guided,
+    /// Knows the map but not the target, and walks the path in the order
+    /// that minimises its expected steps ([`crate::planner::PlannerPolicy`]).
+    Planner,
 }
 
 impl Scripted {
     /// Every scripted policy, in the order they are listed.
-    pub const ALL: [Scripted; 4] = [
+    pub const ALL: [Scripted; 5] = [
         Scripted::Random,
         Scripted::Oracle,
         Scripted::Follow,
         Scripted::Guided,
+        Scripted::Planner,
     ];
 
     /// The reference policies every generalization experiment scores beside
-    /// its agents (`guided` is scored on its own, by name).
+    /// its agents (`guided` and `planner` are scored on their own, by name).
     pub const REFERENCES: [Scripted; 3] = [Scripted::Random, Scripted::Oracle, Scripted::Follow];
 
     /// Its name: `random`, `oracle` or `follow`.
@@ -80,6 +90,7 @@ impl Scripted {
             Scripted::Oracle => "oracle",
             Scripted::Follow => "follow",
             Scripted::Guided => "guided",
+            Scripted::Planner => "planner",
         }
     }
 
@@ -97,6 +108,9 @@ impl Scripted {
             Scripted::Guided => {
                 "follow, told at each choice which way along the path the target lies"
             }
+            Scripted::Planner => {
+                "knows the map but not the target; walks the path in the order of least expected steps"
+            }
         }
     }
 }
@@ -111,6 +125,9 @@ pub struct ScriptedFactory {
     /// The oracle's distances to the target (for `guided`, along the path),
     /// per world; empty for the others.
     distances: Vec<Vec<u32>>,
+    /// For `planner`, the map of each world (`None` where its path is not one
+    /// chain: there the planner follows, as `follow` does); empty for the others.
+    maps: Vec<Option<PathMap>>,
 }
 
 impl ScriptedFactory {
@@ -122,10 +139,18 @@ impl ScriptedFactory {
             Scripted::Guided => worlds.iter().map(path_distances_to_target).collect(),
             _ => Vec::new(),
         };
+        let maps = match kind {
+            Scripted::Planner => worlds
+                .iter()
+                .map(|w| PathMap::from_world(w, view))
+                .collect(),
+            _ => Vec::new(),
+        };
         ScriptedFactory {
             kind,
             view,
             distances,
+            maps,
         }
     }
 
@@ -153,6 +178,10 @@ impl ScriptedFactory {
                 &self.distances[world_index],
                 start,
             )),
+            Scripted::Planner => match &self.maps[world_index] {
+                Some(map) => Box::new(PlannerPolicy::new(map, start, self.view)),
+                None => Box::new(FollowPolicy::new(self.view, rng)),
+            },
         }
     }
 }
@@ -360,22 +389,6 @@ impl<'a> FollowPolicy<'a> {
         self.seen.get(&c).copied().unwrap_or(false)
     }
 
-    /// First step of a shortest walk from `from` to `to` (no obstacles).
-    fn toward(from: IVec2, to: IVec2) -> Action {
-        let d = to - from;
-        if d.y.abs() >= d.x.abs() && d.y != 0 {
-            if d.y < 0 {
-                Action::Up
-            } else {
-                Action::Down
-            }
-        } else if d.x < 0 {
-            Action::Left
-        } else {
-            Action::Right
-        }
-    }
-
     fn step(&mut self, a: Action) -> Action {
         self.pos += a.delta();
         a
@@ -395,7 +408,7 @@ impl FollowPolicy<'_> {
     /// The next move, given the current observation.
     fn choose(&mut self, obs: &[f32]) -> Action {
         if let Some(t) = self.look(obs) {
-            return self.step(Self::toward(self.pos, t));
+            return self.step(toward(self.pos, t));
         }
         if !self.is_path(self.pos) {
             // walk to the nearest path cell seen (ties: a seeded random one)
@@ -421,7 +434,7 @@ impl FollowPolicy<'_> {
             }
             self.steer(&mut best);
             let goal = best[self.rng.random_range(0..best.len())];
-            return self.step(Self::toward(self.pos, goal));
+            return self.step(toward(self.pos, goal));
         }
         if self.visited.insert(self.pos) {
             self.trail.push(self.pos);
@@ -434,7 +447,7 @@ impl FollowPolicy<'_> {
         self.steer(&mut fresh);
         if !fresh.is_empty() {
             let c = fresh[self.rng.random_range(0..fresh.len())];
-            return self.step(Self::toward(self.pos, c));
+            return self.step(toward(self.pos, c));
         }
         // dead end: go back along the trail to the latest cell with unvisited path
         // next to it, one move at a time
@@ -457,7 +470,7 @@ impl FollowPolicy<'_> {
                     })
                     .min_by_key(|&(_, i)| i.abs_diff(gi))
                     .map(|(a, _)| a);
-                self.step(next.unwrap_or_else(|| Self::toward(self.pos, g)))
+                self.step(next.unwrap_or_else(|| toward(self.pos, g)))
             }
             None => {
                 let a = Action::from_index(self.rng.random_range(0..Action::COUNT));

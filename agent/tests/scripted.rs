@@ -146,3 +146,46 @@ fn guided_never_walks_away_from_the_target_and_beats_follow() {
         );
     }
 }
+
+#[test]
+fn planner_succeeds_within_its_plan_and_between_guided_and_follow() {
+    use agent::planner::{observation_posterior, plan, PathMap};
+    for (kind, set) in random_sets() {
+        let planner = run(&set, Scripted::Planner);
+        let mut within = 0;
+        for (ep, st) in planner.episodes.iter().zip(&set.starts) {
+            assert!(ep.success, "{kind}: planner fails from {:?}", ep.start);
+            assert!(ep.steps >= st.distance);
+            // run through the task's rules it sees the target no later than
+            // its plan counts (the plan ignores sightings while crossing)
+            let w = match &set.worlds[st.world].source {
+                WorldSource::Spec(s) => s.generate(),
+                _ => unreachable!("built-in sets are generated"),
+            };
+            let map = PathMap::from_world(&w, set.view).expect("a chain");
+            let layout = worldgen::Layout::from_world(&w).unwrap();
+            let actual = map.place_at(layout.targets[0]).expect("an allowed place");
+            let p0 = st.point();
+            let planned = plan(&map, p0, &observation_posterior(&map, p0).unwrap()).steps[actual];
+            assert!(
+                ep.steps <= planned,
+                "{kind}: {} steps, planned {planned}",
+                ep.steps
+            );
+            within += (ep.steps == planned) as u32;
+        }
+        // on most starts the walk is the plan's, step for step
+        assert!(within as usize > set.starts.len() / 2, "{kind}: {within}");
+        let steps = |e: &Evaluation| e.episodes.iter().map(|e| e.steps).sum::<u32>();
+        let (guided, follow) = (run(&set, Scripted::Guided), run(&set, Scripted::Follow));
+        let (g, p, f) = (steps(&guided), steps(&planner), steps(&follow));
+        assert!(g < p, "{kind}: guided {g}, planner {p}");
+        // on multi-corner worlds knowing the map beats following blind; on
+        // one-corner ones it need not: the sets' start rule puts the target
+        // beyond the corner, which the planner's posterior does not know, so
+        // it searches its own leg first
+        if kind == Kind::MultiCorner {
+            assert!(p < f, "{kind}: planner {p}, follow {f}");
+        }
+    }
+}

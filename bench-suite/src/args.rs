@@ -230,7 +230,7 @@ pub struct SweepArgs {
 /// The options of `run`.
 #[derive(Args, Debug)]
 pub struct RunArgs {
-    /// A preset name, a reference policy (random, oracle, follow, guided; see
+    /// A preset name, a reference policy (random, oracle, follow, guided, planner; see
     /// `bench-suite list`), a JSON config file, or a run folder's
     /// `config.json` (reruns that run: its agent, training worlds and test
     /// sets).
