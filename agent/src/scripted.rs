@@ -17,6 +17,15 @@
 //!   path follower takes when it guesses every direction right: set beside
 //!   `follow`'s, they show how much of the gap to the oracle is the direction
 //!   guess. Like the oracle it knows the world; no agent can be given that.
+//! * [`Scripted::Shortcut`]: `follow`, but at a dead end it walks straight
+//!   (across the background) to the last place where unvisited path
+//!   continued, instead of back along its trail. It knows only what `follow`
+//!   knows (its view and own track); set beside `follow` it shows what a
+//!   cheaper turn back is worth to a searcher without the map.
+//! * [`FrontierPolicy`] (`frontier`): knows what `follow` knows, and walks to
+//!   the nearest *frontier* cell (a seen path cell with a neighbour not yet
+//!   seen), straight across the background if need be: it turns back as soon
+//!   as it sees that the path ends, and crosses straight to the other side.
 //! * [`Scripted::Planner`]: the map reader of [`crate::planner`]: knows every
 //!   pixel of the world but the target's, and the generators' rule for where
 //!   the target may be, and walks the path in the order that minimises its
@@ -64,6 +73,12 @@ pub enum Scripted {
     /// The follower, told at each choice which way along the path the target
     /// lies ([`FollowPolicy::guided`]).
     Guided,
+    /// The follower, turning back straight across the background rather
+    /// than along its trail ([`FollowPolicy::shortcut`]).
+    Shortcut,
+    /// Walks to the nearest frontier of the path seen so far, by view and own
+    /// track ([`FrontierPolicy`]).
+    Frontier,
     /// Knows the map but not the target, and walks the path in the order
     /// that minimises its expected steps ([`crate::planner::PlannerPolicy`]).
     Planner,
@@ -71,16 +86,19 @@ pub enum Scripted {
 
 impl Scripted {
     /// Every scripted policy, in the order they are listed.
-    pub const ALL: [Scripted; 5] = [
+    pub const ALL: [Scripted; 7] = [
         Scripted::Random,
         Scripted::Oracle,
         Scripted::Follow,
         Scripted::Guided,
+        Scripted::Shortcut,
+        Scripted::Frontier,
         Scripted::Planner,
     ];
 
     /// The reference policies every generalization experiment scores beside
-    /// its agents (`guided` and `planner` are scored on their own, by name).
+    /// its agents (`guided`, `shortcut` and `planner` are scored on their own,
+    /// by name).
     pub const REFERENCES: [Scripted; 3] = [Scripted::Random, Scripted::Oracle, Scripted::Follow];
 
     /// Its name: `random`, `oracle` or `follow`.
@@ -90,6 +108,8 @@ impl Scripted {
             Scripted::Oracle => "oracle",
             Scripted::Follow => "follow",
             Scripted::Guided => "guided",
+            Scripted::Shortcut => "shortcut",
+            Scripted::Frontier => "frontier",
             Scripted::Planner => "planner",
         }
     }
@@ -107,6 +127,12 @@ impl Scripted {
             Scripted::Follow => "follows the path by view and own track, turns back at dead ends",
             Scripted::Guided => {
                 "follow, told at each choice which way along the path the target lies"
+            }
+            Scripted::Shortcut => {
+                "follow, but turns back straight across the background, not along its trail"
+            }
+            Scripted::Frontier => {
+                "walks to the nearest seen path cell with unseen neighbours, by view and own track"
             }
             Scripted::Planner => {
                 "knows the map but not the target; walks the path in the order of least expected steps"
@@ -178,6 +204,8 @@ impl ScriptedFactory {
                 &self.distances[world_index],
                 start,
             )),
+            Scripted::Shortcut => Box::new(FollowPolicy::shortcut(self.view, rng)),
+            Scripted::Frontier => Box::new(FrontierPolicy::new(self.view, rng)),
             Scripted::Planner => match &self.maps[world_index] {
                 Some(map) => Box::new(PlannerPolicy::new(map, start, self.view)),
                 None => Box::new(FollowPolicy::new(self.view, rng)),
@@ -318,6 +346,11 @@ pub struct FollowPolicy<'a> {
     trail: Vec<IVec2>,
     /// For [`FollowPolicy::guided`]: which way the target lies.
     guide: Option<Guide<'a>>,
+    /// For [`FollowPolicy::shortcut`]: turn back straight, not along the trail.
+    shortcut: bool,
+    /// The trail cell it is walking straight back to, when turning back
+    /// with `shortcut`.
+    heading: Option<IVec2>,
 }
 
 impl<'a> FollowPolicy<'a> {
@@ -331,6 +364,20 @@ impl<'a> FollowPolicy<'a> {
             visited: Default::default(),
             trail: Vec::new(),
             guide: None,
+            shortcut: false,
+            heading: None,
+        }
+    }
+
+    /// The follower of [`FollowPolicy::new`], but at a dead end it walks
+    /// straight (the shortest walk, across the background) to the latest
+    /// cell of its trail with unvisited path next to it, instead of back
+    /// along the trail; it knows that cell's place from its own track. On the
+    /// way it goes for the target if it sees it, and nothing else.
+    pub fn shortcut(view: u32, rng: ChaCha8Rng) -> FollowPolicy<'a> {
+        FollowPolicy {
+            shortcut: true,
+            ..FollowPolicy::new(view, rng)
         }
     }
 
@@ -402,6 +449,7 @@ impl FollowPolicy<'_> {
         self.seen.clear();
         self.visited.clear();
         self.trail.clear();
+        self.heading = None;
         self.look(obs);
     }
 
@@ -409,6 +457,12 @@ impl FollowPolicy<'_> {
     fn choose(&mut self, obs: &[f32]) -> Action {
         if let Some(t) = self.look(obs) {
             return self.step(toward(self.pos, t));
+        }
+        if let Some(g) = self.heading {
+            if g != self.pos {
+                return self.step(toward(self.pos, g));
+            }
+            self.heading = None;
         }
         if !self.is_path(self.pos) {
             // walk to the nearest path cell seen (ties: a seeded random one)
@@ -458,6 +512,10 @@ impl FollowPolicy<'_> {
         };
         let goal = self.trail.iter().rev().copied().find(|&c| has_fresh(c));
         match goal {
+            Some(g) if self.shortcut => {
+                self.heading = Some(g);
+                self.step(toward(self.pos, g))
+            }
             Some(g) => {
                 // step to the neighbouring visited path cell closest (along the
                 // trail order) to the goal
@@ -483,6 +541,131 @@ impl FollowPolicy<'_> {
 impl Policy for FollowPolicy<'_> {
     fn begin_episode(&mut self, obs: &[f32]) -> Result<Action, Error> {
         self.reset(obs);
+        Ok(self.choose(obs))
+    }
+    fn step(&mut self, _reward: f32, obs: &[f32]) -> Result<Action, Error> {
+        Ok(self.choose(obs))
+    }
+}
+
+/// Explores the path by its frontier, knowing only what `follow` knows (its
+/// view and own track): at each step it walks (the shortest walk, across the
+/// background if need be) towards the nearest *frontier* cell, a path cell
+/// seen with a neighbour not yet seen, and straight to the target once it is
+/// in view. Walking along the path the frontier is at the view's edge ahead;
+/// when the path's end comes into view there is none left on that side, so
+/// it turns back at once and crosses straight to the frontier on the other
+/// side, instead of walking to the end and back along its trail as `follow`
+/// does. Ties between equally near frontier cells are drawn from its stream
+/// (the cells in row order).
+#[derive(Clone, Debug)]
+pub struct FrontierPolicy {
+    rng: ChaCha8Rng,
+    view: usize,
+    /// Own position relative to the start.
+    pos: IVec2,
+    /// Cells seen so far, relative to the start: true for path (or target).
+    seen: HashMap<IVec2, bool>,
+    /// Seen path cells with a neighbour not yet seen, in row order.
+    frontier: std::collections::BTreeSet<(i32, i32)>,
+    /// The frontier cell it is walking to.
+    goal: Option<IVec2>,
+}
+
+impl FrontierPolicy {
+    /// A frontier explorer for a `view` x `view` observation, drawing its
+    /// ties from `rng`.
+    pub fn new(view: u32, rng: ChaCha8Rng) -> FrontierPolicy {
+        FrontierPolicy {
+            rng,
+            view: view as usize,
+            pos: IVec2::ZERO,
+            seen: HashMap::new(),
+            frontier: Default::default(),
+            goal: None,
+        }
+    }
+
+    /// Records the view; returns the nearest target cell in it.
+    fn look(&mut self, obs: &[f32]) -> Option<IVec2> {
+        let r = (self.view / 2) as i32;
+        let mut target: Option<IVec2> = None;
+        let mut fresh = Vec::new();
+        for row in 0..self.view {
+            for col in 0..self.view {
+                let v = obs[row * self.view + col];
+                let cell = self.pos + IVec2::new(col as i32 - r, row as i32 - r);
+                if self.seen.insert(cell, v > 0.25).is_none() {
+                    fresh.push(cell);
+                }
+                if v > 0.75
+                    && target.is_none_or(|t| {
+                        worldgen::geom::manhattan(t, self.pos)
+                            > worldgen::geom::manhattan(cell, self.pos)
+                    })
+                {
+                    target = Some(cell);
+                }
+            }
+        }
+        // only the new cells and their neighbours can change frontier status
+        for c in fresh {
+            for q in std::iter::once(c).chain(worldgen::geom::DIRS.iter().map(|&d| c + d)) {
+                let open = self.seen.get(&q).copied().unwrap_or(false)
+                    && worldgen::geom::DIRS
+                        .iter()
+                        .any(|&d| !self.seen.contains_key(&(q + d)));
+                if open {
+                    self.frontier.insert((q.y, q.x));
+                } else {
+                    self.frontier.remove(&(q.y, q.x));
+                }
+            }
+        }
+        target
+    }
+
+    fn choose(&mut self, obs: &[f32]) -> Action {
+        let a = match self.look(obs) {
+            Some(t) => toward(self.pos, t),
+            None => {
+                // keep the goal while it is still frontier; else the nearest
+                let keep = self
+                    .goal
+                    .filter(|g| *g != self.pos && self.frontier.contains(&(g.y, g.x)));
+                let goal = keep.or_else(|| {
+                    let d = |&(y, x): &(i32, i32)| {
+                        worldgen::geom::manhattan(IVec2::new(x, y), self.pos)
+                    };
+                    let best = self.frontier.iter().map(d).min()?;
+                    let near: Vec<(i32, i32)> = self
+                        .frontier
+                        .iter()
+                        .copied()
+                        .filter(|c| d(c) == best)
+                        .collect();
+                    let (y, x) = near[self.rng.random_range(0..near.len())];
+                    Some(IVec2::new(x, y))
+                });
+                self.goal = goal;
+                match goal {
+                    Some(g) if g != self.pos => toward(self.pos, g),
+                    // on the frontier cell itself, or no frontier: a random move
+                    _ => Action::from_index(self.rng.random_range(0..Action::COUNT)),
+                }
+            }
+        };
+        self.pos += a.delta();
+        a
+    }
+}
+
+impl Policy for FrontierPolicy {
+    fn begin_episode(&mut self, obs: &[f32]) -> Result<Action, Error> {
+        self.pos = IVec2::ZERO;
+        self.seen.clear();
+        self.frontier.clear();
+        self.goal = None;
         Ok(self.choose(obs))
     }
     fn step(&mut self, _reward: f32, obs: &[f32]) -> Result<Action, Error> {

@@ -189,3 +189,72 @@ fn planner_succeeds_within_its_plan_and_between_guided_and_follow() {
         }
     }
 }
+
+#[test]
+fn cheaper_turning_back_beats_follow_without_the_map() {
+    // shortcut (straight back across the background) and frontier (also
+    // turning as soon as the path's end is in view) know only what follow
+    // knows; both solve every start, and each saves steps on the one before
+    for (kind, set) in random_sets() {
+        let steps = |e: &Evaluation| e.episodes.iter().map(|e| e.steps).sum::<u32>();
+        let follow = run(&set, Scripted::Follow);
+        let shortcut = run(&set, Scripted::Shortcut);
+        let frontier = run(&set, Scripted::Frontier);
+        for e in [&shortcut, &frontier] {
+            for (ep, st) in e.episodes.iter().zip(&set.starts) {
+                assert!(ep.success, "{kind}: fails from {:?}", ep.start);
+                assert!(ep.steps >= st.distance);
+            }
+        }
+        let (f, s, fr) = (steps(&follow), steps(&shortcut), steps(&frontier));
+        assert!(s <= f, "{kind}: shortcut {s}, follow {f}");
+        assert!(fr < s, "{kind}: frontier {fr}, shortcut {s}");
+    }
+}
+
+#[test]
+fn frontier_turns_back_when_the_paths_end_is_in_view() {
+    // a straight path from (5, 10) to (40, 10) with the target at its left
+    // end; started at (20, 10) and sent right first (its tie draw), the
+    // frontier explorer turns once it sees that the path ends (the
+    // background at x = 41 in view), at x = 38, where follow walks on to
+    // x = 40
+    use agent::scripted::FrontierPolicy;
+    use agent::Policy;
+    use glam::IVec2;
+    use worldgen::task::{Env, EnvConfig};
+    use worldgen::Cell;
+    let mut w = World::blank(50, 20).unwrap();
+    for x in 5..=40 {
+        w.set(IVec2::new(x, 10), Cell::Path);
+    }
+    w.set(IVec2::new(5, 10), Cell::Target);
+    let cfg = EnvConfig::default();
+    let mut far = 0;
+    for seed in 0..8 {
+        let mut env = Env::new(&w, cfg).unwrap();
+        let mut obs = env.reset(IVec2::new(20, 10)).unwrap().to_vec();
+        let mut p = FrontierPolicy::new(7, agent::rng::stream(seed, 0));
+        let mut a = p.begin_episode(&obs).unwrap();
+        let (mut x, mut steps) = (20, 0);
+        loop {
+            let s = env.step(a);
+            steps += 1;
+            x += a.delta().x;
+            far = far.max(x);
+            if s.done() {
+                assert!(s.reward > 0.0, "seed {seed}: ended without the target");
+                break;
+            }
+            obs = env.observation().to_vec();
+            a = p.step(s.reward, &obs).unwrap();
+        }
+        // left first: 15 moves onto the target at x = 5; right first: 18 out
+        // to x = 38, then 33 back onto it
+        assert!(
+            steps == 15 || steps == 18 + 33,
+            "seed {seed}: {steps} steps"
+        );
+    }
+    assert_eq!(far, 38, "some seed went right first and turned at x = 38");
+}

@@ -230,10 +230,10 @@ pub struct SweepArgs {
 /// The options of `run`.
 #[derive(Args, Debug)]
 pub struct RunArgs {
-    /// A preset name, a reference policy (random, oracle, follow, guided, planner; see
-    /// `bench-suite list`), a JSON config file, or a run folder's
-    /// `config.json` (reruns that run: its agent, training worlds and test
-    /// sets).
+    /// A preset name, a reference policy (random, oracle, follow, guided,
+    /// shortcut, frontier, planner; see `bench-suite list`), a JSON config
+    /// file, or a run folder's `config.json` (reruns that run: its agent,
+    /// training worlds and test sets).
     #[arg(long, default_value = "best", value_name = "NAME|FILE.json")]
     pub agent: String,
     /// Training world: static, one-corner, rotated, rotated-any-angle,

@@ -24,7 +24,11 @@
 //! to the oracle's mean steps, the mean of the posterior expectations, and the
 //! mean over the cheapest 90% of the episodes (what a policy allowed to fail
 //! on 10% of the starts could gain by choosing the failures after the fact:
-//! optimistic). With `OUT.csv` it writes one line per start.
+//! optimistic). On the starts whose observation posterior has possible
+//! places on both sides of the start's nearest chain cell it prints how often
+//! each plan's first way along the path is towards the actual target (the
+//! learned agent's first way is right on about half of such starts). With
+//! `OUT.csv` it writes one line per start.
 use agent::planner::{normalised, observation_posterior, plan, PathMap};
 use glam::IVec2;
 use std::fmt::Write as _;
@@ -106,6 +110,10 @@ fn main() {
         String::from("world,x,y,oracle,observation,observation_expected,set,set_expected\n");
     let (mut oracle, mut obs_steps, mut set_steps) = (Vec::new(), Vec::new(), Vec::new());
     let (mut obs_exp, mut set_exp) = (0.0, 0.0);
+    // starts whose observation posterior has weight on both sides of the
+    // start's nearest chain cell, and how often each plan's first way along
+    // the chain is towards the actual target
+    let (mut open, mut obs_right, mut set_right) = (0u32, 0u32, 0u32);
     for (wi, world) in worlds.iter().enumerate() {
         let (map, pools) = map_and_pools(world, set.view);
         let actual = actual_place(world, &map);
@@ -124,6 +132,17 @@ fn main() {
             set_steps.push(b.steps[actual]);
             obs_exp += a.expected;
             set_exp += b.expected;
+            let e = a.walk[0];
+            let centre = |k: usize| map.places()[k] + 1;
+            let side = |k: usize| centre(k) > e;
+            let both = (0..po.len()).any(|k| po[k] > 0.0 && centre(k) < e)
+                && (0..po.len()).any(|k| po[k] > 0.0 && centre(k) > e);
+            if both {
+                open += 1;
+                let first = |walk: &[usize]| walk.get(1).is_some_and(|&x| x > e);
+                obs_right += (first(&a.walk) == side(actual)) as u32;
+                set_right += (first(&b.walk) == side(actual)) as u32;
+            }
             let _ = writeln!(
                 csv,
                 "{wi},{},{},{},{},{:.3},{},{:.3}",
@@ -159,6 +178,11 @@ fn main() {
             trimmed(steps) / o
         );
     }
+    println!(
+        "first way along the path towards the target, on the {open} starts with possible places on both sides: observation plan {:.3}, set plan {:.3}",
+        obs_right as f64 / open as f64,
+        set_right as f64 / open as f64
+    );
     if let Some(path) = out {
         let tmp = format!("{path}.tmp");
         std::fs::write(&tmp, csv).expect("write the csv");

@@ -33,7 +33,8 @@ def evaluate(
     ``seen_map`` and rules;
     with ``batched=True`` it gets a batch of the still-running starts and returns
     one action per row), the name of a reference policy (``"random"``,
-    ``"oracle"``, ``"follow"``, ``"guided"``, ``"planner"``), or one of those per seed (for example one
+    ``"oracle"``, ``"follow"``, ``"guided"``, ``"shortcut"``,
+    ``"frontier"``, ``"planner"``), or one of those per seed (for example one
     trained agent per training seed). A callable may have a ``reset(info)``
     method, called at the start of each episode with ``start``, ``world``,
     ``position``, ``distance`` and ``world_seed`` (with ``batched=True``: once,

@@ -54,6 +54,7 @@ def same_summary(got: Dict[str, Any], want: Dict[str, Any], what: Any) -> None:
     ("oracle", range(2), "multi-corner"),
     ("guided", range(3), "multi-corner"),
     ("planner", range(2), "one-corner"),
+    ("frontier", range(3), "multi-corner"),
     ("random", range(8), "rotated"),
 ])
 def test_reference_policies_score_as_bench_suite_run(agent: str, seeds: range, extra: str, bins: Dict[str, Path],
