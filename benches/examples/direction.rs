@@ -10,7 +10,9 @@
 //! [`SLACK`] moves). A start is *forced* when the follower went the right way
 //! on every seed (its view leaves one way open: it stands at a path end, say).
 //! From the means it prints the share of right guesses a follower would need on
-//! the other starts for its mean steps to reach 2x the oracle's.
+//! the other starts for its mean steps to reach 2x the oracle's, and splits
+//! the episodes of `frontier` (the same view and own track, cheaper turning
+//! back) the same way on those starts.
 //!
 //! With a folder of checkpoints (`bench-suite run --checkpoints`) and an
 //! exploration probability as third and fourth arguments, it also scores each
@@ -229,6 +231,35 @@ fn main() {
     );
     println!("right guesses needed on the open starts for 2x the oracle's steps: {need:.3}");
     turnaround(&set, &worlds, o);
+    // the frontier explorer (same view and own track as follow): its right
+    // guesses and what its wrong ones cost, on the same open starts
+    let (mut fr_steps, mut fr_right, mut fr_wrong, mut fr_right_n) = (0.0, 0.0, 0.0, 0usize);
+    for seed in 0..seeds {
+        let f = eval
+            .run_scripted(Scripted::Frontier, seed)
+            .expect("frontier");
+        for (i, ep) in f.episodes.iter().enumerate() {
+            assert!(ep.success, "frontier solves every start");
+            fr_steps += ep.steps as f64;
+            if !wrong[i].is_empty() {
+                if walked_away(ep, &worlds, &dist) {
+                    fr_wrong += ep.steps as f64;
+                } else {
+                    fr_right += ep.steps as f64;
+                    fr_right_n += 1;
+                }
+            }
+        }
+    }
+    let fr_wrong_n = open.len() * seeds as usize - fr_right_n;
+    println!(
+        "frontier steps        {:.1} ({:.2}x oracle); on the open starts right way first {:.3}, right-way episodes {:.1} steps, wrong-way {:.1}",
+        fr_steps / (n as f64 * seeds as f64),
+        fr_steps / (n as f64 * seeds as f64) / o,
+        fr_right_n as f64 / (open.len() * seeds as usize) as f64,
+        fr_right / fr_right_n as f64,
+        fr_wrong / fr_wrong_n as f64
+    );
     let Some(ckpts) = std::env::args().nth(3) else {
         return;
     };
