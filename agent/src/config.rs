@@ -46,6 +46,17 @@ pub struct Config {
     /// reckoning; a move never fails, since leaving the map ends the episode), so
     /// it needs no knowledge of the world. Default off.
     pub visit_trace: bool,
+    /// Odometry (our addition, not in the report): two inputs after the
+    /// history features and the visit trace, the agent's displacement from
+    /// its start, `x / 32` and `y / 32` (x right, y down, in cells, so about
+    /// -2..2 on a 70 x 70 map). The agent counts it from its own moves (dead
+    /// reckoning, as a drone's odometry does), never from the world. It
+    /// gives a recurrent core the way back to its start without having to
+    /// integrate its moves itself. For the actor-critic learner only
+    /// ([`Config::actor_critic`]; the DQN's replay stores histories as a few
+    /// codes). Default off, and left out of the JSON written when off.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub odometry: bool,
     /// A seen map (our addition for aliasing, not in the report): an
     /// egocentric map of what the agent has seen in this episode, `size x size`
     /// cells per channel around it, after the history features and the visit
@@ -102,6 +113,7 @@ impl Default for Config {
             history: History::Average(4),
             history_storage: HistoryStorage::True,
             visit_trace: false,
+            odometry: false,
             seen_map: None,
             actor_critic: None,
             world_order: WorldOrder::Uniform,
@@ -825,6 +837,10 @@ pub const MAX_BATCH: usize = 65_536;
 pub const MAX_CAPACITY: usize = 10_000_000;
 /// The longest action history (`history: last:N` or `average:N`, actions).
 pub const MAX_HISTORY: usize = 1024;
+/// Inputs of [`Config::odometry`]: the displacement from the start, x and y.
+pub const ODOMETRY_LEN: usize = 2;
+/// Cells per unit of the [`Config::odometry`] inputs.
+pub const ODOMETRY_SCALE: f32 = 32.0;
 /// The most training episodes of one run.
 pub const MAX_EPISODES: u32 = 10_000_000;
 /// The widest view (cells per side).
@@ -865,6 +881,7 @@ impl Config {
             } else {
                 0
             }
+            + if self.odometry { ODOMETRY_LEN } else { 0 }
     }
 
     /// Length of the seen-map part of the network input (0 without
@@ -874,7 +891,7 @@ impl Config {
     }
 
     /// Number of network inputs: view pixels, then history features, then the
-    /// visit trace (if on), then the seen map (if on).
+    /// visit trace (if on), then the odometry (if on), then the seen map (if on).
     pub fn input_len(&self) -> usize {
         self.observation_len() + self.memory_len() + self.seen_map_len()
     }
@@ -938,6 +955,9 @@ impl Config {
             if r.burn_in + r.train_len > 10_000 {
                 return err("network.recurrent: burn_in + train_len must be at most 10000");
             }
+        }
+        if self.odometry && self.actor_critic.is_none() {
+            return err("odometry needs the actor-critic learner (set actor_critic): the DQN's replay stores histories as a few codes");
         }
         if self.network.recurrent.is_some() && !self.network.conv.is_empty() {
             return err("network.conv and network.recurrent cannot be combined: the GRU takes the view directly");

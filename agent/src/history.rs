@@ -3,7 +3,7 @@
 //! trace ([`crate::Config::visit_trace`]) and the seen map
 //! ([`crate::Config::seen_map`], which also remembers the views it is shown).
 
-use crate::config::{Config, History};
+use crate::config::{Config, History, ODOMETRY_LEN, ODOMETRY_SCALE};
 use crate::seen::SeenMap;
 use worldgen::task::Action;
 
@@ -100,6 +100,8 @@ pub struct ActionHistory {
     counts: [u32; Action::COUNT],
     taken: u32,
     trace: Option<Trace>,
+    /// With [`Config::odometry`]: the displacement from the start, in cells.
+    odometry: Option<(i32, i32)>,
     seen: Option<SeenMap>,
 }
 
@@ -112,6 +114,7 @@ impl ActionHistory {
             counts: [0; Action::COUNT],
             taken: 0,
             trace: None,
+            odometry: None,
             seen: None,
         }
     }
@@ -126,10 +129,13 @@ impl ActionHistory {
             let view = config.env.view as usize;
             h.trace = Some(Trace::new(view));
         }
+        if config.odometry {
+            h.odometry = Some((0, 0));
+        }
         if let Some(m) = &config.seen_map {
             h.seen = Some(SeenMap::new(m, config.env.view));
         }
-        if h.trace.is_some() || h.seen.is_some() {
+        if h.trace.is_some() || h.odometry.is_some() || h.seen.is_some() {
             h.features
                 .resize(config.memory_len() + config.seen_map_len(), 0.0);
             h.reset();
@@ -153,6 +159,11 @@ impl ActionHistory {
             t.reset();
             k += t.view * t.view;
             t.write(&mut self.features[n..k]);
+        }
+        if let Some(o) = &mut self.odometry {
+            *o = (0, 0);
+            write_odometry(*o, &mut self.features[k..k + ODOMETRY_LEN]);
+            k += ODOMETRY_LEN;
         }
         if let Some(s) = &mut self.seen {
             s.reset();
@@ -218,6 +229,12 @@ impl ActionHistory {
             k += t.view * t.view;
             t.write(&mut self.features[n..k]);
         }
+        if let Some(o) = &mut self.odometry {
+            let d = action.delta();
+            *o = (o.0 + d.x, o.1 + d.y);
+            write_odometry(*o, &mut self.features[k..k + ODOMETRY_LEN]);
+            k += ODOMETRY_LEN;
+        }
         if let Some(s) = &mut self.seen {
             s.step(action);
             s.write(&mut self.features[k..]);
@@ -225,10 +242,16 @@ impl ActionHistory {
     }
 
     /// The current features (`Config::memory_len() + Config::seen_map_len()`
-    /// values: history, then trace, then seen map).
+    /// values: history, then trace, then odometry, then seen map).
     pub fn features(&self) -> &[f32] {
         &self.features
     }
+}
+
+/// The odometry inputs of a displacement `(x, y)` in cells.
+fn write_odometry((x, y): (i32, i32), out: &mut [f32]) {
+    out[0] = x as f32 / ODOMETRY_SCALE;
+    out[1] = y as f32 / ODOMETRY_SCALE;
 }
 
 #[cfg(test)]
@@ -444,6 +467,58 @@ mod tests {
             picture(&h, 5),
             [".....", ".....", "#####", "..#..", "....."]
         );
+    }
+
+    #[test]
+    fn odometry_is_the_displacement_from_the_start_after_the_trace() {
+        let config = Config {
+            history: History::Last(1),
+            visit_trace: true,
+            odometry: true,
+            actor_critic: Some(Default::default()),
+            env: worldgen::task::EnvConfig {
+                view: 3,
+                ..Default::default()
+            },
+            ..Config::default()
+        };
+        assert_eq!(config.memory_len(), 4 + 9 + ODOMETRY_LEN);
+        let mut h = ActionHistory::for_config(&config);
+        h.reset();
+        let odo = |h: &ActionHistory| h.features()[13..15].to_vec();
+        assert_eq!(odo(&h), [0.0, 0.0]);
+        for a in [Right, Right, Down, Right, Up, Up, Up] {
+            h.push(a);
+        }
+        // 3 right, 2 up
+        assert_eq!(odo(&h), [3.0 / ODOMETRY_SCALE, -2.0 / ODOMETRY_SCALE]);
+        // the last action's one-hot and the trace are where they were
+        assert_eq!(h.features()[..4], [1.0, 0.0, 0.0, 0.0]);
+        assert_eq!(h.features()[4 + 4], 1.0, "the trace marks the agent's cell");
+        h.reset();
+        assert_eq!(odo(&h), [0.0, 0.0]);
+        assert_eq!(h.features().len(), config.memory_len());
+    }
+
+    #[test]
+    fn odometry_needs_the_actor_critic_learner() {
+        let dqn = Config {
+            odometry: true,
+            ..Config::default()
+        };
+        let e = dqn.validate().unwrap_err().to_string();
+        assert!(e.contains("odometry needs the actor-critic learner"), "{e}");
+        let a2c = Config {
+            odometry: true,
+            ..crate::preset("a2c-gru").unwrap()
+        };
+        a2c.validate().unwrap();
+        // off, it is left out of the JSON written, so configs are unchanged
+        let off = serde_json::to_string(&Config::default()).unwrap();
+        assert!(!off.contains("odometry"));
+        let on = serde_json::to_string(&a2c).unwrap();
+        let back: Config = serde_json::from_str(&on).unwrap();
+        assert!(back.odometry);
     }
 
     #[test]

@@ -109,6 +109,41 @@ fn actor_critic_checkpoints_round_trip_and_evaluate() {
     assert!(back.network.check(&config).is_ok());
 }
 
+/// With `odometry` the network takes two inputs more, the run trains and
+/// evaluates, and its checkpoint refuses a config without odometry (whose
+/// input is two shorter): the inputs are part of what a network is.
+#[test]
+fn odometry_adds_two_inputs_and_trains() {
+    let worlds = [WorldSpec::static_world().generate()];
+    let mut config = small();
+    config.env.view = 7;
+    let plain = train(&config, &worlds, 3, None, |_| {}).unwrap();
+    config.odometry = true;
+    config.validate().unwrap();
+    let r = train(&config, &worlds, 3, None, |_| {}).unwrap();
+    assert_eq!(
+        r.checkpoint.network.sizes()[0],
+        plain.checkpoint.network.sizes()[0] + 2
+    );
+    assert_ne!(
+        r.episodes, plain.episodes,
+        "the inputs change what it learns"
+    );
+    let ev = evaluate(
+        &r.checkpoint.network,
+        &config,
+        &TestSet::standard(),
+        &worlds,
+        0.1,
+        3,
+    )
+    .unwrap();
+    assert_eq!(ev.episodes.len(), TestSet::standard().starts.len());
+    let mut without = config.clone();
+    without.odometry = false;
+    assert!(r.checkpoint.network.check(&without).is_err());
+}
+
 /// PPO with one epoch of one minibatch and no advantage normalisation takes
 /// A2C's steps: the ratio is exactly 1 on the one pass, so the clip never
 /// acts and the policy gradient is `-A grad log pi`. The weights are the same
