@@ -81,6 +81,19 @@ fn training_is_reproducible_and_depends_on_the_seed() {
     assert_eq!(a.checkpoint.network.sizes(), [9, 4, 5]);
 }
 
+/// Evaluates `network` on the standard set (epsilon 0.1, evaluation seed
+/// `seed`) and checks that every start was played.
+fn scores_every_standard_start(
+    network: &agent::Network,
+    config: &agent::Config,
+    worlds: &[World],
+    seed: u64,
+) {
+    let set = TestSet::standard();
+    let ev = evaluate(network, config, &set, worlds, 0.1, seed).unwrap();
+    assert_eq!(ev.episodes.len(), set.starts.len());
+}
+
 /// A checkpoint of an actor-critic run holds the 5-output network, loads
 /// back, and evaluates on a test set; a config without `actor_critic`
 /// refuses it.
@@ -93,16 +106,7 @@ fn actor_critic_checkpoints_round_trip_and_evaluate() {
     let bytes = r.checkpoint.to_bytes();
     let back = Checkpoint::from_bytes(&bytes).unwrap();
     assert_eq!(back, r.checkpoint);
-    let ev = evaluate(
-        &back.network,
-        &config,
-        &TestSet::standard(),
-        &worlds,
-        0.1,
-        2,
-    )
-    .unwrap();
-    assert_eq!(ev.episodes.len(), TestSet::standard().starts.len());
+    scores_every_standard_start(&back.network, &config, &worlds, 2);
     let mut other = config.clone();
     other.actor_critic = None;
     assert!(back.network.check(&other).is_err());
@@ -129,16 +133,7 @@ fn odometry_adds_two_inputs_and_trains() {
         r.episodes, plain.episodes,
         "the inputs change what it learns"
     );
-    let ev = evaluate(
-        &r.checkpoint.network,
-        &config,
-        &TestSet::standard(),
-        &worlds,
-        0.1,
-        3,
-    )
-    .unwrap();
-    assert_eq!(ev.episodes.len(), TestSet::standard().starts.len());
+    scores_every_standard_start(&r.checkpoint.network, &config, &worlds, 3);
     let mut without = config.clone();
     without.odometry = false;
     assert!(r.checkpoint.network.check(&without).is_err());
