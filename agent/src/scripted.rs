@@ -97,11 +97,12 @@ impl Scripted {
     ];
 
     /// The reference policies every generalization experiment scores beside
-    /// its agents (`guided`, `shortcut` and `planner` are scored on their own,
-    /// by name).
+    /// its agents (`guided`, `shortcut`, `frontier` and `planner` are scored
+    /// on their own, by name).
     pub const REFERENCES: [Scripted; 3] = [Scripted::Random, Scripted::Oracle, Scripted::Follow];
 
-    /// Its name: `random`, `oracle` or `follow`.
+    /// Its name, as `bench-suite run --agent` takes it: `random`, `oracle`,
+    /// `follow`, `guided`, `shortcut`, `frontier` or `planner`.
     pub fn name(self) -> &'static str {
         match self {
             Scripted::Random => "random",
