@@ -626,6 +626,13 @@ impl FrontierPolicy {
         target
     }
 
+    /// Tells it that `taken` was executed instead of the `chosen` action it
+    /// returned last (an exploring wrapper's random move), so that its own
+    /// track stays true.
+    pub fn took(&mut self, chosen: Action, taken: Action) {
+        self.pos += taken.delta() - chosen.delta();
+    }
+
     fn choose(&mut self, obs: &[f32]) -> Action {
         let a = match self.look(obs) {
             Some(t) => toward(self.pos, t),

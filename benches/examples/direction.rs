@@ -18,11 +18,14 @@
 //! exploration probability as third and fourth arguments, it also scores each
 //! seed's last checkpoint on the set (evaluation seed = the run seed, as `run`
 //! scores) and splits its successful episodes the same way, on the open starts.
-use agent::scripted::{path_distances_to_target, Scripted};
-use agent::{Checkpoint, Config, EvalEpisode, Evaluator};
+use agent::scripted::{path_distances_to_target, FrontierPolicy, Scripted};
+use agent::{Checkpoint, Config, EvalEpisode, Evaluator, Policy, PolicyStart};
 use pathsearch_stats::{SetScore, SetSummary};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
 use std::path::Path;
+use worldgen::task::Action;
 use worldgen::{TestSet, World};
 
 /// How far a wrong-way walk must go (moves along the path, past the start's
@@ -153,6 +156,37 @@ fn turnaround(set: &TestSet, worlds: &[World], oracle: f64) {
     );
 }
 
+/// A policy that takes a uniformly random move with probability `epsilon`
+/// (drawn from `rng`, one draw a step) instead of the frontier explorer's.
+struct Exploring {
+    inner: FrontierPolicy,
+    rng: ChaCha8Rng,
+    epsilon: f32,
+}
+
+impl Exploring {
+    fn maybe(&mut self, chosen: Action) -> Action {
+        if self.rng.random::<f32>() < self.epsilon {
+            let taken = Action::from_index(self.rng.random_range(0..Action::COUNT));
+            self.inner.took(chosen, taken);
+            taken
+        } else {
+            chosen
+        }
+    }
+}
+
+impl Policy for Exploring {
+    fn begin_episode(&mut self, obs: &[f32]) -> Result<Action, agent::Error> {
+        let a = self.inner.begin_episode(obs)?;
+        Ok(self.maybe(a))
+    }
+    fn step(&mut self, reward: f32, obs: &[f32]) -> Result<Action, agent::Error> {
+        let a = self.inner.step(reward, obs)?;
+        Ok(self.maybe(a))
+    }
+}
+
 fn main() {
     let name = std::env::args()
         .nth(1)
@@ -259,6 +293,35 @@ fn main() {
         fr_right_n as f64 / (open.len() * seeds as usize) as f64,
         fr_right / fr_right_n as f64,
         fr_wrong / fr_wrong_n as f64
+    );
+    // the same explorer under the protocol's exploration: a uniformly random
+    // move with probability 0.1 instead of its own (it is told which move was
+    // taken, so its track stays true)
+    let (mut ok, mut ok_steps, mut total) = (0usize, 0.0, 0usize);
+    for seed in 0..seeds {
+        let e = eval
+            .run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
+                let i = p.index as u64;
+                Box::new(Exploring {
+                    inner: FrontierPolicy::new(set.view, p.rng),
+                    rng: agent::rng::stream(seed, (1 << 40) + i),
+                    epsilon: 0.1,
+                })
+            })
+            .expect("frontier with epsilon");
+        for ep in &e.episodes {
+            total += 1;
+            if ep.success {
+                ok += 1;
+                ok_steps += ep.steps as f64;
+            }
+        }
+    }
+    println!(
+        "frontier with epsilon 0.1: success {:.3}, steps (successful) {:.1} ({:.2}x oracle)",
+        ok as f64 / total as f64,
+        ok_steps / ok as f64,
+        ok_steps / ok as f64 / o
     );
     let Some(ckpts) = std::env::args().nth(3) else {
         return;
