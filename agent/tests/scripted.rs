@@ -6,15 +6,19 @@ use agent::{Config, Evaluation, Evaluator};
 use worldgen::testset::{GeneratedSize, WorldSource};
 use worldgen::{Kind, TestSet, World, WorldParams};
 
-fn run(set: &TestSet, kind: Scripted) -> Evaluation {
-    let worlds: Vec<World> = set
-        .worlds
+/// The worlds of a built-in set, made from their specs.
+fn worlds_of(set: &TestSet) -> Vec<World> {
+    set.worlds
         .iter()
         .map(|w| match &w.source {
             WorldSource::Spec(s) => s.generate(),
             _ => unreachable!("built-in sets are generated"),
         })
-        .collect();
+        .collect()
+}
+
+fn run(set: &TestSet, kind: Scripted) -> Evaluation {
+    let worlds = worlds_of(set);
     Evaluator::new(set, &worlds, &Config::default())
         .unwrap()
         .run_scripted(kind, 1)
@@ -116,15 +120,13 @@ fn guided_never_walks_away_from_the_target_and_beats_follow() {
     for (kind, set) in random_sets() {
         let guided = run(&set, Scripted::Guided);
         let follow = run(&set, Scripted::Follow);
+        let worlds = worlds_of(&set);
         let mut turned = 0;
         for (ep, st) in guided.episodes.iter().zip(&set.starts) {
             assert!(ep.success, "{kind}: guided fails from {:?}", ep.start);
             assert!(ep.steps >= st.distance);
-            let w = match &set.worlds[st.world].source {
-                WorldSource::Spec(s) => s.generate(),
-                _ => unreachable!("built-in sets are generated"),
-            };
-            let d = path_distances_to_target(&w);
+            let w = &worlds[st.world];
+            let d = path_distances_to_target(w);
             let along: Vec<u32> = ep
                 .path
                 .iter()
@@ -152,18 +154,16 @@ fn planner_succeeds_within_its_plan_and_between_guided_and_follow() {
     use agent::planner::{observation_posterior, plan, PathMap};
     for (kind, set) in random_sets() {
         let planner = run(&set, Scripted::Planner);
+        let worlds = worlds_of(&set);
         let mut within = 0;
         for (ep, st) in planner.episodes.iter().zip(&set.starts) {
             assert!(ep.success, "{kind}: planner fails from {:?}", ep.start);
             assert!(ep.steps >= st.distance);
             // run through the task's rules it sees the target no later than
             // its plan counts (the plan ignores sightings while crossing)
-            let w = match &set.worlds[st.world].source {
-                WorldSource::Spec(s) => s.generate(),
-                _ => unreachable!("built-in sets are generated"),
-            };
-            let map = PathMap::from_world(&w, set.view).expect("a chain");
-            let layout = worldgen::Layout::from_world(&w).unwrap();
+            let w = &worlds[st.world];
+            let map = PathMap::from_world(w, set.view).expect("a chain");
+            let layout = worldgen::Layout::from_world(w).unwrap();
             let actual = map.place_at(layout.targets[0]).expect("an allowed place");
             let p0 = st.point();
             let planned = plan(&map, p0, &observation_posterior(&map, p0).unwrap()).steps[actual];
@@ -299,14 +299,7 @@ fn frontier_told_of_moves_it_did_not_choose_keeps_its_track() {
     // walks to stays where it saw it (untold, it found 186 of 200 one-corner
     // targets when this test was written)
     for (kind, set) in random_sets() {
-        let worlds: Vec<World> = set
-            .worlds
-            .iter()
-            .map(|w| match &w.source {
-                WorldSource::Spec(s) => s.generate(),
-                _ => unreachable!("built-in sets are generated"),
-            })
-            .collect();
+        let worlds = worlds_of(&set);
         let eval = Evaluator::new(&set, &worlds, &Config::default()).unwrap();
         let e = eval
             .run_policy(0.3, 0, &mut |p: agent::PolicyStart<'_>| {
