@@ -361,25 +361,8 @@ impl PlannerPolicy {
         }
     }
 
-    /// The nearest target pixel in `obs`, on the map.
-    fn target_in_view(&self, obs: &[f32]) -> Option<IVec2> {
-        let r = (self.view / 2) as i32;
-        let mut best: Option<IVec2> = None;
-        for row in 0..self.view {
-            for col in 0..self.view {
-                if obs[row * self.view + col] > 0.75 {
-                    let cell = self.pos + IVec2::new(col as i32 - r, row as i32 - r);
-                    if best.is_none_or(|b| manhattan(cell, self.pos) < manhattan(b, self.pos)) {
-                        best = Some(cell);
-                    }
-                }
-            }
-        }
-        best
-    }
-
     fn choose(&mut self, obs: &[f32]) -> Action {
-        let goal = match self.target_in_view(obs) {
+        let goal = match nearest_target(obs, self.view, self.pos) {
             Some(t) => Some(t),
             None => {
                 while self.next < self.waypoints.len() && self.waypoints[self.next] == self.pos {
@@ -394,6 +377,32 @@ impl PlannerPolicy {
         self.pos += a.delta();
         a
     }
+}
+
+/// The cells of a `view` x `view` observation `obs` taken at `pos`, row by
+/// row, with their values.
+pub(crate) fn view_cells(
+    obs: &[f32],
+    view: usize,
+    pos: IVec2,
+) -> impl Iterator<Item = (IVec2, f32)> + '_ {
+    let r = (view / 2) as i32;
+    (0..view * view).map(move |i| {
+        let (row, col) = ((i / view) as i32, (i % view) as i32);
+        (pos + IVec2::new(col - r, row - r), obs[i])
+    })
+}
+
+/// The target pixel of `obs` (taken at `pos`) nearest `pos` by Manhattan
+/// distance, the first in row order on ties.
+pub(crate) fn nearest_target(obs: &[f32], view: usize, pos: IVec2) -> Option<IVec2> {
+    let mut best: Option<IVec2> = None;
+    for (cell, v) in view_cells(obs, view, pos) {
+        if v > 0.75 && best.is_none_or(|b| manhattan(cell, pos) < manhattan(b, pos)) {
+            best = Some(cell);
+        }
+    }
+    best
 }
 
 /// First move of a shortest walk from `from` to `to` (no obstacles): along y

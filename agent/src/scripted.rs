@@ -26,6 +26,7 @@
 //!   the nearest *frontier* cell (a seen path cell with a neighbour not yet
 //!   seen), straight across the background if need be: it turns back as soon
 //!   as it sees that the path ends, and crosses straight to the other side.
+//!   [`ExploringFrontier`] scores it under the protocol's epsilon.
 //! * [`Scripted::Planner`]: the map reader of [`crate::planner`]: knows every
 //!   pixel of the world but the target's, and the generators' rule for where
 //!   the target may be, and walks the path in the order that minimises its
@@ -36,7 +37,7 @@
 //! per start ([`crate::rng::EVAL`]` + i` of the evaluation seed, the rule every
 //! evaluated policy follows).
 
-use crate::planner::{toward, PathMap, PlannerPolicy};
+use crate::planner::{nearest_target, toward, view_cells, PathMap, PlannerPolicy};
 use crate::policy::Policy;
 use crate::Error;
 use glam::IVec2;
@@ -411,26 +412,10 @@ impl<'a> FollowPolicy<'a> {
     }
 
     fn look(&mut self, obs: &[f32]) -> Option<IVec2> {
-        let r = (self.view / 2) as i32;
-        let mut target = None;
-        for row in 0..self.view {
-            for col in 0..self.view {
-                let v = obs[row * self.view + col];
-                let d = IVec2::new(col as i32 - r, row as i32 - r);
-                let cell = self.pos + d;
-                self.seen.insert(cell, v > 0.25);
-                if v > 0.75 {
-                    let better = target.is_none_or(|t: IVec2| {
-                        worldgen::geom::manhattan(t, self.pos)
-                            > worldgen::geom::manhattan(cell, self.pos)
-                    });
-                    if better {
-                        target = Some(cell);
-                    }
-                }
-            }
+        for (cell, v) in view_cells(obs, self.view, self.pos) {
+            self.seen.insert(cell, v > 0.25);
         }
-        target
+        nearest_target(obs, self.view, self.pos)
     }
 
     fn is_path(&self, c: IVec2) -> bool {
@@ -589,24 +574,10 @@ impl FrontierPolicy {
 
     /// Records the view; returns the nearest target cell in it.
     fn look(&mut self, obs: &[f32]) -> Option<IVec2> {
-        let r = (self.view / 2) as i32;
-        let mut target: Option<IVec2> = None;
         let mut fresh = Vec::new();
-        for row in 0..self.view {
-            for col in 0..self.view {
-                let v = obs[row * self.view + col];
-                let cell = self.pos + IVec2::new(col as i32 - r, row as i32 - r);
-                if self.seen.insert(cell, v > 0.25).is_none() {
-                    fresh.push(cell);
-                }
-                if v > 0.75
-                    && target.is_none_or(|t| {
-                        worldgen::geom::manhattan(t, self.pos)
-                            > worldgen::geom::manhattan(cell, self.pos)
-                    })
-                {
-                    target = Some(cell);
-                }
+        for (cell, v) in view_cells(obs, self.view, self.pos) {
+            if self.seen.insert(cell, v > 0.25).is_none() {
+                fresh.push(cell);
             }
         }
         // only the new cells and their neighbours can change frontier status
@@ -623,7 +594,7 @@ impl FrontierPolicy {
                 }
             }
         }
-        target
+        nearest_target(obs, self.view, self.pos)
     }
 
     /// Tells it that `taken` was executed instead of the `chosen` action it
@@ -678,5 +649,49 @@ impl Policy for FrontierPolicy {
     }
     fn step(&mut self, _reward: f32, obs: &[f32]) -> Result<Action, Error> {
         Ok(self.choose(obs))
+    }
+}
+
+/// [`FrontierPolicy`] under exploration: with probability `epsilon` (one
+/// draw a step from its own stream) a uniformly random move instead of the
+/// explorer's, which it is told of ([`FrontierPolicy::took`]) so that its
+/// track stays true. The protocol's epsilon-greedy scoring, for a scripted
+/// searcher.
+#[derive(Clone, Debug)]
+pub struct ExploringFrontier {
+    inner: FrontierPolicy,
+    rng: ChaCha8Rng,
+    epsilon: f32,
+}
+
+impl ExploringFrontier {
+    /// `inner`, exploring with probability `epsilon`, drawing from `rng`.
+    pub fn new(inner: FrontierPolicy, rng: ChaCha8Rng, epsilon: f32) -> ExploringFrontier {
+        ExploringFrontier {
+            inner,
+            rng,
+            epsilon,
+        }
+    }
+
+    fn maybe(&mut self, chosen: Action) -> Action {
+        if self.rng.random::<f32>() < self.epsilon {
+            let taken = Action::from_index(self.rng.random_range(0..Action::COUNT));
+            self.inner.took(chosen, taken);
+            taken
+        } else {
+            chosen
+        }
+    }
+}
+
+impl Policy for ExploringFrontier {
+    fn begin_episode(&mut self, obs: &[f32]) -> Result<Action, Error> {
+        let a = self.inner.begin_episode(obs)?;
+        Ok(self.maybe(a))
+    }
+    fn step(&mut self, reward: f32, obs: &[f32]) -> Result<Action, Error> {
+        let a = self.inner.step(reward, obs)?;
+        Ok(self.maybe(a))
     }
 }

@@ -259,38 +259,6 @@ fn frontier_turns_back_when_the_paths_end_is_in_view() {
     assert_eq!(far, 38, "some seed went right first and turned at x = 38");
 }
 
-/// Takes a random move with probability 0.3 instead of the explorer's, and
-/// tells it so.
-struct Shaken {
-    inner: agent::scripted::FrontierPolicy,
-    rng: rand_chacha::ChaCha8Rng,
-}
-
-impl Shaken {
-    fn maybe(&mut self, chosen: worldgen::task::Action) -> worldgen::task::Action {
-        use rand::Rng;
-        use worldgen::task::Action;
-        if self.rng.random::<f32>() < 0.3 {
-            let taken = Action::from_index(self.rng.random_range(0..Action::COUNT));
-            self.inner.took(chosen, taken);
-            taken
-        } else {
-            chosen
-        }
-    }
-}
-
-impl agent::Policy for Shaken {
-    fn begin_episode(&mut self, obs: &[f32]) -> Result<worldgen::task::Action, agent::Error> {
-        let a = self.inner.begin_episode(obs)?;
-        Ok(self.maybe(a))
-    }
-    fn step(&mut self, r: f32, obs: &[f32]) -> Result<worldgen::task::Action, agent::Error> {
-        let a = self.inner.step(r, obs)?;
-        Ok(self.maybe(a))
-    }
-}
-
 #[test]
 fn frontier_told_of_moves_it_did_not_choose_keeps_its_track() {
     // with a random move in place of its own on 30% of the steps, the
@@ -303,10 +271,11 @@ fn frontier_told_of_moves_it_did_not_choose_keeps_its_track() {
         let eval = Evaluator::new(&set, &worlds, &Config::default()).unwrap();
         let e = eval
             .run_policy(0.3, 0, &mut |p: agent::PolicyStart<'_>| {
-                Box::new(Shaken {
-                    inner: agent::scripted::FrontierPolicy::new(7, p.rng.clone()),
-                    rng: agent::rng::stream(9, p.index as u64),
-                })
+                Box::new(agent::scripted::ExploringFrontier::new(
+                    agent::scripted::FrontierPolicy::new(7, p.rng.clone()),
+                    agent::rng::stream(9, p.index as u64),
+                    0.3,
+                ))
             })
             .unwrap();
         let ok = e.episodes.iter().filter(|e| e.success).count();

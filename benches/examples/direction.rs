@@ -18,14 +18,11 @@
 //! exploration probability as third and fourth arguments, it also scores each
 //! seed's last checkpoint on the set (evaluation seed = the run seed, as `run`
 //! scores) and splits its successful episodes the same way, on the open starts.
-use agent::scripted::{path_distances_to_target, FrontierPolicy, Scripted};
-use agent::{Checkpoint, Config, EvalEpisode, Evaluator, Policy, PolicyStart};
+use agent::scripted::{path_distances_to_target, ExploringFrontier, FrontierPolicy, Scripted};
+use agent::{Checkpoint, Config, EvalEpisode, Evaluator, PolicyStart};
 use pathsearch_stats::{SetScore, SetSummary};
-use rand::Rng;
-use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
 use std::path::Path;
-use worldgen::task::Action;
 use worldgen::{TestSet, World};
 
 /// How far a wrong-way walk must go (moves along the path, past the start's
@@ -156,37 +153,6 @@ fn turnaround(set: &TestSet, worlds: &[World], oracle: f64) {
     );
 }
 
-/// A policy that takes a uniformly random move with probability `epsilon`
-/// (drawn from `rng`, one draw a step) instead of the frontier explorer's.
-struct Exploring {
-    inner: FrontierPolicy,
-    rng: ChaCha8Rng,
-    epsilon: f32,
-}
-
-impl Exploring {
-    fn maybe(&mut self, chosen: Action) -> Action {
-        if self.rng.random::<f32>() < self.epsilon {
-            let taken = Action::from_index(self.rng.random_range(0..Action::COUNT));
-            self.inner.took(chosen, taken);
-            taken
-        } else {
-            chosen
-        }
-    }
-}
-
-impl Policy for Exploring {
-    fn begin_episode(&mut self, obs: &[f32]) -> Result<Action, agent::Error> {
-        let a = self.inner.begin_episode(obs)?;
-        Ok(self.maybe(a))
-    }
-    fn step(&mut self, reward: f32, obs: &[f32]) -> Result<Action, agent::Error> {
-        let a = self.inner.step(reward, obs)?;
-        Ok(self.maybe(a))
-    }
-}
-
 fn main() {
     let name = std::env::args()
         .nth(1)
@@ -302,11 +268,11 @@ fn main() {
         let e = eval
             .run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
                 let i = p.index as u64;
-                Box::new(Exploring {
-                    inner: FrontierPolicy::new(set.view, p.rng),
-                    rng: agent::rng::stream(seed, (1 << 40) + i),
-                    epsilon: 0.1,
-                })
+                Box::new(ExploringFrontier::new(
+                    FrontierPolicy::new(set.view, p.rng),
+                    agent::rng::stream(seed, (1 << 40) + i),
+                    0.1,
+                ))
             })
             .expect("frontier with epsilon");
         for ep in &e.episodes {

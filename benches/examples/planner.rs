@@ -33,6 +33,7 @@ use agent::planner::{normalised, observation_posterior, plan, PathMap};
 use glam::IVec2;
 use std::fmt::Write as _;
 use std::path::Path;
+use std::process::ExitCode;
 use worldgen::geom::chebyshev;
 use worldgen::{Layout, TestSet, World};
 
@@ -62,14 +63,15 @@ fn pool(map: &PathMap, k: usize, near: &[IVec2], nearest: &[usize]) -> Vec<IVec2
 }
 
 /// The world's map and, for each place, its start pool.
-fn map_and_pools(world: &World, view: u32) -> (PathMap, Vec<Vec<IVec2>>) {
-    let map = PathMap::from_world(world, view).expect("a checked-in world is a chain");
+fn map_and_pools(world: &World, view: u32) -> Result<(PathMap, Vec<Vec<IVec2>>), String> {
+    let map = PathMap::from_world(world, view)
+        .ok_or("a world's path is not one chain with room for a target")?;
     let near = near_path(world, &map, (view / 2) as i32);
     let nearest: Vec<usize> = near.iter().map(|&p| map.nearest(p)).collect();
     let pools = (0..map.places().len())
         .map(|k| pool(&map, k, &near, &nearest))
         .collect();
-    (map, pools)
+    Ok((map, pools))
 }
 
 /// The set posterior of a start `p0` (see the module doc).
@@ -84,24 +86,44 @@ fn set_posterior(p0: IVec2, pools: &[Vec<IVec2>], per_world: usize) -> Vec<f64> 
             }
         })
         .collect();
-    normalised(w).expect("the start is in its own target's pool")
+    // the caller has checked that the start is in its own target's pool
+    normalised(w).expect("a start of the set has weight")
 }
 
 /// The place of the world's actual target.
-fn actual_place(world: &World, map: &PathMap) -> usize {
-    let layout = Layout::from_world(world).expect("a chain");
-    map.place_at(layout.targets[0])
-        .expect("the actual target is at an allowed place")
+fn actual_place(world: &World, map: &PathMap) -> Result<usize, String> {
+    let layout = Layout::from_world(world).map_err(|e| e.to_string())?;
+    layout
+        .targets
+        .first()
+        .and_then(|&t| map.place_at(t))
+        .ok_or_else(|| {
+            "a world's target is not where the one-corner and multi-corner generators put targets; the model covers their held-out sets".into()
+        })
 }
 
-fn main() {
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("planner: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> Result<(), String> {
     let name = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "multi-corner".into());
     let out = std::env::args().nth(2);
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../datasets/sets");
-    let set = TestSet::read(&dir.join(format!("{name}.json"))).expect("a checked-in set");
-    let worlds = set.load_worlds(&dir).expect("its worlds");
+    let set = TestSet::read(&dir.join(format!("{name}.json"))).map_err(|e| {
+        format!("set {name}: {e} (name a checked-in set of datasets/sets, such as multi-corner or one-corner)")
+    })?;
+    let worlds = set
+        .load_worlds(&dir)
+        .map_err(|e| format!("set {name}: {e}"))?;
     let per_world = (0..worlds.len())
         .map(|w| set.starts.iter().filter(|s| s.world == w).count())
         .max()
@@ -115,15 +137,19 @@ fn main() {
     // the chain is towards the actual target
     let (mut open, mut obs_right, mut set_right) = (0u32, 0u32, 0u32);
     for (wi, world) in worlds.iter().enumerate() {
-        let (map, pools) = map_and_pools(world, set.view);
-        let actual = actual_place(world, &map);
+        let (map, pools) =
+            map_and_pools(world, set.view).map_err(|e| format!("set {name}: {e}"))?;
+        let actual = actual_place(world, &map).map_err(|e| format!("set {name}: {e}"))?;
         for st in set.starts.iter().filter(|s| s.world == wi) {
             let p0 = st.point();
-            assert!(
-                pools[actual].contains(&p0),
-                "the model's pool holds every start of the set"
-            );
-            let po = observation_posterior(&map, p0).expect("a start shows no target");
+            if !pools[actual].contains(&p0) {
+                return Err(format!(
+                    "set {name}: the start ({}, {}) of world {wi} is not one the held-out sets' start rule (a route past a corner) allows; the model covers the generated sets",
+                    p0.x, p0.y
+                ));
+            }
+            // in the pool, so its first view shows no target
+            let po = observation_posterior(&map, p0).expect("a pool start shows no target");
             let ps = set_posterior(p0, &pools, per_world);
             let a = plan(&map, p0, &po);
             let b = plan(&map, p0, &ps);
@@ -185,10 +211,11 @@ fn main() {
     );
     if let Some(path) = out {
         let tmp = format!("{path}.tmp");
-        std::fs::write(&tmp, csv).expect("write the csv");
-        std::fs::rename(&tmp, &path).expect("rename the csv");
+        std::fs::write(&tmp, csv).map_err(|e| format!("writing {tmp}: {e}"))?;
+        std::fs::rename(&tmp, &path).map_err(|e| format!("renaming {tmp} to {path}: {e}"))?;
         println!("wrote {path}");
     }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -214,8 +241,8 @@ mod tests {
                 )
                 .unwrap();
                 let mut theirs: Vec<IVec2> = set.starts.iter().map(|s| s.point()).collect();
-                let (map, pools) = map_and_pools(&world, set.view);
-                let mut ours = pools[actual_place(&world, &map)].clone();
+                let (map, pools) = map_and_pools(&world, set.view).unwrap();
+                let mut ours = pools[actual_place(&world, &map).unwrap()].clone();
                 theirs.sort_by_key(|p| (p.y, p.x));
                 ours.sort_by_key(|p| (p.y, p.x));
                 assert!(theirs.len() > 20, "{kind:?} seed {seed}: {}", theirs.len());
@@ -230,8 +257,8 @@ mod tests {
         // observation posterior's plan, start by start
         let spec = WorldSpec::new(Kind::MultiCorner, 5, &WorldParams::default()).unwrap();
         let world = spec.generate();
-        let (map, pools) = map_and_pools(&world, 7);
-        let k = actual_place(&world, &map);
+        let (map, pools) = map_and_pools(&world, 7).unwrap();
+        let k = actual_place(&world, &map).unwrap();
         let mut strictly = 0;
         for &p0 in pools[k].iter().step_by(7) {
             let po = observation_posterior(&map, p0).unwrap();
