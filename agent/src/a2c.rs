@@ -55,8 +55,10 @@ use crate::gru::{exp, GruNetwork, GruWorkspace};
 use crate::history::ActionHistory;
 use crate::network::Network;
 use crate::optim::RmsProp;
+use crate::policy::Policy;
 use crate::policy::{LearnStats, Steps};
 use crate::rng;
+use crate::scripted::FrontierPolicy;
 use crate::Error;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -67,6 +69,8 @@ use worldgen::World;
 const NA: usize = Action::COUNT;
 /// Outputs per row: 4 logits, then the value.
 const NO: usize = NA + 1;
+/// The label of a step without a teacher.
+const NO_LABEL: u8 = u8::MAX;
 
 /// `ln x` for a positive normal `x`, within about 2 ulp, in plain f32
 /// arithmetic (the same bits on every platform, unlike `f32::ln`, which
@@ -141,6 +145,9 @@ pub(crate) struct Rollout {
     /// of such rows would be skipped rather than divide by zero).
     valid: Vec<bool>,
     actions: Vec<u8>,
+    /// The teacher's action at the step ([`crate::ImitationConfig`]), or
+    /// [`NO_LABEL`].
+    labels: Vec<u8>,
     rewards: Vec<f32>,
     end: Vec<StepEnd>,
     /// The bootstrap value of a [`StepEnd::Truncated`] step.
@@ -171,6 +178,11 @@ struct EnvLane {
     episode: Option<Running>,
     /// The episode started since the last acting step.
     fresh: bool,
+    /// The lane's teacher, when the config imitates one.
+    teacher: Option<FrontierPolicy>,
+    /// The teacher's action for the lane's current observation, in an
+    /// imitated episode.
+    label: Option<Action>,
 }
 
 /// The A2C learner and its vector of environments (see the module doc).
@@ -185,6 +197,7 @@ pub struct ActorCritic {
     start_rng: ChaCha8Rng,
     action_rng: ChaCha8Rng,
     batch_rng: ChaCha8Rng,
+    teacher_rng: ChaCha8Rng,
     lanes: Vec<EnvLane>,
     started: u32,
     states: Vec<f32>,
@@ -253,11 +266,18 @@ impl ActorCritic {
         // every lane's environment is replaced by its first episode's
         let first = pool.get(0)?.0.clone();
         let lanes = (0..n)
-            .map(|_| EnvLane {
+            .map(|l| EnvLane {
                 env: first.clone(),
                 history: history.clone(),
                 episode: None,
                 fresh: false,
+                teacher: ac.imitation.as_ref().map(|_| {
+                    FrontierPolicy::new(
+                        config.env.view,
+                        rng::stream(seed, rng::TEACHER_TIES + l as u64),
+                    )
+                }),
+                label: None,
             })
             .collect();
         let mut learner = ActorCritic {
@@ -269,6 +289,7 @@ impl ActorCritic {
             start_rng: rng::stream(seed, rng::START),
             action_rng: rng::stream(seed, rng::ACTION),
             batch_rng: rng::stream(seed, rng::MINIBATCH),
+            teacher_rng: rng::stream(seed, rng::TEACHER),
             lanes,
             started: 0,
             states: vec![0.0; n * units],
@@ -328,6 +349,11 @@ impl ActorCritic {
         let obs = lane.env.reset(start)?;
         lane.history.reset();
         lane.history.see(obs);
+        let imitated = self.ac.imitation.as_ref().is_some_and(|i| e < i.episodes);
+        lane.label = match lane.teacher.as_mut() {
+            Some(t) if imitated => Some(t.begin_episode(obs)?),
+            _ => None,
+        };
         lane.episode = Some(Running {
             index: e,
             world: wi,
@@ -373,6 +399,7 @@ impl ActorCritic {
         ro.reset.clear();
         ro.valid.clear();
         ro.actions.clear();
+        ro.labels.clear();
         ro.rewards.clear();
         ro.end.clear();
         ro.boot.clear();
@@ -400,14 +427,28 @@ impl ActorCritic {
                     let ro = &mut self.rollout;
                     ro.valid.push(false);
                     ro.actions.push(0);
+                    ro.labels.push(NO_LABEL);
                     ro.rewards.push(0.0);
                     ro.end.push(StepEnd::Running);
                     ro.boot.push(0.0);
                     continue;
                 };
                 let (p, _) = softmax(&out[l * NO..l * NO + NA]);
-                let a = sample(&p, self.action_rng.random::<f32>());
-                let action = Action::from_index(a);
+                let own = Action::from_index(sample(&p, self.action_rng.random::<f32>()));
+                let action = match (lane.label, self.ac.imitation.as_ref()) {
+                    (Some(label), Some(i)) => {
+                        let share = i.mixing.teacher_share(ep.index, i.episodes);
+                        let teacher_acts =
+                            share >= 1.0 || f64::from(self.teacher_rng.random::<f32>()) < share;
+                        let taken = if teacher_acts { label } else { own };
+                        if let Some(t) = lane.teacher.as_mut() {
+                            t.took(label, taken);
+                        }
+                        taken
+                    }
+                    _ => own,
+                };
+                let a = action.index();
                 lane.history.push(action);
                 let s = lane.env.step(action);
                 lane.history.see(lane.env.observation());
@@ -426,9 +467,14 @@ impl ActorCritic {
                 let ro = &mut self.rollout;
                 ro.valid.push(true);
                 ro.actions.push(a as u8);
+                ro.labels
+                    .push(lane.label.map_or(NO_LABEL, |b| b.index() as u8));
                 ro.rewards.push(s.reward);
                 ro.end.push(end);
                 ro.boot.push(0.0);
+                if let (Some(t), Some(_), false) = (lane.teacher.as_mut(), lane.label, s.done()) {
+                    lane.label = Some(t.step(s.reward, lane.env.observation())?);
+                }
                 if s.done() {
                     let ep = lane.episode.take().expect("running");
                     if end == StepEnd::Truncated {
@@ -582,8 +628,11 @@ impl ActorCritic {
                 let loss = loss_gradient(
                     mb,
                     out,
-                    self.ac.value_coef,
-                    self.ac.entropy_coef,
+                    Coefs {
+                        value: self.ac.value_coef,
+                        entropy: self.ac.entropy_coef,
+                        imitation: self.ac.imitation.as_ref().map_or(0.0, |i| i.coef),
+                    },
                     clip,
                     &mut self.d_out,
                 );
@@ -636,6 +685,8 @@ struct Minibatch {
     reset: Vec<bool>,
     valid: Vec<bool>,
     actions: Vec<u8>,
+    /// The teacher's actions ([`NO_LABEL`] where none).
+    labels: Vec<u8>,
     adv: Vec<f32>,
     /// `A + V_old`.
     ret: Vec<f32>,
@@ -660,6 +711,7 @@ impl Minibatch {
         self.reset.clear();
         self.valid.clear();
         self.actions.clear();
+        self.labels.clear();
         self.adv.clear();
         self.ret.clear();
         self.old_lp.clear();
@@ -676,6 +728,7 @@ impl Minibatch {
                 self.valid.push(ro.valid[c]);
                 let a = ro.actions[c];
                 self.actions.push(a);
+                self.labels.push(ro.labels[c]);
                 self.adv.push(adv[c]);
                 let old = &ro.acted[c * NO..(c + 1) * NO];
                 self.ret.push(adv[c] + old[NA]);
@@ -741,10 +794,27 @@ fn gae(ro: &Rollout, out: &[f32], n: usize, gamma: f32, lambda: f32, adv: &mut V
     }
 }
 
+/// The weights of [`loss_gradient`]'s terms.
+#[derive(Clone, Copy, Debug)]
+struct Coefs {
+    /// Of the value loss.
+    value: f32,
+    /// Of the entropy bonus.
+    entropy: f32,
+    /// Of the cross-entropy to a labelled cell's teacher action
+    /// ([`crate::ImitationConfig::coef`]).
+    imitation: f32,
+}
+
 /// The loss of the module doc, mean over the valid cells of `mb`, with its
 /// advantages and returns held constant, and its gradient with respect to
 /// every output (`NO` per cell, 0 on padding) into `d_out`. Returns the
 /// loss, summed in f64 in cell order.
+///
+/// On a cell with a teacher's label `b` ([`crate::ImitationConfig`]) the policy
+/// term is the cross-entropy `-c_i log p_b`, with gradient `-c_i (1[k = b] -
+/// p_k)`: A2C's term with advantage `c_i` on the label, whatever the
+/// learner (PPO's clip does not apply to it).
 ///
 /// Per cell, with `p = softmax(logits)`, `H = -sum p log p`: the entropy
 /// term `-c_e H` has gradient `c_e p_k (log p_k + H)` at logit `k`; the value
@@ -756,11 +826,15 @@ fn gae(ro: &Rollout, out: &[f32], n: usize, gamma: f32, lambda: f32, adv: &mut V
 fn loss_gradient(
     mb: &Minibatch,
     out: &[f32],
-    value_coef: f32,
-    entropy_coef: f32,
+    coefs: Coefs,
     clip: Option<f32>,
     d_out: &mut Vec<f32>,
 ) -> f32 {
+    let Coefs {
+        value: value_coef,
+        entropy: entropy_coef,
+        imitation,
+    } = coefs;
     let cells = mb.valid.len();
     let inv = 1.0 / mb.count as f32;
     d_out.clear();
@@ -772,8 +846,12 @@ fn loss_gradient(
         }
         let o = &out[c * NO..(c + 1) * NO];
         let (p, lp) = softmax(o);
-        let a = mb.actions[c] as usize;
-        let ad = mb.adv[c];
+        let label = mb.labels[c];
+        let (a, ad, clip) = if label == NO_LABEL {
+            (mb.actions[c] as usize, mb.adv[c], clip)
+        } else {
+            (label as usize, imitation, None)
+        };
         let mut h = 0.0f32;
         for k in 0..NA {
             h -= p[k] * lp[k];
@@ -996,8 +1074,9 @@ mod tests {
 
     /// The loss of `loss_gradient` in f64 from the outputs `out`, the
     /// minibatch's advantages, returns and old log-probabilities held
-    /// constant; `clip` as there.
-    fn loss_f64(mb: &Minibatch, out: &[f64], vc: f64, ec: f64, clip: Option<f64>) -> f64 {
+    /// constant; `clip` as there, `ci` the weight of the cross-entropy on
+    /// labelled cells.
+    fn loss_f64(mb: &Minibatch, out: &[f64], vc: f64, ec: f64, ci: f64, clip: Option<f64>) -> f64 {
         let (mut sum, mut count) = (0.0, 0usize);
         for c in 0..mb.valid.len() {
             if !mb.valid[c] {
@@ -1011,6 +1090,7 @@ mod tests {
             let h: f64 = -lp.iter().map(|&l| l.exp() * l).sum::<f64>();
             let (a, lpa) = (mb.adv[c] as f64, lp[mb.actions[c] as usize]);
             let policy = match clip {
+                _ if mb.labels[c] != NO_LABEL => -ci * lp[mb.labels[c] as usize],
                 None => -lpa * a,
                 Some(e) => {
                     let r = (lpa - mb.old_lp[c] as f64).exp();
@@ -1024,7 +1104,8 @@ mod tests {
 
     /// Central differences (h = 1e-6) of `loss_f64` in every output against
     /// `loss_gradient`'s, A2C's and PPO's (old log-probabilities spread so
-    /// that some ratios fall outside the clip range on either side).
+    /// that some ratios fall outside the clip range on either side), with a
+    /// teacher's label on every third cell.
     fn check_output_gradient(clip: Option<f32>) {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let cells = 24;
@@ -1032,6 +1113,9 @@ mod tests {
         let mb = Minibatch {
             count: valid.iter().filter(|&&v| v).count(),
             actions: (0..cells).map(|_| rng.random_range(0..NA) as u8).collect(),
+            labels: (0..cells)
+                .map(|c| if c % 3 == 1 { (c % NA) as u8 } else { NO_LABEL })
+                .collect(),
             adv: (0..cells).map(|_| rng.random::<f32>() - 0.5).collect(),
             ret: (0..cells)
                 .map(|_| rng.random::<f32>() * 2.0 - 1.0)
@@ -1045,12 +1129,17 @@ mod tests {
         let out: Vec<f32> = (0..cells * NO)
             .map(|_| (rng.random::<f32>() - 0.5) * 3.0)
             .collect();
-        let (vc, ec) = (0.5f32, 0.05f32);
+        let (vc, ec, ci) = (0.5f32, 0.05f32, 0.7f32);
         let mut d = Vec::new();
-        let loss = loss_gradient(&mb, &out, vc, ec, clip, &mut d);
+        let coefs = Coefs {
+            value: vc,
+            entropy: ec,
+            imitation: ci,
+        };
+        let loss = loss_gradient(&mb, &out, coefs, clip, &mut d);
         let o64: Vec<f64> = out.iter().map(|&v| v as f64).collect();
         let c64 = clip.map(f64::from);
-        let f = |o: &[f64]| loss_f64(&mb, o, vc as f64, ec as f64, c64);
+        let f = |o: &[f64]| loss_f64(&mb, o, vc as f64, ec as f64, ci as f64, c64);
         assert!(
             (loss as f64 - f(&o64)).abs() < 1e-5,
             "{loss} vs {}",
@@ -1103,18 +1192,34 @@ mod tests {
     #[test]
     fn update_gradient_matches_finite_differences_for_every_parameter() {
         for clip in [None, Some(0.2f32)] {
-            check_update_gradient(clip);
+            check_update_gradient(clip, false);
         }
+        check_update_gradient(None, true);
     }
 
-    fn check_update_gradient(clip: Option<f32>) {
+    /// `imitate`: the first 4 episodes are imitated, so that the rollout
+    /// holds labelled and unlabelled cells.
+    fn check_update_gradient(clip: Option<f32>, imitate: bool) {
         let worlds = static_world();
         let mut config = small();
         config.actor_critic.as_mut().unwrap().rollout = 30;
         config.env.max_steps = 20;
+        if imitate {
+            config.actor_critic.as_mut().unwrap().imitation = Some(crate::ImitationConfig {
+                episodes: 4,
+                coef: 0.7,
+                ..Default::default()
+            });
+        }
         let mut ac = ActorCritic::new(&config, &worlds, 3).unwrap();
         ac.collect().unwrap();
         let ro = ac.rollout.clone();
+        if imitate {
+            assert!(ro.labels.contains(&NO_LABEL));
+            assert!(ro.labels.iter().any(|&b| b != NO_LABEL));
+        } else {
+            assert!(ro.labels.iter().all(|&b| b == NO_LABEL));
+        }
         // episodes are cut (bootstrapped) and the next start within the rollout
         assert!(ro.reset[ac.ac.envs..].iter().any(|&r| r));
         assert!(ro.end.contains(&StepEnd::Truncated));
@@ -1136,13 +1241,19 @@ mod tests {
         mb.gather(&ro, &adv, &lanes, n, ac.input_len, net.units());
         let b = lanes.len();
         let (vc, ec) = (ac.ac.value_coef as f64, ac.ac.entropy_coef as f64);
+        let ci = if imitate { 0.7 } else { 0.0 };
         // the analytic gradient, as update computes it
         let mut ws = GruWorkspace::new();
         let out = net
             .forward_seq(&mb.x, t, b, Some(&mb.h0), &mb.reset, &mut ws)
             .to_vec();
         let mut d = Vec::new();
-        loss_gradient(&mb, &out, vc as f32, ec as f32, clip, &mut d);
+        let coefs = Coefs {
+            value: vc as f32,
+            entropy: ec as f32,
+            imitation: ci as f32,
+        };
+        loss_gradient(&mb, &out, coefs, clip, &mut d);
         let mut grads = vec![0.0; net.params().len()];
         net.backward_seq(&mb.x, t, b, &mb.reset, 0, &d, &mut ws, &mut grads);
         // the first rollout starts from zero states, as the f64 reference does
@@ -1151,7 +1262,7 @@ mod tests {
         let c64 = clip.map(f64::from);
         let loss = |p: &[f64]| {
             let o = forward_f64(&net, p, &mb.x, t, b, &mb.reset);
-            loss_f64(&mb, &o, vc, ec, c64)
+            loss_f64(&mb, &o, vc, ec, ci, c64)
         };
         let h = 1e-6;
         let mut big = 0;
@@ -1225,6 +1336,161 @@ mod tests {
 
     /// A config without the field reads as `constant` and is written without
     /// it (so that every stored config.json reads as before); `linear` round-trips.
+    /// `small()` on `worlds` with a 7 x 7 view and 16 GRU units, imitating
+    /// `frontier` over every episode with `mixing`.
+    fn imitating(mixing: crate::Mixing, episodes: u32) -> Config {
+        let mut c = small();
+        c.env.view = 7;
+        c.network.recurrent.as_mut().unwrap().units = 16;
+        c.episodes = episodes;
+        let ac = c.actor_critic.as_mut().unwrap();
+        ac.envs = 4;
+        ac.rollout = 16;
+        ac.imitation = Some(crate::ImitationConfig {
+            episodes,
+            mixing,
+            ..Default::default()
+        });
+        c
+    }
+
+    /// Runs `config` until episodes `0..episodes` have ended; returns them
+    /// and the learner.
+    fn run_all(config: &Config, worlds: &[World]) -> (Vec<EpisodeStats>, ActorCritic) {
+        let mut ac = ActorCritic::new(config, worlds, 5).unwrap();
+        let mut done = Vec::new();
+        while done.len() < config.episodes as usize {
+            ac.collect().unwrap();
+            ac.update().unwrap();
+            let next = done.len() as u32;
+            done.extend(ac.take_finished(next));
+        }
+        (done, ac)
+    }
+
+    fn one_corner_worlds(n: u64) -> Vec<World> {
+        (0..n)
+            .map(|s| {
+                WorldSpec::new(
+                    worldgen::Kind::OneCorner,
+                    s,
+                    &worldgen::WorldParams::default(),
+                )
+                .unwrap()
+                .generate()
+            })
+            .collect()
+    }
+
+    /// With the teacher acting on every step, every training episode is
+    /// `frontier`'s, which finds the target from every start; the untrained
+    /// network on its own finds it on few.
+    #[test]
+    fn a_teacher_acting_on_every_step_solves_every_episode() {
+        let worlds = one_corner_worlds(4);
+        let config = imitating(crate::Mixing::Teacher, 24);
+        let (eps, _) = run_all(&config, &worlds);
+        assert!(eps.iter().all(|e| e.success), "{eps:?}");
+        let mut own = config.clone();
+        own.actor_critic.as_mut().unwrap().imitation = None;
+        let (eps, _) = run_all(&own, &worlds);
+        let solved = eps.iter().filter(|e| e.success).count();
+        assert!(solved * 2 < eps.len(), "{solved} of {}", eps.len());
+    }
+
+    /// The share of imitated cells of 8 fresh rollouts (not learned from)
+    /// whose argmax is the teacher's label.
+    fn agreement(ac: &mut ActorCritic) -> f64 {
+        let (mut hit, mut all) = (0, 0);
+        for _ in 0..8 {
+            ac.collect().unwrap();
+            let ro = &ac.rollout;
+            for (c, &b) in ro.labels.iter().enumerate() {
+                if b != NO_LABEL {
+                    all += 1;
+                    let o = &ro.acted[c * NO..c * NO + NA];
+                    hit += usize::from(crate::argmax(o) == b as usize);
+                }
+            }
+        }
+        assert!(all > 100, "{all} labelled cells");
+        hit as f64 / all as f64
+    }
+
+    /// Behaviour cloning learns the teacher: after 400 episodes of it on
+    /// one-corner worlds, the greedy action agrees with the teacher's on
+    /// most steps of new episodes, far above the untrained network's
+    /// (measured: 0.18 untrained and 0.77 after; the floor is 0.6).
+    #[test]
+    fn cloning_the_teacher_makes_the_greedy_action_agree_with_it() {
+        let worlds = one_corner_worlds(8);
+        let mut config = imitating(crate::Mixing::Teacher, 400);
+        // more episodes imitated than run, so that the check's rollout is too
+        config
+            .actor_critic
+            .as_mut()
+            .unwrap()
+            .imitation
+            .as_mut()
+            .unwrap()
+            .episodes = 1000;
+        config.optimizer.lr = 3e-3;
+        let before = agreement(&mut ActorCritic::new(&config, &worlds, 5).unwrap());
+        let (_, mut ac) = run_all(&config, &worlds);
+        let after = agreement(&mut ac);
+        eprintln!("agreement {before:.3} -> {after:.3}");
+        assert!(before < 0.4, "{before}");
+        assert!(after > 0.6, "{after}");
+    }
+
+    /// Under DAgger's linear mixing, the teacher acts on all of the first
+    /// episode's steps and on about half of those halfway; the share is
+    /// 1 - e / episodes.
+    #[test]
+    fn linear_mixing_hands_the_moves_over_to_the_agent() {
+        use crate::Mixing::{Linear, Teacher};
+        assert_eq!(Linear.teacher_share(0, 100), 1.0);
+        assert_eq!(Linear.teacher_share(50, 100), 0.5);
+        assert_eq!(Linear.teacher_share(100, 100), 0.0);
+        assert_eq!(Teacher.teacher_share(99, 100), 1.0);
+        let worlds = one_corner_worlds(4);
+        let (eps, _) = run_all(&imitating(Linear, 40), &worlds);
+        // the first episodes are (almost all) the teacher's, so they succeed
+        assert!(eps[..4].iter().all(|e| e.success), "{:?}", &eps[..4]);
+        let late = eps[30..].iter().filter(|e| e.success).count();
+        assert!(late < 10, "{late} of the last 10 succeeded");
+    }
+
+    #[test]
+    fn imitation_is_left_out_of_json_when_off_and_checked_when_on() {
+        let c = crate::preset("a2c-gru").unwrap();
+        let json = serde_json::to_string(&c).unwrap();
+        assert!(!json.contains("imitation"), "{json}");
+        let c = imitating(crate::Mixing::Linear, 30);
+        let json = serde_json::to_string(&c).unwrap();
+        assert!(
+            json.contains(
+                r#""imitation":{"teacher":"frontier","episodes":30,"coef":1.0,"mixing":"linear"}"#
+            ),
+            "{json}"
+        );
+        let back: Config = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, c);
+        let check = |f: &dyn Fn(&mut crate::ImitationConfig), needle: &str| {
+            let mut c = imitating(crate::Mixing::Linear, 30);
+            f(c.actor_critic.as_mut().unwrap().imitation.as_mut().unwrap());
+            let e = c.validate().unwrap_err().to_string();
+            assert!(e.contains(needle), "{e}");
+        };
+        check(
+            &|i| i.teacher = crate::scripted::Scripted::Oracle,
+            "teacher must be frontier, not oracle",
+        );
+        check(&|i| i.episodes = 0, "imitation.episodes");
+        check(&|i| i.coef = 0.0, "imitation.coef");
+        check(&|i| i.coef = f32::INFINITY, "imitation.coef");
+    }
+
     #[test]
     fn the_schedule_is_left_out_of_json_when_constant() {
         let c = crate::preset("a2c-gru").unwrap();

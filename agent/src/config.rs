@@ -310,6 +310,84 @@ pub struct ActorCriticConfig {
     /// [`LrSchedule`].
     #[serde(skip_serializing_if = "LrSchedule::is_constant")]
     pub lr_schedule: LrSchedule,
+    /// Imitation of a scripted teacher over the run's first episodes
+    /// (behaviour cloning, or DAgger with [`Mixing::Linear`]), then the
+    /// learner's own loss. `None` (default, and when the field is missing
+    /// from JSON; it is then also left out of the JSON written): no teacher.
+    /// See [`ImitationConfig`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub imitation: Option<ImitationConfig>,
+}
+
+/// Imitation of a scripted teacher ([`ActorCriticConfig::imitation`]): in
+/// each of the episodes `0..episodes`, a teacher of its own per lane is told
+/// every observation and gives the action it would take, the step's
+/// *label*. On those steps the policy-gradient term of the loss is replaced
+/// by the cross-entropy `-coef log pi(label | s)` (the A2C term with an
+/// advantage of `coef` on the label, also under PPO, whose clip is not
+/// applied to it); the value and entropy terms stay as they are, the value
+/// learning the returns of the steps as they were taken. Episodes from
+/// `episodes` on have no teacher and learn by the learner's own loss.
+///
+/// The teacher sees only what the agent can know (the view and its own
+/// track) and is told the move taken when it was not the teacher's, so that
+/// its track stays true whoever acts.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct ImitationConfig {
+    /// The teacher: `frontier` (default; [`crate::scripted::FrontierPolicy`],
+    /// the one scripted searcher that knows only the view and its own track
+    /// and can be told of a move it did not choose).
+    pub teacher: crate::scripted::Scripted,
+    /// Episodes `0..episodes` of the run are imitated (default 12000; at
+    /// least 1). Larger than the run's `episodes`: the whole run.
+    pub episodes: u32,
+    /// Weight of the cross-entropy to the teacher's action (default 1;
+    /// finite, more than 0).
+    pub coef: f32,
+    /// Who acts on an imitated step: `teacher` (behaviour cloning) or
+    /// `linear` (default; DAgger's mixing, Ross et al. 2011).
+    pub mixing: Mixing,
+}
+
+impl Default for ImitationConfig {
+    fn default() -> Self {
+        ImitationConfig {
+            teacher: crate::scripted::Scripted::Frontier,
+            episodes: 12000,
+            coef: 1.0,
+            mixing: Mixing::Linear,
+        }
+    }
+}
+
+/// Who acts on the steps of an imitated episode ([`ImitationConfig::mixing`]).
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mixing {
+    /// The teacher, on every step: the agent learns on the teacher's own
+    /// episodes only (behaviour cloning).
+    Teacher,
+    /// In imitated episode `e` of `episodes`, the teacher with probability
+    /// `1 - e / episodes` (computed in f64, one draw a step from stream
+    /// [`crate::rng::TEACHER`]), else the agent's own sample: the agent comes
+    /// to learn on the states its own moves lead to, and the teacher's labels
+    /// say how to recover from them (DAgger with a linearly decaying beta).
+    #[default]
+    Linear,
+}
+
+impl Mixing {
+    /// The probability that the teacher acts in imitated episode `e` of
+    /// `episodes`.
+    pub fn teacher_share(self, e: u32, episodes: u32) -> f64 {
+        match self {
+            Mixing::Teacher => 1.0,
+            Mixing::Linear => 1.0 - f64::from(e.min(episodes)) / f64::from(episodes.max(1)),
+        }
+    }
 }
 
 /// How [`ActorCriticConfig::lr_schedule`] sets the learning rate of each update.
@@ -395,6 +473,7 @@ impl Default for ActorCriticConfig {
             truncation: Truncation::Bootstrap,
             ppo: None,
             lr_schedule: LrSchedule::Constant,
+            imitation: None,
         }
     }
 }
@@ -1107,6 +1186,20 @@ impl Config {
                 }
                 if !(p.clip > 0.0 && p.clip < 1.0) {
                     return err("actor_critic.ppo.clip must be in (0, 1)");
+                }
+            }
+            if let Some(i) = &a.imitation {
+                if i.teacher != crate::scripted::Scripted::Frontier {
+                    return Err(Error::Config(format!(
+                        "actor_critic.imitation.teacher must be frontier, not {} (the one scripted searcher that knows only the view and its own track)",
+                        i.teacher.name()
+                    )));
+                }
+                if i.episodes == 0 {
+                    return err("actor_critic.imitation.episodes must be at least 1 (or leave imitation out)");
+                }
+                if !(i.coef > 0.0 && i.coef.is_finite()) {
+                    return err("actor_critic.imitation.coef must be finite and more than 0");
                 }
             }
         }

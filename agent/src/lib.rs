@@ -141,11 +141,11 @@ mod seen;
 pub use a2c::{ActorCritic, UpdateStats};
 pub use checkpoint::Checkpoint;
 pub use config::{
-    ActorCriticConfig, Config, DqnConfig, EpsilonSchedule, History, HistoryStorage, L2Form,
-    LossConfig, LossKind, LrSchedule, NetworkConfig, PpoConfig, RecurrentConfig, ReplayConfig,
-    ReplayKind, RmsPropConfig, SeenMapConfig, StartCount, Truncation, WorldOrder, MAX_BATCH,
-    MAX_CAPACITY, MAX_EPISODES, MAX_HISTORY, MAX_LAYERS, MAX_SEEN_MAP, MAX_STEPS, MAX_VIEW,
-    MAX_WIDTH,
+    ActorCriticConfig, Config, DqnConfig, EpsilonSchedule, History, HistoryStorage,
+    ImitationConfig, L2Form, LossConfig, LossKind, LrSchedule, Mixing, NetworkConfig, PpoConfig,
+    RecurrentConfig, ReplayConfig, ReplayKind, RmsPropConfig, SeenMapConfig, StartCount,
+    Truncation, WorldOrder, MAX_BATCH, MAX_CAPACITY, MAX_EPISODES, MAX_HISTORY, MAX_LAYERS,
+    MAX_SEEN_MAP, MAX_STEPS, MAX_VIEW, MAX_WIDTH,
 };
 pub use dqn::{add_l2_gradient, argmax, td_loss, Agent};
 pub use drqn::{add_l2_gradient_gru, DrqnAgent, EpisodeReplay};

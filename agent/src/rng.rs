@@ -18,6 +18,13 @@ pub const ACTION: u64 = 4;
 /// Stream of the minibatch composition (for [`crate::DrqnAgent`]: the stored
 /// transition each replayed window's training part starts at).
 pub const MINIBATCH: u64 = 5;
+/// Stream of the imitation's mixing draws (does the teacher act on this
+/// step?), one per step of an imitated episode under
+/// [`crate::Mixing::Linear`].
+pub const TEACHER: u64 = 6;
+/// The teacher of lane `l` of an imitating actor-critic draws its ties from
+/// stream `TEACHER_TIES + l` of the run's seed.
+pub const TEACHER_TIES: u64 = 1 << 33;
 /// Evaluation: start `i` of a test set draws from stream `EVAL + i` of the
 /// evaluation seed (both the epsilon draw and the random action).
 pub const EVAL: u64 = 1 << 32;
