@@ -32,6 +32,21 @@
 //! step per minibatch of lanes (their whole sequences, from the states they
 //! started the rollout with), on the clipped surrogate.
 //!
+//! # Imitation
+//! With [`crate::ImitationConfig`] (`actor_critic.imitation`) every lane has a
+//! teacher, a [`FrontierPolicy`] of its own (ties from stream
+//! [`rng::TEACHER_TIES`]` + lane`), begun on each imitated episode's first
+//! observation and told every later one: its action is the step's label.
+//! Who acts is the teacher, or under [`crate::Mixing::Linear`] the teacher
+//! with the share [`crate::Mixing::teacher_share`] (one draw a step from
+//! [`rng::TEACHER`]), else the lane's own sample (drawn in any case, so that
+//! the action stream is the same); the teacher is told the move taken
+//! ([`FrontierPolicy::took`]). The update replaces the policy term of a
+//! labelled step by the cross-entropy to its label (see [`loss_gradient`]);
+//! the value learns the returns of the steps as taken. Like the agent, the
+//! teacher sees only the observations of its lane's [`Env`], never the
+//! world.
+//!
 //! Bootstrapping: a terminal step (target, off the map) has no successor
 //! value; a step-limit cut uses the value of the last observation (computed
 //! from the state the episode reached) with `truncation: bootstrap`, none
