@@ -143,6 +143,33 @@ mod tests {
         }
     }
 
+    /// Every config file of `bench-suite/configs` is a valid agent config
+    /// (what `bench-suite run --agent FILE` reads) that the schema accepts.
+    #[test]
+    fn agent_config_schema_covers_every_checked_in_config_file() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
+        let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "json"))
+            .collect();
+        files.sort();
+        assert!(files.len() > 10, "{} config files", files.len());
+        for path in files {
+            let value = read_json(&path);
+            let config: agent::Config = serde_json::from_value(value.clone())
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            config
+                .validate()
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            check(
+                "agent-config.schema.json",
+                &value,
+                &path.display().to_string(),
+            );
+        }
+    }
+
     #[test]
     fn run_config_schema_covers_made_and_stored_configs() {
         let rc = RunConfig {
