@@ -1491,16 +1491,20 @@ mod tests {
         );
         let back: Config = serde_json::from_str(&json).unwrap();
         assert_eq!(back, c);
+        // a teacher other than frontier is refused when read, by name
+        let e = serde_json::from_str::<Config>(&json.replace("\"frontier\"", "\"oracle\""))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("unknown variant `oracle`, expected `frontier`"),
+            "{e}"
+        );
         let check = |f: &dyn Fn(&mut crate::ImitationConfig), needle: &str| {
             let mut c = imitating(crate::Mixing::Linear, 30);
             f(c.actor_critic.as_mut().unwrap().imitation.as_mut().unwrap());
             let e = c.validate().unwrap_err().to_string();
             assert!(e.contains(needle), "{e}");
         };
-        check(
-            &|i| i.teacher = crate::scripted::Scripted::Oracle,
-            "teacher must be frontier, not oracle",
-        );
         check(&|i| i.episodes = 0, "imitation.episodes");
         check(&|i| i.coef = 0.0, "imitation.coef");
         check(&|i| i.coef = f32::INFINITY, "imitation.coef");

@@ -335,10 +335,8 @@ pub struct ActorCriticConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ImitationConfig {
-    /// The teacher: `frontier` (default; [`crate::scripted::FrontierPolicy`],
-    /// the one scripted searcher that knows only the view and its own track
-    /// and can be told of a move it did not choose).
-    pub teacher: crate::scripted::Scripted,
+    /// The teacher: `frontier` (default, and the only one).
+    pub teacher: Teacher,
     /// Episodes `0..episodes` of the run are imitated (default 12000; at
     /// least 1). Larger than the run's `episodes`: the whole run.
     pub episodes: u32,
@@ -353,12 +351,26 @@ pub struct ImitationConfig {
 impl Default for ImitationConfig {
     fn default() -> Self {
         ImitationConfig {
-            teacher: crate::scripted::Scripted::Frontier,
+            teacher: Teacher::Frontier,
             episodes: 12000,
             coef: 1.0,
             mixing: Mixing::Linear,
         }
     }
+}
+
+/// The teacher of [`ImitationConfig::teacher`]: a scripted searcher that
+/// knows only what the agent can know (the view and its own track) and can be
+/// told of a move it did not choose.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum Teacher {
+    /// [`crate::scripted::FrontierPolicy`]: walks to the nearest seen path
+    /// cell with a neighbour not yet seen.
+    #[default]
+    Frontier,
 }
 
 /// Who acts on the steps of an imitated episode ([`ImitationConfig::mixing`]).
@@ -1189,12 +1201,6 @@ impl Config {
                 }
             }
             if let Some(i) = &a.imitation {
-                if i.teacher != crate::scripted::Scripted::Frontier {
-                    return Err(Error::Config(format!(
-                        "actor_critic.imitation.teacher must be frontier, not {} (the one scripted searcher that knows only the view and its own track)",
-                        i.teacher.name()
-                    )));
-                }
                 if i.episodes == 0 {
                     return err("actor_critic.imitation.episodes must be at least 1 (or leave imitation out)");
                 }

@@ -143,7 +143,7 @@ pub use checkpoint::Checkpoint;
 pub use config::{
     ActorCriticConfig, Config, DqnConfig, EpsilonSchedule, History, HistoryStorage,
     ImitationConfig, L2Form, LossConfig, LossKind, LrSchedule, Mixing, NetworkConfig, PpoConfig,
-    RecurrentConfig, ReplayConfig, ReplayKind, RmsPropConfig, SeenMapConfig, StartCount,
+    RecurrentConfig, ReplayConfig, ReplayKind, RmsPropConfig, SeenMapConfig, StartCount, Teacher,
     Truncation, WorldOrder, MAX_BATCH, MAX_CAPACITY, MAX_EPISODES, MAX_HISTORY, MAX_LAYERS,
     MAX_SEEN_MAP, MAX_STEPS, MAX_VIEW, MAX_WIDTH,
 };

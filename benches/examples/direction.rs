@@ -1,6 +1,7 @@
 //! How much of the scripted follower's distance from the oracle is its guess of
 //! which way along the path the target lies, on a checked-in held-out set:
-//! `cargo run --release -p pathsearch-benches --example direction -- multi-corner 20`.
+//! `cargo run --release -p pathsearch-benches --example direction -- multi-corner 20`
+//! (or a set file, `-- path/to/set.json 20`).
 //!
 //! For every start it runs `oracle`, `guided` (the follower told the direction)
 //! and `follow` (which guesses, seeds `0..N`), and splits the follower's
@@ -161,8 +162,16 @@ fn main() {
         .nth(2)
         .and_then(|a| a.parse().ok())
         .unwrap_or(20);
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../datasets/sets");
-    let set = TestSet::read(&dir.join(format!("{name}.json"))).expect("a checked-in set");
+    // a checked-in set by name, or a set file (such as the validation set of
+    // `worldgen testset multi-corner --first 4294967296`)
+    let checked_in = Path::new(env!("CARGO_MANIFEST_DIR")).join("../datasets/sets");
+    let file = if name.ends_with(".json") {
+        Path::new(&name).to_path_buf()
+    } else {
+        checked_in.join(format!("{name}.json"))
+    };
+    let dir = file.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let set = TestSet::read(&file).expect("a checked-in set or a set file");
     let worlds = set.load_worlds(&dir).expect("its worlds");
     let eval = Evaluator::new(&set, &worlds, &Config::default()).expect("an evaluator");
     let dist: Vec<Vec<u32>> = worlds
