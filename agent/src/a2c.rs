@@ -43,7 +43,10 @@
 //! the action stream is the same); the teacher is told the move taken
 //! ([`FrontierPolicy::took`]). The update replaces the policy term of a
 //! labelled step by the cross-entropy to its label (see [`loss_gradient`]);
-//! the value learns the returns of the steps as taken. Like the agent, the
+//! the value learns the returns of the steps as taken. With
+//! [`crate::ImitationConfig::coef_after`] the teachers go on labelling
+//! after the imitated episodes, the agent makes every move, and the
+//! cross-entropy is added to the policy term instead. Like the agent, the
 //! teacher sees only the observations of its lane's [`Env`], never the
 //! world.
 //!
@@ -162,6 +165,10 @@ pub(crate) struct Rollout {
     /// The teacher's action at the step ([`crate::ImitationConfig`]), or
     /// [`NO_LABEL`].
     labels: Vec<u8>,
+    /// True where the step's episode is imitated (its label replaces the
+    /// policy term); false where a label is an auxiliary loss
+    /// ([`crate::ImitationConfig::coef_after`]) or there is none.
+    imitated: Vec<bool>,
     rewards: Vec<f32>,
     end: Vec<StepEnd>,
     /// The bootstrap value of a [`StepEnd::Truncated`] step.
@@ -195,8 +202,10 @@ struct EnvLane {
     /// The lane's teacher, when the config imitates one.
     teacher: Option<FrontierPolicy>,
     /// The teacher's action for the lane's current observation, in an
-    /// imitated episode.
+    /// episode the teacher labels.
     label: Option<Action>,
+    /// The lane's episode is imitated (not only labelled).
+    imitated: bool,
 }
 
 /// The A2C learner and its vector of environments (see the module doc).
@@ -292,6 +301,7 @@ impl ActorCritic {
                     )
                 }),
                 label: None,
+                imitated: false,
             })
             .collect();
         let mut learner = ActorCritic {
@@ -364,8 +374,15 @@ impl ActorCritic {
         lane.history.reset();
         lane.history.see(obs);
         let imitated = self.ac.imitation.as_ref().is_some_and(|i| e < i.episodes);
+        let labelled = imitated
+            || self
+                .ac
+                .imitation
+                .as_ref()
+                .is_some_and(|i| i.coef_after > 0.0);
+        lane.imitated = imitated;
         lane.label = match lane.teacher.as_mut() {
-            Some(t) if imitated => Some(t.begin_episode(obs)?),
+            Some(t) if labelled => Some(t.begin_episode(obs)?),
             _ => None,
         };
         lane.episode = Some(Running {
@@ -414,6 +431,7 @@ impl ActorCritic {
         ro.valid.clear();
         ro.actions.clear();
         ro.labels.clear();
+        ro.imitated.clear();
         ro.rewards.clear();
         ro.end.clear();
         ro.boot.clear();
@@ -442,6 +460,7 @@ impl ActorCritic {
                     ro.valid.push(false);
                     ro.actions.push(0);
                     ro.labels.push(NO_LABEL);
+                    ro.imitated.push(false);
                     ro.rewards.push(0.0);
                     ro.end.push(StepEnd::Running);
                     ro.boot.push(0.0);
@@ -452,8 +471,8 @@ impl ActorCritic {
                 let action = match (lane.label, self.ac.imitation.as_ref()) {
                     (Some(label), Some(i)) => {
                         let share = i.mixing.teacher_share(ep.index, i.episodes);
-                        let teacher_acts =
-                            share >= 1.0 || f64::from(self.teacher_rng.random::<f32>()) < share;
+                        let teacher_acts = share >= 1.0
+                            || (share > 0.0 && f64::from(self.teacher_rng.random::<f32>()) < share);
                         let taken = if teacher_acts { label } else { own };
                         if let Some(t) = lane.teacher.as_mut() {
                             t.took(label, taken);
@@ -483,6 +502,7 @@ impl ActorCritic {
                 ro.actions.push(a as u8);
                 ro.labels
                     .push(lane.label.map_or(NO_LABEL, |b| b.index() as u8));
+                ro.imitated.push(lane.imitated);
                 ro.rewards.push(s.reward);
                 ro.end.push(end);
                 ro.boot.push(0.0);
@@ -646,6 +666,7 @@ impl ActorCritic {
                         value: self.ac.value_coef,
                         entropy: self.ac.entropy_coef,
                         imitation: self.ac.imitation.as_ref().map_or(0.0, |i| i.coef),
+                        after: self.ac.imitation.as_ref().map_or(0.0, |i| i.coef_after),
                     },
                     clip,
                     &mut self.d_out,
@@ -701,6 +722,8 @@ struct Minibatch {
     actions: Vec<u8>,
     /// The teacher's actions ([`NO_LABEL`] where none).
     labels: Vec<u8>,
+    /// Whether a label replaces the policy term (else it is auxiliary).
+    imitated: Vec<bool>,
     adv: Vec<f32>,
     /// `A + V_old`.
     ret: Vec<f32>,
@@ -726,6 +749,7 @@ impl Minibatch {
         self.valid.clear();
         self.actions.clear();
         self.labels.clear();
+        self.imitated.clear();
         self.adv.clear();
         self.ret.clear();
         self.old_lp.clear();
@@ -743,6 +767,7 @@ impl Minibatch {
                 let a = ro.actions[c];
                 self.actions.push(a);
                 self.labels.push(ro.labels[c]);
+                self.imitated.push(ro.imitated[c]);
                 self.adv.push(adv[c]);
                 let old = &ro.acted[c * NO..(c + 1) * NO];
                 self.ret.push(adv[c] + old[NA]);
@@ -818,6 +843,9 @@ struct Coefs {
     /// Of the cross-entropy to a labelled cell's teacher action
     /// ([`crate::ImitationConfig::coef`]).
     imitation: f32,
+    /// Of the auxiliary cross-entropy of a labelled cell outside the imitated
+    /// episodes ([`crate::ImitationConfig::coef_after`]).
+    after: f32,
 }
 
 /// The loss of the module doc, mean over the valid cells of `mb`, with its
@@ -828,7 +856,9 @@ struct Coefs {
 /// On a cell with a teacher's label `b` ([`crate::ImitationConfig`]) the policy
 /// term is the cross-entropy `-c_i log p_b`, with gradient `-c_i (1[k = b] -
 /// p_k)`: A2C's term with advantage `c_i` on the label, whatever the
-/// learner (PPO's clip does not apply to it).
+/// learner (PPO's clip does not apply to it). On a labelled cell outside
+/// the imitated episodes the learner's own policy term stays and `-c_a log
+/// p_b` is added, with gradient `-c_a (1[k = b] - p_k)`.
 ///
 /// Per cell, with `p = softmax(logits)`, `H = -sum p log p`: the entropy
 /// term `-c_e H` has gradient `c_e p_k (log p_k + H)` at logit `k`; the value
@@ -848,6 +878,7 @@ fn loss_gradient(
         value: value_coef,
         entropy: entropy_coef,
         imitation,
+        after,
     } = coefs;
     let cells = mb.valid.len();
     let inv = 1.0 / mb.count as f32;
@@ -861,11 +892,14 @@ fn loss_gradient(
         let o = &out[c * NO..(c + 1) * NO];
         let (p, lp) = softmax(o);
         let label = mb.labels[c];
-        let (a, ad, clip) = if label == NO_LABEL {
-            (mb.actions[c] as usize, mb.adv[c], clip)
-        } else {
+        let imitated = label != NO_LABEL && mb.imitated[c];
+        let (a, ad, clip) = if imitated {
             (label as usize, imitation, None)
+        } else {
+            (mb.actions[c] as usize, mb.adv[c], clip)
         };
+        // the auxiliary cross-entropy's label and weight, if any
+        let aux = (label != NO_LABEL && !imitated).then_some((label as usize, after));
         let mut h = 0.0f32;
         for k in 0..NA {
             h -= p[k] * lp[k];
@@ -880,11 +914,19 @@ fn loss_gradient(
                 (-(r * ad).min(rc * ad), if clipped { 0.0 } else { -r * ad })
             }
         };
+        let policy = match aux {
+            Some((b, w)) => policy - w * lp[b],
+            None => policy,
+        };
         loss += f64::from(policy + 0.5 * value_coef * dv * dv - entropy_coef * h);
         let d = &mut d_out[c * NO..(c + 1) * NO];
         for k in 0..NA {
             let onehot = if k == a { 1.0 } else { 0.0 };
             d[k] = inv * (g * (onehot - p[k]) + entropy_coef * p[k] * (lp[k] + h));
+            if let Some((b, w)) = aux {
+                let onehot = if k == b { 1.0 } else { 0.0 };
+                d[k] += inv * (-w * (onehot - p[k]));
+            }
         }
         d[NA] = inv * value_coef * dv;
     }
@@ -1088,9 +1130,10 @@ mod tests {
 
     /// The loss of `loss_gradient` in f64 from the outputs `out`, the
     /// minibatch's advantages, returns and old log-probabilities held
-    /// constant; `clip` as there, `ci` the weight of the cross-entropy on
-    /// labelled cells.
-    fn loss_f64(mb: &Minibatch, out: &[f64], vc: f64, ec: f64, ci: f64, clip: Option<f64>) -> f64 {
+    /// constant; `clip` as there, `ci` and `ca` the weights of the
+    /// cross-entropy on imitated and on other labelled cells.
+    fn loss_f64(mb: &Minibatch, out: &[f64], w: [f64; 4], clip: Option<f64>) -> f64 {
+        let [vc, ec, ci, ca] = w;
         let (mut sum, mut count) = (0.0, 0usize);
         for c in 0..mb.valid.len() {
             if !mb.valid[c] {
@@ -1103,13 +1146,20 @@ mod tests {
             let lp: Vec<f64> = o[..NA].iter().map(|&z| z - lse).collect();
             let h: f64 = -lp.iter().map(|&l| l.exp() * l).sum::<f64>();
             let (a, lpa) = (mb.adv[c] as f64, lp[mb.actions[c] as usize]);
+            let label = mb.labels[c] as usize;
+            let labelled = mb.labels[c] != NO_LABEL;
             let policy = match clip {
-                _ if mb.labels[c] != NO_LABEL => -ci * lp[mb.labels[c] as usize],
+                _ if labelled && mb.imitated[c] => -ci * lp[label],
                 None => -lpa * a,
                 Some(e) => {
                     let r = (lpa - mb.old_lp[c] as f64).exp();
                     -(r * a).min(r.clamp(1.0 - e, 1.0 + e) * a)
                 }
+            };
+            let policy = if labelled && !mb.imitated[c] {
+                policy - ca * lp[label]
+            } else {
+                policy
             };
             sum += policy + 0.5 * vc * (o[NA] - mb.ret[c] as f64).powi(2) - ec * h;
         }
@@ -1119,7 +1169,8 @@ mod tests {
     /// Central differences (h = 1e-6) of `loss_f64` in every output against
     /// `loss_gradient`'s, A2C's and PPO's (old log-probabilities spread so
     /// that some ratios fall outside the clip range on either side), with a
-    /// teacher's label on every third cell.
+    /// teacher's label on every third cell: on half of those the imitation's
+    /// cross-entropy replaces the policy term, on the other half it is added.
     fn check_output_gradient(clip: Option<f32>) {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let cells = 24;
@@ -1130,6 +1181,7 @@ mod tests {
             labels: (0..cells)
                 .map(|c| if c % 3 == 1 { (c % NA) as u8 } else { NO_LABEL })
                 .collect(),
+            imitated: (0..cells).map(|c| c % 6 == 1).collect(),
             adv: (0..cells).map(|_| rng.random::<f32>() - 0.5).collect(),
             ret: (0..cells)
                 .map(|_| rng.random::<f32>() * 2.0 - 1.0)
@@ -1143,17 +1195,19 @@ mod tests {
         let out: Vec<f32> = (0..cells * NO)
             .map(|_| (rng.random::<f32>() - 0.5) * 3.0)
             .collect();
-        let (vc, ec, ci) = (0.5f32, 0.05f32, 0.7f32);
+        let (vc, ec, ci, ca) = (0.5f32, 0.05f32, 0.7f32, 0.3f32);
         let mut d = Vec::new();
         let coefs = Coefs {
             value: vc,
             entropy: ec,
             imitation: ci,
+            after: ca,
         };
         let loss = loss_gradient(&mb, &out, coefs, clip, &mut d);
         let o64: Vec<f64> = out.iter().map(|&v| v as f64).collect();
         let c64 = clip.map(f64::from);
-        let f = |o: &[f64]| loss_f64(&mb, o, vc as f64, ec as f64, ci as f64, c64);
+        let w = [vc, ec, ci, ca].map(f64::from);
+        let f = |o: &[f64]| loss_f64(&mb, o, w, c64);
         assert!(
             (loss as f64 - f(&o64)).abs() < 1e-5,
             "{loss} vs {}",
@@ -1206,33 +1260,42 @@ mod tests {
     #[test]
     fn update_gradient_matches_finite_differences_for_every_parameter() {
         for clip in [None, Some(0.2f32)] {
-            check_update_gradient(clip, false);
+            check_update_gradient(clip, None);
         }
-        check_update_gradient(None, true);
+        check_update_gradient(None, Some(0.0));
+        check_update_gradient(Some(0.2), Some(0.3));
     }
 
     /// `imitate`: the first 4 episodes are imitated, so that the rollout
-    /// holds labelled and unlabelled cells.
-    fn check_update_gradient(clip: Option<f32>, imitate: bool) {
+    /// holds imitated cells and others, with that `coef_after` (0: the
+    /// others have no label; more: they have an auxiliary one).
+    fn check_update_gradient(clip: Option<f32>, imitate: Option<f32>) {
         let worlds = static_world();
         let mut config = small();
         config.actor_critic.as_mut().unwrap().rollout = 30;
         config.env.max_steps = 20;
-        if imitate {
+        if let Some(after) = imitate {
             config.actor_critic.as_mut().unwrap().imitation = Some(crate::ImitationConfig {
                 episodes: 4,
                 coef: 0.7,
+                coef_after: after,
                 ..Default::default()
             });
         }
         let mut ac = ActorCritic::new(&config, &worlds, 3).unwrap();
         ac.collect().unwrap();
         let ro = ac.rollout.clone();
-        if imitate {
-            assert!(ro.labels.contains(&NO_LABEL));
-            assert!(ro.labels.iter().any(|&b| b != NO_LABEL));
-        } else {
-            assert!(ro.labels.iter().all(|&b| b == NO_LABEL));
+        let labelled = |c: usize| ro.labels[c] != NO_LABEL;
+        let cells = 0..ro.labels.len();
+        match imitate {
+            None => assert!(cells.clone().all(|c| !labelled(c))),
+            Some(after) => {
+                assert!(cells.clone().any(|c| ro.imitated[c] && labelled(c)));
+                // the others: no label without coef_after, an auxiliary one with it
+                let others: Vec<usize> = cells.clone().filter(|&c| !ro.imitated[c]).collect();
+                assert!(!others.is_empty());
+                assert!(others.iter().all(|&c| labelled(c) == (after > 0.0)));
+            }
         }
         // episodes are cut (bootstrapped) and the next start within the rollout
         assert!(ro.reset[ac.ac.envs..].iter().any(|&r| r));
@@ -1255,7 +1318,8 @@ mod tests {
         mb.gather(&ro, &adv, &lanes, n, ac.input_len, net.units());
         let b = lanes.len();
         let (vc, ec) = (ac.ac.value_coef as f64, ac.ac.entropy_coef as f64);
-        let ci = if imitate { 0.7 } else { 0.0 };
+        let ci = if imitate.is_some() { 0.7 } else { 0.0 };
+        let ca = f64::from(imitate.unwrap_or(0.0));
         // the analytic gradient, as update computes it
         let mut ws = GruWorkspace::new();
         let out = net
@@ -1266,6 +1330,7 @@ mod tests {
             value: vc as f32,
             entropy: ec as f32,
             imitation: ci as f32,
+            after: ca as f32,
         };
         loss_gradient(&mb, &out, coefs, clip, &mut d);
         let mut grads = vec![0.0; net.params().len()];
@@ -1276,7 +1341,7 @@ mod tests {
         let c64 = clip.map(f64::from);
         let loss = |p: &[f64]| {
             let o = forward_f64(&net, p, &mb.x, t, b, &mb.reset);
-            loss_f64(&mb, &o, vc, ec, ci, c64)
+            loss_f64(&mb, &o, [vc, ec, ci, ca], c64)
         };
         let h = 1e-6;
         let mut big = 0;
@@ -1467,12 +1532,41 @@ mod tests {
         assert_eq!(Linear.teacher_share(50, 100), 0.5);
         assert_eq!(Linear.teacher_share(100, 100), 0.0);
         assert_eq!(Teacher.teacher_share(99, 100), 1.0);
+        assert_eq!(Teacher.teacher_share(100, 100), 0.0);
         let worlds = one_corner_worlds(4);
         let (eps, _) = run_all(&imitating(Linear, 40), &worlds);
         // the first episodes are (almost all) the teacher's, so they succeed
         assert!(eps[..4].iter().all(|e| e.success), "{:?}", &eps[..4]);
         let late = eps[30..].iter().filter(|e| e.success).count();
         assert!(late < 10, "{late} of the last 10 succeeded");
+    }
+
+    /// With `coef_after`, the teacher goes on labelling after the imitated
+    /// episodes, but the agent makes every move and the labels are
+    /// auxiliary (not imitated).
+    #[test]
+    fn after_the_imitated_episodes_the_teacher_only_labels() {
+        let worlds = one_corner_worlds(4);
+        let mut config = imitating(crate::Mixing::Teacher, 24);
+        let i = config
+            .actor_critic
+            .as_mut()
+            .unwrap()
+            .imitation
+            .as_mut()
+            .unwrap();
+        i.episodes = 8;
+        i.coef_after = 0.5;
+        let (eps, mut ac) = run_all(&config, &worlds);
+        assert!(eps[..8].iter().all(|e| e.success), "{:?}", &eps[..8]);
+        ac.collect().unwrap();
+        let ro = &ac.rollout;
+        assert!(ro.labels.iter().all(|&b| b != NO_LABEL));
+        assert!(ro.imitated.iter().all(|&m| !m));
+        let moved_otherwise = (0..ro.labels.len())
+            .filter(|&c| ro.labels[c] != ro.actions[c])
+            .count();
+        assert!(moved_otherwise * 4 > ro.labels.len(), "{moved_otherwise}");
     }
 
     #[test]
@@ -1507,6 +1601,21 @@ mod tests {
         check(&|i| i.episodes = 0, "imitation.episodes");
         check(&|i| i.coef = 0.0, "imitation.coef");
         check(&|i| i.coef = f32::INFINITY, "imitation.coef");
+        check(&|i| i.coef_after = -0.1, "imitation.coef_after");
+        check(&|i| i.coef_after = f32::NAN, "imitation.coef_after");
+        let mut c = imitating(crate::Mixing::Linear, 30);
+        c.actor_critic
+            .as_mut()
+            .unwrap()
+            .imitation
+            .as_mut()
+            .unwrap()
+            .coef_after = 0.25;
+        let json = serde_json::to_string(&c).unwrap();
+        assert!(
+            json.contains(r#""mixing":"linear","coef_after":0.25}"#),
+            "{json}"
+        );
     }
 
     #[test]

@@ -346,6 +346,20 @@ pub struct ImitationConfig {
     /// Who acts on an imitated step: `teacher` (behaviour cloning) or
     /// `linear` (default; DAgger's mixing, Ross et al. 2011).
     pub mixing: Mixing,
+    /// Weight of the cross-entropy to the teacher's action *added* to the
+    /// learner's own loss on every step after the imitated episodes (default
+    /// 0, and left out of JSON when 0: the teacher stops there). When more
+    /// than 0 the teacher goes on labelling every step, the agent makes
+    /// every move, and the policy term is the learner's own plus
+    /// `coef_after` times the cross-entropy (a behaviour-cloning auxiliary
+    /// loss, as in DQfD, Hester et al. 2018). Finite, at least 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub coef_after: f32,
+}
+
+/// True for 0 (serde leaves such a field out of written JSON).
+fn is_zero(v: &f32) -> bool {
+    *v == 0.0
 }
 
 impl Default for ImitationConfig {
@@ -355,6 +369,7 @@ impl Default for ImitationConfig {
             episodes: 12000,
             coef: 1.0,
             mixing: Mixing::Linear,
+            coef_after: 0.0,
         }
     }
 }
@@ -392,12 +407,15 @@ pub enum Mixing {
 }
 
 impl Mixing {
-    /// The probability that the teacher acts in imitated episode `e` of
-    /// `episodes`.
+    /// The probability that the teacher acts in episode `e` when episodes
+    /// `0..episodes` are imitated (0 from `episodes` on).
     pub fn teacher_share(self, e: u32, episodes: u32) -> f64 {
+        if e >= episodes {
+            return 0.0;
+        }
         match self {
             Mixing::Teacher => 1.0,
-            Mixing::Linear => 1.0 - f64::from(e.min(episodes)) / f64::from(episodes.max(1)),
+            Mixing::Linear => 1.0 - f64::from(e) / f64::from(episodes),
         }
     }
 }
@@ -1206,6 +1224,9 @@ impl Config {
                 }
                 if !(i.coef > 0.0 && i.coef.is_finite()) {
                     return err("actor_critic.imitation.coef must be finite and more than 0");
+                }
+                if !(i.coef_after >= 0.0 && i.coef_after.is_finite()) {
+                    return err("actor_critic.imitation.coef_after must be finite and at least 0");
                 }
             }
         }
