@@ -204,8 +204,6 @@ struct EnvLane {
     /// The teacher's action for the lane's current observation, in an
     /// episode the teacher labels.
     label: Option<Action>,
-    /// The lane's episode is imitated (not only labelled).
-    imitated: bool,
 }
 
 /// The A2C learner and its vector of environments (see the module doc).
@@ -301,7 +299,6 @@ impl ActorCritic {
                     )
                 }),
                 label: None,
-                imitated: false,
             })
             .collect();
         let mut learner = ActorCritic {
@@ -373,14 +370,11 @@ impl ActorCritic {
         let obs = lane.env.reset(start)?;
         lane.history.reset();
         lane.history.see(obs);
-        let imitated = self.ac.imitation.as_ref().is_some_and(|i| e < i.episodes);
-        let labelled = imitated
-            || self
-                .ac
-                .imitation
-                .as_ref()
-                .is_some_and(|i| i.coef_after > 0.0);
-        lane.imitated = imitated;
+        let labelled = self
+            .ac
+            .imitation
+            .as_ref()
+            .is_some_and(|i| e < i.episodes || i.coef_after > 0.0);
         lane.label = match lane.teacher.as_mut() {
             Some(t) if labelled => Some(t.begin_episode(obs)?),
             _ => None,
@@ -502,7 +496,12 @@ impl ActorCritic {
                 ro.actions.push(a as u8);
                 ro.labels
                     .push(lane.label.map_or(NO_LABEL, |b| b.index() as u8));
-                ro.imitated.push(lane.imitated);
+                ro.imitated.push(
+                    self.ac
+                        .imitation
+                        .as_ref()
+                        .is_some_and(|i| ep.index < i.episodes),
+                );
                 ro.rewards.push(s.reward);
                 ro.end.push(end);
                 ro.boot.push(0.0);

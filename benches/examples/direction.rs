@@ -24,6 +24,7 @@ use agent::{Checkpoint, Config, EvalEpisode, Evaluator, PolicyStart};
 use pathsearch_stats::{SetScore, SetSummary};
 use std::collections::BTreeMap;
 use std::path::Path;
+use std::process::ExitCode;
 use worldgen::{TestSet, World};
 
 /// How far a wrong-way walk must go (moves along the path, past the start's
@@ -154,14 +155,31 @@ fn turnaround(set: &TestSet, worlds: &[World], oracle: f64) {
     );
 }
 
-fn main() {
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("direction: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Argument `i`, parsed, or `default` when it is missing.
+fn arg<T: std::str::FromStr>(i: usize, what: &str, default: T) -> Result<T, String> {
+    match std::env::args().nth(i) {
+        None => Ok(default),
+        Some(a) => a
+            .parse()
+            .map_err(|_| format!("{what} must be a number, not {a:?}")),
+    }
+}
+
+fn run() -> Result<(), String> {
     let name = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "multi-corner".into());
-    let seeds: u64 = std::env::args()
-        .nth(2)
-        .and_then(|a| a.parse().ok())
-        .unwrap_or(20);
+    let seeds: u64 = arg(2, "the number of follower seeds (second argument)", 20)?;
     // a checked-in set by name, or a set file (such as the validation set of
     // `worldgen testset multi-corner --first 4294967296`)
     let checked_in = Path::new(env!("CARGO_MANIFEST_DIR")).join("../datasets/sets");
@@ -171,9 +189,13 @@ fn main() {
         checked_in.join(format!("{name}.json"))
     };
     let dir = file.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let set = TestSet::read(&file).expect("a checked-in set or a set file");
-    let worlds = set.load_worlds(&dir).expect("its worlds");
-    let eval = Evaluator::new(&set, &worlds, &Config::default()).expect("an evaluator");
+    let set = TestSet::read(&file).map_err(|e| {
+        format!("{e} (give a checked-in set's name, such as multi-corner, or a set file ending in .json)")
+    })?;
+    let worlds = set
+        .load_worlds(&dir)
+        .map_err(|e| format!("the worlds of {}: {e}", file.display()))?;
+    let eval = Evaluator::new(&set, &worlds, &Config::default()).map_err(|e| e.to_string())?;
     let dist: Vec<Vec<u32>> = worlds
         .iter()
         .map(|w| projected(w, &path_distances_to_target(w)))
@@ -299,16 +321,16 @@ fn main() {
         ok_steps / ok as f64 / o
     );
     let Some(ckpts) = std::env::args().nth(3) else {
-        return;
+        return Ok(());
     };
-    let epsilon: f32 = std::env::args()
-        .nth(4)
-        .and_then(|a| a.parse().ok())
-        .unwrap_or(0.1);
+    let epsilon: f32 = arg(4, "the exploration probability (fourth argument)", 0.1)?;
     // the last checkpoint of every seed
     let mut last: BTreeMap<u64, (u32, std::path::PathBuf)> = BTreeMap::new();
-    for e in std::fs::read_dir(&ckpts).expect("a checkpoint folder") {
-        let path = e.expect("an entry").path();
+    let folder = std::fs::read_dir(&ckpts).map_err(|e| {
+        format!("{ckpts}: {e} (give the checkpoints folder of `bench-suite run --checkpoints`)")
+    })?;
+    for e in folder {
+        let path = e.map_err(|e| format!("{ckpts}: {e}"))?.path();
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
         let Some((seed, episode)) = stem.split_once('-') else {
             continue;
@@ -359,12 +381,14 @@ fn main() {
     let mut shares = Vec::new();
     let mut scores = Vec::new();
     for (seed, (episode, path)) in &last {
-        let bytes = std::fs::read(path).expect("a checkpoint");
-        let ckpt = Checkpoint::from_bytes(&bytes).expect("a valid checkpoint");
-        let mut ev = Evaluator::new(&set, &worlds, &ckpt.config).expect("an evaluator");
+        let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let ckpt =
+            Checkpoint::from_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut ev = Evaluator::new(&set, &worlds, &ckpt.config)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
         let e = ev
             .run(&ckpt.network, epsilon, *seed)
-            .expect("an evaluation");
+            .map_err(|e| format!("{}: {e}", path.display()))?;
         scores.push(SetScore::from_episodes(
             e.episodes.iter().map(|ep| (ep.success, ep.steps)),
         ));
@@ -423,4 +447,5 @@ fn main() {
             shares.iter().map(|s| s.1).sum::<f64>() / k
         );
     }
+    Ok(())
 }
