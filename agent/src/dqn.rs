@@ -483,13 +483,18 @@ impl Agent {
             &mut self.ws_online,
             &mut self.grads,
         );
-        add_l2_gradient(
-            &self.online,
-            &mut self.grads,
-            self.config.loss.l2,
-            self.config.loss.l2_form,
-        );
-        self.optimizer.step(self.online.params_mut(), &self.grads);
+        // the L2 term's gradient is added in the update's pass (the same
+        // bits as `add_l2_gradient` and then `step`)
+        let ranges = self.online.weight_ranges();
+        let l = &self.config.loss;
+        match l2_scale(self.online.params(), &ranges, l.l2, l.l2_form) {
+            Some(scale) => {
+                let params = self.online.params_mut();
+                self.optimizer
+                    .step_decayed(params, &self.grads, &ranges, scale)
+            }
+            None => self.optimizer.step(self.online.params_mut(), &self.grads),
+        }
         if self
             .steps
             .count_learning_step(self.config.dqn.target_update)
@@ -573,10 +578,28 @@ pub(crate) fn add_l2_over(
     l2: f32,
     form: L2Form,
 ) {
-    if l2 <= 0.0 {
+    let Some(scale) = l2_scale(params, ranges, l2, form) else {
         return;
+    };
+    crate::kernels::with_simd!(|simd| {
+        for r in ranges {
+            crate::kernels::axpy_in(simd, &mut grads[r.clone()], scale, &params[r.clone()]);
+        }
+    });
+}
+
+/// The factor `c` of the L2 gradient `c * w` ([`add_l2_over`]), or `None`
+/// without L2.
+pub(crate) fn l2_scale(
+    params: &[f32],
+    ranges: &[std::ops::Range<usize>],
+    l2: f32,
+    form: L2Form,
+) -> Option<f32> {
+    if l2 <= 0.0 {
+        return None;
     }
-    let scale = match form {
+    Some(match form {
         L2Form::SquaredNorm => 2.0 * l2,
         L2Form::Norm => {
             let square_sum: f64 = ranges
@@ -591,12 +614,7 @@ pub(crate) fn add_l2_over(
                 0.0
             }
         }
-    };
-    crate::kernels::with_simd!(|simd| {
-        for r in ranges {
-            crate::kernels::axpy_in(simd, &mut grads[r.clone()], scale, &params[r.clone()]);
-        }
-    });
+    })
 }
 
 /// Index of the largest value; the first on ties.

@@ -514,13 +514,18 @@ impl DrqnAgent {
             &mut self.ws_online,
             &mut self.grads,
         );
-        add_l2_gradient_gru(
-            &self.online,
-            &mut self.grads,
-            self.config.loss.l2,
-            self.config.loss.l2_form,
-        );
-        self.optimizer.step(self.online.params_mut(), &self.grads);
+        // the L2 term's gradient is added in the update's pass (the same
+        // bits as `add_l2_gradient_gru` and then `step`)
+        let ranges = self.online.weight_ranges();
+        let l = &self.config.loss;
+        match crate::dqn::l2_scale(self.online.params(), &ranges, l.l2, l.l2_form) {
+            Some(scale) => {
+                let params = self.online.params_mut();
+                self.optimizer
+                    .step_decayed(params, &self.grads, &ranges, scale)
+            }
+            None => self.optimizer.step(self.online.params_mut(), &self.grads),
+        }
         if self
             .steps
             .count_learning_step(self.config.dqn.target_update)

@@ -214,7 +214,7 @@ pub(crate) fn run_avx512<R>(f: impl FnOnce(x86::Avx512) -> R) -> R {
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,fma")]
+#[target_feature(enable = "avx512f,avx2,fma,popcnt,bmi1,bmi2,lzcnt")]
 unsafe fn with_avx512<R>(s: x86::Avx512, f: impl FnOnce(x86::Avx512) -> R) -> R {
     f(s)
 }
@@ -233,7 +233,7 @@ pub(crate) fn run_avx2<R>(f: impl FnOnce(x86::Avx2) -> R) -> R {
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
+#[target_feature(enable = "avx2,fma,popcnt,bmi1,bmi2,lzcnt")]
 unsafe fn with_avx2<R>(s: x86::Avx2, f: impl FnOnce(x86::Avx2) -> R) -> R {
     f(s)
 }
@@ -282,24 +282,6 @@ pub(crate) trait Simd: Copy {
     fn fma(self, a: Self::V, b: Self::V, c: Self::V) -> Self::V;
     /// Bit `i` set where lane `i` of `v` is not zero (NaN counts as not zero).
     fn nonzero_bits(self, v: Self::V) -> u32;
-    /// Writes the lanes of `v` whose bit is set in `bits`, in lane order, to
-    /// the start of `vals`, and their lane numbers plus `base` to the start of
-    /// `idx` (both `LANES` long; the values after the first
-    /// `bits.count_ones()` may be overwritten).
-    #[inline(always)]
-    fn compress(self, v: Self::V, bits: u32, base: u32, idx: &mut [u32], vals: &mut [f32]) {
-        let mut lanes = [0.0f32; 16];
-        self.store(&mut lanes, v);
-        let mut m = bits;
-        let mut k = 0;
-        while m != 0 {
-            let i = m.trailing_zeros();
-            idx[k] = base + i;
-            vals[k] = lanes[i as usize];
-            k += 1;
-            m &= m - 1;
-        }
-    }
     /// `out[k] = table[codes[k]]` (same lengths). `small`: every code is
     /// below 16, so the AVX-512 path looks 16 codes up with one permute.
     #[inline(always)]
@@ -319,6 +301,125 @@ pub(crate) trait Simd: Copy {
     fn store4(self, dst: &mut [f32], v: Self::V4);
     /// `a * b + c` on 4-vectors, one rounding per lane.
     fn fma4(self, a: Self::V4, b: Self::V4, c: Self::V4) -> Self::V4;
+    /// A layer of 4 outputs ([`narrow_in`]) for the first samples of the
+    /// batch, several in one vector where the token has such vectors
+    /// ([`narrow_quads_in`]); returns how many samples it computed (none by
+    /// default).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn narrow_quads(
+        self,
+        _x: &[f32],
+        _nin: usize,
+        _batch: usize,
+        _w: &[f32],
+        _bias: &[f32],
+        _out: &mut [f32],
+    ) -> usize {
+        0
+    }
+}
+
+/// A token whose vectors hold `LANES / 4` quads of 4 lanes: the 4 Q-values of
+/// `LANES / 4` samples in one vector.
+pub(crate) trait Quads: Simd {
+    /// Quad `q` holds `x[(row + q) * stride + col..][..4]`.
+    ///
+    /// # Safety
+    /// Those values are in bounds for every quad `q < LANES / 4` (unchecked:
+    /// checking each row's four values was half of a layer's instructions and
+    /// kept its sums out of registers).
+    unsafe fn load_quads(self, x: &[f32], stride: usize, row: usize, col: usize) -> Self::V;
+    /// Every lane of quad `q` holds lane `IMM & 3` of quad `q` of `v` (`IMM`
+    /// repeats that 2-bit number four times: 0x00, 0x55, 0xaa or 0xff).
+    fn quad_lane<const IMM: i32>(self, v: Self::V) -> Self::V;
+    /// Every quad holds `src[..4]`.
+    fn repeat4(self, src: &[f32]) -> Self::V;
+}
+
+/// [`Simd::narrow_quads`] on a token with quads: `out[b][j] = bias[j] + sum
+/// over i of x[b][i] * W[i][j]` in ascending `i` (all terms, one fused
+/// multiply-add each, as [`narrow_in`]), with the 4 outputs of `LANES / 4`
+/// samples in each vector: each input's values are loaded four inputs at a
+/// time and spread over their quads in registers, so a vector's fused
+/// multiply-add does the work of `LANES / 4` of the 4-lane ones. Groups of 8
+/// vectors, then single vectors; returns the samples done (the rest of the
+/// batch, fewer than a vector's, is left to [`narrow_in`]). Needs `nin >= 4`.
+#[inline(always)]
+pub(crate) fn narrow_quads_in<S: Quads>(
+    s: S,
+    x: &[f32],
+    nin: usize,
+    batch: usize,
+    w: &[f32],
+    bias: &[f32],
+    out: &mut [f32],
+) -> usize {
+    if nin < 4 || bias.len() != 4 {
+        return 0;
+    }
+    assert!(x.len() >= batch * nin && w.len() >= nin * 4 && out.len() >= batch * 4);
+    let q = S::LANES / 4;
+    let mut b0 = 0;
+    while b0 + 8 * q <= batch {
+        quads_group::<S, 8>(s, x, nin, w, bias, out, b0);
+        b0 += 8 * q;
+    }
+    while b0 + q <= batch {
+        quads_group::<S, 1>(s, x, nin, w, bias, out, b0);
+        b0 += q;
+    }
+    b0
+}
+
+/// [`narrow_quads_in`] for the `G * LANES / 4` samples from `b0` on.
+#[inline(always)]
+fn quads_group<S: Quads, const G: usize>(
+    s: S,
+    x: &[f32],
+    nin: usize,
+    w: &[f32],
+    bias: &[f32],
+    out: &mut [f32],
+    b0: usize,
+) {
+    let q = S::LANES / 4;
+    // the rows of every quad below, whole
+    assert!((b0 + G * q) * nin <= x.len());
+    let mut acc = [s.repeat4(bias); G];
+    let mut i = 0;
+    while i + 4 <= nin {
+        let wr = [
+            s.repeat4(&w[i * 4..]),
+            s.repeat4(&w[(i + 1) * 4..]),
+            s.repeat4(&w[(i + 2) * 4..]),
+            s.repeat4(&w[(i + 3) * 4..]),
+        ];
+        for (g, a) in acc.iter_mut().enumerate() {
+            // SAFETY: rows below `b0 + G * q` (asserted), `i + 4 <= nin`
+            let xv = unsafe { s.load_quads(x, nin, b0 + g * q, i) };
+            *a = s.fma(s.quad_lane::<0x00>(xv), wr[0], *a);
+            *a = s.fma(s.quad_lane::<0x55>(xv), wr[1], *a);
+            *a = s.fma(s.quad_lane::<0xaa>(xv), wr[2], *a);
+            *a = s.fma(s.quad_lane::<0xff>(xv), wr[3], *a);
+        }
+        i += 4;
+    }
+    // the last inputs one at a time, each as the last lane of the four
+    // values ending at it
+    while i < nin {
+        let wi = s.repeat4(&w[i * 4..]);
+        for (g, a) in acc.iter_mut().enumerate() {
+            // SAFETY: as above, `i - 3 + 4 <= nin`
+            let xv = unsafe { s.load_quads(x, nin, b0 + g * q, i - 3) };
+            *a = s.fma(s.quad_lane::<0xff>(xv), wi, *a);
+        }
+        i += 1;
+    }
+    // the outputs of consecutive samples are consecutive
+    for (g, a) in acc.iter().enumerate() {
+        s.store(&mut out[(b0 + g * q) * 4..], *a);
+    }
 }
 
 /// The portable token: one lane, `f32::mul_add`.
@@ -374,7 +475,7 @@ impl Simd for Scalar {
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod x86 {
-    use super::Simd;
+    use super::{narrow_quads_in, Quads, Simd};
     use std::arch::x86_64::*;
 
     /// AVX-512F: 16 lanes. Made only on a machine with AVX-512F, AVX2 and FMA.
@@ -430,6 +531,24 @@ pub(crate) mod x86 {
         };
     }
 
+    /// [`Simd::narrow_quads`] by [`narrow_quads_in`], for both x86 tokens.
+    macro_rules! narrow_quads {
+        () => {
+            #[inline(always)]
+            fn narrow_quads(
+                self,
+                x: &[f32],
+                nin: usize,
+                batch: usize,
+                w: &[f32],
+                bias: &[f32],
+                out: &mut [f32],
+            ) -> usize {
+                narrow_quads_in(self, x, nin, batch, w, bias, out)
+            }
+        };
+    }
+
     impl Simd for Avx512 {
         type V = __m512;
         const LANES: usize = 16;
@@ -461,20 +580,6 @@ pub(crate) mod x86 {
             unsafe { _mm512_cmp_ps_mask::<_CMP_NEQ_UQ>(v, _mm512_setzero_ps()) as u32 }
         }
         #[inline(always)]
-        fn compress(self, v: __m512, bits: u32, base: u32, idx: &mut [u32], vals: &mut [f32]) {
-            let (idx, vals) = (&mut idx[..16], &mut vals[..16]);
-            // compressed in registers and stored whole: a compressing store
-            // to memory is microcoded on Intel cores, about five times slower
-            // SAFETY: AVX-512F runs (as for `splat`); both slices hold 16 values
-            unsafe {
-                let iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-                let at = _mm512_add_epi32(iota, _mm512_set1_epi32(base as i32));
-                let m = bits as u16;
-                _mm512_storeu_ps(vals.as_mut_ptr(), _mm512_maskz_compress_ps(m, v));
-                _mm512_storeu_si512(idx.as_mut_ptr().cast(), _mm512_maskz_compress_epi32(m, at));
-            }
-        }
-        #[inline(always)]
         fn lookup(self, table: &[f32; 256], small: bool, codes: &[u8], out: &mut [f32]) {
             let n = out.len().min(codes.len());
             let mut k = 0;
@@ -496,6 +601,33 @@ pub(crate) mod x86 {
             }
         }
         v4_sse!();
+        narrow_quads!();
+    }
+
+    impl Quads for Avx512 {
+        #[inline(always)]
+        unsafe fn load_quads(self, x: &[f32], stride: usize, row: usize, col: usize) -> __m512 {
+            let at = |k: usize| x.as_ptr().add((row + k) * stride + col);
+            // SAFETY: the caller keeps the 4 values of each row in bounds;
+            // AVX-512F runs
+            unsafe {
+                let v = _mm512_castps128_ps512(_mm_loadu_ps(at(0)));
+                let v = _mm512_insertf32x4::<1>(v, _mm_loadu_ps(at(1)));
+                let v = _mm512_insertf32x4::<2>(v, _mm_loadu_ps(at(2)));
+                _mm512_insertf32x4::<3>(v, _mm_loadu_ps(at(3)))
+            }
+        }
+        #[inline(always)]
+        fn quad_lane<const IMM: i32>(self, v: __m512) -> __m512 {
+            // SAFETY: AVX-512F runs
+            unsafe { _mm512_permute_ps::<IMM>(v) }
+        }
+        #[inline(always)]
+        fn repeat4(self, src: &[f32]) -> __m512 {
+            let src = &src[..4];
+            // SAFETY: 4 values in bounds; AVX-512F runs
+            unsafe { _mm512_broadcast_f32x4(_mm_loadu_ps(src.as_ptr())) }
+        }
     }
 
     impl Simd for Avx2 {
@@ -532,6 +664,30 @@ pub(crate) mod x86 {
             }
         }
         v4_sse!();
+        narrow_quads!();
+    }
+
+    impl Quads for Avx2 {
+        #[inline(always)]
+        unsafe fn load_quads(self, x: &[f32], stride: usize, row: usize, col: usize) -> __m256 {
+            let at = |k: usize| x.as_ptr().add((row + k) * stride + col);
+            // SAFETY: the caller keeps the 4 values of each row in bounds; AVX runs
+            unsafe { _mm256_loadu2_m128(at(1), at(0)) }
+        }
+        #[inline(always)]
+        fn quad_lane<const IMM: i32>(self, v: __m256) -> __m256 {
+            // SAFETY: AVX runs
+            unsafe { _mm256_permute_ps::<IMM>(v) }
+        }
+        #[inline(always)]
+        fn repeat4(self, src: &[f32]) -> __m256 {
+            let src = &src[..4];
+            // SAFETY: 4 values in bounds; AVX runs
+            unsafe {
+                let l = _mm_loadu_ps(src.as_ptr());
+                _mm256_set_m128(l, l)
+            }
+        }
     }
 }
 
@@ -659,118 +815,28 @@ fn block<S: Simd, const R: usize, I>(
 }
 
 /// Two samples' sums of one layer at once, for latency: `out0 = start + sum
-/// over terms0 of c * mat[t]` and the same for `out1`, each in its own order
-/// (as two [`accumulate_in`] calls, bit for bit), with both in flight together.
+/// over terms0 of c * mat[t]` and the same for `out1`, each in its own order,
+/// with both in flight together (bit for bit two [`accumulate_in`] calls). The
+/// terms are a row's or a column's non-zero values read from bit sets as they
+/// are summed ([`NonZeros::terms`], [`ByColumn::terms`]), without writing them
+/// to lists first; their counts are known, so the loops test no list's end.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn accumulate_pair_in<S: Simd>(
+pub(crate) fn accumulate_pair_counted_in<S: Simd>(
     s: S,
     out0: &mut [f32],
     out1: &mut [f32],
     start: Start,
-    idx0: &[u32],
-    vals0: &[f32],
-    idx1: &[u32],
-    vals1: &[f32],
+    terms0: Counted,
+    terms1: Counted,
     mat: &[f32],
     stride: usize,
 ) {
     let (n, l) = (out0.len(), S::LANES);
     assert_eq!(n, out1.len());
-    let terms = [(idx0, vals0), (idx1, vals1)];
-    let mut j = 0;
-    while j + 4 * l <= n {
-        let (a0, a1) = block_pair::<S, 4>(s, [out0, out1], start, terms, mat, stride, j);
-        for r in 0..4 {
-            s.store(&mut out0[j + r * l..], a0[r]);
-            s.store(&mut out1[j + r * l..], a1[r]);
-        }
-        j += 4 * l;
-    }
-    for (o, (idx, vals)) in [out0, out1].into_iter().zip(terms) {
-        let rest = idx.iter().zip(vals).map(|(&i, &c)| (i as usize, c));
-        let mut k = j;
-        while k + l <= n {
-            block::<S, 1, _>(s, o, start, rest.clone(), mat, stride, k);
-            k += l;
-        }
-        while k < n {
-            block::<Scalar, 1, _>(Scalar, o, start, rest.clone(), mat, stride, k);
-            k += 1;
-        }
-    }
-}
-
-/// The terms of one sample: indices and values.
-type Terms<'a> = (&'a [u32], &'a [f32]);
-
-#[inline(always)]
-fn block_pair<S: Simd, const R: usize>(
-    s: S,
-    out: [&[f32]; 2],
-    start: Start,
-    terms: [Terms; 2],
-    mat: &[f32],
-    stride: usize,
-    j: usize,
-) -> ([S::V; R], [S::V; R]) {
-    let l = S::LANES;
-    let (mut a0, mut a1) = ([s.splat(0.0); R], [s.splat(0.0); R]);
-    for r in 0..R {
-        a0[r] = start.vec(s, out[0], j + r * l);
-        a1[r] = start.vec(s, out[1], j + r * l);
-    }
-    #[inline(always)]
-    fn row(mat: &[f32], t: u32, stride: usize, j: usize, len: usize) -> &[f32] {
-        let at = t as usize * stride + j;
-        &mat[at..at + len]
-    }
-    let [(i0, v0), (i1, v1)] = terms;
-    let common = i0.len().min(i1.len());
-    for m in 0..common {
-        let (r0, r1) = (
-            row(mat, i0[m], stride, j, R * l),
-            row(mat, i1[m], stride, j, R * l),
-        );
-        let (c0, c1) = (s.splat(v0[m]), s.splat(v1[m]));
-        for r in 0..R {
-            a0[r] = s.fma(c0, s.load(&r0[r * l..]), a0[r]);
-            a1[r] = s.fma(c1, s.load(&r1[r * l..]), a1[r]);
-        }
-    }
-    for (a, (idx, vals)) in [(&mut a0, (i0, v0)), (&mut a1, (i1, v1))] {
-        for (&ti, &c) in idx[common..].iter().zip(&vals[common..]) {
-            let (rw, c) = (row(mat, ti, stride, j, R * l), s.splat(c));
-            for r in 0..R {
-                a[r] = s.fma(c, s.load(&rw[r * l..]), a[r]);
-            }
-        }
-    }
-    (a0, a1)
-}
-
-/// [`accumulate_pair_in`] over two iterators of terms `(t, c)`: `out0 = start
-/// + sum over terms0 of c * mat[t]` and the same for `out1`, each in its own
-/// order, with both in flight together (bit for bit two [`accumulate_in`]
-/// calls). For terms made on the fly, such as a column's rows read from bit
-/// sets ([`ByColumn::terms`]), without writing them to lists first.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn accumulate_pair_iter_in<S: Simd, I0, I1>(
-    s: S,
-    out0: &mut [f32],
-    out1: &mut [f32],
-    start: Start,
-    terms0: I0,
-    terms1: I1,
-    mat: &[f32],
-    stride: usize,
-) where
-    I0: Iterator<Item = (usize, f32)> + Clone,
-    I1: Iterator<Item = (usize, f32)> + Clone,
-{
-    let (n, l) = (out0.len(), S::LANES);
-    assert_eq!(n, out1.len());
+    // every term's row of `mat` is in bounds: the terms are below `limit`
+    let limit = terms0.limit.max(terms1.limit);
+    assert!(limit == 0 || mat.len() >= (limit - 1) * stride + n);
     let mut j = 0;
     while j + 4 * l <= n {
         let (mut a0, mut a1) = ([s.splat(0.0); 4], [s.splat(0.0); 4]);
@@ -785,34 +851,26 @@ pub(crate) fn accumulate_pair_iter_in<S: Simd, I0, I1>(
         #[inline(always)]
         fn add<S: Simd>(s: S, a: &mut [S::V; 4], (t, c): (usize, f32), mat: &[f32], at: usize) {
             let l = S::LANES;
-            let (row, c) = (&mat[t * at..][..4 * l], s.splat(c));
+            // SAFETY: `t < limit` and `mat` holds `(limit - 1) * stride + n`
+            // values from `j` back (asserted above), `4 * l <= n - j`
+            let row = unsafe { mat.get_unchecked(t * at..t * at + 4 * l) };
+            let c = s.splat(c);
             for (r, a) in a.iter_mut().enumerate() {
                 *a = s.fma(c, s.load(&row[r * l..]), *a);
             }
         }
         let m = &mat[j..];
-        loop {
-            match (t0.next(), t1.next()) {
-                (Some(x0), Some(x1)) => {
-                    add(s, &mut a0, x0, m, stride);
-                    add(s, &mut a1, x1, m, stride);
-                }
-                (Some(x0), None) => {
-                    add(s, &mut a0, x0, m, stride);
-                    for x in t0.by_ref() {
-                        add(s, &mut a0, x, m, stride);
-                    }
-                    break;
-                }
-                (None, Some(x1)) => {
-                    add(s, &mut a1, x1, m, stride);
-                    for x in t1.by_ref() {
-                        add(s, &mut a1, x, m, stride);
-                    }
-                    break;
-                }
-                (None, None) => break,
-            }
+        let common = t0.left.min(t1.left);
+        for _ in 0..common {
+            let (x0, x1) = (t0.next_known(), t1.next_known());
+            add(s, &mut a0, x0, m, stride);
+            add(s, &mut a1, x1, m, stride);
+        }
+        for _ in 0..t0.left {
+            add(s, &mut a0, t0.next_known(), m, stride);
+        }
+        for _ in 0..t1.left {
+            add(s, &mut a1, t1.next_known(), m, stride);
         }
         for r in 0..4 {
             s.store(&mut out0[j + r * l..], a0[r]);
@@ -892,14 +950,14 @@ pub fn peak_fma(iterations: u64, one: f32, step: f32) -> (f64, u64) {
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,fma")]
+#[target_feature(enable = "avx512f,avx2,fma,popcnt,bmi1,bmi2,lzcnt")]
 unsafe fn peak_fma_avx512(iterations: u64, one: f32, step: f32, out: &mut (f64, u64)) {
     // SAFETY: compiled for and called only on AVX-512F + AVX2 + FMA
     peak_fma_in(unsafe { x86::Avx512::new() }, iterations, one, step, out)
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
+#[target_feature(enable = "avx2,fma,popcnt,bmi1,bmi2,lzcnt")]
 unsafe fn peak_fma_avx2(iterations: u64, one: f32, step: f32, out: &mut (f64, u64)) {
     // SAFETY: compiled for and called only on AVX2 + FMA
     peak_fma_in(unsafe { x86::Avx2::new() }, iterations, one, step, out)
@@ -963,13 +1021,15 @@ pub(crate) fn relu_mask(d: &mut [f32], a: &[f32]) {
 
 /// Layers with at least this many outputs are computed two samples at a time
 /// over each sample's non-zero inputs, vectorised across outputs; narrower ones
-/// (the Q-value layer) over all inputs, eight samples at a time.
+/// (the Q-value layer) over all inputs, many samples at a time ([`narrow_in`]).
 pub const WIDE: usize = 8;
 
 /// A narrow layer: `out[b][j] = bias[j] + sum_i x[b][i] * W[i][j]` in
-/// ascending `i` (all terms). Layers of 4 outputs (the Q-values) hold one
-/// sample's outputs in a 4-lane vector and run 8 samples at a time; each
-/// output is one chain over `i` in order, so a batch row equals the
+/// ascending `i` (all terms). Layers of 4 outputs (the Q-values) hold the 4
+/// outputs of `LANES / 4` samples in each vector on the AVX paths, 8 vectors at
+/// a time ([`Simd::narrow_quads`]), and the samples left over (and every sample
+/// on the portable path) one sample to a 4-lane vector, 8 samples at a time;
+/// each output is one chain over `i` in order, so a batch row equals the
 /// single-input result bit for bit.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
@@ -991,7 +1051,7 @@ pub(crate) fn narrow_in<S: Simd>(
         }
         return;
     }
-    let mut b0 = 0;
+    let mut b0 = s.narrow_quads(x, nin, batch, w, bias, out);
     while b0 + 8 <= batch {
         narrow_group::<S, 8>(s, x, nin, w, bias, out, b0);
         b0 += 8;
@@ -1123,52 +1183,153 @@ fn dense_block<S: Simd, const G: usize>(
     }
 }
 
-/// Per-row lists of the indices of non-zero values (the terms a sum may skip),
-/// with the values, built without branches.
+/// Which values of each row are non-zero (the terms a sum may skip), as bit
+/// sets of 64 values a word, built with one vector compare per `LANES` values
+/// and read in ascending order with the values taken from the rows themselves.
+/// (Lists of indices and values, made by compressing each vector into them,
+/// were half of a 65-64 layer's forward pass on a Zen 5 EPYC: the stores at
+/// positions that hang on the previous count.)
 #[derive(Clone, Debug, Default)]
 pub(crate) struct NonZeros {
-    idx: Vec<u32>,
-    vals: Vec<f32>,
-    start: Vec<usize>,
+    /// Values per row.
+    n: usize,
+    /// Words per row.
+    words: usize,
+    bits: Vec<u64>,
 }
 
 impl NonZeros {
-    /// The lists of the `batch` rows of `n` values of `x` (NaN counts as
+    /// The bit sets of the `batch` rows of `n` values of `x` (NaN counts as
     /// non-zero), on the path of token `s`.
     #[inline(always)]
     pub(crate) fn build_in<S: Simd>(&mut self, s: S, x: &[f32], n: usize, batch: usize) {
-        self.fit(n, batch);
-        nonzeros_build_in(s, self, x, n, batch);
+        let words = n.div_ceil(64);
+        (self.n, self.words) = (n, words);
+        self.bits.clear();
+        self.bits.resize(batch * words, 0);
+        nonzeros_build_in(s, &mut self.bits[..batch * words], x, n, words);
     }
 
+    /// The indices of row `s`'s non-zero values, ascending.
     #[inline(always)]
-    fn fit(&mut self, n: usize, batch: usize) {
-        self.idx.resize(batch * n, 0);
-        self.vals.resize(batch * n, 0.0);
-        self.start.clear();
-        self.start.push(0);
+    pub(crate) fn row(&self, s: usize) -> impl Iterator<Item = usize> + Clone + '_ {
+        BitTerms::new(&self.bits[s * self.words..(s + 1) * self.words])
     }
 
-    /// The indices of row `s`, ascending.
+    /// The terms of row `s` of `x` (the rows [`NonZeros::build_in`] was given):
+    /// its non-zero values with their indices, ascending.
     #[inline(always)]
-    pub(crate) fn row(&self, s: usize) -> &[u32] {
-        &self.idx[self.start[s]..self.start[s + 1]]
+    pub(crate) fn terms<'a>(&'a self, s: usize, x: &'a [f32]) -> Counted<'a> {
+        let row = &x[s * self.n..(s + 1) * self.n];
+        Counted::new(
+            &self.bits[s * self.words..(s + 1) * self.words],
+            self.n,
+            row,
+            1,
+        )
+    }
+}
+
+/// The set bits of a run of words, in ascending order.
+#[derive(Clone)]
+struct BitTerms<'a> {
+    words: &'a [u64],
+    /// The word at hand and its bits not yet read.
+    w: usize,
+    cur: u64,
+}
+
+impl<'a> BitTerms<'a> {
+    #[inline(always)]
+    fn new(words: &'a [u64]) -> BitTerms<'a> {
+        let cur = words.first().copied().unwrap_or(0);
+        BitTerms { words, w: 0, cur }
+    }
+}
+
+impl Iterator for BitTerms<'_> {
+    type Item = usize;
+    #[inline(always)]
+    fn next(&mut self) -> Option<usize> {
+        while self.cur == 0 {
+            self.w += 1;
+            self.cur = *self.words.get(self.w)?;
+        }
+        let i = self.w * 64 + self.cur.trailing_zeros() as usize;
+        self.cur &= self.cur - 1;
+        Some(i)
+    }
+}
+
+/// The terms of one row of a [`NonZeros`] or one column of a [`ByColumn`]:
+/// the set bits `i` of its words in ascending order, each with the value
+/// `vals[i * stride]`, and how many there are (so that
+/// [`accumulate_pair_counted_in`] runs loops of known length, without a test
+/// per term of which list has ended).
+#[derive(Clone)]
+pub(crate) struct Counted<'a> {
+    bits: BitTerms<'a>,
+    /// Terms not yet read.
+    left: usize,
+    /// Every term is below this.
+    limit: usize,
+    vals: &'a [f32],
+    stride: usize,
+}
+
+impl<'a> Counted<'a> {
+    /// The terms of `words`, whose set bits are all below `limit`, with values
+    /// from `vals`. Panics unless `vals` holds `(limit - 1) * stride + 1` values.
+    #[inline(always)]
+    fn new(words: &'a [u64], limit: usize, vals: &'a [f32], stride: usize) -> Counted<'a> {
+        assert!(limit == 0 || vals.len() > (limit - 1) * stride);
+        debug_assert!(words.len() * 64 < limit + 64);
+        let left = words.iter().map(|w| w.count_ones() as usize).sum();
+        Counted {
+            bits: BitTerms::new(words),
+            left,
+            limit,
+            vals,
+            stride,
+        }
     }
 
-    /// The indices and values of row `s` (after [`NonZeros::build_in`]).
+    /// The next term; only while terms are left.
     #[inline(always)]
-    pub(crate) fn terms(&self, s: usize) -> (&[u32], &[f32]) {
-        let r = self.start[s]..self.start[s + 1];
-        (&self.idx[r.clone()], &self.vals[r])
+    fn next_known(&mut self) -> (usize, f32) {
+        debug_assert!(self.left > 0);
+        self.left -= 1;
+        let b = &mut self.bits;
+        while b.cur == 0 {
+            b.w += 1;
+            // SAFETY: a set bit is left, so a word after `w` holds it
+            b.cur = unsafe { *b.words.get_unchecked(b.w) };
+        }
+        let i = b.w * 64 + b.cur.trailing_zeros() as usize;
+        b.cur &= b.cur - 1;
+        // SAFETY: every set bit is below `limit`, and `vals` holds the values
+        // of every index below it (checked in `new`)
+        (i, unsafe { *self.vals.get_unchecked(i * self.stride) })
+    }
+}
+
+impl Iterator for Counted<'_> {
+    type Item = (usize, f32);
+    #[inline(always)]
+    fn next(&mut self) -> Option<(usize, f32)> {
+        (self.left > 0).then(|| self.next_known())
     }
 }
 
 /// The rows where each column of a [`NonZeros`] is non-zero, as bit sets of
-/// 64 rows a word: built with one OR per listed entry and read in ascending
-/// row order. (Listing them by a counting sort instead, with its scattered
-/// writes, took a tenth of a learning step.)
+/// 64 rows a word: the rows' bit sets transposed, and read in ascending row
+/// order. (Listing them by a counting sort, with its scattered writes, took a
+/// tenth of a learning step; an OR per non-zero entry, its loops ending at a
+/// different place in every row, a third of a 65-64-4 backward pass on a Zen 5
+/// EPYC.)
 #[derive(Clone, Debug, Default)]
 pub(crate) struct ByColumn {
+    rows: usize,
     words: usize,
     bits: Vec<u64>,
 }
@@ -1177,13 +1338,27 @@ impl ByColumn {
     /// The bit sets of the `cols` columns of the first `rows` rows of `src`.
     #[inline(always)]
     pub(crate) fn build(&mut self, src: &NonZeros, cols: usize, rows: usize) {
-        self.words = rows.div_ceil(64);
+        let words = rows.div_ceil(64);
+        (self.rows, self.words) = (rows, words);
         self.bits.clear();
-        self.bits.resize(cols * self.words, 0);
-        for r in 0..rows {
-            let (w, bit) = (r / 64, 1u64 << (r % 64));
-            for &c in src.row(r) {
-                self.bits[c as usize * self.words + w] |= bit;
+        self.bits.resize(cols * words, 0);
+        assert!(src.bits.len() >= rows * src.words && cols <= src.words * 64);
+        // the bit matrix transposed, in blocks of 64 rows by 64 columns
+        let mut block = [0u64; 64];
+        for rb in 0..words {
+            let r_end = (rows - rb * 64).min(64);
+            for cw in 0..src.words {
+                for (k, b) in block.iter_mut().enumerate() {
+                    *b = if k < r_end {
+                        src.bits[(rb * 64 + k) * src.words + cw]
+                    } else {
+                        0
+                    };
+                }
+                transpose64(&mut block);
+                for (k, &b) in block.iter().enumerate().take(cols.saturating_sub(cw * 64)) {
+                    self.bits[(cw * 64 + k) * words + rb] = b;
+                }
             }
         }
     }
@@ -1191,89 +1366,63 @@ impl ByColumn {
     /// Column `c`'s terms: its rows `r` in ascending order, each with the value
     /// `x[r * stride + c]`, read from the bit sets as they are used.
     #[inline(always)]
-    pub(crate) fn terms<'a>(
-        &'a self,
-        c: usize,
-        x: &'a [f32],
-        stride: usize,
-    ) -> impl Iterator<Item = (usize, f32)> + Clone + 'a {
-        ColumnTerms {
-            words: &self.bits[c * self.words..(c + 1) * self.words],
-            w: 0,
-            cur: self.bits.get(c * self.words).copied().unwrap_or(0),
-            x,
-            stride,
-            c,
-        }
+    pub(crate) fn terms<'a>(&'a self, c: usize, x: &'a [f32], stride: usize) -> Counted<'a> {
+        let words = &self.bits[c * self.words..(c + 1) * self.words];
+        Counted::new(words, self.rows, &x[c..], stride)
     }
 }
 
-/// The terms of one column of a [`ByColumn`] ([`ByColumn::terms`]).
-#[derive(Clone)]
-struct ColumnTerms<'a> {
-    words: &'a [u64],
-    /// The word at hand and its bits not yet read.
-    w: usize,
-    cur: u64,
-    x: &'a [f32],
-    stride: usize,
-    c: usize,
-}
-
-impl Iterator for ColumnTerms<'_> {
-    type Item = (usize, f32);
-    #[inline(always)]
-    fn next(&mut self) -> Option<(usize, f32)> {
-        while self.cur == 0 {
-            self.w += 1;
-            self.cur = *self.words.get(self.w)?;
-        }
-        let r = self.w * 64 + self.cur.trailing_zeros() as usize;
-        self.cur &= self.cur - 1;
-        Some((r, self.x[r * self.stride + self.c]))
-    }
-}
-
-/// The body of [`NonZeros::build_in`] (buffers sized, `start` holding the
-/// first 0): one vector compare per `LANES` values, then the set bits in
-/// ascending order.
+/// Transposes a 64 x 64 bit matrix in place: afterwards bit `c` of word `r`
+/// is what bit `r` of word `c` was. Six rounds of swapping blocks of half the
+/// size the round before (Hacker's Delight, 7-3), without a branch on the data.
 #[inline(always)]
-fn nonzeros_build_in<S: Simd>(s: S, nz: &mut NonZeros, x: &[f32], n: usize, batch: usize) {
+fn transpose64(a: &mut [u64; 64]) {
+    let mut j = 32;
+    let mut m: u64 = 0x0000_0000_ffff_ffff;
+    while j != 0 {
+        let mut k = 0;
+        while k < 64 {
+            // swap the high `j` bits of word k with the low `j` bits of k + j
+            let t = ((a[k] >> j) ^ a[k + j]) & m;
+            a[k + j] ^= t;
+            a[k] ^= t << j;
+            k = (k + j + 1) & !j;
+        }
+        j >>= 1;
+        m ^= m << j;
+    }
+}
+
+/// The body of [`NonZeros::build_in`] (`bits` zeroed, `words` per row): one
+/// vector compare per `LANES` values (a vector never straddles two words, as
+/// `LANES` divides 64), then the rest one by one.
+#[inline(always)]
+fn nonzeros_build_in<S: Simd>(s: S, bits: &mut [u64], x: &[f32], n: usize, words: usize) {
     let l = S::LANES;
-    let mut k = 0;
-    let (idx, vals) = (&mut nz.idx[..batch * n], &mut nz.vals[..batch * n]);
-    for row in x[..batch * n].chunks_exact(n) {
+    for (row, out) in x.chunks_exact(n).zip(bits.chunks_exact_mut(words)) {
         let mut c = 0;
         while c + l <= n {
-            let v = s.load(&row[c..]);
-            let bits = s.nonzero_bits(v);
-            let m = bits.count_ones() as usize;
-            // `k <= row start + c` and `c + l <= n`: the `l` values fit
-            s.compress(v, bits, c as u32, &mut idx[k..k + l], &mut vals[k..k + l]);
-            k += m;
+            let m = s.nonzero_bits(s.load(&row[c..])) as u64;
+            out[c / 64] |= m << (c % 64);
             c += l;
         }
-        // the rest without a branch: every value is written at `k` and kept
-        // only if non-zero (`k` never passes this value's own position, so the
-        // write is in bounds); a branch here was mispredicted on about every
-        // row of the 4 Q-values' gradients (one non-zero among them)
         for (i, &v) in row.iter().enumerate().skip(c) {
-            idx[k] = i as u32;
-            vals[k] = v;
-            k += (v != 0.0) as usize;
+            out[i / 64] |= ((v != 0.0) as u64) << (i % 64);
         }
-        nz.start.push(k);
     }
 }
 
 /// One RMSProp update of every parameter (see [`crate::optim::RmsProp`] for the
-/// rule and the flushing of tiny values). Element-wise.
+/// rule and the flushing of tiny values). Element-wise. With `decay` `c`, the
+/// gradient is `c * p + g` first (one fused multiply-add, as
+/// [`axpy_in`] adds an L2 term to the gradients).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(crate) fn rmsprop(
     params: &mut [f32],
     grads: &[f32],
     v: &mut [f32],
+    decay: Option<f32>,
     lr: f32,
     rho: f32,
     eps: f32,
@@ -1283,6 +1432,10 @@ pub(crate) fn rmsprop(
 ) {
     let one_minus_rho = 1.0 - rho;
     for ((p, &g), v) in params.iter_mut().zip(grads).zip(v.iter_mut()) {
+        let g = match decay {
+            Some(c) => c.mul_add(*p, g),
+            None => g,
+        };
         let g = if g.abs() < tiny_grad { 0.0 } else { g };
         let nv = rho * *v + one_minus_rho * (g * g);
         *v = if nv < f32::MIN_POSITIVE { 0.0 } else { nv };
@@ -1377,42 +1530,76 @@ mod tests {
     }
 
     #[test]
+    fn narrow_layers_are_fused_chains_in_input_order_on_every_path() {
+        // every batch size around the quad groups (4 and 2 samples a vector,
+        // 8 vectors a group) and input counts with and without a remainder
+        // of the blocks of four
+        for nin in [4, 5, 7, 37, 64, 65] {
+            for batch in [1, 3, 4, 5, 8, 15, 16, 17, 31, 32, 33, 40, 64, 71] {
+                let x = awkward(batch * nin, (nin * 100 + batch) as u32);
+                let w = awkward(nin * 4, nin as u32);
+                let bias = awkward(4, 9);
+                let mut want = vec![0.0f32; batch * 4];
+                for b in 0..batch {
+                    for j in 0..4 {
+                        let mut acc = bias[j];
+                        for i in 0..nin {
+                            acc = x[b * nin + i].mul_add(w[i * 4 + j], acc);
+                        }
+                        want[b * 4 + j] = acc;
+                    }
+                }
+                for p in KernelPath::supported() {
+                    let mut out = vec![f32::NAN; batch * 4];
+                    with_path(p, || {
+                        with_simd!(|s| narrow_in(s, &x, nin, batch, &w, &bias, &mut out))
+                    })
+                    .unwrap();
+                    let b = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(b(&out), b(&want), "path {p}, nin {nin}, batch {batch}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn accumulate_pair_equals_two_accumulates_bit_for_bit() {
+        // two rows of bit sets over 70 columns (two words), the first with 7
+        // terms, the second with 12; widths with and without a rest after
+        // the blocks of four vectors
         for width in [64, 16, 80, 19] {
-            let rows = 20;
-            let mat = awkward(rows * width, 4);
+            let cols = 70;
+            let mat = awkward(cols * width, 4);
             let bias = awkward(width, 5);
-            let vals = awkward(12, 6);
-            let t0: Vec<(u32, f32)> = (0..7).map(|m| ((m * 3) as u32, vals[m])).collect();
-            let t1: Vec<(u32, f32)> = (0..12).map(|m| (m as u32, vals[11 - m])).collect();
+            let vals = awkward(2 * cols, 6);
+            let mut x = vec![0.0f32; 2 * cols];
+            for m in 0..7 {
+                x[m * 10 + 3] = vals[m];
+            }
+            for m in 0..12 {
+                x[cols + m * 5 + 9] = vals[cols + m];
+            }
             for p in KernelPath::supported() {
                 with_path(p, || {
-                    let (mut a, mut b) = (vec![0.0; width], vec![0.0; width]);
-                    let split =
-                        |t: &[(u32, f32)]| -> (Vec<u32>, Vec<f32>) { t.iter().copied().unzip() };
-                    let ((i0, v0), (i1, v1)) = (split(&t0), split(&t1));
+                    let mut nz = NonZeros::default();
+                    with_simd!(|s| nz.build_in(s, &x, cols, 2));
+                    assert_eq!((nz.terms(0, &x).count(), nz.terms(1, &x).count()), (7, 12));
                     let start = Start::From(&bias);
-                    with_simd!(|s| accumulate_pair_in(
-                        s, &mut a, &mut b, start, &i0, &v0, &i1, &v1, &mat, width
-                    ));
-                    // the iterator form, with either list the longer one
+                    // with either list the longer one
                     let (mut c, mut d) = (vec![0.0; width], vec![0.0; width]);
                     let (mut e, mut f) = (vec![0.0; width], vec![0.0; width]);
-                    let it = |t: &[(u32, f32)]| {
-                        t.iter().map(|&(i, c)| (i as usize, c)).collect::<Vec<_>>()
-                    };
-                    let (u0, u1) = (it(&t0), it(&t1));
                     with_simd!(|s| {
-                        let (x0, x1) = (u0.iter().copied(), u1.iter().copied());
-                        accumulate_pair_iter_in(s, &mut c, &mut d, start, x0, x1, &mat, width);
-                        let (x0, x1) = (u0.iter().copied(), u1.iter().copied());
-                        accumulate_pair_iter_in(s, &mut f, &mut e, start, x1, x0, &mat, width);
+                        let (x0, x1) = (nz.terms(0, &x), nz.terms(1, &x));
+                        accumulate_pair_counted_in(s, &mut c, &mut d, start, x0, x1, &mat, width);
+                        let (x0, x1) = (nz.terms(0, &x), nz.terms(1, &x));
+                        accumulate_pair_counted_in(s, &mut f, &mut e, start, x1, x0, &mat, width);
                     });
-                    assert_eq!((&c, &d), (&a, &b), "iterator form, path {p}, width {width}");
-                    assert_eq!((&e, &f), (&a, &b), "iterator form swapped, path {p}");
-                    for (out, t) in [(&a, &t0), (&b, &t1)] {
+                    assert_eq!((&e, &f), (&c, &d), "swapped, path {p}, width {width}");
+                    for (out, r) in [(&c, 0), (&d, 1)] {
                         let mut want = vec![0.0; width];
-                        let terms = t.iter().map(|&(i, c)| (i as usize, c));
+                        let row = &x[r * cols..(r + 1) * cols];
+                        let terms = row.iter().enumerate().filter(|t| *t.1 != 0.0);
+                        let terms = terms.map(|(i, &v)| (i, v));
                         with_simd!(|s| accumulate_in(
                             s,
                             &mut want,
@@ -1431,7 +1618,7 @@ mod tests {
 
     #[test]
     fn non_zeros_are_the_same_on_every_path_for_any_row_length() {
-        for n in [1, 7, 16, 17, 33, 65] {
+        for n in [1, 7, 16, 17, 33, 64, 65, 130] {
             let mut x = awkward(3 * n, n as u32);
             for (i, v) in x.iter_mut().enumerate() {
                 if i % 3 != 1 {
@@ -1439,25 +1626,25 @@ mod tests {
                 }
             }
             x[n / 2] = f32::NAN;
-            let want: Vec<Vec<(u32, u32)>> = x
+            let want: Vec<Vec<(usize, u32)>> = x
                 .chunks(n)
                 .map(|row| {
                     let nz = row.iter().enumerate().filter(|(_, v)| **v != 0.0);
-                    nz.map(|(i, v)| (i as u32, v.to_bits())).collect()
+                    nz.map(|(i, v)| (i, v.to_bits())).collect()
                 })
                 .collect();
             for p in KernelPath::supported() {
+                // built before on other rows, all non-zero: nothing of them stays
                 let mut nz = NonZeros::default();
+                let ones = vec![1.0; 4 * 131];
+                with_path(p, || with_simd!(|s| nz.build_in(s, &ones, 131, 4))).unwrap();
                 with_path(p, || with_simd!(|s| nz.build_in(s, &x, n, 3))).unwrap();
                 for (r, w) in want.iter().enumerate() {
-                    let (idx, vals) = nz.terms(r);
-                    let got: Vec<(u32, u32)> = idx
-                        .iter()
-                        .zip(vals)
-                        .map(|(&i, v)| (i, v.to_bits()))
-                        .collect();
+                    let got: Vec<(usize, u32)> =
+                        nz.terms(r, &x).map(|(i, v)| (i, v.to_bits())).collect();
                     assert_eq!(&got, w, "path {p}, n {n}, row {r}");
-                    assert_eq!(nz.row(r), idx);
+                    let idx: Vec<usize> = w.iter().map(|t| t.0).collect();
+                    assert_eq!(nz.row(r).collect::<Vec<_>>(), idx);
                 }
             }
         }
@@ -1468,9 +1655,9 @@ mod tests {
         let x = [0.0, 1.5, 0.0, -2.0, 0.0, 0.0, 3.0, 0.0];
         let mut nz = NonZeros::default();
         nz.build_in(Scalar, &x, 4, 2);
-        assert_eq!(nz.row(0), &[1, 3]);
-        assert_eq!(nz.row(1), &[2]);
-        assert_eq!(nz.terms(0), (&[1u32, 3][..], &[1.5f32, -2.0][..]));
+        assert_eq!(nz.row(0).collect::<Vec<_>>(), [1, 3]);
+        assert_eq!(nz.row(1).collect::<Vec<_>>(), [2]);
+        assert_eq!(nz.terms(0, &x).collect::<Vec<_>>(), [(1, 1.5), (3, -2.0)]);
         let mut by_col = ByColumn::default();
         by_col.build(&nz, 4, 2);
         let column = |c: usize| -> (Vec<usize>, Vec<f32>) { by_col.terms(c, &x, 4).unzip() };
@@ -1478,6 +1665,49 @@ mod tests {
         assert_eq!(column(1), (vec![0], vec![1.5]));
         assert_eq!(column(2), (vec![1], vec![3.0]));
         assert_eq!(column(3), (vec![0], vec![-2.0]));
+    }
+
+    #[test]
+    fn transpose64_moves_bit_c_of_word_r_to_bit_r_of_word_c() {
+        let mut x = 0x2545f491u64;
+        let a: [u64; 64] = std::array::from_fn(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        });
+        let mut t = a;
+        transpose64(&mut t);
+        for (r, &row) in a.iter().enumerate() {
+            for (c, &col) in t.iter().enumerate() {
+                assert_eq!((col >> r) & 1, (row >> c) & 1, "row {r}, column {c}");
+            }
+        }
+    }
+
+    #[test]
+    fn by_column_of_many_columns_and_rows_is_the_transpose() {
+        // 70 rows (two words of rows) of 130 columns (three words of columns),
+        // built after a larger matrix so that nothing of it may stay
+        let (rows, cols) = (70, 130);
+        let x: Vec<f32> = (0..rows * cols)
+            .map(|k| if (k * 7919) % 5 < 2 { k as f32 } else { 0.0 })
+            .collect();
+        let mut by_col = ByColumn::default();
+        let ones = vec![1.0; 100 * 140];
+        let mut nz = NonZeros::default();
+        nz.build_in(Scalar, &ones, 140, 100);
+        by_col.build(&nz, 140, 100);
+        nz.build_in(Scalar, &x, cols, rows);
+        by_col.build(&nz, cols, rows);
+        for c in 0..cols {
+            let got: Vec<(usize, f32)> = by_col.terms(c, &x, cols).collect();
+            let want: Vec<(usize, f32)> = (0..rows)
+                .filter(|&r| x[r * cols + c] != 0.0)
+                .map(|r| (r, x[r * cols + c]))
+                .collect();
+            assert_eq!(got, want, "column {c}");
+        }
     }
 
     #[test]

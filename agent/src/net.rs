@@ -34,8 +34,9 @@
 //! background, most of a one-hot row is zero, and the output gradient of a
 //! sample is zero but for the action taken); which terms are skipped depends
 //! only on the data and the layer's width. Wide layers (at least [`WIDE`]
-//! outputs) run two samples at a time over their non-zero inputs; narrow ones
-//! (the Q-value layer) over all their inputs, eight samples at a time.
+//! outputs) run two samples at a time over their non-zero inputs, read from
+//! bit sets; narrow ones (the Q-value layer) over all their inputs, 32 samples
+//! at a time on AVX-512 (16 on AVX2).
 
 //! # Parameters
 //! All parameters live in one flat `Vec<f32>`: first the front-end's conv layers
@@ -53,8 +54,8 @@
 
 pub use crate::kernels::WIDE;
 use crate::kernels::{
-    self, accumulate_in, accumulate_pair_in, accumulate_pair_iter_in, axpy_in, dot, narrow_in,
-    relu, relu_mask, transpose, ByColumn, NonZeros, Simd, Start,
+    self, accumulate_in, accumulate_pair_counted_in, axpy_in, dot, narrow_in, relu, relu_mask,
+    transpose, ByColumn, NonZeros, Simd, Start,
 };
 use crate::Error;
 use rand::Rng;
@@ -446,13 +447,12 @@ impl QNetwork {
                 let mut pairs = out.chunks_exact_mut(2 * nout);
                 for (p, two) in pairs.by_ref().enumerate() {
                     let (o0, o1) = two.split_at_mut(nout);
-                    let ((i0, v0), (i1, v1)) = (nz.terms(2 * p), nz.terms(2 * p + 1));
-                    accumulate_pair_in(simd, o0, o1, Start::From(b), i0, v0, i1, v1, w, nout);
+                    let (t0, t1) = (nz.terms(2 * p, x), nz.terms(2 * p + 1, x));
+                    accumulate_pair_counted_in(simd, o0, o1, Start::From(b), t0, t1, w, nout);
                 }
                 let last = pairs.into_remainder();
                 if !last.is_empty() {
-                    let (idx, vals) = nz.terms(batch - 1);
-                    let terms = idx.iter().zip(vals).map(|(&i, &c)| (i as usize, c));
+                    let terms = nz.terms(batch - 1, x);
                     accumulate_in(simd, last, Start::From(b), terms, w, nout);
                 }
             } else {
@@ -590,7 +590,7 @@ impl QNetwork {
                         by_input.terms(2 * p, x, nin),
                         by_input.terms(2 * p + 1, x, nin),
                     );
-                    accumulate_pair_iter_in(simd, o0, o1, Start::Zero, t0, t1, dy, nout);
+                    accumulate_pair_counted_in(simd, o0, o1, Start::Zero, t0, t1, dy, nout);
                 }
                 let last = pairs.into_remainder();
                 if !last.is_empty() {
@@ -606,8 +606,7 @@ impl QNetwork {
                 gt.resize(nin * nout, 0.0);
                 for s in 0..batch {
                     let (xs, ds) = (&x[s * nin..(s + 1) * nin], &dy[s * nout..(s + 1) * nout]);
-                    for &j in nzd.row(s) {
-                        let j = j as usize;
+                    for j in nzd.row(s) {
                         axpy_in(simd, &mut gt[j * nin..(j + 1) * nin], ds[j], xs);
                     }
                 }
@@ -626,7 +625,7 @@ impl QNetwork {
                     .enumerate()
                 {
                     let ds = &dy[s * nout..(s + 1) * nout];
-                    let terms = nzd.row(s).iter().map(|&j| (j as usize, ds[j as usize]));
+                    let terms = nzd.row(s).map(|j| (j, ds[j]));
                     accumulate_in(simd, dxs, Start::Zero, terms, wt, nin);
                     relu_mask(dxs, a);
                 }
@@ -670,7 +669,7 @@ impl QNetwork {
             .enumerate()
         {
             let ds = &dy[s * nout..(s + 1) * nout];
-            let terms = nzd.row(s).iter().map(|&j| (j as usize, ds[j as usize]));
+            let terms = nzd.row(s).map(|j| (j, ds[j]));
             accumulate_in(simd, dfs, Start::Zero, terms, wt, nin);
             relu_mask(dfs, a);
         }

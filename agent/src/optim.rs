@@ -47,22 +47,59 @@ impl RmsProp {
 
     /// One update of `params` along `grads`.
     pub fn step(&mut self, params: &mut [f32], grads: &[f32]) {
-        assert_eq!(params.len(), self.v.len());
-        assert_eq!(grads.len(), self.v.len());
+        self.step_decayed(params, grads, &[], 0.0);
+    }
+
+    /// One update of `params` along `grads` plus `scale * params` on the
+    /// parameters in `ranges` (ascending, disjoint): an L2 penalty's gradient
+    /// ([`crate::add_l2_gradient`]), added in the same pass as the update. The
+    /// same bits as adding it to `grads` first and then [`RmsProp::step`]; one
+    /// pass over the parameters fewer.
+    pub fn step_decayed(
+        &mut self,
+        params: &mut [f32],
+        grads: &[f32],
+        ranges: &[std::ops::Range<usize>],
+        scale: f32,
+    ) {
+        let n = self.v.len();
+        assert_eq!(params.len(), n);
+        assert_eq!(grads.len(), n);
         let (lr, rho, eps, inside) = (self.lr, self.rho, self.eps, self.inside);
         let v = &mut self.v;
-        // element-wise: the compiler vectorises it for the path's features
-        crate::kernels::with_simd!(|_simd| crate::kernels::rmsprop(
-            params,
-            grads,
-            v,
-            lr,
-            rho,
-            eps,
-            inside,
-            TINY_GRAD,
-            crate::TINY
-        ));
+        let mut at = 0;
+        for r in ranges {
+            assert!(
+                at <= r.start && r.start <= r.end && r.end <= n,
+                "ranges {ranges:?}"
+            );
+            at = r.end;
+        }
+        /// [`crate::kernels::rmsprop`] on the parameters `r`.
+        #[inline(always)]
+        #[allow(clippy::too_many_arguments)]
+        fn update(
+            (params, grads, v): (&mut [f32], &[f32], &mut [f32]),
+            r: std::ops::Range<usize>,
+            decay: Option<f32>,
+            (lr, rho, eps, inside): (f32, f32, f32, bool),
+        ) {
+            let (p, g, v) = (&mut params[r.clone()], &grads[r.clone()], &mut v[r]);
+            crate::kernels::rmsprop(p, g, v, decay, lr, rho, eps, inside, TINY_GRAD, crate::TINY);
+        }
+        let rule = (lr, rho, eps, inside);
+        // element-wise: the compiler vectorises it for the path's features;
+        // the parameters before each range, each range with the decay, and
+        // those after the last
+        crate::kernels::with_simd!(|_simd| {
+            let mut at = 0;
+            for r in ranges {
+                update((params, grads, v), at..r.start, None, rule);
+                update((params, grads, v), r.clone(), Some(scale), rule);
+                at = r.end;
+            }
+            update((params, grads, v), at..n, None, rule);
+        });
     }
 }
 
@@ -116,6 +153,54 @@ mod tests {
         }
         for (p, c) in p.iter().zip(&c) {
             assert!((p - c).abs() < 0.05, "{p} vs {c}");
+        }
+    }
+
+    #[test]
+    fn the_decay_in_the_update_equals_adding_it_to_the_gradients_first() {
+        // ranges at the start, in the middle, next to each other, empty and at
+        // the end; values of every sign and size, zeros of both signs
+        let n = 300;
+        let ranges = [0..17, 40..40, 40..103, 103..150, 290..300];
+        let mut x = 0x9e3779b9u32;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            (x as f32 / u32::MAX as f32 - 0.5) * 4.0
+        };
+        let mut p: Vec<f32> = (0..n).map(|_| next()).collect();
+        let mut g: Vec<f32> = (0..n).map(|_| next() * 0.01).collect();
+        (p[5], p[6], g[7], g[41], g[299]) = (0.0, -0.0, -0.0, 0.0, 1e-30);
+        for inside in [false, true] {
+            let cfg = RmsPropConfig {
+                lr: 0.01,
+                eps_inside_sqrt: inside,
+                ..RmsPropConfig::default()
+            };
+            for p_path in crate::kernels::KernelPath::supported() {
+                let (mut a, mut b) = (RmsProp::new(&cfg, n), RmsProp::new(&cfg, n));
+                let (mut pa, mut pb) = (p.clone(), p.clone());
+                for step in 0..3 {
+                    crate::kernels::with_path(p_path, || {
+                        let mut ga = g.clone();
+                        crate::dqn::add_l2_over(
+                            &pa,
+                            &ranges,
+                            &mut ga,
+                            0.05,
+                            crate::config::L2Form::SquaredNorm,
+                        );
+                        a.step(&mut pa, &ga);
+                        b.step_decayed(&mut pb, &g, &ranges, 2.0 * 0.05);
+                    })
+                    .unwrap();
+                    let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&pa), bits(&pb), "path {p_path}, step {step}");
+                    assert_eq!(bits(&a.v), bits(&b.v), "path {p_path}, step {step}");
+                }
+                assert_ne!(pa, p, "the parameters moved");
+            }
         }
     }
 }
