@@ -35,9 +35,10 @@ use std::sync::atomic::{AtomicU8, Ordering};
 /// An instruction set the kernels can run on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum KernelPath {
-    /// x86-64 with AVX-512F (16 lanes of f32), AVX2 and FMA.
+    /// x86-64 with AVX-512F (16 lanes of f32) and all of [`KernelPath::Avx2Fma`].
     Avx512,
-    /// x86-64 with AVX2 and FMA (8 lanes).
+    /// x86-64 with AVX2 and FMA (8 lanes), and the bit instructions POPCNT,
+    /// BMI1, BMI2 and LZCNT.
     Avx2Fma,
     /// The build's baseline instruction set, `f32::mul_add` as compiled there.
     Portable,
@@ -71,14 +72,19 @@ impl KernelPath {
         match self {
             #[cfg(target_arch = "x86_64")]
             KernelPath::Avx512 => {
-                std::arch::is_x86_feature_detected!("avx512f")
-                    && std::arch::is_x86_feature_detected!("avx2")
-                    && std::arch::is_x86_feature_detected!("fma")
+                std::arch::is_x86_feature_detected!("avx512f") && KernelPath::Avx2Fma.is_supported()
             }
+            // with the bit instructions every AVX2 core has (population
+            // count, trailing zeros, lowest bit cleared), which the index
+            // of non-zero terms use
             #[cfg(target_arch = "x86_64")]
             KernelPath::Avx2Fma => {
                 std::arch::is_x86_feature_detected!("avx2")
                     && std::arch::is_x86_feature_detected!("fma")
+                    && std::arch::is_x86_feature_detected!("popcnt")
+                    && std::arch::is_x86_feature_detected!("bmi1")
+                    && std::arch::is_x86_feature_detected!("bmi2")
+                    && std::arch::is_x86_feature_detected!("lzcnt")
             }
             KernelPath::Portable => true,
             #[cfg(not(target_arch = "x86_64"))]
@@ -200,7 +206,7 @@ macro_rules! with_simd {
 }
 pub(crate) use with_simd;
 
-/// Runs `f` with the AVX-512 token, compiled for AVX-512F + AVX2 + FMA.
+/// Runs `f` with the AVX-512 token, compiled for AVX-512F, AVX2, FMA and the bit instructions.
 /// Panics if the machine lacks them (checked from a cached flag).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
@@ -478,16 +484,16 @@ pub(crate) mod x86 {
     use super::{narrow_quads_in, Quads, Simd};
     use std::arch::x86_64::*;
 
-    /// AVX-512F: 16 lanes. Made only on a machine with AVX-512F, AVX2 and FMA.
+    /// AVX-512F: 16 lanes. Made only where `KernelPath::Avx512` is supported.
     #[derive(Clone, Copy)]
     pub(crate) struct Avx512(());
 
-    /// AVX2 + FMA: 8 lanes. Made only on a machine with AVX2 and FMA.
+    /// AVX2 + FMA: 8 lanes. Made only where `KernelPath::Avx2Fma` is supported.
     #[derive(Clone, Copy)]
     pub(crate) struct Avx2(());
 
     impl Avx512 {
-        /// SAFETY: the caller has checked that the machine has AVX-512F, AVX2, FMA.
+        /// SAFETY: the caller has checked `KernelPath::Avx512.is_supported()`.
         #[inline(always)]
         pub(crate) unsafe fn new() -> Avx512 {
             Avx512(())
@@ -495,7 +501,7 @@ pub(crate) mod x86 {
     }
 
     impl Avx2 {
-        /// SAFETY: the caller has checked that the machine has AVX2 and FMA.
+        /// SAFETY: the caller has checked `KernelPath::Avx2Fma.is_supported()`.
         #[inline(always)]
         pub(crate) unsafe fn new() -> Avx2 {
             Avx2(())
