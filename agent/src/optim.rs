@@ -183,16 +183,16 @@ mod tests {
                 let (mut pa, mut pb) = (p.clone(), p.clone());
                 for step in 0..3 {
                     crate::kernels::with_path(p_path, || {
+                        // the L2 term added first, as `add_l2_gradient` adds it
                         let mut ga = g.clone();
-                        crate::dqn::add_l2_over(
-                            &pa,
-                            &ranges,
-                            &mut ga,
-                            0.05,
-                            crate::config::L2Form::SquaredNorm,
-                        );
+                        crate::kernels::with_simd!(|s| {
+                            for r in &ranges {
+                                let (out, w) = (&mut ga[r.clone()], &pa[r.clone()]);
+                                crate::kernels::axpy_in(s, out, 0.1, w);
+                            }
+                        });
                         a.step(&mut pa, &ga);
-                        b.step_decayed(&mut pb, &g, &ranges, 2.0 * 0.05);
+                        b.step_decayed(&mut pb, &g, &ranges, 0.1);
                     })
                     .unwrap();
                     let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
