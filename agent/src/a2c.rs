@@ -46,9 +46,10 @@
 //! the value learns the returns of the steps as taken. With
 //! [`crate::ImitationConfig::coef_after`] the teachers go on labelling
 //! after the imitated episodes, the agent makes every move, and the
-//! cross-entropy is added to the policy term instead. Like the agent, the
-//! teacher sees only the observations of its lane's [`Env`], never the
-//! world.
+//! cross-entropy is added to the policy term instead. With
+//! [`crate::ImitationConfig::value_warmup`] the episodes right after the
+//! imitated ones learn their value term alone. Like the agent, the teacher
+//! sees only the observations of its lane's [`Env`], never the world.
 //!
 //! Bootstrapping: a terminal step (target, off the map) has no successor
 //! value; a step-limit cut uses the value of the last observation (computed
@@ -169,6 +170,9 @@ pub(crate) struct Rollout {
     /// policy term); false where a label is an auxiliary loss
     /// ([`crate::ImitationConfig::coef_after`]) or there is none.
     imitated: Vec<bool>,
+    /// True where the step's episode is in the value warm-up
+    /// ([`crate::ImitationConfig::value_warmup`]): only its value term learns.
+    warmup: Vec<bool>,
     rewards: Vec<f32>,
     end: Vec<StepEnd>,
     /// The bootstrap value of a [`StepEnd::Truncated`] step.
@@ -426,6 +430,7 @@ impl ActorCritic {
         ro.actions.clear();
         ro.labels.clear();
         ro.imitated.clear();
+        ro.warmup.clear();
         ro.rewards.clear();
         ro.end.clear();
         ro.boot.clear();
@@ -455,6 +460,7 @@ impl ActorCritic {
                     ro.actions.push(0);
                     ro.labels.push(NO_LABEL);
                     ro.imitated.push(false);
+                    ro.warmup.push(false);
                     ro.rewards.push(0.0);
                     ro.end.push(StepEnd::Running);
                     ro.boot.push(0.0);
@@ -496,12 +502,12 @@ impl ActorCritic {
                 ro.actions.push(a as u8);
                 ro.labels
                     .push(lane.label.map_or(NO_LABEL, |b| b.index() as u8));
-                ro.imitated.push(
-                    self.ac
-                        .imitation
-                        .as_ref()
-                        .is_some_and(|i| ep.index < i.episodes),
-                );
+                let imitation = self.ac.imitation.as_ref();
+                ro.imitated
+                    .push(imitation.is_some_and(|i| ep.index < i.episodes));
+                ro.warmup.push(imitation.is_some_and(|i| {
+                    (i.episodes..i.episodes.saturating_add(i.value_warmup)).contains(&ep.index)
+                }));
                 ro.rewards.push(s.reward);
                 ro.end.push(end);
                 ro.boot.push(0.0);
@@ -723,6 +729,8 @@ struct Minibatch {
     labels: Vec<u8>,
     /// Whether a label replaces the policy term (else it is auxiliary).
     imitated: Vec<bool>,
+    /// Whether only the value term learns (the value warm-up).
+    warmup: Vec<bool>,
     adv: Vec<f32>,
     /// `A + V_old`.
     ret: Vec<f32>,
@@ -749,6 +757,7 @@ impl Minibatch {
         self.actions.clear();
         self.labels.clear();
         self.imitated.clear();
+        self.warmup.clear();
         self.adv.clear();
         self.ret.clear();
         self.old_lp.clear();
@@ -767,6 +776,7 @@ impl Minibatch {
                 self.actions.push(a);
                 self.labels.push(ro.labels[c]);
                 self.imitated.push(ro.imitated[c]);
+                self.warmup.push(ro.warmup[c]);
                 self.adv.push(adv[c]);
                 let old = &ro.acted[c * NO..(c + 1) * NO];
                 self.ret.push(adv[c] + old[NA]);
@@ -857,7 +867,9 @@ struct Coefs {
 /// p_k)`: A2C's term with advantage `c_i` on the label, whatever the
 /// learner (PPO's clip does not apply to it). On a labelled cell outside
 /// the imitated episodes the learner's own policy term stays and `-c_a log
-/// p_b` is added, with gradient `-c_a (1[k = b] - p_k)`.
+/// p_b` is added, with gradient `-c_a (1[k = b] - p_k)`. On a cell of the
+/// value warm-up ([`crate::ImitationConfig::value_warmup`]) the value term is
+/// the whole loss.
 ///
 /// Per cell, with `p = softmax(logits)`, `H = -sum p log p`: the entropy
 /// term `-c_e H` has gradient `c_e p_k (log p_k + H)` at logit `k`; the value
@@ -904,6 +916,13 @@ fn loss_gradient(
             h -= p[k] * lp[k];
         }
         let dv = o[NA] - mb.ret[c];
+        if mb.warmup[c] {
+            // the value warm-up: the value term alone
+            loss += f64::from(0.5 * value_coef * dv * dv);
+            let d = &mut d_out[c * NO..(c + 1) * NO];
+            d[NA] = inv * value_coef * dv;
+            continue;
+        }
         let (policy, g) = match clip {
             None => (-lp[a] * ad, -ad),
             Some(e) => {
@@ -1140,6 +1159,11 @@ mod tests {
             }
             count += 1;
             let o = &out[c * NO..(c + 1) * NO];
+            let value = 0.5 * vc * (o[NA] - mb.ret[c] as f64).powi(2);
+            if mb.warmup[c] {
+                sum += value;
+                continue;
+            }
             let m = o[..NA].iter().copied().fold(f64::NEG_INFINITY, f64::max);
             let lse = m + o[..NA].iter().map(|&z| (z - m).exp()).sum::<f64>().ln();
             let lp: Vec<f64> = o[..NA].iter().map(|&z| z - lse).collect();
@@ -1160,7 +1184,7 @@ mod tests {
             } else {
                 policy
             };
-            sum += policy + 0.5 * vc * (o[NA] - mb.ret[c] as f64).powi(2) - ec * h;
+            sum += policy + value - ec * h;
         }
         sum / count as f64
     }
@@ -1169,7 +1193,8 @@ mod tests {
     /// `loss_gradient`'s, A2C's and PPO's (old log-probabilities spread so
     /// that some ratios fall outside the clip range on either side), with a
     /// teacher's label on every third cell: on half of those the imitation's
-    /// cross-entropy replaces the policy term, on the other half it is added.
+    /// cross-entropy replaces the policy term, on the other half it is added;
+    /// every fifth cell is in a value warm-up (its value term alone).
     fn check_output_gradient(clip: Option<f32>) {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let cells = 24;
@@ -1181,6 +1206,7 @@ mod tests {
                 .map(|c| if c % 3 == 1 { (c % NA) as u8 } else { NO_LABEL })
                 .collect(),
             imitated: (0..cells).map(|c| c % 6 == 1).collect(),
+            warmup: (0..cells).map(|c| c % 5 == 2).collect(),
             adv: (0..cells).map(|_| rng.random::<f32>() - 0.5).collect(),
             ret: (0..cells)
                 .map(|_| rng.random::<f32>() * 2.0 - 1.0)
@@ -1261,23 +1287,27 @@ mod tests {
         for clip in [None, Some(0.2f32)] {
             check_update_gradient(clip, None);
         }
-        check_update_gradient(None, Some(0.0));
-        check_update_gradient(Some(0.2), Some(0.3));
+        check_update_gradient(None, Some((0.0, 0)));
+        check_update_gradient(Some(0.2), Some((0.3, 0)));
+        check_update_gradient(Some(0.2), Some((0.0, 1)));
     }
 
     /// `imitate`: the first 4 episodes are imitated, so that the rollout
     /// holds imitated cells and others, with that `coef_after` (0: the
-    /// others have no label; more: they have an auxiliary one).
-    fn check_update_gradient(clip: Option<f32>, imitate: Option<f32>) {
+    /// others have no label; more: they have an auxiliary one) and that
+    /// `value_warmup` (the episodes after the imitated ones whose cells learn
+    /// their value alone).
+    fn check_update_gradient(clip: Option<f32>, imitate: Option<(f32, u32)>) {
         let worlds = static_world();
         let mut config = small();
         config.actor_critic.as_mut().unwrap().rollout = 30;
         config.env.max_steps = 20;
-        if let Some(after) = imitate {
+        if let Some((after, warmup)) = imitate {
             config.actor_critic.as_mut().unwrap().imitation = Some(crate::ImitationConfig {
                 episodes: 4,
                 coef: 0.7,
                 coef_after: after,
+                value_warmup: warmup,
                 ..Default::default()
             });
         }
@@ -1288,12 +1318,17 @@ mod tests {
         let cells = 0..ro.labels.len();
         match imitate {
             None => assert!(cells.clone().all(|c| !labelled(c))),
-            Some(after) => {
+            Some((after, warmup)) => {
                 assert!(cells.clone().any(|c| ro.imitated[c] && labelled(c)));
                 // the others: no label without coef_after, an auxiliary one with it
                 let others: Vec<usize> = cells.clone().filter(|&c| !ro.imitated[c]).collect();
                 assert!(!others.is_empty());
                 assert!(others.iter().all(|&c| labelled(c) == (after > 0.0)));
+                // cells in the warm-up, and cells after it, where it is asked
+                let warm = |c: &usize| ro.valid[*c] && ro.warmup[*c];
+                assert_eq!(others.iter().any(warm), warmup > 0);
+                assert!(others.iter().any(|c| ro.valid[*c] && !warm(c)));
+                assert!(cells.clone().all(|c| !(ro.imitated[c] && ro.warmup[c])));
             }
         }
         // episodes are cut (bootstrapped) and the next start within the rollout
@@ -1312,13 +1347,19 @@ mod tests {
         for a in adv.iter_mut() {
             *a += rng.random::<f32>() - 0.5;
         }
-        let lanes = [2usize, 0];
+        // two of the three lanes, or all three where the warm-up's one
+        // episode may be on the third
+        let warmup = imitate.is_some_and(|i| i.1 > 0);
+        let lanes: &[usize] = if warmup { &[2, 0, 1] } else { &[2, 0] };
         let mut mb = Minibatch::default();
-        mb.gather(&ro, &adv, &lanes, n, ac.input_len, net.units());
+        mb.gather(&ro, &adv, lanes, n, ac.input_len, net.units());
+        // the minibatch's lanes hold warm-up cells where there are any
+        let warm = mb.warmup.iter().zip(&mb.valid).any(|(w, v)| *w && *v);
+        assert_eq!(warm, warmup);
         let b = lanes.len();
         let (vc, ec) = (ac.ac.value_coef as f64, ac.ac.entropy_coef as f64);
         let ci = if imitate.is_some() { 0.7 } else { 0.0 };
-        let ca = f64::from(imitate.unwrap_or(0.0));
+        let ca = f64::from(imitate.map_or(0.0, |i| i.0));
         // the analytic gradient, as update computes it
         let mut ws = GruWorkspace::new();
         let out = net
@@ -1583,6 +1624,21 @@ mod tests {
         );
         let back: Config = serde_json::from_str(&json).unwrap();
         assert_eq!(back, c);
+        // a value warm-up is written when asked, and read back
+        let mut w = c.clone();
+        w.actor_critic
+            .as_mut()
+            .unwrap()
+            .imitation
+            .as_mut()
+            .unwrap()
+            .value_warmup = 2400;
+        let wj = serde_json::to_string(&w).unwrap();
+        assert!(
+            wj.contains(r#""mixing":"linear","value_warmup":2400}"#),
+            "{wj}"
+        );
+        assert_eq!(serde_json::from_str::<Config>(&wj).unwrap(), w);
         // a teacher other than frontier is refused when read, by name
         let e = serde_json::from_str::<Config>(&json.replace("\"frontier\"", "\"oracle\""))
             .unwrap_err()

@@ -355,11 +355,25 @@ pub struct ImitationConfig {
     /// loss, as in DQfD, Hester et al. 2018). Finite, at least 0.
     #[serde(skip_serializing_if = "is_zero")]
     pub coef_after: f32,
+    /// Episodes right after the imitated ones in which only the value term
+    /// learns (default 0, and left out of JSON when 0): the agent makes every
+    /// move, the policy, entropy and auxiliary terms of those steps are left
+    /// out of the loss, so that the value, which learnt the returns of the
+    /// teacher's and the agent's mixed moves, learns the agent's own before
+    /// its advantages move the policy. (The network is shared, so the value's
+    /// gradient still moves the policy's recurrent features.)
+    #[serde(skip_serializing_if = "is_zero_u32")]
+    pub value_warmup: u32,
 }
 
 /// True for 0 (serde leaves such a field out of written JSON).
 fn is_zero(v: &f32) -> bool {
     *v == 0.0
+}
+
+/// True for 0 (serde leaves such a field out of written JSON).
+fn is_zero_u32(v: &u32) -> bool {
+    *v == 0
 }
 
 impl Default for ImitationConfig {
@@ -370,6 +384,7 @@ impl Default for ImitationConfig {
             coef: 1.0,
             mixing: Mixing::Linear,
             coef_after: 0.0,
+            value_warmup: 0,
         }
     }
 }
