@@ -75,7 +75,7 @@ impl KernelPath {
                 std::arch::is_x86_feature_detected!("avx512f") && KernelPath::Avx2Fma.is_supported()
             }
             // with the bit instructions every AVX2 core has (population
-            // count, trailing zeros, lowest bit cleared), which the index
+            // count, trailing zeros, lowest bit cleared), which the bit sets
             // of non-zero terms use
             #[cfg(target_arch = "x86_64")]
             KernelPath::Avx2Fma => {
@@ -206,7 +206,8 @@ macro_rules! with_simd {
 }
 pub(crate) use with_simd;
 
-/// Runs `f` with the AVX-512 token, compiled for AVX-512F, AVX2, FMA and the bit instructions.
+/// Runs `f` with the AVX-512 token, compiled for AVX-512F, AVX2, FMA and the
+/// bit instructions.
 /// Panics if the machine lacks them (checked from a cached flag).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
@@ -333,8 +334,8 @@ pub(crate) trait Quads: Simd {
     ///
     /// # Safety
     /// Those values are in bounds for every quad `q < LANES / 4` (unchecked:
-    /// checking each row's four values was half of a layer's instructions and
-    /// kept its sums out of registers).
+    /// with a check of each row's four values, the layer's machine code kept
+    /// its sums on the stack instead of in registers).
     unsafe fn load_quads(self, x: &[f32], stride: usize, row: usize, col: usize) -> Self::V;
     /// Every lane of quad `q` holds lane `IMM & 3` of quad `q` of `v` (`IMM`
     /// repeats that 2-bit number four times: 0x00, 0x55, 0xaa or 0xff).
@@ -1193,8 +1194,9 @@ fn dense_block<S: Simd, const G: usize>(
 /// sets of 64 values a word, built with one vector compare per `LANES` values
 /// and read in ascending order with the values taken from the rows themselves.
 /// (Lists of indices and values, made by compressing each vector into them,
-/// were half of a 65-64 layer's forward pass on a Zen 5 EPYC: the stores at
-/// positions that hang on the previous count.)
+/// took most of the samples of a 65-64 layer's forward pass in a profile on a
+/// Zen 5 EPYC, their stores at positions that hang on the previous count;
+/// with the bit sets the learning step was about 3% faster, alternated runs.)
 #[derive(Clone, Debug, Default)]
 pub(crate) struct NonZeros {
     /// Values per row.
