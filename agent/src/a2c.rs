@@ -901,6 +901,13 @@ fn loss_gradient(
             continue;
         }
         let o = &out[c * NO..(c + 1) * NO];
+        let dv = o[NA] - mb.ret[c];
+        if mb.warmup[c] {
+            // the value warm-up: the value term alone
+            loss += f64::from(0.5 * value_coef * dv * dv);
+            d_out[c * NO + NA] = inv * value_coef * dv;
+            continue;
+        }
         let (p, lp) = softmax(o);
         let label = mb.labels[c];
         let imitated = label != NO_LABEL && mb.imitated[c];
@@ -914,14 +921,6 @@ fn loss_gradient(
         let mut h = 0.0f32;
         for k in 0..NA {
             h -= p[k] * lp[k];
-        }
-        let dv = o[NA] - mb.ret[c];
-        if mb.warmup[c] {
-            // the value warm-up: the value term alone
-            loss += f64::from(0.5 * value_coef * dv * dv);
-            let d = &mut d_out[c * NO..(c + 1) * NO];
-            d[NA] = inv * value_coef * dv;
-            continue;
         }
         let (policy, g) = match clip {
             None => (-lp[a] * ad, -ad),

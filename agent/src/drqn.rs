@@ -518,14 +518,10 @@ impl DrqnAgent {
         // bits as `add_l2_gradient_gru` and then `step`)
         let ranges = self.online.weight_ranges();
         let l = &self.config.loss;
-        match crate::dqn::l2_scale(self.online.params(), &ranges, l.l2, l.l2_form) {
-            Some(scale) => {
-                let params = self.online.params_mut();
-                self.optimizer
-                    .step_decayed(params, &self.grads, &ranges, scale)
-            }
-            None => self.optimizer.step(self.online.params_mut(), &self.grads),
-        }
+        let scale = crate::dqn::l2_scale(self.online.params(), &ranges, l.l2, l.l2_form);
+        let params = self.online.params_mut();
+        self.optimizer
+            .step_decayed(params, &self.grads, &ranges, scale);
         if self
             .steps
             .count_learning_step(self.config.dqn.target_update)

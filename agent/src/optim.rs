@@ -47,20 +47,20 @@ impl RmsProp {
 
     /// One update of `params` along `grads`.
     pub fn step(&mut self, params: &mut [f32], grads: &[f32]) {
-        self.step_decayed(params, grads, &[], 0.0);
+        self.step_decayed(params, grads, &[], None);
     }
 
     /// One update of `params` along `grads` plus `scale * params` on the
     /// parameters in `ranges` (ascending, disjoint): an L2 penalty's gradient
     /// ([`crate::add_l2_gradient`]), added in the same pass as the update. The
     /// same bits as adding it to `grads` first and then [`RmsProp::step`]; one
-    /// pass over the parameters fewer.
+    /// pass over the parameters fewer. `scale` `None` (no L2): [`RmsProp::step`].
     pub fn step_decayed(
         &mut self,
         params: &mut [f32],
         grads: &[f32],
         ranges: &[std::ops::Range<usize>],
-        scale: f32,
+        scale: Option<f32>,
     ) {
         let n = self.v.len();
         assert_eq!(params.len(), n);
@@ -95,7 +95,7 @@ impl RmsProp {
             let mut at = 0;
             for r in ranges {
                 update((params, grads, v), at..r.start, None, rule);
-                update((params, grads, v), r.clone(), Some(scale), rule);
+                update((params, grads, v), r.clone(), scale, rule);
                 at = r.end;
             }
             update((params, grads, v), at..n, None, rule);
@@ -192,7 +192,7 @@ mod tests {
                             }
                         });
                         a.step(&mut pa, &ga);
-                        b.step_decayed(&mut pb, &g, &ranges, 0.1);
+                        b.step_decayed(&mut pb, &g, &ranges, Some(0.1));
                     })
                     .unwrap();
                     let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
