@@ -230,8 +230,8 @@ pub struct ActorCritic {
     ws_act: GruWorkspace,
     ws_learn: GruWorkspace,
     input: Vec<f32>,
-    grads: Vec<f32>,
-    d_out: Vec<f32>,
+    grads: crate::kernels::Floats,
+    d_out: crate::kernels::Floats,
     adv: Vec<f32>,
     mb: Minibatch,
     steps: Steps,
@@ -308,7 +308,7 @@ impl ActorCritic {
         let mut learner = ActorCritic {
             input_len: config.input_len(),
             optimizer: RmsProp::new(&config.optimizer, net.params().len()),
-            grads: vec![0.0; net.params().len()],
+            grads: crate::kernels::Floats::zeros(net.params().len()),
             net,
             pool,
             start_rng: rng::stream(seed, rng::START),
@@ -322,7 +322,7 @@ impl ActorCritic {
             ws_act: GruWorkspace::new(),
             ws_learn: GruWorkspace::new(),
             input: Vec::new(),
-            d_out: Vec::new(),
+            d_out: crate::kernels::Floats::default(),
             adv: Vec::new(),
             mb: Minibatch::default(),
             steps: Steps::default(),
@@ -883,7 +883,7 @@ fn loss_gradient(
     out: &[f32],
     coefs: Coefs,
     clip: Option<f32>,
-    d_out: &mut Vec<f32>,
+    d_out: &mut crate::kernels::Floats,
 ) -> f32 {
     let Coefs {
         value: value_coef,
@@ -1220,7 +1220,7 @@ mod tests {
             .map(|_| (rng.random::<f32>() - 0.5) * 3.0)
             .collect();
         let (vc, ec, ci, ca) = (0.5f32, 0.05f32, 0.7f32, 0.3f32);
-        let mut d = Vec::new();
+        let mut d = crate::kernels::Floats::default();
         let coefs = Coefs {
             value: vc,
             entropy: ec,
@@ -1364,7 +1364,7 @@ mod tests {
         let out = net
             .forward_seq(&mb.x, t, b, Some(&mb.h0), &mb.reset, &mut ws)
             .to_vec();
-        let mut d = Vec::new();
+        let mut d = crate::kernels::Floats::default();
         let coefs = Coefs {
             value: vc as f32,
             entropy: ec as f32,

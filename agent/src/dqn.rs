@@ -104,8 +104,11 @@ pub struct Agent {
     ws_target: Workspace,
     ws_next: Workspace,
     batch: Batch,
-    grads: Vec<f32>,
-    d_out: Vec<f32>,
+    grads: crate::kernels::Floats,
+    /// [`QNetwork::weight_ranges`] of the online network (the L2 term's
+    /// parameters), made once: the shape never changes.
+    weight_ranges: Vec<std::ops::Range<usize>>,
+    d_out: crate::kernels::Floats,
     targets: Vec<f32>,
     stats: LearnStats,
     /// The last transitions of the episode not yet in the replay (n-step returns).
@@ -246,8 +249,9 @@ impl Agent {
             ws_target: Workspace::new(&sizes, b),
             ws_next: Workspace::new(&sizes, b),
             batch: Batch::default(),
-            grads: vec![0.0; network.params().len()],
-            d_out: vec![0.0; b * Action::COUNT],
+            grads: crate::kernels::Floats::zeros(network.params().len()),
+            weight_ranges: network.weight_ranges(),
+            d_out: crate::kernels::Floats::zeros(b * Action::COUNT),
             targets: vec![0.0; b],
             stats: LearnStats::default(),
             pending: NStep::new(config.dqn.n_step as usize, obs_len + map_len, hist_len),
@@ -485,12 +489,12 @@ impl Agent {
         );
         // the L2 term's gradient is added in the update's pass (the same
         // bits as `add_l2_gradient` and then `step`)
-        let ranges = self.online.weight_ranges();
+        let ranges = &self.weight_ranges;
         let l = &self.config.loss;
-        let scale = l2_scale(self.online.params(), &ranges, l.l2, l.l2_form);
+        let scale = l2_scale(self.online.params(), ranges, l.l2, l.l2_form);
         let params = self.online.params_mut();
         self.optimizer
-            .step_decayed(params, &self.grads, &ranges, scale);
+            .step_decayed(params, &self.grads, ranges, scale);
         if self
             .steps
             .count_learning_step(self.config.dqn.target_update)

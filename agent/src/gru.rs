@@ -63,7 +63,7 @@ const NA: usize = Action::COUNT;
 pub struct GruNetwork {
     /// `[inputs, units, outputs]`.
     sizes: Vec<usize>,
-    params: Vec<f32>,
+    params: crate::kernels::Floats,
 }
 
 /// Number of parameters of a [`GruNetwork`] with `inputs` inputs, `units`
@@ -156,7 +156,7 @@ impl GruNetwork {
         params.extend(std::iter::repeat_n(0.0, outputs));
         GruNetwork {
             sizes: vec![inputs, units, outputs],
-            params,
+            params: params.into(),
         }
     }
 
@@ -174,7 +174,10 @@ impl GruNetwork {
                 found: vec![params.len()],
             });
         }
-        Ok(GruNetwork { sizes, params })
+        Ok(GruNetwork {
+            sizes,
+            params: params.into(),
+        })
     }
 
     /// `[inputs, units, outputs]`.

@@ -28,9 +28,102 @@
 //! path is the same code compiled for the build's baseline: on x86-64 without
 //! FMA, `f32::mul_add` is a call to the C library's exact `fmaf` (same bits,
 //! about 20 times slower); on aarch64 it is the native `fmla`.
+//!
+//! # Storage
+//! The kernels' big buffers (parameters, gradients, the optimiser's state,
+//! activations) are [`Floats`], whose first value sits on a 64-byte boundary,
+//! so that a layer whose rows are a multiple of 16 values wide loads every
+//! vector from one cache line. (A `Vec<f32>` is 16-byte aligned: every
+//! AVX-512 load from it spans two lines. `learn_profile` under a global
+//! allocator that aligned every allocation to 64 bytes ran `best`'s learning
+//! step 4-19% faster, four alternated pairs on a Zen 5 EPYC, with the same
+//! loss sum.) Alignment changes no value.
 
 use std::cell::Cell;
 use std::sync::atomic::{AtomicU8, Ordering};
+
+/// A growable run of `f32` whose first value is 64-byte aligned (see the
+/// module doc's "Storage"); it derefs to `[f32]`.
+#[derive(Clone, PartialEq)]
+pub struct Floats(aligned_vec::AVec<f32, aligned_vec::ConstAlign<64>>);
+
+impl Floats {
+    /// `n` zeros.
+    pub fn zeros(n: usize) -> Floats {
+        let mut f = Floats::default();
+        f.resize(n, 0.0);
+        f
+    }
+
+    /// A copy of `values`.
+    pub fn from_slice(values: &[f32]) -> Floats {
+        Floats(aligned_vec::AVec::from_slice(64, values))
+    }
+
+    /// Shortens it to `n` values, or extends it with copies of `value`.
+    pub fn resize(&mut self, n: usize, value: f32) {
+        let len = self.0.len();
+        if n <= len {
+            self.0.truncate(n);
+        } else {
+            // copies of a block, not a push per value (a loop of pushes made
+            // a 256-value resize cost as much as the layer it was for)
+            self.0.reserve(n - len);
+            let block = [value; 64];
+            while self.0.len() < n {
+                let k = (n - self.0.len()).min(64);
+                self.0.extend_from_slice(&block[..k]);
+            }
+        }
+    }
+
+    /// Removes every value (keeping the allocation).
+    pub fn clear(&mut self) {
+        self.0.clear();
+    }
+
+    /// Appends `values`.
+    pub fn extend_from_slice(&mut self, values: &[f32]) {
+        self.0.extend_from_slice(values);
+    }
+}
+
+impl Default for Floats {
+    fn default() -> Floats {
+        Floats(aligned_vec::AVec::new(64))
+    }
+}
+
+impl std::ops::Deref for Floats {
+    type Target = [f32];
+    fn deref(&self) -> &[f32] {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for Floats {
+    fn deref_mut(&mut self) -> &mut [f32] {
+        &mut self.0
+    }
+}
+
+impl std::fmt::Debug for Floats {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
+}
+
+impl From<Vec<f32>> for Floats {
+    fn from(v: Vec<f32>) -> Floats {
+        Floats::from_slice(&v)
+    }
+}
+
+impl FromIterator<f32> for Floats {
+    fn from_iter<I: IntoIterator<Item = f32>>(iter: I) -> Floats {
+        Floats(aligned_vec::AVec::from_iter(64, iter))
+    }
+}
 
 /// An instruction set the kernels can run on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -1460,6 +1553,42 @@ pub(crate) fn rmsprop(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn floats_stay_64_byte_aligned_and_resize_like_a_vec() {
+        let aligned = |f: &Floats| f.is_empty() || (f.as_ptr() as usize).is_multiple_of(64);
+        let mut f = Floats::default();
+        let mut v: Vec<f32> = Vec::new();
+        // growth past several reallocations, shrinking, regrowing with
+        // another value, clearing: the same values as a Vec, always aligned
+        for (n, x) in [
+            (1, 1.0),
+            (63, 2.0),
+            (64, 3.0),
+            (65, 4.0),
+            (300, 5.0),
+            (7, 6.0),
+            (1000, -0.0),
+            (0, 7.0),
+            (129, 8.0),
+        ] {
+            f.resize(n, x);
+            v.resize(n, x);
+            assert_eq!(&f[..], &v[..], "resize to {n}");
+            assert!(aligned(&f), "resize to {n}");
+        }
+        f.clear();
+        assert!(f.is_empty());
+        f.extend_from_slice(&[1.0, 2.0]);
+        assert_eq!(&f[..], &[1.0, 2.0]);
+        assert!(aligned(&f));
+        let z = Floats::zeros(33);
+        assert!(aligned(&z) && z.len() == 33 && z.iter().all(|&x| x.to_bits() == 0));
+        let c = Floats::from(vec![0.5f32; 17]).clone();
+        assert!(aligned(&c) && c[..] == [0.5; 17][..]);
+        let it: Floats = (0..20).map(|i| i as f32).collect();
+        assert!(aligned(&it) && it[19] == 19.0);
+    }
 
     #[test]
     fn names_round_trip_and_the_portable_path_is_always_supported() {

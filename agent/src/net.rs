@@ -89,7 +89,7 @@ impl ConvLayer {
 pub struct QNetwork {
     front: FrontEnd,
     sizes: Vec<usize>,
-    params: Vec<f32>,
+    params: crate::kernels::Floats,
 }
 
 /// The optional convolutional front-end of a [`QNetwork`]: conv layers (stride 1,
@@ -275,7 +275,7 @@ impl QNetwork {
         QNetwork {
             front: front.clone(),
             sizes: sizes.to_vec(),
-            params,
+            params: params.into(),
         }
     }
 
@@ -304,7 +304,7 @@ impl QNetwork {
         Ok(QNetwork {
             front,
             sizes,
-            params,
+            params: params.into(),
         })
     }
 
@@ -600,34 +600,51 @@ impl QNetwork {
             } else {
                 let nzd = &mut ws.nonzero_deltas;
                 nzd.build_in(simd, dy, nout, batch);
-                // dW^T[j] += dy[b][j] * x[b] over the non-zero output gradients
+                // dW^T[j] = sum over the samples b where dy[b][j] is non-zero,
+                // in order, of dy[b][j] * x[b]: each row summed in registers,
+                // two rows at a time, from the deltas' bit sets by output
+                // (an axpy into memory per sample, each hanging on the last
+                // one's store, took 3 times as long)
+                let by_output = &mut ws.nonzero_deltas_by_output;
+                by_output.build(nzd, nout, batch);
                 let gt = &mut ws.weight_grads_t;
-                gt.clear();
                 gt.resize(nin * nout, 0.0);
-                for s in 0..batch {
-                    let (xs, ds) = (&x[s * nin..(s + 1) * nin], &dy[s * nout..(s + 1) * nout]);
-                    for j in nzd.row(s) {
-                        axpy_in(simd, &mut gt[j * nin..(j + 1) * nin], ds[j], xs);
-                    }
+                let mut rows = gt.chunks_exact_mut(2 * nin);
+                for (p, two) in rows.by_ref().enumerate() {
+                    let (o0, o1) = two.split_at_mut(nin);
+                    let (t0, t1) = (
+                        by_output.terms(2 * p, dy, nout),
+                        by_output.terms(2 * p + 1, dy, nout),
+                    );
+                    accumulate_pair_counted_in(simd, o0, o1, Start::Zero, t0, t1, x, nin);
+                }
+                let last = rows.into_remainder();
+                if !last.is_empty() {
+                    let terms = by_output.terms(nout - 1, dy, nout);
+                    accumulate_in(simd, last, Start::Zero, terms, x, nin);
                 }
                 transpose(gt, nout, nin, gw);
-                // dx[b] = sum_j dy[b][j] * W^T[j], then the ReLU mask
+                // dx[b] = sum_j dy[b][j] * W^T[j] over the non-zero dy[b][j],
+                // two samples at a time, then the ReLU mask
                 let (w, _) = self.layer(l);
                 let wt = &mut ws.weights_t;
-                wt.clear();
                 wt.resize(nin * nout, 0.0);
                 transpose(w, nin, nout, wt);
                 let dx = &mut lower[l - 1][..batch * nin];
                 let act = &ws.acts[l - 1][..batch * nin];
-                for (s, (dxs, a)) in dx
-                    .chunks_exact_mut(nin)
-                    .zip(act.chunks_exact(nin))
-                    .enumerate()
-                {
-                    let ds = &dy[s * nout..(s + 1) * nout];
-                    let terms = nzd.row(s).map(|j| (j, ds[j]));
-                    accumulate_in(simd, dxs, Start::Zero, terms, wt, nin);
-                    relu_mask(dxs, a);
+                let mut pairs = dx.chunks_exact_mut(2 * nin);
+                for (p, two) in pairs.by_ref().enumerate() {
+                    let (d0, d1) = two.split_at_mut(nin);
+                    let (t0, t1) = (nzd.terms(2 * p, dy), nzd.terms(2 * p + 1, dy));
+                    accumulate_pair_counted_in(simd, d0, d1, Start::Zero, t0, t1, wt, nin);
+                    relu_mask(d0, &act[2 * p * nin..(2 * p + 1) * nin]);
+                    relu_mask(d1, &act[(2 * p + 1) * nin..(2 * p + 2) * nin]);
+                }
+                let last = pairs.into_remainder();
+                if !last.is_empty() {
+                    let terms = nzd.terms(batch - 1, dy);
+                    accumulate_in(simd, last, Start::Zero, terms, wt, nin);
+                    relu_mask(last, &act[(batch - 1) * nin..]);
                 }
             }
         }
@@ -785,25 +802,28 @@ fn conv_grad<S: Simd>(simd: S, gw: &mut [f32], xp: &[f32], d: &[f32], offs: &[us
 #[derive(Clone, Debug, Default)]
 pub struct Workspace {
     /// Each MLP layer's outputs (after ReLU for hidden layers), `batch x width`.
-    acts: Vec<Vec<f32>>,
+    acts: Vec<crate::kernels::Floats>,
     /// The loss gradient at each MLP layer's outputs, `batch x width`.
-    deltas: Vec<Vec<f32>>,
+    deltas: Vec<crate::kernels::Floats>,
     /// The non-zero inputs of each wide MLP layer, per sample.
     nonzero_inputs: Vec<NonZeros>,
     /// The non-zero output gradients of the layer being back-propagated.
     nonzero_deltas: NonZeros,
     /// The first layer's non-zero inputs by input (the samples per input).
     nonzero_by_input: ByColumn,
+    /// The non-zero output gradients of the layer being back-propagated, by
+    /// output (the samples per output).
+    nonzero_deltas_by_output: ByColumn,
     /// A layer's weights transposed (`outputs x inputs`).
-    weights_t: Vec<f32>,
+    weights_t: crate::kernels::Floats,
     /// A layer's weight gradient, transposed.
-    weight_grads_t: Vec<f32>,
+    weight_grads_t: crate::kernels::Floats,
     /// The MLP's input behind a front-end: features, then the other inputs.
-    mlp_in: Vec<f32>,
+    mlp_in: crate::kernels::Floats,
     /// Each conv layer's outputs, position-major, channels last.
-    conv_acts: Vec<Vec<f32>>,
+    conv_acts: Vec<crate::kernels::Floats>,
     /// The loss gradient at each conv layer's outputs.
-    conv_deltas: Vec<Vec<f32>>,
+    conv_deltas: Vec<crate::kernels::Floats>,
     /// The kernel row offsets of the conv layer at hand ([`kernel_offsets`]).
     offs: Vec<usize>,
 }
@@ -819,8 +839,8 @@ impl Workspace {
     fn fit(&mut self, sizes: &[usize], batch: usize) {
         let layers = sizes.len() - 1;
         if self.acts.len() != layers {
-            self.acts = vec![Vec::new(); layers];
-            self.deltas = vec![Vec::new(); layers];
+            self.acts = vec![crate::kernels::Floats::default(); layers];
+            self.deltas = vec![crate::kernels::Floats::default(); layers];
             self.nonzero_inputs = vec![NonZeros::default(); layers];
         }
         for l in 0..layers {
@@ -836,8 +856,8 @@ impl Workspace {
     fn fit_front(&mut self, front: &FrontEnd, batch: usize, mlp_len: usize) {
         let nl = front.layers.len();
         if self.conv_acts.len() != nl {
-            self.conv_acts = vec![Vec::new(); nl];
-            self.conv_deltas = vec![Vec::new(); nl];
+            self.conv_acts = vec![crate::kernels::Floats::default(); nl];
+            self.conv_deltas = vec![crate::kernels::Floats::default(); nl];
         }
         for (l, g) in front.geometry().enumerate() {
             let n = batch * g.out_len();

@@ -24,7 +24,7 @@ pub struct RmsProp {
     rho: f32,
     eps: f32,
     inside: bool,
-    v: Vec<f32>,
+    v: crate::kernels::Floats,
 }
 
 impl RmsProp {
@@ -35,7 +35,7 @@ impl RmsProp {
             rho: config.rho,
             eps: config.eps,
             inside: config.eps_inside_sqrt,
-            v: vec![0.0; n],
+            v: crate::kernels::Floats::zeros(n),
         }
     }
 

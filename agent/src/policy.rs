@@ -124,16 +124,34 @@ impl Steps {
 }
 
 /// The largest |v| of `q`, or the first value that is NaN or above `bound` in
-/// magnitude.
+/// magnitude. Blocks of 16 are checked with no branch per value (so that the
+/// compiler vectorises them; the maximum is exact in any order), and the
+/// values are walked one by one only to name the first bad one.
 fn max_abs(q: &[f32], bound: f32) -> Result<f32, f32> {
-    let mut m = 0.0f32;
-    for &v in q {
-        if v.is_nan() || v.abs() > bound {
-            return Err(v);
+    const W: usize = 16;
+    let mut m = [0.0f32; W];
+    let mut bad = false;
+    let blocks = q.chunks_exact(W);
+    let rest = blocks.remainder();
+    for b in blocks {
+        for k in 0..W {
+            let a = b[k].abs();
+            bad |= a.is_nan() | (a > bound);
+            m[k] = if a > m[k] { a } else { m[k] };
         }
-        m = m.max(v.abs());
     }
-    Ok(m)
+    let mut top = m.iter().fold(0.0f32, |t, &a| t.max(a));
+    for &v in rest {
+        bad |= v.is_nan() | (v.abs() > bound);
+        top = top.max(v.abs());
+    }
+    if bad {
+        return Err(*q
+            .iter()
+            .find(|v| v.is_nan() || v.abs() > bound)
+            .expect("a bad value was seen"));
+    }
+    Ok(top)
 }
 
 /// The [`Learner`] methods every learner has alike, over its fields `epsilon`
@@ -275,5 +293,22 @@ mod tests {
         check(&[1.0, -10.5, 20.0], Err(-10.5));
         check(&[f32::NAN, 1.0], Err(f32::NAN));
         check(&[], Ok(0.0));
+        // across the blocks of 16 and the rest: the largest, wherever it is,
+        // and the first bad value, not the largest bad one
+        for len in [15usize, 16, 17, 32, 33, 128, 131] {
+            for at in [0, len / 2, len - 1] {
+                let mut q: Vec<f32> = (0..len).map(|i| (i % 7) as f32 - 3.0).collect();
+                q[at] = -9.5;
+                check(&q, Ok(9.5));
+                q[at] = 11.0;
+                if at + 1 < len {
+                    q[len - 1] = f32::NAN;
+                }
+                check(&q, Err(11.0));
+                let mut q: Vec<f32> = (0..len).map(|i| (i % 7) as f32 - 3.0).collect();
+                q[at] = f32::NEG_INFINITY;
+                check(&q, Err(f32::NEG_INFINITY));
+            }
+        }
     }
 }

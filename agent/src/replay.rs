@@ -340,9 +340,9 @@ impl Ring {
 #[derive(Clone, Debug, Default)]
 pub struct Batch {
     /// Inputs of `s`.
-    pub x: Vec<f32>,
+    pub x: crate::kernels::Floats,
     /// Inputs of `s'`.
-    pub x_next: Vec<f32>,
+    pub x_next: crate::kernels::Floats,
     /// Action indices.
     pub actions: Vec<usize>,
     /// Rewards.
@@ -725,7 +725,7 @@ mod tests {
             let mut b = Batch::default();
             r.sample(1, &mut ChaCha8Rng::seed_from_u64(0), &mut b, policy);
             assert_eq!(b.bootstrap[0], want, "{term} {trunc} {policy:?}");
-            assert_eq!(b.x, vec![0.5, 1.0]);
+            assert_eq!(&b.x[..], [0.5, 1.0]);
             assert_eq!((b.actions[0], b.rewards[0]), (3, 0.5));
         }
     }
