@@ -1449,6 +1449,20 @@ impl ByColumn {
         for rb in 0..words {
             let r_end = (rows - rb * 64).min(64);
             for cw in 0..src.words {
+                let kc = cols.saturating_sub(cw * 64).min(64);
+                if kc <= FEW_COLUMNS {
+                    // a few columns in this word (the 65th input of a 65-64
+                    // layer): each gathered bit by bit, not the 64 x 64
+                    // transpose for one column
+                    for k in 0..kc {
+                        let mut b = 0u64;
+                        for r in 0..r_end {
+                            b |= ((src.bits[(rb * 64 + r) * src.words + cw] >> k) & 1) << r;
+                        }
+                        self.bits[(cw * 64 + k) * words + rb] = b;
+                    }
+                    continue;
+                }
                 for (k, b) in block.iter_mut().enumerate() {
                     *b = if k < r_end {
                         src.bits[(rb * 64 + k) * src.words + cw]
@@ -1472,6 +1486,10 @@ impl ByColumn {
         Counted::new(words, self.rows, &x[c..], stride)
     }
 }
+
+/// Up to this many columns in a word of a [`NonZeros`] row, [`ByColumn::build`]
+/// gathers each column's bits directly instead of transposing 64 x 64 bits.
+const FEW_COLUMNS: usize = 8;
 
 /// Transposes a 64 x 64 bit matrix in place: afterwards bit `c` of word `r`
 /// is what bit `r` of word `c` was. Six rounds of swapping blocks of half the
@@ -1824,26 +1842,29 @@ mod tests {
 
     #[test]
     fn by_column_of_many_columns_and_rows_is_the_transpose() {
-        // 70 rows (two words of rows) of 130 columns (three words of columns),
-        // built after a larger matrix so that nothing of it may stay
-        let (rows, cols) = (70, 130);
-        let x: Vec<f32> = (0..rows * cols)
-            .map(|k| if (k * 7919) % 5 < 2 { k as f32 } else { 0.0 })
-            .collect();
-        let mut by_col = ByColumn::default();
-        let ones = vec![1.0; 100 * 140];
-        let mut nz = NonZeros::default();
-        nz.build_in(Scalar, &ones, 140, 100);
-        by_col.build(&nz, 140, 100);
-        nz.build_in(Scalar, &x, cols, rows);
-        by_col.build(&nz, cols, rows);
-        for c in 0..cols {
-            let got: Vec<(usize, f32)> = by_col.terms(c, &x, cols).collect();
-            let want: Vec<(usize, f32)> = (0..rows)
-                .filter(|&r| x[r * cols + c] != 0.0)
-                .map(|r| (r, x[r * cols + c]))
+        // 70 rows (two words of rows) of 130 columns (three words of columns,
+        // the last with 2: gathered, not transposed), and the word ends
+        // around FEW_COLUMNS (64 + 8 gathered, 64 + 9 transposed), each built
+        // after a larger matrix so that nothing of it may stay
+        for (rows, cols) in [(70, 130), (32, 65), (33, 72), (31, 73), (64, 64), (1, 3)] {
+            let x: Vec<f32> = (0..rows * cols)
+                .map(|k| if (k * 7919) % 5 < 2 { k as f32 } else { 0.0 })
                 .collect();
-            assert_eq!(got, want, "column {c}");
+            let mut by_col = ByColumn::default();
+            let ones = vec![1.0; 100 * 140];
+            let mut nz = NonZeros::default();
+            nz.build_in(Scalar, &ones, 140, 100);
+            by_col.build(&nz, 140, 100);
+            nz.build_in(Scalar, &x, cols, rows);
+            by_col.build(&nz, cols, rows);
+            for c in 0..cols {
+                let got: Vec<(usize, f32)> = by_col.terms(c, &x, cols).collect();
+                let want: Vec<(usize, f32)> = (0..rows)
+                    .filter(|&r| x[r * cols + c] != 0.0)
+                    .map(|r| (r, x[r * cols + c]))
+                    .collect();
+                assert_eq!(got, want, "{rows} x {cols}: column {c}");
+            }
         }
     }
 
