@@ -361,6 +361,13 @@ impl PlannerPolicy {
         }
     }
 
+    /// Tells it that `taken` was executed instead of the `chosen` action it
+    /// returned last, so that its own position stays true (it then walks to
+    /// the waypoint it was heading for).
+    pub fn took(&mut self, chosen: Action, taken: Action) {
+        self.pos += taken.delta() - chosen.delta();
+    }
+
     fn choose(&mut self, obs: &[f32]) -> Action {
         let goal = match nearest_target(obs, self.view, self.pos) {
             Some(t) => Some(t),

@@ -31,7 +31,8 @@
 //!   pixel of the world but the target's, and the generators' rule for where
 //!   the target may be, and walks the path in the order that minimises its
 //!   expected steps. Set beside `follow` (same view, no map) it shows what
-//!   knowing the map is worth.
+//!   knowing the map is worth. [`ExploringPlanner`] scores it under the
+//!   protocol's epsilon.
 //!
 //! [`Scripted`] names them. Each draws from the random stream it is given, one
 //! per start ([`crate::rng::EVAL`]` + i` of the evaluation seed, the rule every
@@ -652,22 +653,50 @@ impl Policy for FrontierPolicy {
     }
 }
 
-/// [`FrontierPolicy`] under exploration: with probability `epsilon` (one
+/// A scripted searcher that keeps its own track and can be told that another
+/// move than the one it chose was executed.
+pub trait Retrack: Policy {
+    /// `taken` was executed instead of the `chosen` action it returned last
+    /// (an exploring wrapper's random move): it moves its own track.
+    fn took(&mut self, chosen: Action, taken: Action);
+}
+
+impl Retrack for FrontierPolicy {
+    fn took(&mut self, chosen: Action, taken: Action) {
+        FrontierPolicy::took(self, chosen, taken);
+    }
+}
+
+impl Retrack for PlannerPolicy {
+    fn took(&mut self, chosen: Action, taken: Action) {
+        PlannerPolicy::took(self, chosen, taken);
+    }
+}
+
+/// A scripted searcher under exploration: with probability `epsilon` (one
 /// draw a step from its own stream) a uniformly random move instead of the
-/// explorer's, which it is told of ([`FrontierPolicy::took`]) so that its
-/// track stays true. The protocol's epsilon-greedy scoring, for a scripted
+/// searcher's, which it is told of ([`Retrack::took`]) so that its track
+/// stays true. The protocol's epsilon-greedy scoring, for a scripted
 /// searcher.
 #[derive(Clone, Debug)]
-pub struct ExploringFrontier {
-    inner: FrontierPolicy,
+pub struct Exploring<P> {
+    inner: P,
     rng: ChaCha8Rng,
     epsilon: f32,
 }
 
-impl ExploringFrontier {
+/// [`FrontierPolicy`] under the protocol's exploration.
+pub type ExploringFrontier = Exploring<FrontierPolicy>;
+
+/// [`PlannerPolicy`] under the protocol's exploration. It does not plan again
+/// after a random move: it walks back to the waypoint it was heading for, so
+/// its steps bound from above what a map reader needs under exploration.
+pub type ExploringPlanner = Exploring<PlannerPolicy>;
+
+impl<P: Retrack> Exploring<P> {
     /// `inner`, exploring with probability `epsilon`, drawing from `rng`.
-    pub fn new(inner: FrontierPolicy, rng: ChaCha8Rng, epsilon: f32) -> ExploringFrontier {
-        ExploringFrontier {
+    pub fn new(inner: P, rng: ChaCha8Rng, epsilon: f32) -> Exploring<P> {
+        Exploring {
             inner,
             rng,
             epsilon,
@@ -685,7 +714,7 @@ impl ExploringFrontier {
     }
 }
 
-impl Policy for ExploringFrontier {
+impl<P: Retrack> Policy for Exploring<P> {
     fn begin_episode(&mut self, obs: &[f32]) -> Result<Action, Error> {
         let a = self.inner.begin_episode(obs)?;
         Ok(self.maybe(a))

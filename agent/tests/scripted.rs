@@ -286,3 +286,80 @@ fn frontier_told_of_moves_it_did_not_choose_keeps_its_track() {
         );
     }
 }
+
+/// The map reader under exploration as [`agent::scripted::ExploringPlanner`]
+/// draws it, but not told of the random moves (its track drifts).
+struct Untold {
+    inner: agent::planner::PlannerPolicy,
+    rng: rand_chacha::ChaCha8Rng,
+    epsilon: f32,
+}
+
+impl Untold {
+    fn maybe(&mut self, chosen: worldgen::task::Action) -> worldgen::task::Action {
+        use rand::Rng;
+        if self.rng.random::<f32>() < self.epsilon {
+            worldgen::task::Action::from_index(self.rng.random_range(0..4))
+        } else {
+            chosen
+        }
+    }
+}
+
+impl agent::Policy for Untold {
+    fn begin_episode(&mut self, obs: &[f32]) -> Result<worldgen::task::Action, agent::Error> {
+        let a = self.inner.begin_episode(obs)?;
+        Ok(self.maybe(a))
+    }
+    fn step(&mut self, reward: f32, obs: &[f32]) -> Result<worldgen::task::Action, agent::Error> {
+        let a = self.inner.step(reward, obs)?;
+        Ok(self.maybe(a))
+    }
+}
+
+#[test]
+fn planner_told_of_moves_it_did_not_choose_keeps_its_track() {
+    // the map reader under a random move on 30% of the steps: told the move
+    // taken, it walks back to its plan and finds nearly every target; not
+    // told (its own position drifting by every random move), it walks its
+    // plan beside the path and needs more steps or finds fewer targets
+    for (kind, set) in random_sets() {
+        let worlds = worlds_of(&set);
+        let maps: Vec<_> = worlds
+            .iter()
+            .map(|w| agent::planner::PathMap::from_world(w, 7).expect("one chain"))
+            .collect();
+        let eval = Evaluator::new(&set, &worlds, &Config::default()).unwrap();
+        let score = |told: bool| {
+            let e = eval
+                .run_policy(0.3, 0, &mut |p: agent::PolicyStart<'_>| {
+                    let inner =
+                        agent::planner::PlannerPolicy::new(&maps[p.world_index], p.start, 7);
+                    let rng = agent::rng::stream(9, p.index as u64);
+                    if told {
+                        Box::new(agent::scripted::ExploringPlanner::new(inner, rng, 0.3))
+                    } else {
+                        Box::new(Untold {
+                            inner,
+                            rng,
+                            epsilon: 0.3,
+                        })
+                    }
+                })
+                .unwrap();
+            let ok: Vec<_> = e.episodes.iter().filter(|e| e.success).collect();
+            let steps = ok.iter().map(|e| e.steps as f64).sum::<f64>() / ok.len() as f64;
+            (ok.len(), e.episodes.len(), steps)
+        };
+        let (ok, n, steps) = score(true);
+        let (ok_untold, _, steps_untold) = score(false);
+        eprintln!(
+            "{kind}: told {ok} of {n} at {steps:.1} steps, untold {ok_untold} at {steps_untold:.1}"
+        );
+        assert!(ok * 100 >= n * 99, "{kind}: {ok} of {n}");
+        assert!(
+            ok > ok_untold || (ok == ok_untold && steps < steps_untold),
+            "{kind}: told {ok} at {steps:.1} steps, untold {ok_untold} at {steps_untold:.1}"
+        );
+    }
+}

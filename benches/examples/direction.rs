@@ -13,13 +13,19 @@
 //! From the means it prints the share of right guesses a follower would need on
 //! the other starts for its mean steps to reach 2x the oracle's, and splits
 //! the episodes of `frontier` (the same view and own track, cheaper turning
-//! back) the same way on those starts.
+//! back) the same way on those starts. It also scores `frontier` and
+//! `planner` (the map reader) under the protocol's exploration: a uniformly
+//! random move instead of their own with probability 0.1, of which they are
+//! told, so that their tracks stay true.
 //!
 //! With a folder of checkpoints (`bench-suite run --checkpoints`) and an
 //! exploration probability as third and fourth arguments, it also scores each
 //! seed's last checkpoint on the set (evaluation seed = the run seed, as `run`
 //! scores) and splits its successful episodes the same way, on the open starts.
-use agent::scripted::{path_distances_to_target, ExploringFrontier, FrontierPolicy, Scripted};
+use agent::planner::{PathMap, PlannerPolicy};
+use agent::scripted::{
+    path_distances_to_target, ExploringFrontier, ExploringPlanner, FrontierPolicy, Scripted,
+};
 use agent::{Checkpoint, Config, EvalEpisode, Evaluator, PolicyStart};
 use pathsearch_stats::{SetScore, SetSummary};
 use std::collections::BTreeMap;
@@ -320,6 +326,40 @@ fn run() -> Result<(), String> {
         ok_steps / ok as f64,
         ok_steps / ok as f64 / o
     );
+    // the map reader the same way: after a random move it walks back to
+    // the waypoint of its plan it was heading for (it does not plan again)
+    let maps: Vec<Option<PathMap>> = worlds
+        .iter()
+        .map(|w| PathMap::from_world(w, set.view))
+        .collect();
+    if maps.iter().all(Option::is_some) {
+        let (mut ok, mut ok_steps, mut total) = (0usize, 0.0, 0usize);
+        for seed in 0..seeds {
+            let e = eval
+                .run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
+                    let rng = agent::rng::stream(seed, (1 << 40) + p.index as u64);
+                    let map = maps[p.world_index].as_ref().expect("a map of every world");
+                    let inner = PlannerPolicy::new(map, p.start, set.view);
+                    Box::new(ExploringPlanner::new(inner, rng, 0.1))
+                })
+                .expect("planner with epsilon");
+            for ep in &e.episodes {
+                total += 1;
+                if ep.success {
+                    ok += 1;
+                    ok_steps += ep.steps as f64;
+                }
+            }
+        }
+        println!(
+            "planner with epsilon 0.1: success {:.3}, steps (successful) {:.1} ({:.2}x oracle)",
+            ok as f64 / total as f64,
+            ok_steps / ok as f64,
+            ok_steps / ok as f64 / o
+        );
+    } else {
+        println!("planner with epsilon 0.1: not scored (a world's path is not one chain)");
+    }
     let Some(ckpts) = std::env::args().nth(3) else {
         return Ok(());
     };
