@@ -604,7 +604,8 @@ impl QNetwork {
                 // in order, of dy[b][j] * x[b]: each row summed in registers,
                 // two rows at a time, from the deltas' bit sets by output
                 // (an axpy into memory per sample, each hanging on the last
-                // one's store, took 3 times as long)
+                // one's store, after zeroing the rows, took 2.8 times as
+                // long: one instrumented `learn_profile` run, Zen 5 EPYC)
                 let by_output = &mut ws.nonzero_deltas_by_output;
                 by_output.build(nzd, nout, batch);
                 let gt = &mut ws.weight_grads_t;
