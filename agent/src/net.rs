@@ -583,20 +583,7 @@ impl QNetwork {
                 // minimum 15.3 -> 14.0 us per `best` step)
                 let by_input = &mut ws.nonzero_by_input;
                 by_input.build(nz, nin, batch);
-                let mut pairs = gw.chunks_exact_mut(2 * nout);
-                for (p, two) in pairs.by_ref().enumerate() {
-                    let (o0, o1) = two.split_at_mut(nout);
-                    let (t0, t1) = (
-                        by_input.terms(2 * p, x, nin),
-                        by_input.terms(2 * p + 1, x, nin),
-                    );
-                    accumulate_pair_counted_in(simd, o0, o1, Start::Zero, t0, t1, dy, nout);
-                }
-                let last = pairs.into_remainder();
-                if !last.is_empty() {
-                    let terms = by_input.terms(nin - 1, x, nin);
-                    accumulate_in(simd, last, Start::Zero, terms, dy, nout);
-                }
+                sum_columns(simd, gw, nout, by_input, x, nin, dy);
             } else {
                 let nzd = &mut ws.nonzero_deltas;
                 nzd.build_in(simd, dy, nout, batch);
@@ -610,20 +597,7 @@ impl QNetwork {
                 by_output.build(nzd, nout, batch);
                 let gt = &mut ws.weight_grads_t;
                 gt.resize(nin * nout, 0.0);
-                let mut rows = gt.chunks_exact_mut(2 * nin);
-                for (p, two) in rows.by_ref().enumerate() {
-                    let (o0, o1) = two.split_at_mut(nin);
-                    let (t0, t1) = (
-                        by_output.terms(2 * p, dy, nout),
-                        by_output.terms(2 * p + 1, dy, nout),
-                    );
-                    accumulate_pair_counted_in(simd, o0, o1, Start::Zero, t0, t1, x, nin);
-                }
-                let last = rows.into_remainder();
-                if !last.is_empty() {
-                    let terms = by_output.terms(nout - 1, dy, nout);
-                    accumulate_in(simd, last, Start::Zero, terms, x, nin);
-                }
+                sum_columns(simd, gt, nin, by_output, dy, nout, x);
                 transpose(gt, nout, nin, gw);
                 // dx[b] = sum_j dy[b][j] * W^T[j] over the non-zero dy[b][j],
                 // two samples at a time, then the ReLU mask
@@ -795,6 +769,37 @@ fn conv_sample<S: Simd>(
 fn conv_grad<S: Simd>(simd: S, gw: &mut [f32], xp: &[f32], d: &[f32], offs: &[usize]) {
     for (&o, row) in offs.iter().zip(gw.chunks_exact_mut(d.len())) {
         axpy_in(simd, row, xp[o], d);
+    }
+}
+
+/// Row `c` of `out` (rows of `width` values, one per column of `cols`) is the
+/// sum over column `c`'s terms (its rows `r` in ascending order, with values
+/// `vals[r * vals_stride + c]`) of the value times row `r` of `mat` (rows of
+/// `width` values): two rows at a time, each summed in registers.
+#[inline(always)]
+fn sum_columns<S: Simd>(
+    simd: S,
+    out: &mut [f32],
+    width: usize,
+    cols: &ByColumn,
+    vals: &[f32],
+    vals_stride: usize,
+    mat: &[f32],
+) {
+    let n = out.len() / width;
+    let mut pairs = out.chunks_exact_mut(2 * width);
+    for (p, two) in pairs.by_ref().enumerate() {
+        let (o0, o1) = two.split_at_mut(width);
+        let (t0, t1) = (
+            cols.terms(2 * p, vals, vals_stride),
+            cols.terms(2 * p + 1, vals, vals_stride),
+        );
+        accumulate_pair_counted_in(simd, o0, o1, Start::Zero, t0, t1, mat, width);
+    }
+    let last = pairs.into_remainder();
+    if !last.is_empty() {
+        let terms = cols.terms(n - 1, vals, vals_stride);
+        accumulate_in(simd, last, Start::Zero, terms, mat, width);
     }
 }
 

@@ -26,7 +26,7 @@ use agent::planner::{PathMap, PlannerPolicy};
 use agent::scripted::{
     path_distances_to_target, ExploringFrontier, ExploringPlanner, FrontierPolicy, Scripted,
 };
-use agent::{Checkpoint, Config, EvalEpisode, Evaluator, PolicyStart};
+use agent::{Checkpoint, Config, EvalEpisode, Evaluation, Evaluator, PolicyStart};
 use pathsearch_stats::{SetScore, SetSummary};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -37,6 +37,28 @@ use worldgen::{TestSet, World};
 /// own place on it) before it counts as one: corners make the nearest path cell
 /// of a cell beside the path ambiguous by a move or two.
 const SLACK: u32 = 3;
+
+/// Prints the success and the steps of the successful episodes (and their
+/// ratio to the oracle's `oracle`) of a searcher under the protocol's
+/// exploration, over evaluation seeds `0..seeds` (`run` scores one seed).
+fn print_exploring(name: &str, seeds: u64, oracle: f64, mut run: impl FnMut(u64) -> Evaluation) {
+    let (mut ok, mut ok_steps, mut total) = (0usize, 0.0, 0usize);
+    for seed in 0..seeds {
+        for ep in &run(seed).episodes {
+            total += 1;
+            if ep.success {
+                ok += 1;
+                ok_steps += ep.steps as f64;
+            }
+        }
+    }
+    println!(
+        "{name} with epsilon 0.1: success {:.3}, steps (successful) {:.1} ({:.2}x oracle)",
+        ok as f64 / total as f64,
+        ok_steps / ok as f64,
+        ok_steps / ok as f64 / oracle
+    );
+}
 
 /// Every cell labelled with the along-the-path distance (`dist`) of its
 /// nearest path or target cell: a breadth-first search from all of them at
@@ -300,32 +322,17 @@ fn run() -> Result<(), String> {
     // the same explorer under the protocol's exploration: a uniformly random
     // move with probability 0.1 instead of its own (it is told which move was
     // taken, so its track stays true)
-    let (mut ok, mut ok_steps, mut total) = (0usize, 0.0, 0usize);
-    for seed in 0..seeds {
-        let e = eval
-            .run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
-                let i = p.index as u64;
-                Box::new(ExploringFrontier::new(
-                    FrontierPolicy::new(set.view, p.rng),
-                    agent::rng::stream(seed, (1 << 40) + i),
-                    0.1,
-                ))
-            })
-            .expect("frontier with epsilon");
-        for ep in &e.episodes {
-            total += 1;
-            if ep.success {
-                ok += 1;
-                ok_steps += ep.steps as f64;
-            }
-        }
-    }
-    println!(
-        "frontier with epsilon 0.1: success {:.3}, steps (successful) {:.1} ({:.2}x oracle)",
-        ok as f64 / total as f64,
-        ok_steps / ok as f64,
-        ok_steps / ok as f64 / o
-    );
+    print_exploring("frontier", seeds, o, |seed| {
+        eval.run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
+            let rng = agent::rng::stream(seed, (1 << 40) + p.index as u64);
+            Box::new(ExploringFrontier::new(
+                FrontierPolicy::new(set.view, p.rng),
+                rng,
+                0.1,
+            ))
+        })
+        .expect("frontier with epsilon")
+    });
     // the map reader the same way: after a random move it walks back to
     // the waypoint of its plan it was heading for (it does not plan again)
     let maps: Vec<Option<PathMap>> = worlds
@@ -333,30 +340,15 @@ fn run() -> Result<(), String> {
         .map(|w| PathMap::from_world(w, set.view))
         .collect();
     if maps.iter().all(Option::is_some) {
-        let (mut ok, mut ok_steps, mut total) = (0usize, 0.0, 0usize);
-        for seed in 0..seeds {
-            let e = eval
-                .run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
-                    let rng = agent::rng::stream(seed, (1 << 40) + p.index as u64);
-                    let map = maps[p.world_index].as_ref().expect("a map of every world");
-                    let inner = PlannerPolicy::new(map, p.start, set.view);
-                    Box::new(ExploringPlanner::new(inner, rng, 0.1))
-                })
-                .expect("planner with epsilon");
-            for ep in &e.episodes {
-                total += 1;
-                if ep.success {
-                    ok += 1;
-                    ok_steps += ep.steps as f64;
-                }
-            }
-        }
-        println!(
-            "planner with epsilon 0.1: success {:.3}, steps (successful) {:.1} ({:.2}x oracle)",
-            ok as f64 / total as f64,
-            ok_steps / ok as f64,
-            ok_steps / ok as f64 / o
-        );
+        print_exploring("planner", seeds, o, |seed| {
+            eval.run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
+                let rng = agent::rng::stream(seed, (1 << 40) + p.index as u64);
+                let map = maps[p.world_index].as_ref().expect("a map of every world");
+                let inner = PlannerPolicy::new(map, p.start, set.view);
+                Box::new(ExploringPlanner::new(inner, rng, 0.1))
+            })
+            .expect("planner with epsilon")
+        });
     } else {
         println!("planner with epsilon 0.1: not scored (a world's path is not one chain)");
     }
