@@ -1121,7 +1121,7 @@ pub(crate) fn relu_mask(d: &mut [f32], a: &[f32]) {
 
 /// Layers with at least this many outputs are computed two samples at a time
 /// over each sample's non-zero inputs, vectorised across outputs; narrower ones
-/// (the Q-value layer) over all inputs, many samples at a time ([`narrow_in`]).
+/// (the Q-value layer) over all inputs, many samples at a time (`narrow_in`).
 pub const WIDE: usize = 8;
 
 /// A narrow layer: `out[b][j] = bias[j] + sum_i x[b][i] * W[i][j]` in
