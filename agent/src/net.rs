@@ -55,7 +55,7 @@
 pub use crate::kernels::WIDE;
 use crate::kernels::{
     self, accumulate_in, accumulate_pair_counted_in, axpy_in, dot, narrow_in, relu, relu_mask,
-    transpose, ByColumn, NonZeros, Simd, Start,
+    transpose, ByColumn, Counted, NonZeros, Simd, Start,
 };
 use crate::Error;
 use rand::Rng;
@@ -443,18 +443,8 @@ impl QNetwork {
             if nout >= WIDE {
                 let nz = &mut ws.nonzero_inputs[l];
                 nz.build_in(simd, x, nin, batch);
-                // two samples at a time, so that twice the sums are in flight
-                let mut pairs = out.chunks_exact_mut(2 * nout);
-                for (p, two) in pairs.by_ref().enumerate() {
-                    let (o0, o1) = two.split_at_mut(nout);
-                    let (t0, t1) = (nz.terms(2 * p, x), nz.terms(2 * p + 1, x));
-                    accumulate_pair_counted_in(simd, o0, o1, Start::From(b), t0, t1, w, nout);
-                }
-                let last = pairs.into_remainder();
-                if !last.is_empty() {
-                    let terms = nz.terms(batch - 1, x);
-                    accumulate_in(simd, last, Start::From(b), terms, w, nout);
-                }
+                let nz = &*nz;
+                sum_rows(simd, out, nout, Start::From(b), |s| nz.terms(s, x), w);
             } else {
                 narrow_in(simd, x, nin, batch, w, b, out);
             }
@@ -583,7 +573,15 @@ impl QNetwork {
                 // minimum 15.3 -> 14.0 us per `best` step)
                 let by_input = &mut ws.nonzero_by_input;
                 by_input.build(nz, nin, batch);
-                sum_columns(simd, gw, nout, by_input, x, nin, dy);
+                let by_input = &*by_input;
+                sum_rows(
+                    simd,
+                    gw,
+                    nout,
+                    Start::Zero,
+                    |i| by_input.terms(i, x, nin),
+                    dy,
+                );
             } else {
                 let nzd = &mut ws.nonzero_deltas;
                 nzd.build_in(simd, dy, nout, batch);
@@ -595,9 +593,17 @@ impl QNetwork {
                 // long: one instrumented `learn_profile` run, Zen 5 EPYC)
                 let by_output = &mut ws.nonzero_deltas_by_output;
                 by_output.build(nzd, nout, batch);
+                let by_output = &*by_output;
                 let gt = &mut ws.weight_grads_t;
                 gt.resize(nin * nout, 0.0);
-                sum_columns(simd, gt, nin, by_output, dy, nout, x);
+                sum_rows(
+                    simd,
+                    gt,
+                    nin,
+                    Start::Zero,
+                    |j| by_output.terms(j, dy, nout),
+                    x,
+                );
                 transpose(gt, nout, nin, gw);
                 // dx[b] = sum_j dy[b][j] * W^T[j] over the non-zero dy[b][j],
                 // two samples at a time, then the ReLU mask
@@ -607,20 +613,9 @@ impl QNetwork {
                 transpose(w, nin, nout, wt);
                 let dx = &mut lower[l - 1][..batch * nin];
                 let act = &ws.acts[l - 1][..batch * nin];
-                let mut pairs = dx.chunks_exact_mut(2 * nin);
-                for (p, two) in pairs.by_ref().enumerate() {
-                    let (d0, d1) = two.split_at_mut(nin);
-                    let (t0, t1) = (nzd.terms(2 * p, dy), nzd.terms(2 * p + 1, dy));
-                    accumulate_pair_counted_in(simd, d0, d1, Start::Zero, t0, t1, wt, nin);
-                    relu_mask(d0, &act[2 * p * nin..(2 * p + 1) * nin]);
-                    relu_mask(d1, &act[(2 * p + 1) * nin..(2 * p + 2) * nin]);
-                }
-                let last = pairs.into_remainder();
-                if !last.is_empty() {
-                    let terms = nzd.terms(batch - 1, dy);
-                    accumulate_in(simd, last, Start::Zero, terms, wt, nin);
-                    relu_mask(last, &act[(batch - 1) * nin..]);
-                }
+                let nzd = &*nzd;
+                sum_rows(simd, dx, nin, Start::Zero, |s| nzd.terms(s, dy), wt);
+                relu_mask(dx, act);
             }
         }
     }
@@ -772,34 +767,31 @@ fn conv_grad<S: Simd>(simd: S, gw: &mut [f32], xp: &[f32], d: &[f32], offs: &[us
     }
 }
 
-/// Row `c` of `out` (rows of `width` values, one per column of `cols`) is the
-/// sum over column `c`'s terms (its rows `r` in ascending order, with values
-/// `vals[r * vals_stride + c]`) of the value times row `r` of `mat` (rows of
-/// `width` values): two rows at a time, each summed in registers.
+/// Row `r` of `out` (rows of `width` values) is `start` plus the sum over
+/// `terms(r)` (pairs `(t, c)` in their order) of `c` times row `t` of `mat`
+/// (rows of `width` values): two rows at a time, so that twice the sums are in
+/// flight, each summed in registers. The rows' terms are a sample's non-zero
+/// inputs ([`NonZeros::terms`]) or a column's non-zero samples
+/// ([`ByColumn::terms`]).
 #[inline(always)]
-fn sum_columns<S: Simd>(
+fn sum_rows<'a, S: Simd>(
     simd: S,
     out: &mut [f32],
     width: usize,
-    cols: &ByColumn,
-    vals: &[f32],
-    vals_stride: usize,
+    start: Start,
+    terms: impl Fn(usize) -> Counted<'a>,
     mat: &[f32],
 ) {
     let n = out.len() / width;
     let mut pairs = out.chunks_exact_mut(2 * width);
     for (p, two) in pairs.by_ref().enumerate() {
         let (o0, o1) = two.split_at_mut(width);
-        let (t0, t1) = (
-            cols.terms(2 * p, vals, vals_stride),
-            cols.terms(2 * p + 1, vals, vals_stride),
-        );
-        accumulate_pair_counted_in(simd, o0, o1, Start::Zero, t0, t1, mat, width);
+        let (t0, t1) = (terms(2 * p), terms(2 * p + 1));
+        accumulate_pair_counted_in(simd, o0, o1, start, t0, t1, mat, width);
     }
     let last = pairs.into_remainder();
     if !last.is_empty() {
-        let terms = cols.terms(n - 1, vals, vals_stride);
-        accumulate_in(simd, last, Start::Zero, terms, mat, width);
+        accumulate_in(simd, last, start, terms(n - 1), mat, width);
     }
 }
 
