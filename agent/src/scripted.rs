@@ -667,6 +667,12 @@ impl Retrack for FrontierPolicy {
     }
 }
 
+impl Retrack for OraclePolicy<'_> {
+    fn took(&mut self, chosen: Action, taken: Action) {
+        self.pos += taken.delta() - chosen.delta();
+    }
+}
+
 impl Retrack for PlannerPolicy {
     fn took(&mut self, chosen: Action, taken: Action) {
         PlannerPolicy::took(self, chosen, taken);
@@ -687,6 +693,12 @@ pub struct Exploring<P> {
 
 /// [`FrontierPolicy`] under the protocol's exploration.
 pub type ExploringFrontier = Exploring<FrontierPolicy>;
+
+/// [`OraclePolicy`] under the protocol's exploration: it walks a shortest
+/// route from wherever each random move leaves it, so its steps are the
+/// fewest any searcher needs under this exploration (what exploration alone
+/// costs).
+pub type ExploringOracle<'a> = Exploring<OraclePolicy<'a>>;
 
 /// [`PlannerPolicy`] under the protocol's exploration. It does not plan again
 /// after a random move: it walks back to the waypoint it was heading for, so

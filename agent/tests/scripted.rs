@@ -287,15 +287,82 @@ fn frontier_told_of_moves_it_did_not_choose_keeps_its_track() {
     }
 }
 
-/// The map reader under exploration as [`agent::scripted::ExploringPlanner`]
+#[test]
+fn oracle_told_of_random_moves_walks_a_shortest_route_from_where_they_leave_it() {
+    // under a random move on 30% of the steps, the oracle told the move taken
+    // finds every target; no episode is shorter than the greedy oracle's from
+    // the same start, and exploration costs steps on the whole; not told (its
+    // position drifting by every random move), it finds fewer targets or
+    // takes longer
+    for (kind, set) in random_sets() {
+        let worlds = worlds_of(&set);
+        let dists: Vec<Vec<u32>> = worlds.iter().map(worldgen::distances_to_target).collect();
+        let eval = Evaluator::new(&set, &worlds, &Config::default()).unwrap();
+        let greedy = run(&set, Scripted::Oracle);
+        let score = |told: bool| {
+            eval.run_policy(0.3, 0, &mut |p: agent::PolicyStart<'_>| {
+                let w = p.world_index;
+                let inner = agent::scripted::OraclePolicy::new(&worlds[w], &dists[w], p.start);
+                let rng = agent::rng::stream(9, p.index as u64);
+                if told {
+                    Box::new(agent::scripted::ExploringOracle::new(inner, rng, 0.3))
+                } else {
+                    Box::new(Untold {
+                        inner,
+                        rng,
+                        epsilon: 0.3,
+                    })
+                }
+            })
+            .unwrap()
+        };
+        let told = score(true);
+        // it finds nearly every target; a random move may step off the map
+        // (which ends an episode), but it never runs out of time
+        let n = told.episodes.len();
+        let ok = told.episodes.iter().filter(|e| e.success).count();
+        assert!(ok * 100 >= n * 97, "{kind}: {ok} of {n}");
+        assert!(told
+            .episodes
+            .iter()
+            .all(|e| e.success || e.outcome == worldgen::task::Outcome::OutOfBounds));
+        for (e, g) in told.episodes.iter().zip(&greedy.episodes) {
+            assert!(
+                !e.success || e.steps >= g.steps,
+                "{kind}: {} < {}",
+                e.steps,
+                g.steps
+            );
+        }
+        let steps = |e: &Evaluation| {
+            let ok = e.episodes.iter().filter(|e| e.success);
+            ok.map(|e| e.steps as f64).sum::<f64>()
+                / e.episodes.iter().filter(|e| e.success).count() as f64
+        };
+        assert!(steps(&told) > steps(&greedy), "{kind}");
+        let untold = score(false);
+        let ok_untold = untold.episodes.iter().filter(|e| e.success).count();
+        eprintln!(
+            "{kind}: told {ok} of {n} at {:.1} steps (greedy {:.1}), untold {ok_untold}",
+            steps(&told),
+            steps(&greedy)
+        );
+        assert!(
+            ok_untold < ok || steps(&untold) > steps(&told),
+            "{kind}: untold {ok_untold} of {n}"
+        );
+    }
+}
+
+/// A searcher under exploration as [`agent::scripted::Exploring`]
 /// draws it, but not told of the random moves (its track drifts).
-struct Untold {
-    inner: agent::planner::PlannerPolicy,
+struct Untold<P> {
+    inner: P,
     rng: rand_chacha::ChaCha8Rng,
     epsilon: f32,
 }
 
-impl Untold {
+impl<P> Untold<P> {
     fn maybe(&mut self, chosen: worldgen::task::Action) -> worldgen::task::Action {
         use rand::Rng;
         if self.rng.random::<f32>() < self.epsilon {
@@ -306,7 +373,7 @@ impl Untold {
     }
 }
 
-impl agent::Policy for Untold {
+impl<P: agent::Policy> agent::Policy for Untold<P> {
     fn begin_episode(&mut self, obs: &[f32]) -> Result<worldgen::task::Action, agent::Error> {
         let a = self.inner.begin_episode(obs)?;
         Ok(self.maybe(a))

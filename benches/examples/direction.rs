@@ -16,7 +16,8 @@
 //! back) the same way on those starts. It also scores `frontier` and
 //! `planner` (the map reader) under the protocol's exploration: a uniformly
 //! random move instead of their own with probability 0.1, of which they are
-//! told, so that their tracks stay true.
+//! told, so that their tracks stay true; and `oracle` the same way, what the
+//! exploration alone costs.
 //!
 //! With a folder of checkpoints (`bench-suite run --checkpoints`) and an
 //! exploration probability as third and fourth arguments, it also scores each
@@ -24,7 +25,8 @@
 //! scores) and splits its successful episodes the same way, on the open starts.
 use agent::planner::{PathMap, PlannerPolicy};
 use agent::scripted::{
-    path_distances_to_target, ExploringFrontier, ExploringPlanner, FrontierPolicy, Scripted,
+    path_distances_to_target, ExploringFrontier, ExploringOracle, ExploringPlanner, FrontierPolicy,
+    OraclePolicy, Scripted,
 };
 use agent::{Checkpoint, Config, EvalEpisode, Evaluation, Evaluator, PolicyStart};
 use pathsearch_stats::{SetScore, SetSummary};
@@ -322,6 +324,18 @@ fn run() -> Result<(), String> {
     // the same explorer under the protocol's exploration: a uniformly random
     // move with probability 0.1 instead of its own (it is told which move was
     // taken, so its track stays true)
+    // the oracle the same way: what the exploration alone costs a searcher
+    // that knows the target (the fewest steps any searcher needs under it)
+    let dists: Vec<Vec<u32>> = worlds.iter().map(worldgen::distances_to_target).collect();
+    print_exploring("oracle", seeds, o, |seed| {
+        eval.run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
+            let rng = agent::rng::stream(seed, (1 << 40) + p.index as u64);
+            let w = p.world_index;
+            let inner = OraclePolicy::new(&worlds[w], &dists[w], p.start);
+            Box::new(ExploringOracle::new(inner, rng, 0.1))
+        })
+        .expect("oracle with epsilon")
+    });
     print_exploring("frontier", seeds, o, |seed| {
         eval.run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
             let rng = agent::rng::stream(seed, (1 << 40) + p.index as u64);
