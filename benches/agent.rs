@@ -14,9 +14,9 @@
 //! Run with `cargo bench -p pathsearch-benches --bench agent`.
 
 use agent::kernels::{self, KernelPath};
-use agent::{preset, run_episode, train, ActorCritic, Agent, DrqnAgent, Learner};
+use agent::{preset, run_episode, train, ActorCritic, Agent, DrqnAgent, Learner, Workspace};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use rand::{RngCore, SeedableRng};
+use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 use std::time::Duration;
@@ -54,8 +54,46 @@ fn peak(c: &mut Criterion) {
             black_box(sum)
         })
     });
+    // the same units fed from memory: two sums of 64 outputs at once, each
+    // fused multiply-add reading its row of a 65 x 64 matrix (the first
+    // layer's weights' shape), as the wide layers' pair loop does
+    let w = kernels::ROWS_WIDTH;
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mat: kernels::Floats = (0..65 * w)
+        .map(|i| ((i % 97) as f32 - 48.0) / 64.0)
+        .collect();
+    let idx: Vec<u32> = (0..2 * ROWS_TERMS)
+        .map(|_| rng.random_range(0..65))
+        .collect();
+    let vals: Vec<f32> = (0..2 * ROWS_TERMS)
+        .map(|k| if k % 3 == 0 { 0.5 } else { 1.0 })
+        .collect();
+    // the sums in f64, to check each call's within rounding
+    let mut want = vec![0.0f64; 2 * w];
+    for (k, (&i, &c)) in idx.iter().zip(&vals).enumerate() {
+        for j in 0..w {
+            want[(k % 2) * w + j] += c as f64 * mat[i as usize * w + j] as f64;
+        }
+    }
+    let terms = kernels::RowTerms::new(65, idx, vals).expect("rows of the matrix");
+    let mut out = vec![0.0f32; 2 * w];
+    let flops = kernels::peak_fma_rows(&mat, &terms, &mut out);
+    g.throughput(Throughput::Elements(flops));
+    g.bench_function("fma-rows", |b| {
+        b.iter(|| {
+            out.fill(f32::NAN);
+            kernels::peak_fma_rows(black_box(&mat), black_box(&terms), &mut out);
+            for (o, w) in out.iter().zip(&want) {
+                assert!((*o as f64 - w).abs() < 1e-2, "{o} against {w}");
+            }
+            black_box(out[0])
+        })
+    });
     g.finish();
 }
+
+/// Terms per sum of one `agent/peak/fma-rows` call.
+const ROWS_TERMS: usize = 4096;
 
 /// Floating-point operations of one dense learning step of an MLP of `sizes`
 /// on a batch of `batch`: two forward passes (online on the states, target on
@@ -69,6 +107,45 @@ fn dense_learn_flops(sizes: &[usize], batch: usize) -> u64 {
         .collect();
     let all: u64 = layer.iter().sum();
     2 * all + all + layer[1..].iter().sum::<u64>()
+}
+
+/// One forward pass of `best`'s network (65-64-4) on a minibatch of 32 from
+/// its replay, counting the work its kernels do: 2 operations per non-zero
+/// input and hidden unit in the first layer, and per hidden value and Q-value
+/// in the second (which runs over all its inputs). Divided by
+/// `agent/peak/fma-rows`, the share of the bound on sums whose rows come from
+/// memory.
+fn forward(c: &mut Criterion) {
+    kernel_path();
+    let agent = trained_agent("best");
+    let net = agent.network();
+    assert_eq!(net.sizes(), &[65, 64, 4]);
+    let mut batch = agent::Batch::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let truncation = agent.config().dqn.truncation;
+    assert_eq!(
+        agent.replay().sample(32, &mut rng, &mut batch, truncation),
+        32
+    );
+    let nonzero = batch.x.iter().filter(|&&v| v != 0.0).count();
+    eprintln!("agent/forward/65-64-4: {nonzero} non-zero inputs of 32 x 65");
+    let flops = 2 * (nonzero * 64 + 32 * 64 * 4) as u64;
+    // each row's Q-values on its own, to check the batched pass by
+    let mut ws = Workspace::new(net.sizes(), 32);
+    let mut want = vec![0.0f32; 32 * 4];
+    for (x, q) in batch.x.chunks_exact(65).zip(want.chunks_exact_mut(4)) {
+        net.q_values(x, &mut ws, q);
+    }
+    let mut g = c.benchmark_group("agent/forward");
+    g.throughput(Throughput::Elements(flops));
+    g.bench_function("65-64-4", |b| {
+        b.iter(|| {
+            let q = net.forward(black_box(&batch.x), 32, &mut ws);
+            assert_eq!(q, &want[..]);
+            black_box(q[0])
+        })
+    });
+    g.finish();
 }
 
 /// Steps per iteration of the environment benchmark.
@@ -331,6 +408,7 @@ fn train_best(c: &mut Criterion) {
 criterion_group!(
     benches,
     peak,
+    forward,
     env_step,
     learn_step,
     learn_step_drqn,

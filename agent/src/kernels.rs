@@ -1081,6 +1081,103 @@ fn peak_fma_in<S: Simd>(s: S, iterations: u64, one: f32, step: f32, out: &mut (f
     *out = (sum, 2 * iterations * (PEAK_CHAINS * S::LANES) as u64);
 }
 
+/// Outputs per sum of [`peak_fma_rows`]: a 64-wide layer's.
+pub const ROWS_WIDTH: usize = 64;
+
+/// The terms of [`peak_fma_rows`]: pairs of rows of a matrix of `rows` rows
+/// and their factors, checked once so that the kernel reads them unchecked.
+#[derive(Clone, Debug)]
+pub struct RowTerms {
+    rows: usize,
+    idx: Vec<u32>,
+    vals: Vec<f32>,
+}
+
+impl RowTerms {
+    /// Term `k` of sum `s` (0 or 1) is `vals[2 k + s]` times row `idx[2 k +
+    /// s]`. Errors unless both have the same even length and every index is
+    /// below `rows`.
+    pub fn new(rows: usize, idx: Vec<u32>, vals: Vec<f32>) -> Result<RowTerms, crate::Error> {
+        if idx.len() != vals.len() || !idx.len().is_multiple_of(2) {
+            return Err(crate::Error::Config(format!(
+                "row terms: {} indices and {} factors; give the same even number of each",
+                idx.len(),
+                vals.len()
+            )));
+        }
+        if let Some(&i) = idx.iter().find(|&&i| i as usize >= rows) {
+            return Err(crate::Error::Config(format!(
+                "row terms: index {i} is past the matrix's {rows} rows"
+            )));
+        }
+        Ok(RowTerms { rows, idx, vals })
+    }
+
+    /// Terms per sum.
+    pub fn len(&self) -> usize {
+        self.idx.len() / 2
+    }
+
+    /// Whether the sums have no terms.
+    pub fn is_empty(&self) -> bool {
+        self.idx.is_empty()
+    }
+}
+
+/// The measurement kernel of the `agent/peak/fma-rows` bench: the rate of
+/// [`peak_fma`]'s units when every fused multiply-add reads its row from
+/// memory, as the wide layers' sums do. Two sums at once, as
+/// [`accumulate_pair_counted_in`] runs a pair of samples: output `j` of sum
+/// `s` (`out[s * ROWS_WIDTH + j]`) is the sum over `terms`' `k` of factor
+/// `2 k + s` times value `j` of its row of `mat` (rows of [`ROWS_WIDTH`]
+/// values), one chain per output in ascending `k`, four vectors of each sum in
+/// flight. The terms come from lists of equal length, without the bit sets'
+/// bookkeeping, so this bounds the pair loop's rate from above. Returns the
+/// floating-point operations (2 per output and term).
+///
+/// Panics unless `mat` holds the terms' rows and `out` two sums.
+pub fn peak_fma_rows(mat: &[f32], terms: &RowTerms, out: &mut [f32]) -> u64 {
+    let w = ROWS_WIDTH;
+    assert!(mat.len() >= terms.rows * w, "the terms' rows are in `mat`");
+    assert_eq!(out.len(), 2 * w);
+    with_simd!(|simd| peak_fma_rows_in(simd, mat, &terms.idx, &terms.vals, out));
+    2 * (terms.idx.len() * w) as u64
+}
+
+#[inline(always)]
+fn peak_fma_rows_in<S: Simd>(s: S, mat: &[f32], idx: &[u32], vals: &[f32], out: &mut [f32]) {
+    let (w, l) = (ROWS_WIDTH, S::LANES);
+    let (out0, out1) = out.split_at_mut(w);
+    #[inline(always)]
+    fn add<S: Simd>(s: S, a: &mut [S::V; 4], c: f32, row: &[f32]) {
+        let c = s.splat(c);
+        for (r, a) in a.iter_mut().enumerate() {
+            *a = s.fma(c, s.load(&row[r * S::LANES..]), *a);
+        }
+    }
+    // ROWS_WIDTH is a multiple of 4 vectors on every path
+    for j in (0..w).step_by(4 * l) {
+        let (mut a0, mut a1) = ([s.splat(0.0); 4], [s.splat(0.0); 4]);
+        for (t, c) in idx.chunks_exact(2).zip(vals.chunks_exact(2)) {
+            let (r0, r1) = (t[0] as usize * w + j, t[1] as usize * w + j);
+            // SAFETY: every index is a row of `mat` (checked by `RowTerms::new`
+            // and `peak_fma_rows`), and `j + 4 * l <= w`
+            let (m0, m1) = unsafe {
+                (
+                    mat.get_unchecked(r0..r0 + 4 * l),
+                    mat.get_unchecked(r1..r1 + 4 * l),
+                )
+            };
+            add(s, &mut a0, c[0], m0);
+            add(s, &mut a1, c[1], m1);
+        }
+        for r in 0..4 {
+            s.store(&mut out0[j + r * l..], a0[r]);
+            s.store(&mut out1[j + r * l..], a1[r]);
+        }
+    }
+}
+
 /// `sum_k a[k] * b[k]`, in ascending `k`, one fused multiply-add each (a single
 /// chain, so never vectorised).
 #[inline(always)]
@@ -1571,6 +1668,49 @@ pub(crate) fn rmsprop(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn peak_fma_rows_sums_the_listed_rows_on_every_path() {
+        let w = ROWS_WIDTH;
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mat: Floats = (0..65 * w)
+            .map(|_| rng.random_range(-1.0f32..1.0))
+            .collect();
+        let mut idx: Vec<u32> = (0..2 * 37).map(|_| rng.random_range(0..65)).collect();
+        // the first and the last row are read
+        (idx[5], idx[6]) = (0, 64);
+        let vals: Vec<f32> = (0..2 * 37)
+            .map(|_| rng.random_range(-2.0f32..2.0))
+            .collect();
+        // each output one chain over its sum's terms in order
+        let mut want = vec![0.0f32; 2 * w];
+        for (k, (&i, &c)) in idx.iter().zip(&vals).enumerate() {
+            let o = &mut want[(k % 2) * w..][..w];
+            for (j, o) in o.iter_mut().enumerate() {
+                *o = c.mul_add(mat[i as usize * w + j], *o);
+            }
+        }
+        let terms = RowTerms::new(65, idx, vals).unwrap();
+        assert_eq!(terms.len(), 37);
+        for path in KernelPath::supported() {
+            let mut out = vec![f32::NAN; 2 * w];
+            let flops = with_path(path, || peak_fma_rows(&mat, &terms, &mut out)).unwrap();
+            assert_eq!(flops, 2 * 74 * w as u64);
+            assert_eq!(out, want, "{path}");
+        }
+        // an index past the matrix, or terms that do not pair up, are refused
+        let err = RowTerms::new(65, vec![0, 65], vec![1.0, 1.0]).unwrap_err();
+        assert!(err.to_string().contains("index 65 is past"), "{err}");
+        assert!(RowTerms::new(65, vec![0, 1, 2], vec![1.0; 3]).is_err());
+        assert!(RowTerms::new(65, vec![0, 1], vec![1.0]).is_err());
+        // a matrix without the terms' rows is refused before any is read
+        let short = std::panic::catch_unwind(|| {
+            peak_fma_rows(&mat[..64 * w], &terms, &mut [0.0; 2 * ROWS_WIDTH])
+        });
+        assert!(short.is_err());
+    }
 
     #[test]
     fn floats_stay_64_byte_aligned_and_resize_like_a_vec() {
