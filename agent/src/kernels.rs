@@ -1633,31 +1633,36 @@ fn transpose64(a: &mut [u64; 64]) {
     }
 }
 
-/// The body of [`NonZeros::build_in`] (`bits` zeroed, `words` per row): one
-/// vector compare per `LANES` values (a vector never straddles two words, as
-/// `LANES` divides 64), then the rest one by one.
+/// The body of [`NonZeros::build_in`] (`bits` zeroed, `words` per row): each
+/// word of 64 values assembled from `64 / LANES` vector compares in a register
+/// and written once, then the last word from the rest, by vectors and then one
+/// by one. (An OR into memory per vector, each waiting on the last one's
+/// store, took a fifth of a 65-64-4 forward pass; one loop over the vectors
+/// with a test for each word's end, 0.6-1.9% of a `best` learning step more
+/// than these fixed blocks: in-process A/B runs, Zen 5 EPYC.)
 #[inline(always)]
 fn nonzeros_build_in<S: Simd>(s: S, bits: &mut [u64], x: &[f32], n: usize, words: usize) {
     let l = S::LANES;
+    let full = n / 64;
     for (row, out) in x.chunks_exact(n).zip(bits.chunks_exact_mut(words)) {
-        // each word assembled in a register and written once (an OR into
-        // memory per vector, each waiting on the last one's store, took a
-        // fifth of a 65-64-4 forward pass on a Zen 5 EPYC)
-        let (mut word, mut w, mut c) = (0u64, 0, 0);
-        while c + l <= n {
-            word |= (s.nonzero_bits(s.load(&row[c..])) as u64) << (c % 64);
-            c += l;
-            if c % 64 == 0 {
-                out[w] = word;
-                (word, w) = (0, w + 1);
+        for (block, o) in row.chunks_exact(64).zip(out.iter_mut()) {
+            let mut word = 0u64;
+            for k in 0..64 / l {
+                word |= (s.nonzero_bits(s.load(&block[k * l..])) as u64) << (k * l);
             }
+            *o = word;
         }
-        // fewer than `LANES` values are left, all in word `w`
-        for (k, &v) in row[c..].iter().enumerate() {
-            word |= ((v != 0.0) as u64) << ((c + k) % 64);
-        }
-        if w < words {
-            out[w] = word;
+        let tail = &row[full * 64..];
+        if !tail.is_empty() {
+            let (mut word, mut c) = (0u64, 0);
+            while c + l <= tail.len() {
+                word |= (s.nonzero_bits(s.load(&tail[c..])) as u64) << c;
+                c += l;
+            }
+            for (k, &v) in tail[c..].iter().enumerate() {
+                word |= ((v != 0.0) as u64) << (c + k);
+            }
+            out[full] = word;
         }
     }
 }
@@ -1977,7 +1982,7 @@ mod tests {
 
     #[test]
     fn non_zeros_are_the_same_on_every_path_for_any_row_length() {
-        for n in [1, 7, 16, 17, 33, 64, 65, 130] {
+        for n in [1, 7, 16, 17, 33, 64, 65, 114, 128, 130, 200] {
             let mut x = awkward(3 * n, n as u32);
             for (i, v) in x.iter_mut().enumerate() {
                 if i % 3 != 1 {
