@@ -1,13 +1,17 @@
-//! Benchmarks of the agent crate: the core's FMA peak, environment steps, one
+//! Benchmarks of the agent crate: the core's FMA peak (and its rate when each
+//! FMA reads a row from memory), one forward pass, environment steps, one
 //! learning step (of `best`, `visit-trace`, `seen-map`, `conv` and `drqn`), one
 //! actor-critic update (`a2c-gru`, `ppo-gru`) and whole training runs (`best`,
 //! `a2c-gru`). Each checks its own result so that a fast wrong answer fails.
 //!
-//! `agent/peak/fma` and the MLP learning steps report their throughput in
-//! floating-point operations per second (criterion's "elem/s"): the learning
-//! steps count the dense work of the step ([`dense_learn_flops`]; the kernels
-//! skip zero terms, so they do less), so their figure divided by the peak's is
-//! the step's share of the core's peak. The kernel path is the fastest this
+//! `agent/peak/fma`, `agent/peak/fma-rows`, `agent/forward/65-64-4` and the MLP
+//! learning steps report their throughput in floating-point operations per
+//! second (criterion's "elem/s"): the learning steps count the dense work of
+//! the step ([`dense_learn_flops`]; the kernels skip zero terms, so they do
+//! less), so their figure divided by the peak's is the step's share of the
+//! core's peak; the forward pass counts the work its kernels do, so its figure
+//! divided by `fma-rows`' is its share of the bound on sums whose rows come
+//! from memory. The kernel path is the fastest this
 //! machine supports (printed first); `PATHSEARCH_BENCH_KERNELS=portable` (or
 //! `avx2-fma`) runs every bench on another path.
 //!
