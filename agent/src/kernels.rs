@@ -1126,12 +1126,12 @@ impl RowTerms {
 
 /// The measurement kernel of the `agent/peak/fma-rows` bench: the rate of
 /// [`peak_fma`]'s units when every fused multiply-add reads its row from
-/// memory, as the wide layers' sums do. Two sums at once, as
-/// [`accumulate_pair_counted_in`] runs a pair of samples: output `j` of sum
-/// `s` (`out[s * ROWS_WIDTH + j]`) is the sum over `terms`' `k` of factor
-/// `2 k + s` times value `j` of its row of `mat` (rows of [`ROWS_WIDTH`]
-/// values), one chain per output in ascending `k`, four vectors of each sum in
-/// flight. The terms come from lists of equal length, without the bit sets'
+/// memory, as the wide layers' sums do. Two sums at once, as the wide
+/// layers' pair loop (`accumulate_pair_counted_in`) runs a pair of samples:
+/// output `j` of sum `s` (`out[s * ROWS_WIDTH + j]`) is the sum over `terms`'
+/// `k` of factor `2 k + s` times value `j` of its row of `mat` (rows of
+/// [`ROWS_WIDTH`] values), one chain per output in ascending `k`, four vectors
+/// of each sum in flight. The terms come from lists of equal length, without the bit sets'
 /// bookkeeping, so this bounds the pair loop's rate from above. Returns the
 /// floating-point operations (2 per output and term).
 ///
