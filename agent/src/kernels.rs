@@ -1131,9 +1131,9 @@ impl RowTerms {
 /// output `j` of sum `s` (`out[s * ROWS_WIDTH + j]`) is the sum over `terms`'
 /// `k` of factor `2 k + s` times value `j` of its row of `mat` (rows of
 /// [`ROWS_WIDTH`] values), one chain per output in ascending `k`, four vectors
-/// of each sum in flight. The terms come from lists of equal length, without the bit sets'
-/// bookkeeping, so this bounds the pair loop's rate from above. Returns the
-/// floating-point operations (2 per output and term).
+/// of each sum in flight. The terms come from lists of equal length, without
+/// the bit sets' bookkeeping, so this bounds the pair loop's rate from above.
+/// Returns the floating-point operations (2 per output and term).
 ///
 /// Panics unless `mat` holds the terms' rows and `out` two sums.
 pub fn peak_fma_rows(mat: &[f32], terms: &RowTerms, out: &mut [f32]) -> u64 {

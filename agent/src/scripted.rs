@@ -695,9 +695,9 @@ pub struct Exploring<P> {
 pub type ExploringFrontier = Exploring<FrontierPolicy>;
 
 /// [`OraclePolicy`] under the protocol's exploration: it walks a shortest
-/// route from wherever each random move leaves it, so its steps are the
-/// fewest any searcher needs under this exploration (what exploration alone
-/// costs).
+/// route from wherever each random move leaves it, so its steps are what the
+/// exploration costs a searcher that knows the target (a yardstick, not
+/// proven the fewest: near the border a random move can end an episode).
 pub type ExploringOracle<'a> = Exploring<OraclePolicy<'a>>;
 
 /// [`PlannerPolicy`] under the protocol's exploration. It does not plan again

@@ -321,11 +321,8 @@ fn run() -> Result<(), String> {
         fr_right / fr_right_n as f64,
         fr_wrong / fr_wrong_n as f64
     );
-    // the same explorer under the protocol's exploration: a uniformly random
-    // move with probability 0.1 instead of its own (it is told which move was
-    // taken, so its track stays true)
-    // the oracle the same way: what the exploration alone costs a searcher
-    // that knows the target (the fewest steps any searcher needs under it)
+    // the oracle under the protocol's exploration (told each random move):
+    // what the exploration alone costs a searcher that knows the target
     let dists: Vec<Vec<u32>> = worlds.iter().map(worldgen::distances_to_target).collect();
     print_exploring("oracle", seeds, o, |seed| {
         eval.run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
@@ -336,6 +333,9 @@ fn run() -> Result<(), String> {
         })
         .expect("oracle with epsilon")
     });
+    // the explorer `frontier` the same way: a uniformly random move with
+    // probability 0.1 instead of its own (it is told which move was taken, so
+    // its track stays true)
     print_exploring("frontier", seeds, o, |seed| {
         eval.run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
             let rng = agent::rng::stream(seed, (1 << 40) + p.index as u64);
