@@ -303,16 +303,7 @@ fn oracle_told_of_random_moves_walks_a_shortest_route_from_where_they_leave_it()
             eval.run_policy(0.3, 0, &mut |p: agent::PolicyStart<'_>| {
                 let w = p.world_index;
                 let inner = agent::scripted::OraclePolicy::new(&worlds[w], &dists[w], p.start);
-                let rng = agent::rng::stream(9, p.index as u64);
-                if told {
-                    Box::new(agent::scripted::ExploringOracle::new(inner, rng, 0.3))
-                } else {
-                    Box::new(Untold {
-                        inner,
-                        rng,
-                        epsilon: 0.3,
-                    })
-                }
+                exploring(told, inner, agent::rng::stream(9, p.index as u64))
             })
             .unwrap()
         };
@@ -351,6 +342,24 @@ fn oracle_told_of_random_moves_walks_a_shortest_route_from_where_they_leave_it()
             ok_untold < ok || steps(&untold) > steps(&told),
             "{kind}: untold {ok_untold} of {n}"
         );
+    }
+}
+
+/// `inner` under a random move on 30% of the steps: told of each
+/// ([`agent::scripted::Exploring`]) or not ([`Untold`]).
+fn exploring<'a, P: agent::scripted::Retrack + 'a>(
+    told: bool,
+    inner: P,
+    rng: rand_chacha::ChaCha8Rng,
+) -> Box<dyn agent::Policy + 'a> {
+    if told {
+        Box::new(agent::scripted::Exploring::new(inner, rng, 0.3))
+    } else {
+        Box::new(Untold {
+            inner,
+            rng,
+            epsilon: 0.3,
+        })
     }
 }
 
@@ -402,16 +411,7 @@ fn planner_told_of_moves_it_did_not_choose_keeps_its_track() {
                 .run_policy(0.3, 0, &mut |p: agent::PolicyStart<'_>| {
                     let inner =
                         agent::planner::PlannerPolicy::new(&maps[p.world_index], p.start, 7);
-                    let rng = agent::rng::stream(9, p.index as u64);
-                    if told {
-                        Box::new(agent::scripted::ExploringPlanner::new(inner, rng, 0.3))
-                    } else {
-                        Box::new(Untold {
-                            inner,
-                            rng,
-                            epsilon: 0.3,
-                        })
-                    }
+                    exploring(told, inner, agent::rng::stream(9, p.index as u64))
                 })
                 .unwrap();
             let ok: Vec<_> = e.episodes.iter().filter(|e| e.success).collect();
