@@ -945,19 +945,13 @@ pub(crate) fn accumulate_pair_counted_in<S: Simd>(
             a1[r] = start.vec(s, out1, j + r * l);
         }
         let (mut t0, mut t1) = (terms0.clone(), terms1.clone());
-        // (a function, not a closure: a closure does not inherit the target
-        // features of the function it is made in, and its vector intrinsics
-        // became calls, 3x slower)
+        // (a function, not a closure: see `add_row4`)
         #[inline(always)]
         fn add<S: Simd>(s: S, a: &mut [S::V; 4], (t, c): (usize, f32), mat: &[f32], at: usize) {
-            let l = S::LANES;
             // SAFETY: `t < limit` and `mat` holds `(limit - 1) * stride + n`
             // values from `j` back (asserted above), `4 * l <= n - j`
-            let row = unsafe { mat.get_unchecked(t * at..t * at + 4 * l) };
-            let c = s.splat(c);
-            for (r, a) in a.iter_mut().enumerate() {
-                *a = s.fma(c, s.load(&row[r * l..]), *a);
-            }
+            let row = unsafe { mat.get_unchecked(t * at..t * at + 4 * S::LANES) };
+            add_row4(s, a, c, row);
         }
         let m = &mat[j..];
         let common = t0.left.min(t1.left);
@@ -995,6 +989,19 @@ pub(crate) fn accumulate_pair_counted_in<S: Simd>(
             &mat[j..],
             stride,
         );
+    }
+}
+
+/// `a[r] += c * row[r * LANES..]` for the 4 vectors `r`, one fused
+/// multiply-add each: one term of a pair of sums in
+/// [`accumulate_pair_counted_in`] and in [`peak_fma_rows`]. (A function, not
+/// a closure: a closure does not inherit the target features of the function
+/// it is made in, and its vector intrinsics became calls, 3x slower.)
+#[inline(always)]
+fn add_row4<S: Simd>(s: S, a: &mut [S::V; 4], c: f32, row: &[f32]) {
+    let c = s.splat(c);
+    for (r, a) in a.iter_mut().enumerate() {
+        *a = s.fma(c, s.load(&row[r * S::LANES..]), *a);
     }
 }
 
@@ -1148,13 +1155,6 @@ pub fn peak_fma_rows(mat: &[f32], terms: &RowTerms, out: &mut [f32]) -> u64 {
 fn peak_fma_rows_in<S: Simd>(s: S, mat: &[f32], idx: &[u32], vals: &[f32], out: &mut [f32]) {
     let (w, l) = (ROWS_WIDTH, S::LANES);
     let (out0, out1) = out.split_at_mut(w);
-    #[inline(always)]
-    fn add<S: Simd>(s: S, a: &mut [S::V; 4], c: f32, row: &[f32]) {
-        let c = s.splat(c);
-        for (r, a) in a.iter_mut().enumerate() {
-            *a = s.fma(c, s.load(&row[r * S::LANES..]), *a);
-        }
-    }
     // ROWS_WIDTH is a multiple of 4 vectors on every path
     for j in (0..w).step_by(4 * l) {
         let (mut a0, mut a1) = ([s.splat(0.0); 4], [s.splat(0.0); 4]);
@@ -1168,8 +1168,8 @@ fn peak_fma_rows_in<S: Simd>(s: S, mat: &[f32], idx: &[u32], vals: &[f32], out: 
                     mat.get_unchecked(r1..r1 + 4 * l),
                 )
             };
-            add(s, &mut a0, c[0], m0);
-            add(s, &mut a1, c[1], m1);
+            add_row4(s, &mut a0, c[0], m0);
+            add_row4(s, &mut a1, c[1], m1);
         }
         for r in 0..4 {
             s.store(&mut out0[j + r * l..], a0[r]);
@@ -1427,7 +1427,7 @@ impl NonZeros {
     pub(crate) fn build_in<S: Simd>(&mut self, s: S, x: &[f32], n: usize, batch: usize) {
         let words = n.div_ceil(64);
         (self.n, self.words) = (n, words);
-        self.bits.clear();
+        // every word is written below
         self.bits.resize(batch * words, 0);
         nonzeros_build_in(s, &mut self.bits[..batch * words], x, n, words);
     }
@@ -1633,7 +1633,7 @@ fn transpose64(a: &mut [u64; 64]) {
     }
 }
 
-/// The body of [`NonZeros::build_in`] (`bits` zeroed, `words` per row): each
+/// The body of [`NonZeros::build_in`] (`words` per row, each written): each
 /// word of 64 values assembled from `64 / LANES` vector compares in a register
 /// and written once, then the last word from the rest, by vectors and then one
 /// by one. (An OR into memory per vector, each waiting on the last one's

@@ -645,7 +645,6 @@ impl QNetwork {
         nzd.build_in(simd, dy, nout, batch);
         let (w0, _) = self.layer(0);
         let wt = &mut ws.weights_t;
-        wt.clear();
         wt.resize(nin * nout, 0.0);
         transpose(w0, nin, nout, wt);
         let df = &mut ws.conv_deltas[nl - 1][..batch * feat];
