@@ -223,6 +223,9 @@ pub struct ActorCritic {
     action_rng: ChaCha8Rng,
     batch_rng: ChaCha8Rng,
     teacher_rng: ChaCha8Rng,
+    /// The draws of [`crate::ActorCriticConfig::action_noise`] (stream
+    /// [`rng::EPSILON`]).
+    noise_rng: ChaCha8Rng,
     lanes: Vec<EnvLane>,
     started: u32,
     states: Vec<f32>,
@@ -315,6 +318,7 @@ impl ActorCritic {
             action_rng: rng::stream(seed, rng::ACTION),
             batch_rng: rng::stream(seed, rng::MINIBATCH),
             teacher_rng: rng::stream(seed, rng::TEACHER),
+            noise_rng: rng::stream(seed, rng::EPSILON),
             lanes,
             started: 0,
             states: vec![0.0; n * units],
@@ -468,20 +472,27 @@ impl ActorCritic {
                 };
                 let (p, _) = softmax(&out[l * NO..l * NO + NA]);
                 let own = Action::from_index(sample(&p, self.action_rng.random::<f32>()));
-                let action = match (lane.label, self.ac.imitation.as_ref()) {
+                let (chosen, label) = match (lane.label, self.ac.imitation.as_ref()) {
                     (Some(label), Some(i)) => {
                         let share = i.mixing.teacher_share(ep.index, i.episodes);
                         let teacher_acts = share >= 1.0
                             || (share > 0.0 && f64::from(self.teacher_rng.random::<f32>()) < share);
-                        let taken = if teacher_acts { label } else { own };
-                        if let Some(t) = lane.teacher.as_mut() {
-                            t.took(label, taken);
-                        }
-                        taken
+                        (if teacher_acts { label } else { own }, Some(label))
                     }
-                    _ => own,
+                    _ => (own, None),
                 };
-                let a = action.index();
+                // the environment's random move (`action_noise`): the policy
+                // term keeps the chosen move, everything else sees the move made
+                let noise = self.ac.action_noise;
+                let action = if noise > 0.0 && self.noise_rng.random::<f32>() < noise {
+                    Action::from_index(self.noise_rng.random_range(0..Action::COUNT))
+                } else {
+                    chosen
+                };
+                if let (Some(label), Some(t)) = (label, lane.teacher.as_mut()) {
+                    t.took(label, action);
+                }
+                let a = chosen.index();
                 lane.history.push(action);
                 let s = lane.env.step(action);
                 lane.history.see(lane.env.observation());

@@ -317,6 +317,19 @@ pub struct ActorCriticConfig {
     /// See [`ImitationConfig`].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub imitation: Option<ImitationConfig>,
+    /// Probability that a training step's move is replaced by a uniformly
+    /// random one (of the 4, the chosen one included), as the protocol's
+    /// evaluation does with `eval_epsilon` (default 0, and left out of JSON
+    /// when 0; in [0, 1]). The learner then trains in the task it is scored
+    /// in: the random move is the environment's, not the agent's, so the
+    /// policy term keeps the log-probability of the move the agent (or, when
+    /// imitating, the teacher or the agent) chose, while the memory, the
+    /// teacher and the environment get the move made. One draw a step (and a
+    /// second for the random move when it explores) from stream
+    /// [`crate::rng::EPSILON`], as the DQN's epsilon-greedy; none when 0, so
+    /// runs without it are unchanged bit for bit.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub action_noise: f32,
 }
 
 /// Imitation of a scripted teacher ([`ActorCriticConfig::imitation`]): in
@@ -519,6 +532,7 @@ impl Default for ActorCriticConfig {
             ppo: None,
             lr_schedule: LrSchedule::Constant,
             imitation: None,
+            action_noise: 0.0,
         }
     }
 }
@@ -1210,6 +1224,9 @@ impl Config {
             }
             if !unit(a.gae_lambda) {
                 return err("actor_critic.gae_lambda must be in [0, 1]");
+            }
+            if !unit(a.action_noise) {
+                return err("actor_critic.action_noise must be in [0, 1] (the protocol's evaluation uses 0.1)");
             }
             for (v, name) in [
                 (a.value_coef, "value_coef"),

@@ -11,7 +11,9 @@ use rand_chacha::ChaCha8Rng;
 pub const START: u64 = 1;
 /// Stream of the network's weight initialisation.
 pub const INIT: u64 = 2;
-/// Stream of the epsilon-greedy draws (explore or not), one per step.
+/// Stream of the epsilon-greedy draws (explore or not), one per step; for the
+/// actor-critic, its [`crate::ActorCriticConfig::action_noise`] draws (one a
+/// step, then the random move when it explores).
 pub const EPSILON: u64 = 3;
 /// Stream of the random action when exploring.
 pub const ACTION: u64 = 4;

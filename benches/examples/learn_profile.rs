@@ -1,5 +1,7 @@
 //! Runs `best`'s learning step in a loop, for a profiler:
-//! `cargo run --release -p pathsearch-benches --example learn_profile -- 200000`.
+//! `cargo run --release -p pathsearch-benches --example learn_profile -- 200000`;
+//! then optionally a preset and the training episodes before the loop
+//! (`-- 200000 best 1000`: the replay of a whole run instead of 60 episodes').
 
 mod common;
 
@@ -9,7 +11,12 @@ fn main() {
         .and_then(|a| a.parse().ok())
         .unwrap_or(100_000);
     let name = std::env::args().nth(2).unwrap_or_else(|| "best".into());
-    let mut agent = common::trained_agent(&name);
+    let episodes: u32 = std::env::args()
+        .nth(3)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(60);
+    let mut agent = common::trained_for(&name, episodes);
+    println!("replay: {} transitions", agent.replay().len());
     let t = std::time::Instant::now();
     let mut sum = 0.0f64;
     for _ in 0..n {
