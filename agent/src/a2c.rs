@@ -51,6 +51,15 @@
 //! imitated ones learn their value term alone. Like the agent, the teacher
 //! sees only the observations of its lane's [`Env`], never the world.
 //!
+//! # Action noise
+//! With [`crate::ActorCriticConfig::action_noise`] a step's move is, with
+//! that probability, a uniformly random one (stream [`rng::EPSILON`], drawn
+//! as the evaluation's epsilon-greedy draws): the protocol's random moves,
+//! in training too. They are the environment's: the rollout keeps the move
+//! chosen (the agent's sample, or the teacher's when it acts) for the
+//! policy term, and the memory, the teacher and the environment get the
+//! move made.
+//!
 //! Bootstrapping: a terminal step (target, off the map) has no successor
 //! value; a step-limit cut uses the value of the last observation (computed
 //! from the state the episode reached) with `truncation: bootstrap`, none
@@ -1463,8 +1472,6 @@ mod tests {
         }
     }
 
-    /// A config without the field reads as `constant` and is written without
-    /// it (so that every stored config.json reads as before); `linear` round-trips.
     /// `small()` on `worlds` with a 7 x 7 view and 16 GRU units, imitating
     /// `frontier` over every episode with `mixing`.
     fn imitating(mixing: crate::Mixing, episodes: u32) -> Config {
@@ -1525,6 +1532,95 @@ mod tests {
         let (eps, _) = run_all(&own, &worlds);
         let solved = eps.iter().filter(|e| e.success).count();
         assert!(solved * 2 < eps.len(), "{solved} of {}", eps.len());
+    }
+
+    /// Behaviour cloning of `frontier` on 8 one-corner worlds with
+    /// `action_noise` `noise` and a memory of the last move (`last:1`), run
+    /// until `episodes` have ended: the share that succeeded, whether every
+    /// labelled step stored the teacher's label as its action (the lanes'
+    /// episodes past `episodes` have no teacher), and the share of steps
+    /// whose next input remembers the stored action as the last move.
+    fn cloning_under_noise(noise: f32, episodes: u32) -> (f64, bool, f64) {
+        let worlds = one_corner_worlds(8);
+        let mut config = imitating(crate::Mixing::Teacher, episodes);
+        config.history = crate::History::Last(1);
+        config.actor_critic.as_mut().unwrap().action_noise = noise;
+        let mut ac = ActorCritic::new(&config, &worlds, 5).unwrap();
+        let (n, ni, view) = (ac.ac.envs, ac.input_len, 7 * 7);
+        let (mut done, mut chosen_kept, mut same, mut pairs) = (Vec::new(), true, 0, 0);
+        while done.len() < episodes as usize {
+            ac.collect().unwrap();
+            let ro = &ac.rollout;
+            for c in 0..ro.valid.len() {
+                if ro.valid[c] && ro.labels[c] != NO_LABEL {
+                    chosen_kept &= ro.actions[c] == ro.labels[c];
+                }
+                // the same lane's next step, in the same episode
+                let next = c + n;
+                if ro.valid[c] && next < ro.valid.len() && ro.valid[next] && !ro.reset[next] {
+                    let last = &ro.x[next * ni + view..next * ni + view + NA];
+                    pairs += 1;
+                    same += usize::from(last[ro.actions[c] as usize] == 1.0);
+                }
+            }
+            ac.update().unwrap();
+            let next = done.len() as u32;
+            done.extend(ac.take_finished(next));
+        }
+        let wins = done.iter().filter(|e| e.success).count();
+        assert!(pairs > 500, "{pairs} pairs of steps");
+        (
+            wins as f64 / done.len() as f64,
+            chosen_kept,
+            same as f64 / pairs as f64,
+        )
+    }
+
+    /// `action_noise` is the environment's: the policy term keeps the move
+    /// chosen, the memory gets the move made. With 1, every move is random:
+    /// the teacher that chooses every move (behaviour cloning) finds the
+    /// target on few episodes, every stored action is still its label, and
+    /// the next step's memory shows that move only when the random one
+    /// happened to be it (a quarter of the steps). With 0.1 the teacher,
+    /// told each move made, still finds the target on almost every episode
+    /// (measured: success 1.00 with 0 and 0.1, 0.14 with 1; memory agreeing
+    /// with the stored action on 1.00, 0.93 and 0.25 of the steps).
+    #[test]
+    fn action_noise_replaces_the_moves_made_not_the_moves_chosen() {
+        let check = |noise: f32,
+                     success: std::ops::RangeInclusive<f64>,
+                     agree: std::ops::RangeInclusive<f64>| {
+            let (wins, kept, same) = cloning_under_noise(noise, 120);
+            eprintln!("action_noise {noise}: success {wins:.3}, memory agrees {same:.3}");
+            assert!(
+                kept,
+                "noise {noise}: a stored action is not the teacher's label"
+            );
+            assert!(success.contains(&wins), "noise {noise}: success {wins}");
+            assert!(
+                agree.contains(&same),
+                "noise {noise}: memory agrees on {same}"
+            );
+        };
+        check(0.0, 1.0..=1.0, 1.0..=1.0);
+        // 0.1 of the moves random, a quarter of those the chosen one anyway
+        check(0.1, 0.9..=1.0, 0.88..=0.97);
+        check(1.0, 0.0..=0.5, 0.2..=0.3);
+    }
+
+    /// A config without `action_noise` reads as 0 and is written without it
+    /// (every stored config.json reads as before); 0.1 round-trips.
+    #[test]
+    fn action_noise_is_left_out_of_json_when_zero() {
+        let c = crate::preset("a2c-gru").unwrap();
+        let json = serde_json::to_string(&c).unwrap();
+        assert!(!json.contains("action_noise"), "{json}");
+        assert_eq!(serde_json::from_str::<Config>(&json).unwrap(), c);
+        let mut c = c;
+        c.actor_critic.as_mut().unwrap().action_noise = 0.1;
+        let json = serde_json::to_string(&c).unwrap();
+        assert!(json.contains("\"action_noise\":0.1"), "{json}");
+        assert_eq!(serde_json::from_str::<Config>(&json).unwrap(), c);
     }
 
     /// The share of imitated cells of 8 fresh rollouts (not learned from)
@@ -1683,6 +1779,8 @@ mod tests {
         );
     }
 
+    /// A config without the field reads as `constant` and is written without
+    /// it (so that every stored config.json reads as before); `linear` round-trips.
     #[test]
     fn the_schedule_is_left_out_of_json_when_constant() {
         let c = crate::preset("a2c-gru").unwrap();
@@ -1742,6 +1840,14 @@ mod tests {
         check(
             &|c| c.actor_critic.as_mut().unwrap().max_grad_norm = -1.0,
             "max_grad_norm",
+        );
+        check(
+            &|c| c.actor_critic.as_mut().unwrap().action_noise = 1.5,
+            "actor_critic.action_noise must be in [0, 1]",
+        );
+        check(
+            &|c| c.actor_critic.as_mut().unwrap().action_noise = f32::NAN,
+            "actor_critic.action_noise",
         );
         let with_ppo = |p: crate::PpoConfig, needle: &str| {
             check(
