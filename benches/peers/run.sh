@@ -3,7 +3,7 @@
 # torch_dqn.py (1 thread), environment steps per second side by side in one run.
 # Optional and not run in CI; see benches/peers/README.md.
 #
-# Usage: benches/peers/run.sh [--out FILE.json]
+# Usage: benches/peers/run.sh [--out FILE.json] [--rounds N]
 # Environment:
 #   PEERS_VENV      venv to create or reuse (default benches/peers/.venv)
 #   PEERS_OUT       same as --out (the JSON of the figures; default: not written)
@@ -11,20 +11,28 @@
 #                   1000-episode schedule; it is far slower than ours)
 #   PEER_SEED       the peer's seed (default 0)
 #   OURS_SEEDS      seeds of our run (default 0..1: one run of 1000 episodes)
+#   PEER_ROUNDS     same as --rounds: ours and the peer alternate N times, and
+#                   the ratio of each round and their median are printed
+#                   (default 1; a shared host's speed moves between rounds)
 #   PYTHON          interpreter that creates the venv (default python3)
 set -euo pipefail
 
-usage() { sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; }
 
 out="${PEERS_OUT:-}"
+rounds="${PEER_ROUNDS:-1}"
 while [[ $# -gt 0 ]]; do
     case "$1" in
         --out) [[ $# -ge 2 ]] || { echo "--out needs a file" >&2; exit 2; }; out="$2"; shift 2 ;;
         --out=*) out="${1#--out=}"; shift ;;
+        --rounds) [[ $# -ge 2 ]] || { echo "--rounds needs a count" >&2; exit 2; }; rounds="$2"; shift 2 ;;
+        --rounds=*) rounds="${1#--rounds=}"; shift ;;
         -h|--help) usage; exit 0 ;;
         *) echo "unknown argument: $1 (see --help)" >&2; exit 2 ;;
     esac
 done
+
+[[ "$rounds" =~ ^[1-9][0-9]*$ ]] || { echo "--rounds (PEER_ROUNDS) must be a whole number of at least 1, not '$rounds'" >&2; exit 2; }
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -55,42 +63,58 @@ bin="$root/target/release"
 # 3. the static world, exactly as our runs use it
 "$bin/worldgen" --kind static -o "$tmp/static.png"
 
-# 4. ours: `best`, one thread (training, plus its evaluations: see README)
-echo "== ours: bench-suite run --agent best --seeds $ours_seeds --threads 1" >&2
-"$bin/bench-suite" run --agent best --seeds "$ours_seeds" --threads 1 --quiet --out "$tmp/ours" >/dev/null
-
-# 5. the peer
-echo "== peer: torch_dqn.py --episodes $peer_episodes --seed $peer_seed" >&2
-"$py" "$here/torch_dqn.py" --episodes "$peer_episodes" --seed "$peer_seed" \
-    --world "$tmp/static.png" --json "$tmp/peer.json" >/dev/null
+# 4. and 5., alternated `rounds` times: ours, `best` on one thread (training,
+# plus its evaluations: see README), then the peer
+for r in $(seq "$rounds"); do
+    echo "== round $r of $rounds: ours: bench-suite run --agent best --seeds $ours_seeds --threads 1" >&2
+    "$bin/bench-suite" run --agent best --seeds "$ours_seeds" --threads 1 --quiet --out "$tmp/ours-$r" >/dev/null
+    echo "== round $r of $rounds: peer: torch_dqn.py --episodes $peer_episodes --seed $peer_seed" >&2
+    "$py" "$here/torch_dqn.py" --episodes "$peer_episodes" --seed "$peer_seed" \
+        --world "$tmp/static.png" --json "$tmp/peer-$r.json" >/dev/null
+done
 
 # 6. the table and the JSON
 model="$(lscpu 2>/dev/null | sed -n 's/^Model name:[[:space:]]*//p' | head -n 1)"
 cores="$(nproc)"
 load="$(cut -d ' ' -f 1-3 /proc/loadavg 2>/dev/null || echo unknown)"
-MODEL="$model" CORES="$cores" LOAD_START="$load_start" LOAD="$load" OUT="$out" \
-    "$py" - "$tmp/ours" "$tmp/peer.json" "$(cd "$root" && git rev-parse --short HEAD 2>/dev/null || echo unknown)" <<'EOF'
-import json, os, sys
+MODEL="$model" CORES="$cores" LOAD_START="$load_start" LOAD="$load" OUT="$out" ROUNDS="$rounds" \
+    "$py" - "$tmp" "$(cd "$root" && git rev-parse --short HEAD 2>/dev/null || echo unknown)" <<'EOF'
+import json, os, statistics, sys
 from pathlib import Path
 
-ours_dir, peer_file, commit = Path(sys.argv[1]), Path(sys.argv[2]), sys.argv[3]
-summary = json.loads((ours_dir / "summary.json").read_text())
-seeds = [json.loads(p.read_text()) for p in sorted((ours_dir / "seeds").glob("*.json"))]
-peer = json.loads(peer_file.read_text())
-ours = {
-    "tool": "pathsearch best (Rust)",
-    "episodes": sum(s["episodes"] for s in seeds),
-    "env_steps": summary["env_steps"],
-    "learn_steps": sum(s["learn_steps"] for s in seeds),
-    "wall_s": summary["wall_s"],
-    "steps_per_s": summary["env_steps"] / summary["wall_s"],
-    "standard_success_mean": summary["sets"]["standard"]["success_mean"],
-}
-ratio = ours["steps_per_s"] / peer["steps_per_s"]
+tmp, commit = Path(sys.argv[1]), sys.argv[2]
+rounds = int(os.environ["ROUNDS"])
+
+
+def ours_of(ours_dir):
+    summary = json.loads((ours_dir / "summary.json").read_text())
+    seeds = [json.loads(p.read_text()) for p in sorted((ours_dir / "seeds").glob("*.json"))]
+    return {
+        "tool": "pathsearch best (Rust)",
+        "episodes": sum(s["episodes"] for s in seeds),
+        "env_steps": summary["env_steps"],
+        "learn_steps": sum(s["learn_steps"] for s in seeds),
+        "wall_s": summary["wall_s"],
+        "steps_per_s": summary["env_steps"] / summary["wall_s"],
+        "standard_success_mean": summary["sets"]["standard"]["success_mean"],
+    }
+
+
+per_round = []
+for r in range(1, rounds + 1):
+    o = ours_of(tmp / f"ours-{r}")
+    p = json.loads((tmp / f"peer-{r}.json").read_text())
+    per_round.append({"ours": o, "peer": p, "ratio_steps_per_s": o["steps_per_s"] / p["steps_per_s"]})
+# the table shows the round of the median ratio (the lower middle one for an even count)
+ratios = [x["ratio_steps_per_s"] for x in per_round]
+mid = sorted(range(rounds), key=lambda k: ratios[k])[(rounds - 1) // 2]
+ours, peer, ratio = per_round[mid]["ours"], per_round[mid]["peer"], ratios[mid]
 result = {
     "ours": ours,
     "peer": peer,
     "ratio_steps_per_s": ratio,
+    "rounds": per_round,
+    "ratio_median": statistics.median(ratios),
     "machine": {"cpu": os.environ["MODEL"], "nproc": int(os.environ["CORES"]),
                 "loadavg_at_start": os.environ["LOAD_START"], "loadavg_at_end": os.environ["LOAD"]},
     "commit": commit,
@@ -107,7 +131,15 @@ for k, r in enumerate(rows):
     print("  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths))))
     if k == 0:
         print("  ".join("-" * w for w in widths))
-print(f"\nratio ours/peer (env steps/s): {ratio:.1f}x   (goal: at least 100x)")
+if rounds == 1:
+    print(f"\nratio ours/peer (env steps/s): {ratio:.1f}x   (goal: at least 100x)")
+else:
+    print(f"\nthe table is round {mid + 1} of {rounds}, the one of the median ratio")
+    for k, x in enumerate(per_round):
+        print(f"round {k + 1}: ours {x['ours']['steps_per_s']:,.0f}, peer {x['peer']['steps_per_s']:,.0f} "
+              f"env steps/s: {x['ratio_steps_per_s']:.1f}x")
+    print(f"ratio ours/peer (env steps/s): median {statistics.median(ratios):.1f}x over {rounds} rounds "
+          f"(range {min(ratios):.1f}-{max(ratios):.1f}x; goal: at least 100x)")
 print(f"machine: {result['machine']['cpu']}, nproc {result['machine']['nproc']}, "
       f"load average {result['machine']['loadavg_at_start']} at start, "
       f"{result['machine']['loadavg_at_end']} at end; both single-threaded; commit {commit}")
