@@ -166,8 +166,9 @@ pub struct CompareArgs {
     #[arg(required = true, value_name = "DIR")]
     pub dirs: Vec<PathBuf>,
     /// Also write compare.md, compare.json, compare.csv, profiles.png and
-    /// profiles.svg (and, for two or more folders, poi.png and poi.svg) to
-    /// this folder.
+    /// profiles.svg (and, for two or more folders, poi.png and poi.svg; for
+    /// each set some folder has checkpoints on, curves-SET.png and
+    /// curves-SET.svg) to this folder.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// The test sets to compare over, comma-separated (default: every set all

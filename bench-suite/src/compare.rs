@@ -118,6 +118,23 @@ pub struct Input {
     pub scores: BTreeMap<String, Vec<f64>>,
     /// The sets of `sets` that some seed has no final score on, with that seed.
     pub missing: BTreeMap<String, u64>,
+    /// Learning curve per set of `scores` ([`Input::read`]): the checkpoints
+    /// every seed was scored at, then the final scores when the last
+    /// checkpoint is before the end; empty for a run without checkpoints.
+    pub curves: BTreeMap<String, Vec<CurveCheckpoint>>,
+}
+
+/// One point of an [`Input`]'s learning curve on a set, over its seeds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CurveCheckpoint {
+    /// Episodes trained.
+    pub episode: u32,
+    /// Environment steps trained, the mean over the seeds; `None` where a seed
+    /// did not record them (seed files from before they were, reference
+    /// policies).
+    pub env_steps: Option<f64>,
+    /// Success rate (0..=1) per seed, in the order of [`Input::scores`].
+    pub success: Vec<f64>,
 }
 
 impl Input {
@@ -164,6 +181,10 @@ impl Input {
                 }
             }
         }
+        let curves = scores
+            .keys()
+            .map(|set| (set.clone(), curve_of(&results, set)))
+            .collect();
         Ok(Input {
             dir: shown,
             agent: rc.agent,
@@ -173,6 +194,7 @@ impl Input {
             seeds,
             scores,
             missing,
+            curves,
         })
     }
 
@@ -180,6 +202,56 @@ impl Input {
     fn tasks(&self, sets: &[String]) -> Vec<Vec<f64>> {
         sets.iter().map(|s| self.scores[s].clone()).collect()
     }
+}
+
+/// The learning curve of `results` (every seed has a final score on `set`)
+/// on `set`: the checkpoints at which every seed was scored on it, in episode
+/// order, then the final scores (at the mean of the seeds' episodes and
+/// environment steps) when those are after the last checkpoint. No
+/// checkpoint, no curve.
+fn curve_of(results: &[crate::results::SeedResult], set: &str) -> Vec<CurveCheckpoint> {
+    let at = |r: &crate::results::SeedResult, e: u32| {
+        r.curve
+            .iter()
+            .find(|c| c.episode == e)
+            .and_then(|c| c.sets.get(set).map(|s| (s.success, c.env_steps)))
+    };
+    let Some(first) = results.first() else {
+        return Vec::new();
+    };
+    let mut curve: Vec<CurveCheckpoint> = first
+        .curve
+        .iter()
+        .filter_map(|c| {
+            let points: Option<Vec<(f64, Option<u64>)>> =
+                results.iter().map(|r| at(r, c.episode)).collect();
+            let points = points?;
+            let steps: Option<Vec<u64>> = points.iter().map(|p| p.1).collect();
+            Some(CurveCheckpoint {
+                episode: c.episode,
+                env_steps: steps.map(|v| v.iter().sum::<u64>() as f64 / v.len() as f64),
+                success: points.iter().map(|p| p.0).collect(),
+            })
+        })
+        .collect();
+    curve.sort_by_key(|c| c.episode);
+    curve.dedup_by_key(|c| c.episode);
+    let n = results.len() as f64;
+    let end = (results.iter().map(|r| f64::from(r.episodes)).sum::<f64>() / n).round() as u32;
+    if curve.last().is_some_and(|c| c.episode < end) {
+        let last_steps = curve.last().and_then(|c| c.env_steps);
+        curve.push(CurveCheckpoint {
+            episode: end,
+            // the final point in steps only where the checkpoints have them
+            env_steps: last_steps
+                .map(|_| results.iter().map(|r| r.env_steps as f64).sum::<f64>() / n),
+            success: results
+                .iter()
+                .map(|r| r.final_scores[set].success)
+                .collect(),
+        });
+    }
+    curve
 }
 
 fn hex(bytes: &[u8]) -> String {
@@ -738,7 +810,82 @@ mod tests {
                 .map(|(s, v)| (s.to_string(), v.to_vec()))
                 .collect(),
             missing: BTreeMap::new(),
+            curves: BTreeMap::new(),
         }
+    }
+
+    /// A seed result with final success `last` on `standard` after
+    /// `episodes` episodes and `steps` environment steps, and a checkpoint
+    /// `(episode, env steps, success)` for each of `points`.
+    fn seed(
+        seed: u64,
+        episodes: u32,
+        steps: u64,
+        last: f64,
+        points: &[(u32, Option<u64>, f64)],
+    ) -> crate::results::SeedResult {
+        let score = |v: f64| serde_json::json!({"standard": {"success": v, "steps_success": null, "steps_all": 1.0, "starts": 10}});
+        let curve: Vec<serde_json::Value> = points
+            .iter()
+            .map(|&(e, s, v)| match s {
+                Some(s) => serde_json::json!({"episode": e, "env_steps": s, "sets": score(v)}),
+                None => serde_json::json!({"episode": e, "sets": score(v)}),
+            })
+            .collect();
+        serde_json::from_value(serde_json::json!({
+            "seed": seed, "diverged": false, "diverged_at": null, "episodes": episodes,
+            "env_steps": steps, "learn_steps": 0, "wall_s": 1.0, "final_max_q": 0.5,
+            "final_scores": score(last), "curve": curve,
+            "train": {"block": 10, "success": [], "steps": [], "max_q": []},
+            "example": null,
+        }))
+        .unwrap()
+    }
+
+    fn point(episode: u32, env_steps: Option<f64>, success: &[f64]) -> CurveCheckpoint {
+        CurveCheckpoint {
+            episode,
+            env_steps,
+            success: success.to_vec(),
+        }
+    }
+
+    #[test]
+    fn curves_keep_the_checkpoints_every_seed_has_then_the_final_scores() {
+        // seed 1 has no checkpoint at 50: that checkpoint is left out
+        let results = [
+            seed(
+                0,
+                200,
+                2000,
+                0.9,
+                &[(50, Some(400), 0.1), (100, Some(900), 0.5)],
+            ),
+            seed(1, 200, 3000, 0.7, &[(100, Some(1100), 0.3)]),
+        ];
+        assert_eq!(
+            curve_of(&results, "standard"),
+            [
+                point(100, Some(1000.0), &[0.5, 0.3]),
+                point(200, Some(2500.0), &[0.9, 0.7]),
+            ]
+        );
+        // a last checkpoint at the end is the final point: nothing added
+        let results = [seed(0, 100, 900, 0.6, &[(100, Some(900), 0.6)])];
+        assert_eq!(
+            curve_of(&results, "standard"),
+            [point(100, Some(900.0), &[0.6])]
+        );
+        // without recorded steps, the points have none, the final one too
+        let results = [seed(0, 100, 900, 0.6, &[(50, None, 0.2)])];
+        assert_eq!(
+            curve_of(&results, "standard"),
+            [point(50, None, &[0.2]), point(100, None, &[0.6])]
+        );
+        // no checkpoint, no curve; another set, no curve
+        assert!(curve_of(&[seed(0, 100, 900, 0.6, &[])], "standard").is_empty());
+        let results = [seed(0, 100, 900, 0.6, &[(50, Some(400), 0.2)])];
+        assert!(curve_of(&results, "corner").is_empty());
     }
 
     fn close(a: f64, b: f64) -> bool {

@@ -1,27 +1,52 @@
 //! `bench-suite compare`: reads the run folders, prints the comparison and,
 //! with `--out`, writes its files (tables and figures).
 
-use crate::compare::{select_sets, CompareError, Comparison, Input, MAX_INPUTS};
+use crate::compare::{labels, select_sets, CompareError, Comparison, Input, MAX_INPUTS};
 use crate::compare_plot;
 use crate::files::{say, write_file};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 
 /// The files of `--out`, name and bytes, in writing order (`poi.png` and
-/// `poi.svg` only for two or more folders).
-pub fn files(c: &Comparison) -> Result<Vec<(&'static str, Vec<u8>)>> {
+/// `poi.svg` only for two or more folders; `curves-SET.png` and `.svg` for
+/// each compared set some folder has checkpoints on, `SET` with every
+/// character other than a letter, digit, `-`, `_` or `.` written `_`, and
+/// the set's position added where two sets come out the same).
+pub fn files(c: &Comparison, inputs: &[Input]) -> Result<Vec<(String, Vec<u8>)>> {
     let json = serde_json::to_string_pretty(c).context("serialising the comparison")? + "\n";
     let (png, svg) = compare_plot::profiles(c)?;
     let mut files = vec![
-        ("compare.md", c.to_markdown().into_bytes()),
-        ("compare.json", json.into_bytes()),
-        ("compare.csv", c.to_csv()?),
-        ("profiles.png", png),
-        ("profiles.svg", svg.into_bytes()),
+        ("compare.md".to_string(), c.to_markdown().into_bytes()),
+        ("compare.json".into(), json.into_bytes()),
+        ("compare.csv".into(), c.to_csv()?),
+        ("profiles.png".into(), png),
+        ("profiles.svg".into(), svg.into_bytes()),
     ];
     if let Some((png, svg)) = compare_plot::poi(c)? {
-        files.push(("poi.png", png));
-        files.push(("poi.svg", svg.into_bytes()));
+        files.push(("poi.png".into(), png));
+        files.push(("poi.svg".into(), svg.into_bytes()));
+    }
+    let labels = labels(inputs);
+    let mut taken = std::collections::BTreeSet::new();
+    for (k, set) in c.sets.iter().enumerate() {
+        if let Some((png, svg)) = compare_plot::curves(inputs, &labels, set, c.seed)? {
+            let mut name: String = set
+                .chars()
+                .map(|ch| {
+                    if ch.is_ascii_alphanumeric() || "-_.".contains(ch) {
+                        ch
+                    } else {
+                        '_'
+                    }
+                })
+                .collect();
+            if !taken.insert(name.clone()) {
+                // two sets that differ only in such characters
+                name = format!("{name}-{k}");
+            }
+            files.push((format!("curves-{name}.png"), png));
+            files.push((format!("curves-{name}.svg"), svg.into_bytes()));
+        }
     }
     Ok(files)
 }
@@ -54,12 +79,12 @@ pub fn run(
     let c = Comparison::new(&inputs, &sets, reps, seed)?;
     let mut report = c.to_markdown();
     if let Some(out) = out {
-        let files = files(&c)?;
+        let files = files(&c, &inputs)?;
         std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
         for (name, bytes) in &files {
             write_file(&out.join(name), bytes)?;
         }
-        let names: Vec<&str> = files.iter().map(|f| f.0).collect();
+        let names: Vec<&str> = files.iter().map(|f| f.0.as_str()).collect();
         report += &format!("\nwrote {} to {}\n", names.join(", "), out.display());
     }
     say(&report);

@@ -6,7 +6,12 @@
 //!   shaded;
 //! * [`poi`], the probability of improvement (rliable's
 //!   `plot_probability_of_improvement`): one row per pair of folders, P(X > Y)
-//!   as a dot on its 95% interval, beside the line of no difference, 0.5.
+//!   as a dot on its 95% interval, beside the line of no difference, 0.5;
+//! * [`curves`], the learning curves on one test set: per run folder, the
+//!   mean success over its seeds at each checkpoint against the environment
+//!   steps trained (or the episodes, where a folder's seeds did not record
+//!   the steps), with the 95% bootstrap interval of that mean shaded
+//!   ([`curve_series`] gives the lines).
 //!
 //! Each is drawn once on an RGB bitmap (returned as PNG bytes) and once as SVG
 //! text, from the same drawing code; nothing here touches the file system.
@@ -14,7 +19,8 @@
 //! uses the bundled DejaVu Sans, registered as `"sans-serif"` (the machine has
 //! no system fonts; the SVG names the same family).
 
-use crate::compare::{Comparison, Estimate};
+use crate::compare::{Comparison, Estimate, Input};
+use crate::plots::{bootstrap_mean, Series};
 use anyhow::{anyhow, ensure, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -53,6 +59,83 @@ pub fn poi(c: &Comparison) -> Result<Option<(Vec<u8>, String)>> {
     }
     let size = (SIZE.0, 150 + 52 * rows);
     render(size, |r| draw_poi(r, c)).map(Some)
+}
+
+/// The lines of [`curves`] on `set` (in every input's [`Input::curves`]):
+/// one per input with a curve there, labelled `labels[k]` and coloured by its
+/// position among all inputs, at the environment steps of its checkpoints
+/// when every input's checkpoints have them, else at their episodes; the
+/// x axis's name; `None` when no input has a checkpoint on `set`. The bands
+/// are [`bootstrap_mean`]'s from `seed`.
+pub fn curve_series(
+    inputs: &[Input],
+    labels: &[String],
+    set: &str,
+    seed: u64,
+) -> Option<(&'static str, Vec<Series>)> {
+    let curves: Vec<(usize, &Vec<crate::compare::CurveCheckpoint>)> = inputs
+        .iter()
+        .enumerate()
+        .filter_map(|(k, i)| i.curves.get(set).filter(|c| !c.is_empty()).map(|c| (k, c)))
+        .collect();
+    if curves.is_empty() {
+        return None;
+    }
+    let by_steps = curves
+        .iter()
+        .all(|(_, c)| c.iter().all(|p| p.env_steps.is_some()));
+    let series = curves
+        .iter()
+        .map(|&(k, c)| {
+            let per_x: Vec<(f64, Vec<f64>)> = c
+                .iter()
+                .map(|p| {
+                    let x = match p.env_steps {
+                        Some(s) if by_steps => s,
+                        _ => f64::from(p.episode),
+                    };
+                    (x, p.success.clone())
+                })
+                .collect();
+            let (points, band) = bootstrap_mean(&per_x, seed);
+            Series {
+                label: format!("{} ({} seeds)", labels[k], c[0].success.len()),
+                points,
+                band: Some(band),
+                color: Some(k),
+                ..Default::default()
+            }
+        })
+        .collect();
+    let x = if by_steps {
+        "environment steps trained (mean over seeds)"
+    } else {
+        "episodes trained"
+    };
+    Some((x, series))
+}
+
+/// The learning-curve figure of `set` as (PNG bytes, SVG text), or `None`
+/// when no input has a checkpoint on it ([`curve_series`]).
+pub fn curves(
+    inputs: &[Input],
+    labels: &[String],
+    set: &str,
+    seed: u64,
+) -> Result<Option<(Vec<u8>, String)>> {
+    let Some((x_label, series)) = curve_series(inputs, labels, set, seed) else {
+        return Ok(None);
+    };
+    let fig = crate::plots::multi_line(
+        &format!("Learning curves on {set}: mean success over seeds, 95% bootstrap CI shaded"),
+        x_label,
+        "success",
+        &series,
+        false,
+        // a little above 1, so lines at 1 do not hide in the frame
+        Some((0.0, 1.04)),
+    )?;
+    Ok(Some((fig.png, fig.svg)))
 }
 
 /// The rows of [`poi`]: (index of X, label of the row, P(X > Y)), X before Y.
@@ -247,4 +330,73 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Comparison) -> Re
         .draw()
         .map_err(err)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compare::CurveCheckpoint;
+    use std::collections::BTreeMap;
+
+    fn input(agent: &str, curve: Vec<CurveCheckpoint>) -> Input {
+        Input {
+            dir: agent.into(),
+            agent: agent.into(),
+            config_sha256: String::new(),
+            episodes: 100,
+            sets: vec![("standard".into(), String::new())],
+            seeds: vec![0, 1],
+            scores: BTreeMap::new(),
+            missing: BTreeMap::new(),
+            curves: BTreeMap::from([("standard".to_string(), curve)]),
+        }
+    }
+
+    fn point(episode: u32, env_steps: Option<f64>, success: &[f64]) -> CurveCheckpoint {
+        CurveCheckpoint {
+            episode,
+            env_steps,
+            success: success.to_vec(),
+        }
+    }
+
+    #[test]
+    fn curve_lines_are_the_seed_means_at_the_mean_steps_or_else_at_the_episodes() {
+        let labels = vec!["a".to_string(), "b".to_string(), "c".to_string()];
+        let a = input(
+            "a",
+            vec![
+                point(50, Some(400.0), &[0.2, 0.4]),
+                point(100, Some(900.0), &[0.5, 0.9]),
+            ],
+        );
+        let b = input("b", vec![point(100, Some(1000.0), &[1.0, 1.0])]);
+        let none = input("c", Vec::new());
+        let (x, lines) =
+            curve_series(&[a.clone(), none.clone(), b], &labels, "standard", 0).unwrap();
+        assert_eq!(x, "environment steps trained (mean over seeds)");
+        assert_eq!(lines.len(), 2, "a folder without checkpoints has no line");
+        assert_eq!(lines[0].label, "a (2 seeds)");
+        assert_eq!(
+            lines[0].points,
+            [(400.0, 0.30000000000000004), (900.0, 0.7)]
+        );
+        // the colour is the folder's position among all of them
+        assert_eq!((lines[0].color, lines[1].color), (Some(0), Some(2)));
+        let band = lines[0].band.as_ref().unwrap();
+        assert!(band
+            .iter()
+            .zip(&lines[0].points)
+            .all(|(b, p)| b.0 == p.0 && b.1 <= p.1 && p.1 <= b.2));
+        // one folder without steps puts every line at episodes
+        let old = input("b", vec![point(100, None, &[1.0])]);
+        let (x, lines) = curve_series(&[a, old], &labels, "standard", 0).unwrap();
+        assert_eq!(x, "episodes trained");
+        assert_eq!(lines[0].points[0].0, 50.0);
+        assert_eq!(lines[1].points, [(100.0, 1.0)]);
+        assert!(curve_series(&[none], &labels, "standard", 0).is_none());
+        assert!(curves(&[input("a", Vec::new())], &labels, "standard", 0)
+            .unwrap()
+            .is_none());
+    }
 }

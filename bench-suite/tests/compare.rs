@@ -364,3 +364,85 @@ fn compare_refuses_bad_input_with_one_line() {
     );
     check_refused(&["compare"], "required arguments", &out);
 }
+
+/// Gives every seed of the run folder `dir` checkpoints on `standard` at
+/// episodes 500 and 1000 (success `0.5 * final` and `final`, the seed's
+/// final score there), with environment steps when `steps`.
+fn add_checkpoints(dir: &Path, steps: bool) {
+    for f in std::fs::read_dir(dir.join("seeds")).unwrap() {
+        let p = f.unwrap().path();
+        let mut r: serde_json::Value = serde_json::from_slice(&std::fs::read(&p).unwrap()).unwrap();
+        let last = r["final_scores"]["standard"]["success"].as_f64().unwrap();
+        let point = |e: u32, v: f64, s: u64| {
+            let mut c = serde_json::json!({"episode": e, "sets": {"standard": {"success": v, "steps_success": null, "steps_all": 100.0, "starts": 10}}});
+            if steps {
+                c["env_steps"] = s.into();
+            }
+            c
+        };
+        r["curve"] = serde_json::json!([point(500, 0.5 * last, 400), point(1000, last, 1000)]);
+        std::fs::write(&p, serde_json::to_string(&r).unwrap()).unwrap();
+    }
+}
+
+#[test]
+fn compare_draws_the_learning_curves_of_folders_with_checkpoints() {
+    let (d, a, b) = fixture("curves");
+    add_checkpoints(&a, true);
+    add_checkpoints(&b, true);
+    let out = d.join("out");
+    let o = bench(&[
+        "compare",
+        s(&a),
+        s(&b),
+        "--sets",
+        "standard,corner",
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stdout).contains("poi.svg, curves-standard.png, curves-standard.svg to"),
+        "{}",
+        text(&o.stdout)
+    );
+    // the seeds have checkpoints on standard only
+    assert!(!out.join("curves-corner.png").exists());
+    let png = std::fs::read(out.join("curves-standard.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"));
+    let svg = std::fs::read_to_string(out.join("curves-standard.svg")).unwrap();
+    for needle in [
+        "Learning curves on standard",
+        "good (4 seeds)",
+        "poor (3 seeds)",
+        "environment steps trained (mean over seeds)",
+    ] {
+        assert!(svg.contains(needle), "no {needle:?} in the SVG");
+    }
+    // the same bytes again
+    let again = d.join("again");
+    let o = bench(&[
+        "compare",
+        s(&a),
+        s(&b),
+        "--sets",
+        "standard,corner",
+        "--out",
+        s(&again),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    for f in ["curves-standard.png", "curves-standard.svg"] {
+        assert_eq!(
+            std::fs::read(out.join(f)).unwrap(),
+            std::fs::read(again.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    // a folder whose seeds did not record the steps puts both at episodes
+    add_checkpoints(&b, false);
+    let out2 = d.join("out2");
+    let o = bench(&["compare", s(&a), s(&b), "--out", s(&out2)]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let svg = std::fs::read_to_string(out2.join("curves-standard.svg")).unwrap();
+    assert!(svg.contains("episodes trained") && !svg.contains("environment steps"));
+}
