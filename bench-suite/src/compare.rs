@@ -137,6 +137,18 @@ pub struct CurveCheckpoint {
     pub success: Vec<f64>,
 }
 
+#[cfg(test)]
+impl CurveCheckpoint {
+    /// The point of `success` per seed at `episode` and `env_steps`.
+    pub(crate) fn at(episode: u32, env_steps: Option<f64>, success: &[f64]) -> CurveCheckpoint {
+        CurveCheckpoint {
+            episode,
+            env_steps,
+            success: success.to_vec(),
+        }
+    }
+}
+
 impl Input {
     /// Reads a run folder: its `config.json` and its seeds (through
     /// [`read_seeds`], so every layout that function reads).
@@ -842,13 +854,7 @@ mod tests {
         .unwrap()
     }
 
-    fn point(episode: u32, env_steps: Option<f64>, success: &[f64]) -> CurveCheckpoint {
-        CurveCheckpoint {
-            episode,
-            env_steps,
-            success: success.to_vec(),
-        }
-    }
+    use CurveCheckpoint as P;
 
     #[test]
     fn curves_keep_the_checkpoints_every_seed_has_then_the_final_scores() {
@@ -866,21 +872,21 @@ mod tests {
         assert_eq!(
             curve_of(&results, "standard"),
             [
-                point(100, Some(1000.0), &[0.5, 0.3]),
-                point(200, Some(2500.0), &[0.9, 0.7]),
+                P::at(100, Some(1000.0), &[0.5, 0.3]),
+                P::at(200, Some(2500.0), &[0.9, 0.7]),
             ]
         );
         // a last checkpoint at the end is the final point: nothing added
         let results = [seed(0, 100, 900, 0.6, &[(100, Some(900), 0.6)])];
         assert_eq!(
             curve_of(&results, "standard"),
-            [point(100, Some(900.0), &[0.6])]
+            [P::at(100, Some(900.0), &[0.6])]
         );
         // without recorded steps, the points have none, the final one too
         let results = [seed(0, 100, 900, 0.6, &[(50, None, 0.2)])];
         assert_eq!(
             curve_of(&results, "standard"),
-            [point(50, None, &[0.2]), point(100, None, &[0.6])]
+            [P::at(50, None, &[0.2]), P::at(100, None, &[0.6])]
         );
         // no checkpoint, no curve; another set, no curve
         assert!(curve_of(&[seed(0, 100, 900, 0.6, &[])], "standard").is_empty());

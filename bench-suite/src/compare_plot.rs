@@ -353,11 +353,7 @@ mod tests {
     }
 
     fn point(episode: u32, env_steps: Option<f64>, success: &[f64]) -> CurveCheckpoint {
-        CurveCheckpoint {
-            episode,
-            env_steps,
-            success: success.to_vec(),
-        }
+        CurveCheckpoint::at(episode, env_steps, success)
     }
 
     #[test]

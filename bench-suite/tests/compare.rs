@@ -390,21 +390,24 @@ fn compare_draws_the_learning_curves_of_folders_with_checkpoints() {
     let (d, a, b) = fixture("curves");
     add_checkpoints(&a, true);
     add_checkpoints(&b, true);
-    let out = d.join("out");
-    let o = bench(&[
-        "compare",
-        s(&a),
-        s(&b),
-        "--sets",
-        "standard,corner",
-        "--out",
-        s(&out),
-    ]);
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    assert!(
-        text(&o.stdout).contains("poi.svg, curves-standard.png, curves-standard.svg to"),
-        "{}",
+    let compare = |out: &Path| {
+        let o = bench(&[
+            "compare",
+            s(&a),
+            s(&b),
+            "--sets",
+            "standard,corner",
+            "--out",
+            s(out),
+        ]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
         text(&o.stdout)
+    };
+    let out = d.join("out");
+    let stdout = compare(&out);
+    assert!(
+        stdout.contains("poi.svg, curves-standard.png, curves-standard.svg to"),
+        "{stdout}"
     );
     // the seeds have checkpoints on standard only
     assert!(!out.join("curves-corner.png").exists());
@@ -421,16 +424,7 @@ fn compare_draws_the_learning_curves_of_folders_with_checkpoints() {
     }
     // the same bytes again
     let again = d.join("again");
-    let o = bench(&[
-        "compare",
-        s(&a),
-        s(&b),
-        "--sets",
-        "standard,corner",
-        "--out",
-        s(&again),
-    ]);
-    assert!(o.status.success(), "{}", text(&o.stderr));
+    compare(&again);
     for f in ["curves-standard.png", "curves-standard.svg"] {
         assert_eq!(
             std::fs::read(out.join(f)).unwrap(),
@@ -441,8 +435,7 @@ fn compare_draws_the_learning_curves_of_folders_with_checkpoints() {
     // a folder whose seeds did not record the steps puts both at episodes
     add_checkpoints(&b, false);
     let out2 = d.join("out2");
-    let o = bench(&["compare", s(&a), s(&b), "--out", s(&out2)]);
-    assert!(o.status.success(), "{}", text(&o.stderr));
+    compare(&out2);
     let svg = std::fs::read_to_string(out2.join("curves-standard.svg")).unwrap();
     assert!(svg.contains("episodes trained") && !svg.contains("environment steps"));
 }
