@@ -14,7 +14,7 @@ fn main() {
     let episodes: u32 = std::env::args()
         .nth(3)
         .and_then(|a| a.parse().ok())
-        .unwrap_or(60);
+        .unwrap_or(common::BENCH_EPISODES);
     let mut agent = common::trained_for(&name, episodes);
     println!("replay: {} transitions", agent.replay().len());
     let t = std::time::Instant::now();

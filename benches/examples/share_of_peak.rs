@@ -24,7 +24,7 @@ fn main() {
         .nth(1)
         .and_then(|a| a.parse().ok())
         .unwrap_or(40);
-    let mut agent = common::trained_agent("best");
+    let mut agent = common::trained_for("best", common::BENCH_EPISODES);
     let step = 1.0 / (1u32 << 20) as f32;
     let (peak_iters, learn_steps) = (2_000_000u64, 500u64);
     let mut rows = Vec::new();

@@ -5,17 +5,14 @@ use rand_chacha::ChaCha8Rng;
 use worldgen::task::{Env, StartSampler};
 use worldgen::WorldSpec;
 
-/// An agent of preset `name` (seed 3) after 60 training episodes on the static
-/// world, as the criterion bench's `trained_agent` makes it, so that its replay
-/// holds rewarding and other transitions.
-#[allow(dead_code)] // each example compiles this module; learn_profile calls `trained_for`
-pub fn trained_agent(name: &str) -> Agent {
-    trained_for(name, 60)
-}
+/// Training episodes of the criterion bench's `trained_agent`: enough that
+/// the replay holds rewarding and other transitions (with `best`, 14,987 of
+/// them, 3.8 MB).
+pub const BENCH_EPISODES: u32 = 60;
 
 /// An agent of preset `name` (seed 3) after `episodes` training episodes on the
-/// static world (with `best`, 60 fill the replay with about 6,000 transitions,
-/// 1.5 MB; 1000, a whole run, with about 100,000, 23 MB, far beyond L2).
+/// static world ([`BENCH_EPISODES`] as the criterion bench; with `best`, 1000,
+/// a whole run, leave 93,152 transitions, 23 MB, far beyond L2).
 pub fn trained_for(name: &str, episodes: u32) -> Agent {
     let config = preset(name).expect("a preset");
     let mut agent = Agent::new(&config, 3).expect("an agent");
