@@ -76,7 +76,7 @@
 //! episodes are reported in episode order, so checkpoints fall after the
 //! same episode counts as for the DQN.
 
-use crate::config::{ActorCriticConfig, Config, Truncation};
+use crate::config::{ActorCriticConfig, Config, Teacher, Truncation};
 use crate::drqn::add_l2_gradient_gru;
 use crate::episodes::{EpisodeStats, Pool, Worlds};
 use crate::gru::{exp, GruNetwork, GruWorkspace};
@@ -308,11 +308,12 @@ impl ActorCritic {
                 history: history.clone(),
                 episode: None,
                 fresh: false,
-                teacher: ac.imitation.as_ref().map(|_| {
-                    FrontierPolicy::new(
-                        config.env.view,
-                        rng::stream(seed, rng::TEACHER_TIES + l as u64),
-                    )
+                teacher: ac.imitation.as_ref().map(|im| {
+                    let rng = rng::stream(seed, rng::TEACHER_TIES + l as u64);
+                    match im.teacher {
+                        Teacher::Frontier => FrontierPolicy::new(config.env.view, rng),
+                        Teacher::FrontierSweep => FrontierPolicy::sweeping(config.env.view, rng),
+                    }
                 }),
                 label: None,
             })
@@ -1534,6 +1535,36 @@ mod tests {
         assert!(solved * 2 < eps.len(), "{solved} of {}", eps.len());
     }
 
+    /// The teacher named is the one that acts: cloned on every step, the
+    /// sweeping explorer solves every episode, in other walks than
+    /// `frontier`'s on the same worlds (which of the two is shorter on so few
+    /// episodes is the draw's: on the one-corner test set they differ by
+    /// 1.5%),
+    /// and the teacher's name goes into the JSON.
+    #[test]
+    fn the_teacher_named_is_the_one_that_acts() {
+        let worlds = one_corner_worlds(8);
+        let frontier = imitating(crate::Mixing::Teacher, 40);
+        let mut sweep = frontier.clone();
+        let im = sweep
+            .actor_critic
+            .as_mut()
+            .unwrap()
+            .imitation
+            .as_mut()
+            .unwrap();
+        im.teacher = Teacher::FrontierSweep;
+        let json = serde_json::to_string(&sweep).unwrap();
+        assert!(json.contains(r#""teacher":"frontier-sweep""#), "{json}");
+        assert_eq!(serde_json::from_str::<Config>(&json).unwrap(), sweep);
+        let steps = |c: &Config| {
+            let (eps, _) = run_all(c, &worlds);
+            assert!(eps.iter().all(|e| e.success), "{eps:?}");
+            eps.iter().map(|e| e.steps).collect::<Vec<u32>>()
+        };
+        assert_ne!(steps(&frontier), steps(&sweep));
+    }
+
     /// Behaviour cloning of `frontier` on 8 one-corner worlds with
     /// `action_noise` `noise` and a memory of the last move (`last:1`), run
     /// until `episodes` have ended: the share that succeeded, whether every
@@ -1750,7 +1781,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("unknown variant `oracle`, expected `frontier`"),
+            e.contains("unknown variant `oracle`, expected `frontier` or `frontier-sweep`"),
             "{e}"
         );
         let check = |f: &dyn Fn(&mut crate::ImitationConfig), needle: &str| {

@@ -348,7 +348,7 @@ pub struct ActorCriticConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ImitationConfig {
-    /// The teacher: `frontier` (default, and the only one).
+    /// The teacher: `frontier` (default) or `frontier-sweep`.
     pub teacher: Teacher,
     /// Episodes `0..episodes` of the run are imitated (default 12000; at
     /// least 1). Larger than the run's `episodes`: the whole run.
@@ -414,6 +414,10 @@ pub enum Teacher {
     /// cell with a neighbour not yet seen.
     #[default]
     Frontier,
+    /// [`crate::scripted::FrontierPolicy::sweeping`]: the frontier explorer
+    /// that knows the path is one chain and walks only as far as its view
+    /// needs (it cuts the path's corners).
+    FrontierSweep,
 }
 
 /// Who acts on the steps of an imitated episode ([`ImitationConfig::mixing`]).

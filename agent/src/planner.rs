@@ -46,6 +46,9 @@ pub struct PathMap {
     seen_from: Vec<Vec<(usize, u32)>>,
     /// The view's radius, in pixels (3 for a 7 x 7 view).
     radius: i32,
+    /// The world's width and height, in pixels, when known (a map read from
+    /// a world): the sweeping walk keeps inside them.
+    size: Option<IVec2>,
 }
 
 /// The target's pixels when its three chain cells start at `t`: the plus
@@ -93,6 +96,7 @@ impl PathMap {
             pixels,
             seen_from,
             radius,
+            size: None,
         }
     }
 
@@ -108,7 +112,8 @@ impl PathMap {
         } else {
             TargetShape::Line
         };
-        let map = PathMap::new(layout.chain, layout.corners, shape, view);
+        let mut map = PathMap::new(layout.chain, layout.corners, shape, view);
+        map.size = Some(IVec2::new(world.width() as i32, world.height() as i32));
         (!map.places.is_empty()).then_some(map)
     }
 
@@ -333,6 +338,17 @@ pub fn plan(map: &PathMap, p0: IVec2, post: &[f64]) -> Plan {
 /// Walks a [`Plan`] on the map, and straight to the target once it is in
 /// view (the nearest target pixel seen, by Manhattan distance; the first in
 /// row order on ties).
+///
+/// It walks in one of two ways:
+/// * [`PlannerPolicy::new`] (`planner`) walks to every chain cell of the
+///   plan in turn, on the path;
+/// * [`PlannerPolicy::sweeping`] (`planner-sweep`) walks the same plan, but
+///   for each chain cell only as far as it must for its view to take in the
+///   places that cell's view would show and it has not yet seen (the nearest
+///   such position, inside the world), skipping cells that show nothing new.
+///   So it cuts the corners of the path, as a searcher that reads its view
+///   rather than the path can; the plan's order is still the one planned for
+///   walks on the path.
 #[derive(Clone, Debug)]
 pub struct PlannerPolicy {
     view: usize,
@@ -340,6 +356,60 @@ pub struct PlannerPolicy {
     /// The cells to walk to, in order.
     waypoints: Vec<IVec2>,
     next: usize,
+    /// What the sweeping walk needs, for [`PlannerPolicy::sweeping`].
+    sweep: Option<Sweep>,
+}
+
+/// The sweeping walk's knowledge: for each waypoint the places its view
+/// shows, each place's pixels, and which places it has seen.
+#[derive(Clone, Debug)]
+struct Sweep {
+    /// For each waypoint, the places the view from it shows.
+    shows: Vec<Vec<usize>>,
+    pixels: Vec<Vec<IVec2>>,
+    seen: Vec<bool>,
+    radius: i32,
+    size: Option<IVec2>,
+}
+
+impl Sweep {
+    /// Marks the places the view at `p` shows as seen.
+    fn look(&mut self, p: IVec2) {
+        for (k, px) in self.pixels.iter().enumerate() {
+            if !self.seen[k] && px.iter().any(|&q| chebyshev(p, q) as i32 <= self.radius) {
+                self.seen[k] = true;
+            }
+        }
+    }
+
+    /// The nearest position to `from` (Manhattan; then the nearest to `cell`,
+    /// then the first in row order) inside the world whose view shows every
+    /// place of `need`; `cell` itself does, so there is always one.
+    fn nearest_showing(&self, from: IVec2, cell: IVec2, need: &[usize]) -> IVec2 {
+        let r = 2 * self.radius;
+        let mut best = (manhattan(from, cell), 0u32, cell);
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let p = cell + IVec2::new(dx, dy);
+                let inside = self
+                    .size
+                    .is_none_or(|s| p.x >= 0 && p.y >= 0 && p.x < s.x && p.y < s.y);
+                let key = (manhattan(from, p), manhattan(cell, p), p);
+                if !inside || (key.0, key.1) >= (best.0, best.1) {
+                    continue;
+                }
+                let shows_all = need.iter().all(|&k| {
+                    self.pixels[k]
+                        .iter()
+                        .any(|&q| chebyshev(p, q) as i32 <= self.radius)
+                });
+                if shows_all {
+                    best = key;
+                }
+            }
+        }
+        best.2
+    }
 }
 
 impl PlannerPolicy {
@@ -348,17 +418,44 @@ impl PlannerPolicy {
     /// view shows every place it has nothing to plan and walks the chain from
     /// its nearest cell, first towards the chain's first end).
     pub fn new(map: &PathMap, start: IVec2, view: u32) -> PlannerPolicy {
-        let post = observation_posterior(map, start).unwrap_or_else(|| {
-            // every place in view: no weight to plan for
-            vec![0.0; map.places.len()]
-        });
-        let walk = plan(map, start, &post).walk;
+        let walk = Self::walk(map, start);
         PlannerPolicy {
             view: view as usize,
             pos: start,
             waypoints: walk.into_iter().map(|i| map.chain[i]).collect(),
             next: 0,
+            sweep: None,
         }
+    }
+
+    /// The map reader of [`PlannerPolicy::new`], walking its plan by the view
+    /// (see the type's doc): it cuts the path's corners.
+    pub fn sweeping(map: &PathMap, start: IVec2, view: u32) -> PlannerPolicy {
+        let walk = Self::walk(map, start);
+        let mut sweep = Sweep {
+            shows: walk
+                .iter()
+                .map(|&i| map.seen_from[i].iter().map(|&(k, _)| k).collect())
+                .collect(),
+            pixels: map.pixels.clone(),
+            seen: vec![false; map.places.len()],
+            radius: map.radius,
+            size: map.size,
+        };
+        sweep.look(start);
+        PlannerPolicy {
+            sweep: Some(sweep),
+            ..PlannerPolicy::new(map, start, view)
+        }
+    }
+
+    /// The plan's walk of chain indices from `start`.
+    fn walk(map: &PathMap, start: IVec2) -> Vec<usize> {
+        let post = observation_posterior(map, start).unwrap_or_else(|| {
+            // every place in view: no weight to plan for
+            vec![0.0; map.places.len()]
+        });
+        plan(map, start, &post).walk
     }
 
     /// Tells it that `taken` was executed instead of the `chosen` action it
@@ -366,22 +463,46 @@ impl PlannerPolicy {
     /// the waypoint it was heading for).
     pub fn took(&mut self, chosen: Action, taken: Action) {
         self.pos += taken.delta() - chosen.delta();
+        if let Some(s) = &mut self.sweep {
+            s.look(self.pos);
+        }
+    }
+
+    /// The next place to walk to when no target is in view.
+    fn waypoint(&mut self) -> Option<IVec2> {
+        let Some(s) = &self.sweep else {
+            while self.next < self.waypoints.len() && self.waypoints[self.next] == self.pos {
+                self.next += 1;
+            }
+            return self.waypoints.get(self.next).copied();
+        };
+        while self.next < self.waypoints.len() {
+            let need: Vec<usize> = s.shows[self.next]
+                .iter()
+                .copied()
+                .filter(|&k| !s.seen[k])
+                .collect();
+            if !need.is_empty() {
+                let cell = self.waypoints[self.next];
+                return Some(s.nearest_showing(self.pos, cell, &need));
+            }
+            self.next += 1;
+        }
+        None
     }
 
     fn choose(&mut self, obs: &[f32]) -> Action {
         let goal = match nearest_target(obs, self.view, self.pos) {
             Some(t) => Some(t),
-            None => {
-                while self.next < self.waypoints.len() && self.waypoints[self.next] == self.pos {
-                    self.next += 1;
-                }
-                self.waypoints.get(self.next).copied()
-            }
+            None => self.waypoint(),
         };
         // past the whole chain with no target seen (a world whose target is
         // off its path): keep moving up, which ends the episode at the border
         let a = goal.map_or(Action::Up, |g| toward(self.pos, g));
         self.pos += a.delta();
+        if let Some(s) = &mut self.sweep {
+            s.look(self.pos);
+        }
         a
     }
 }

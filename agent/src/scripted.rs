@@ -81,21 +81,30 @@ pub enum Scripted {
     /// Walks to the nearest frontier of the path seen so far, by view and own
     /// track ([`FrontierPolicy`]).
     Frontier,
+    /// The frontier explorer that knows the path is one chain and moves only
+    /// as far as its view needs ([`FrontierPolicy::sweeping`]).
+    FrontierSweep,
     /// Knows the map but not the target, and walks the path in the order
     /// that minimises its expected steps ([`crate::planner::PlannerPolicy`]).
     Planner,
+    /// The map reader's plan, walked by the view: for each cell of its plan
+    /// only as far as it must to see what that cell would show, so that it
+    /// cuts the path's corners ([`crate::planner::PlannerPolicy::sweeping`]).
+    PlannerSweep,
 }
 
 impl Scripted {
     /// Every scripted policy, in the order they are listed.
-    pub const ALL: [Scripted; 7] = [
+    pub const ALL: [Scripted; 9] = [
         Scripted::Random,
         Scripted::Oracle,
         Scripted::Follow,
         Scripted::Guided,
         Scripted::Shortcut,
         Scripted::Frontier,
+        Scripted::FrontierSweep,
         Scripted::Planner,
+        Scripted::PlannerSweep,
     ];
 
     /// The reference policies every generalization experiment scores beside
@@ -104,7 +113,8 @@ impl Scripted {
     pub const REFERENCES: [Scripted; 3] = [Scripted::Random, Scripted::Oracle, Scripted::Follow];
 
     /// Its name, as `bench-suite run --agent` takes it: `random`, `oracle`,
-    /// `follow`, `guided`, `shortcut`, `frontier` or `planner`.
+    /// `follow`, `guided`, `shortcut`, `frontier`, `frontier-sweep`,
+    /// `planner` or `planner-sweep`.
     pub fn name(self) -> &'static str {
         match self {
             Scripted::Random => "random",
@@ -113,7 +123,9 @@ impl Scripted {
             Scripted::Guided => "guided",
             Scripted::Shortcut => "shortcut",
             Scripted::Frontier => "frontier",
+            Scripted::FrontierSweep => "frontier-sweep",
             Scripted::Planner => "planner",
+            Scripted::PlannerSweep => "planner-sweep",
         }
     }
 
@@ -137,8 +149,14 @@ impl Scripted {
             Scripted::Frontier => {
                 "walks to the nearest seen path cell with unseen neighbours, by view and own track"
             }
+            Scripted::FrontierSweep => {
+                "frontier, knowing the path is one chain, walking only as far as its view needs"
+            }
             Scripted::Planner => {
                 "knows the map but not the target; walks the path in the order of least expected steps"
+            }
+            Scripted::PlannerSweep => {
+                "planner, but walks only as far as its view needs, cutting the path's corners"
             }
         }
     }
@@ -169,7 +187,7 @@ impl ScriptedFactory {
             _ => Vec::new(),
         };
         let maps = match kind {
-            Scripted::Planner => worlds
+            Scripted::Planner | Scripted::PlannerSweep => worlds
                 .iter()
                 .map(|w| PathMap::from_world(w, view))
                 .collect(),
@@ -209,8 +227,13 @@ impl ScriptedFactory {
             )),
             Scripted::Shortcut => Box::new(FollowPolicy::shortcut(self.view, rng)),
             Scripted::Frontier => Box::new(FrontierPolicy::new(self.view, rng)),
+            Scripted::FrontierSweep => Box::new(FrontierPolicy::sweeping(self.view, rng)),
             Scripted::Planner => match &self.maps[world_index] {
                 Some(map) => Box::new(PlannerPolicy::new(map, start, self.view)),
+                None => Box::new(FollowPolicy::new(self.view, rng)),
+            },
+            Scripted::PlannerSweep => match &self.maps[world_index] {
+                Some(map) => Box::new(PlannerPolicy::sweeping(map, start, self.view)),
                 None => Box::new(FollowPolicy::new(self.view, rng)),
             },
         }
@@ -545,6 +568,20 @@ impl Policy for FollowPolicy<'_> {
 /// side, instead of walking to the end and back along its trail as `follow`
 /// does. Ties between equally near frontier cells are drawn from its stream
 /// (the cells in row order).
+///
+/// [`FrontierPolicy::sweeping`] (`frontier-sweep`) knows one rule of the
+/// generators more, that the path is one chain without branches, and moves
+/// only as far as its view needs:
+/// * a frontier cell is a seen path cell with fewer than two seen path
+///   neighbours (an open end of a stretch seen) and a neighbour not yet seen
+///   (where it finds none, a seen path cell with an unseen neighbour, as
+///   `frontier`);
+/// * it walks to the nearest position whose view takes in an unseen
+///   neighbour of a frontier cell, not to the cell itself, and keeps that
+///   neighbour as its aim until it is seen.
+///
+/// So at a corner it turns as soon as it sees the path turn, and it crosses
+/// back only until its view reaches the other end.
 #[derive(Clone, Debug)]
 pub struct FrontierPolicy {
     rng: ChaCha8Rng,
@@ -555,8 +592,11 @@ pub struct FrontierPolicy {
     seen: HashMap<IVec2, bool>,
     /// Seen path cells with a neighbour not yet seen, in row order.
     frontier: std::collections::BTreeSet<(i32, i32)>,
-    /// The frontier cell it is walking to.
+    /// The frontier cell it is walking to (`frontier`), or the unseen cell
+    /// next to a frontier cell its view is to take in (`frontier-sweep`).
     goal: Option<IVec2>,
+    /// Whether it sweeps ([`FrontierPolicy::sweeping`]).
+    sweep: bool,
 }
 
 impl FrontierPolicy {
@@ -570,7 +610,21 @@ impl FrontierPolicy {
             seen: HashMap::new(),
             frontier: Default::default(),
             goal: None,
+            sweep: false,
         }
+    }
+
+    /// The sweeping explorer (see the type's doc), drawing its ties from
+    /// `rng`.
+    pub fn sweeping(view: u32, rng: ChaCha8Rng) -> FrontierPolicy {
+        FrontierPolicy {
+            sweep: true,
+            ..FrontierPolicy::new(view, rng)
+        }
+    }
+
+    fn is_path(&self, c: IVec2) -> bool {
+        self.seen.get(&c).copied().unwrap_or(false)
     }
 
     /// Records the view; returns the nearest target cell in it.
@@ -584,7 +638,7 @@ impl FrontierPolicy {
         // only the new cells and their neighbours can change frontier status
         for c in fresh {
             for q in std::iter::once(c).chain(worldgen::geom::DIRS.iter().map(|&d| c + d)) {
-                let open = self.seen.get(&q).copied().unwrap_or(false)
+                let open = self.is_path(q)
                     && worldgen::geom::DIRS
                         .iter()
                         .any(|&d| !self.seen.contains_key(&(q + d)));
@@ -605,30 +659,104 @@ impl FrontierPolicy {
         self.pos += taken.delta() - chosen.delta();
     }
 
+    /// The nearest frontier cell, kept while it is still frontier.
+    fn frontier_goal(&mut self) -> Option<IVec2> {
+        let keep = self
+            .goal
+            .filter(|g| *g != self.pos && self.frontier.contains(&(g.y, g.x)));
+        keep.or_else(|| {
+            let d = |&(y, x): &(i32, i32)| worldgen::geom::manhattan(IVec2::new(x, y), self.pos);
+            let best = self.frontier.iter().map(d).min()?;
+            let near: Vec<(i32, i32)> = self
+                .frontier
+                .iter()
+                .copied()
+                .filter(|c| d(c) == best)
+                .collect();
+            let (y, x) = near[self.rng.random_range(0..near.len())];
+            Some(IVec2::new(x, y))
+        })
+    }
+
+    /// The nearest position from which the view takes in `u`.
+    fn in_view_of(&self, u: IVec2) -> IVec2 {
+        let r = IVec2::splat((self.view / 2) as i32);
+        self.pos.clamp(u - r, u + r)
+    }
+
+    /// The unseen neighbour of a frontier cell to take into view, kept while
+    /// it is unseen (see [`FrontierPolicy::sweeping`]).
+    fn sweep_goal(&mut self) -> Option<IVec2> {
+        if let Some(u) = self.goal.filter(|u| !self.seen.contains_key(u)) {
+            return Some(u);
+        }
+        let cells: Vec<IVec2> = self
+            .frontier
+            .iter()
+            .map(|&(y, x)| IVec2::new(x, y))
+            .collect();
+        let ends: Vec<IVec2> = cells
+            .iter()
+            .copied()
+            .filter(|&c| {
+                worldgen::geom::DIRS
+                    .iter()
+                    .filter(|&&d| self.is_path(c + d))
+                    .count()
+                    < 2
+            })
+            .collect();
+        let from = if ends.is_empty() { cells } else { ends };
+        // unseen neighbours, in the frontier's row order, then DIRS order;
+        // each marked when it lies straight on from an end's one seen path
+        // neighbour (the path going on without a turn)
+        let mut unseen: Vec<(IVec2, bool)> = Vec::new();
+        for c in from {
+            let back: Vec<IVec2> = worldgen::geom::DIRS
+                .iter()
+                .map(|&d| c + d)
+                .filter(|&q| self.is_path(q))
+                .collect();
+            for &d in &worldgen::geom::DIRS {
+                let u = c + d;
+                let straight = back.len() == 1 && u == c + (c - back[0]);
+                if self.seen.contains_key(&u) {
+                    continue;
+                }
+                match unseen.iter_mut().find(|(v, _)| *v == u) {
+                    Some(v) => v.1 |= straight,
+                    None => unseen.push((u, straight)),
+                }
+            }
+        }
+        // the nearest to take into view; of those, straight on first (corners
+        // are rare), then a draw
+        let d = |u: &IVec2| worldgen::geom::manhattan(self.in_view_of(*u), self.pos);
+        let best = unseen.iter().map(|(u, s)| (d(u), !s)).min()?;
+        let near: Vec<IVec2> = unseen
+            .iter()
+            .filter(|(u, s)| (d(u), !s) == best)
+            .map(|&(u, _)| u)
+            .collect();
+        Some(near[self.rng.random_range(0..near.len())])
+    }
+
     fn choose(&mut self, obs: &[f32]) -> Action {
         let a = match self.look(obs) {
             Some(t) => toward(self.pos, t),
             None => {
-                // keep the goal while it is still frontier; else the nearest
-                let keep = self
-                    .goal
-                    .filter(|g| *g != self.pos && self.frontier.contains(&(g.y, g.x)));
-                let goal = keep.or_else(|| {
-                    let d = |&(y, x): &(i32, i32)| {
-                        worldgen::geom::manhattan(IVec2::new(x, y), self.pos)
-                    };
-                    let best = self.frontier.iter().map(d).min()?;
-                    let near: Vec<(i32, i32)> = self
-                        .frontier
-                        .iter()
-                        .copied()
-                        .filter(|c| d(c) == best)
-                        .collect();
-                    let (y, x) = near[self.rng.random_range(0..near.len())];
-                    Some(IVec2::new(x, y))
-                });
+                let goal = if self.sweep {
+                    self.sweep_goal()
+                } else {
+                    self.frontier_goal()
+                };
                 self.goal = goal;
-                match goal {
+                let to = if self.sweep {
+                    goal.map(|u| self.in_view_of(u))
+                } else {
+                    goal
+                };
+                match to {
                     Some(g) if g != self.pos => toward(self.pos, g),
                     // on the frontier cell itself, or no frontier: a random move
                     _ => Action::from_index(self.rng.random_range(0..Action::COUNT)),

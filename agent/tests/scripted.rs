@@ -430,3 +430,122 @@ fn planner_told_of_moves_it_did_not_choose_keeps_its_track() {
         );
     }
 }
+
+/// A U-bend: a path right from (5, 10) to (30, 10), down to (30, 30), left
+/// to (5, 30), with the plus target centred at (9, 30).
+fn u_bend() -> World {
+    use glam::IVec2;
+    use worldgen::Cell;
+    let mut w = World::blank(40, 40).unwrap();
+    for x in 5..=30 {
+        w.set(IVec2::new(x, 10), Cell::Path);
+        w.set(IVec2::new(x, 30), Cell::Path);
+    }
+    for y in 10..=30 {
+        w.set(IVec2::new(30, y), Cell::Path);
+    }
+    let c = IVec2::new(9, 30);
+    w.set(c, Cell::Target);
+    for d in worldgen::geom::DIRS {
+        w.set(c + d, Cell::Target);
+    }
+    w
+}
+
+/// Runs `policy` on `world` from `start` until the episode ends; the
+/// positions walked (the start first) and whether it found the target.
+fn walk(
+    world: &World,
+    start: glam::IVec2,
+    mut policy: impl agent::Policy,
+) -> (Vec<glam::IVec2>, bool) {
+    use worldgen::task::{Env, EnvConfig};
+    let mut env = Env::new(world, EnvConfig::default()).unwrap();
+    let mut obs = env.reset(start).unwrap().to_vec();
+    let mut a = policy.begin_episode(&obs).unwrap();
+    let mut at = vec![start];
+    loop {
+        let s = env.step(a);
+        at.push(*at.last().unwrap() + a.delta());
+        if s.done() {
+            return (at, s.reward > 0.0);
+        }
+        obs = env.observation().to_vec();
+        a = policy.step(s.reward, &obs).unwrap();
+    }
+}
+
+#[test]
+fn sweeping_walks_inside_a_u_bend() {
+    // from the path's first end, one way only. On the path, the planner walks
+    // 25 right, 20 down and 17 left to (13, 30), where the target's arm at
+    // (10, 30) comes into view, then 3 onto it: 65. Sweeping, it turns down
+    // at x = 27 (the corner (30, 10) and the leg below it are in view) and
+    // left at y = 27: 22 + 17, then 14 left to (13, 27) and 6 onto the
+    // target: 59, 3 fewer at each bend, and it never loses the path from
+    // view. `frontier` wastes a move at each bend (towards the unseen cell
+    // beside the corner, as near as the one below it); `frontier-sweep`
+    // takes the path's straight continuation first and walks as the
+    // sweeping planner does
+    use agent::planner::{PathMap, PlannerPolicy};
+    use agent::scripted::FrontierPolicy;
+    use glam::IVec2;
+    let w = u_bend();
+    let start = IVec2::new(5, 10);
+    let map = PathMap::from_world(&w, 7).unwrap();
+    let steps = |(at, ok): (Vec<IVec2>, bool)| {
+        assert!(ok, "no target");
+        at
+    };
+    let on_path = steps(walk(&w, start, PlannerPolicy::new(&map, start, 7)));
+    let swept = steps(walk(&w, start, PlannerPolicy::sweeping(&map, start, 7)));
+    assert_eq!((on_path.len() - 1, swept.len() - 1), (65, 59));
+    let in_view = |p: IVec2| {
+        map.chain()
+            .iter()
+            .any(|&c| worldgen::geom::chebyshev(p, c) <= 3)
+    };
+    assert!(swept.iter().all(|&p| in_view(p)), "{swept:?}");
+    for seed in 0..8 {
+        let rng = || agent::rng::stream(seed, 0);
+        let f = steps(walk(&w, start, FrontierPolicy::new(7, rng())));
+        let fs = steps(walk(&w, start, FrontierPolicy::sweeping(7, rng())));
+        assert_eq!((f.len() - 1, fs.len() - 1), (61, 59), "seed {seed}");
+        assert_eq!(fs, swept, "seed {seed}");
+    }
+}
+
+#[test]
+fn sweeping_searchers_solve_every_start_and_save_steps() {
+    for (kind, set) in random_sets() {
+        let steps = |e: &Evaluation| e.episodes.iter().map(|e| e.steps).sum::<u32>();
+        let runs: Vec<Evaluation> = [
+            Scripted::Frontier,
+            Scripted::FrontierSweep,
+            Scripted::Planner,
+            Scripted::PlannerSweep,
+        ]
+        .into_iter()
+        .map(|k| run(&set, k))
+        .collect();
+        for e in &runs[1..] {
+            for (ep, st) in e.episodes.iter().zip(&set.starts) {
+                assert!(ep.success, "{kind}: fails from {:?}", ep.start);
+                assert!(ep.steps >= st.distance);
+            }
+        }
+        let t: Vec<u32> = runs.iter().map(steps).collect();
+        assert!(
+            t[1] < t[0],
+            "{kind}: frontier-sweep {}, frontier {}",
+            t[1],
+            t[0]
+        );
+        assert!(
+            t[3] < t[2],
+            "{kind}: planner-sweep {}, planner {}",
+            t[3],
+            t[2]
+        );
+    }
+}

@@ -232,7 +232,8 @@ pub struct SweepArgs {
 #[derive(Args, Debug)]
 pub struct RunArgs {
     /// A preset name, a reference policy (random, oracle, follow, guided,
-    /// shortcut, frontier, planner; see `bench-suite list`), a JSON config
+    /// shortcut, frontier, frontier-sweep, planner, planner-sweep; see
+    /// `bench-suite list`), a JSON config
     /// file, or a run folder's `config.json` (reruns that run: its agent,
     /// training worlds and test sets).
     #[arg(long, default_value = "best", value_name = "NAME|FILE.json")]

@@ -13,11 +13,12 @@
 //! From the means it prints the share of right guesses a follower would need on
 //! the other starts for its mean steps to reach 2x the oracle's, and splits
 //! the episodes of `frontier` (the same view and own track, cheaper turning
-//! back) the same way on those starts. It also scores `frontier` and
-//! `planner` (the map reader) under the protocol's exploration: a uniformly
-//! random move instead of their own with probability 0.1, of which they are
-//! told, so that their tracks stay true; and `oracle` the same way, what the
-//! exploration alone costs.
+//! back) the same way on those starts. It also scores `frontier`,
+//! `frontier-sweep`, `planner` (the map reader) and `planner-sweep` under the
+//! protocol's exploration: a uniformly random move instead of their own with
+//! probability 0.1, of which they are told, so that their tracks stay true;
+//! and `oracle` the same way, what the exploration alone costs. Each line
+//! says how the failed episodes ended (off the map, or at the step limit).
 //!
 //! With a folder of checkpoints (`bench-suite run --checkpoints`) and an
 //! exploration probability as third and fourth arguments, it also scores each
@@ -45,6 +46,7 @@ const SLACK: u32 = 3;
 /// exploration, over evaluation seeds `0..seeds` (`run` scores one seed).
 fn print_exploring(name: &str, seeds: u64, oracle: f64, mut run: impl FnMut(u64) -> Evaluation) {
     let (mut ok, mut ok_steps, mut total) = (0usize, 0.0, 0usize);
+    let (mut off_map, mut time_limit) = (0usize, 0usize);
     for seed in 0..seeds {
         for ep in &run(seed).episodes {
             total += 1;
@@ -52,10 +54,16 @@ fn print_exploring(name: &str, seeds: u64, oracle: f64, mut run: impl FnMut(u64)
                 ok += 1;
                 ok_steps += ep.steps as f64;
             }
+            match ep.outcome {
+                worldgen::task::Outcome::OutOfBounds => off_map += 1,
+                worldgen::task::Outcome::TimeLimit => time_limit += 1,
+                _ => {}
+            }
         }
     }
     println!(
-        "{name} with epsilon 0.1: success {:.3}, steps (successful) {:.1} ({:.2}x oracle)",
+        "{name} with epsilon 0.1: success {:.3}, steps (successful) {:.1} ({:.2}x oracle); \
+         failed: {off_map} off the map, {time_limit} at the step limit",
         ok as f64 / total as f64,
         ok_steps / ok as f64,
         ok_steps / ok as f64 / oracle
@@ -347,6 +355,18 @@ fn run() -> Result<(), String> {
         })
         .expect("frontier with epsilon")
     });
+    // and the one that knows the path is one chain and sweeps its view
+    print_exploring("frontier-sweep", seeds, o, |seed| {
+        eval.run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
+            let rng = agent::rng::stream(seed, (1 << 40) + p.index as u64);
+            Box::new(ExploringFrontier::new(
+                FrontierPolicy::sweeping(set.view, p.rng),
+                rng,
+                0.1,
+            ))
+        })
+        .expect("frontier-sweep with epsilon")
+    });
     // the map reader the same way: after a random move it walks back to
     // the waypoint of its plan it was heading for (it does not plan again)
     let maps: Vec<Option<PathMap>> = worlds
@@ -362,6 +382,16 @@ fn run() -> Result<(), String> {
                 Box::new(ExploringPlanner::new(inner, rng, 0.1))
             })
             .expect("planner with epsilon")
+        });
+        // and the map reader that walks its plan by the view, cutting corners
+        print_exploring("planner-sweep", seeds, o, |seed| {
+            eval.run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
+                let rng = agent::rng::stream(seed, (1 << 40) + p.index as u64);
+                let map = maps[p.world_index].as_ref().expect("a map of every world");
+                let inner = PlannerPolicy::sweeping(map, p.start, set.view);
+                Box::new(ExploringPlanner::new(inner, rng, 0.1))
+            })
+            .expect("planner-sweep with epsilon")
         });
     } else {
         println!("planner with epsilon 0.1: not scored (a world's path is not one chain)");

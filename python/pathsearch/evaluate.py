@@ -34,7 +34,8 @@ def evaluate(
     with ``batched=True`` it gets a batch of the still-running starts and returns
     one action per row), the name of a reference policy (``"random"``,
     ``"oracle"``, ``"follow"``, ``"guided"``, ``"shortcut"``,
-    ``"frontier"``, ``"planner"``), or one of those per seed (for example one
+    ``"frontier"``, ``"frontier-sweep"``, ``"planner"``, ``"planner-sweep"``),
+    or one of those per seed (for example one
     trained agent per training seed). A callable may have a ``reset(info)``
     method, called at the start of each episode with ``start``, ``world``,
     ``position``, ``distance`` and ``world_seed`` (with ``batched=True``: once,

@@ -1,6 +1,6 @@
 //! Scoring a policy on a test set with the bench-suite's rules.
 //!
-//! * A reference policy (`"random"`, `"oracle"`, `"follow"`, `"guided"`, `"shortcut"`, `"frontier"`, `"planner"`) is scored exactly
+//! * A reference policy (`"random"`, `"oracle"`, `"follow"`, `"guided"`, `"shortcut"`, `"frontier"`, `"frontier-sweep"`, `"planner"`, `"planner-sweep"`) is scored exactly
 //!   as `bench-suite run --agent NAME` scores it: `agent::Evaluator::run_scripted`
 //!   under the given rules, start `i` drawing from stream `2^32 + i` of the seed
 //!   (the rule of every evaluated policy), no exploration.
@@ -295,7 +295,7 @@ pub fn score<'py>(
         let name: &str = &name;
         let make = reference(name).ok_or_else(|| {
             Error::arg(format!(
-                "unknown reference policy '{name}': use random, oracle, follow, guided, shortcut, frontier or planner, or pass a callable"
+                "unknown reference policy '{name}': use random, oracle, follow, guided, shortcut, frontier, frontier-sweep, planner or planner-sweep, or pass a callable"
             ))
         })?;
         if epsilon != 0.0 {

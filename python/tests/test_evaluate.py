@@ -55,6 +55,8 @@ def same_summary(got: Dict[str, Any], want: Dict[str, Any], what: Any) -> None:
     ("guided", range(3), "multi-corner"),
     ("planner", range(2), "one-corner"),
     ("frontier", range(3), "multi-corner"),
+    ("frontier-sweep", range(3), "multi-corner"),
+    ("planner-sweep", range(2), "multi-corner"),
     ("random", range(8), "rotated"),
 ])
 def test_reference_policies_score_as_bench_suite_run(agent: str, seeds: range, extra: str, bins: Dict[str, Path],
