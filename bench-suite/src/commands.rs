@@ -184,7 +184,17 @@ fn run_cmd(a: RunArgs) -> Result<()> {
     set_episodes(&mut config, a.sweep.episodes)?;
     let mut sets = default_sets(&train)?;
     for f in &a.testset {
-        sets.push(load_testset(f).with_context(|| format!("test set {}", f.display()))?);
+        let set = load_testset(f).with_context(|| format!("test set {}", f.display()))?;
+        // scores are kept by set name: a second set of the same name would
+        // take the first one's place in every table
+        if sets.iter().any(|s| s.set.name == set.set.name) {
+            bail!(
+                "test set {}: its name {:?} is taken by another set of this run (scores are kept by name); give it another \"name\" in the file, or leave it out if it is that set",
+                f.display(),
+                set.set.name
+            );
+        }
+        sets.push(set);
     }
     if let Some(rc) = &rerun {
         check_rerun_sets(rc, &sets).with_context(|| format!("--agent {}", a.agent))?;

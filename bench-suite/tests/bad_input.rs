@@ -245,6 +245,55 @@ fn unreadable_or_invalid_files_are_runtime_failures() {
     }
 }
 
+/// A `--testset` file named like a built-in set of the run (as `worldgen
+/// testset multi-corner --first N` names its validation worlds) used to take
+/// that set's place in every table, under its name: it is refused.
+#[test]
+fn a_testset_named_like_a_built_in_set_is_refused() {
+    let d = fixture("same-name");
+    let set = worldgen::TestSet::standard();
+    std::fs::write(
+        d.join("standard-again.json"),
+        serde_json::to_vec(&set).unwrap(),
+    )
+    .unwrap();
+    check(
+        &d,
+        &[
+            "run",
+            "--agent",
+            "follow",
+            "--testset",
+            "standard-again.json",
+        ],
+        RUNTIME,
+        "its name \"standard\" is taken by another set of this run",
+    );
+    // renamed, the same set is scored beside the built-in one
+    let renamed = worldgen::TestSet {
+        name: "standard-again".into(),
+        ..set
+    };
+    std::fs::write(
+        d.join("renamed.json"),
+        serde_json::to_vec(&renamed).unwrap(),
+    )
+    .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_bench-suite"))
+        .args(["run", "--agent", "follow", "--seeds", "0..1", "--testset"])
+        .args(["renamed.json", "--out", "out"])
+        .current_dir(&d)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        out.contains("| standard |") && out.contains("| standard-again |"),
+        "{out}"
+    );
+}
+
 /// `bench-suite list | head -1` used to end with a "Broken pipe" panic: a
 /// closed standard output is a quiet success.
 #[test]
