@@ -189,7 +189,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         // take the first one's place in every table
         if sets.iter().any(|s| s.set.name == set.set.name) {
             bail!(
-                "test set {}: its name {:?} is taken by another set of this run (scores are kept by name); give it another \"name\" in the file, or leave it out if it is that set",
+                "test set {}: its name {:?} is taken by another set of this run (scores are kept by name); give it another \"name\" in the file (worldgen testset --name NAME), or leave it out if it is that set",
                 f.display(),
                 set.set.name
             );

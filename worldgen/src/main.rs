@@ -139,6 +139,11 @@ struct TestsetArgs {
     /// multi-corner set: corner range MIN..MAX.
     #[arg(long, value_name = "MIN..MAX")]
     corners: Option<String>,
+    /// The set's name in the file, which names it in every table (default:
+    /// the built-in set's name, or the folder's for --from-dir; 1..=200
+    /// characters). Give validation worlds (--first) a name of their own.
+    #[arg(long = "name", value_name = "NAME")]
+    set_name: Option<String>,
     /// Write to FILE (atomically) instead of standard output.
     #[arg(short = 'o', long, value_name = "FILE")]
     output: Option<PathBuf>,
@@ -370,6 +375,15 @@ fn testset(a: TestsetArgs) -> Result<()> {
         (Some(name), _) => TestSet::builtin(name, size, &p).map_err(usage)?,
         (None, Some(dir)) => from_dir(dir, a.starts, a.any_start)?,
         (None, None) => return Err(usage("give a set name or --from-dir DIR")),
+    };
+    let set = match a.set_name {
+        Some(name) => {
+            let set = TestSet { name, ..set };
+            set.check_shape()
+                .map_err(|e| usage(format!("--name: {e}")))?;
+            set
+        }
+        None => set,
     };
     emit(set.to_json().as_bytes(), a.output.as_deref(), false)
 }

@@ -235,6 +235,39 @@ fn testset_command_writes_json() {
 }
 
 #[test]
+fn testset_name_renames_the_set_and_nothing_else() {
+    // validation worlds (--first) get a name of their own, so that a run
+    // scoring them beside the held-out set keeps the two apart
+    let args = [
+        "testset",
+        "multi-corner",
+        "--worlds",
+        "3",
+        "--first",
+        "1000",
+    ];
+    let plain: worldgen::TestSet = serde_json::from_slice(&worldgen(&args).stdout).unwrap();
+    let o = worldgen(&[&args[..], &["--name", "multi-corner-validation"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let named: worldgen::TestSet = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        (plain.name.as_str(), named.name.as_str()),
+        ("multi-corner", "multi-corner-validation")
+    );
+    assert_eq!(
+        worldgen::TestSet {
+            name: plain.name.clone(),
+            ..named
+        },
+        plain
+    );
+    check_refused(
+        &["testset", "standard", "--name", ""],
+        "--name: test set name ''",
+    );
+}
+
+#[test]
 fn datasets_check_fails_on_a_changed_byte() {
     let d = temp_dir("datasets");
     let o = worldgen(&["datasets", "--write", d.to_str().unwrap()]);
