@@ -1491,6 +1491,14 @@ mod tests {
         c
     }
 
+    /// The imitation settings of a config made by [`imitating`].
+    fn imitation_of(c: &mut Config) -> &mut crate::ImitationConfig {
+        c.actor_critic
+            .as_mut()
+            .and_then(|ac| ac.imitation.as_mut())
+            .expect("an imitating config")
+    }
+
     /// Runs `config` until episodes `0..episodes` have ended; returns them
     /// and the learner.
     fn run_all(config: &Config, worlds: &[World]) -> (Vec<EpisodeStats>, ActorCritic) {
@@ -1546,13 +1554,7 @@ mod tests {
         let worlds = one_corner_worlds(8);
         let frontier = imitating(crate::Mixing::Teacher, 40);
         let mut sweep = frontier.clone();
-        let im = sweep
-            .actor_critic
-            .as_mut()
-            .unwrap()
-            .imitation
-            .as_mut()
-            .unwrap();
+        let im = imitation_of(&mut sweep);
         im.teacher = Teacher::FrontierSweep;
         let json = serde_json::to_string(&sweep).unwrap();
         assert!(json.contains(r#""teacher":"frontier-sweep""#), "{json}");
@@ -1682,14 +1684,7 @@ mod tests {
         let worlds = one_corner_worlds(8);
         let mut config = imitating(crate::Mixing::Teacher, 400);
         // more episodes imitated than run, so that the check's rollout is too
-        config
-            .actor_critic
-            .as_mut()
-            .unwrap()
-            .imitation
-            .as_mut()
-            .unwrap()
-            .episodes = 1000;
+        imitation_of(&mut config).episodes = 1000;
         config.optimizer.lr = 3e-3;
         let before = agreement(&mut ActorCritic::new(&config, &worlds, 5).unwrap());
         let (_, mut ac) = run_all(&config, &worlds);
@@ -1725,13 +1720,7 @@ mod tests {
     fn after_the_imitated_episodes_the_teacher_only_labels() {
         let worlds = one_corner_worlds(4);
         let mut config = imitating(crate::Mixing::Teacher, 24);
-        let i = config
-            .actor_critic
-            .as_mut()
-            .unwrap()
-            .imitation
-            .as_mut()
-            .unwrap();
+        let i = imitation_of(&mut config);
         i.episodes = 8;
         i.coef_after = 0.5;
         let (eps, mut ac) = run_all(&config, &worlds);
@@ -1763,13 +1752,7 @@ mod tests {
         assert_eq!(back, c);
         // a value warm-up is written when asked, and read back
         let mut w = c.clone();
-        w.actor_critic
-            .as_mut()
-            .unwrap()
-            .imitation
-            .as_mut()
-            .unwrap()
-            .value_warmup = 2400;
+        imitation_of(&mut w).value_warmup = 2400;
         let wj = serde_json::to_string(&w).unwrap();
         assert!(
             wj.contains(r#""mixing":"linear","value_warmup":2400}"#),
@@ -1786,7 +1769,7 @@ mod tests {
         );
         let check = |f: &dyn Fn(&mut crate::ImitationConfig), needle: &str| {
             let mut c = imitating(crate::Mixing::Linear, 30);
-            f(c.actor_critic.as_mut().unwrap().imitation.as_mut().unwrap());
+            f(imitation_of(&mut c));
             let e = c.validate().unwrap_err().to_string();
             assert!(e.contains(needle), "{e}");
         };
@@ -1796,13 +1779,7 @@ mod tests {
         check(&|i| i.coef_after = -0.1, "imitation.coef_after");
         check(&|i| i.coef_after = f32::NAN, "imitation.coef_after");
         let mut c = imitating(crate::Mixing::Linear, 30);
-        c.actor_critic
-            .as_mut()
-            .unwrap()
-            .imitation
-            .as_mut()
-            .unwrap()
-            .coef_after = 0.25;
+        imitation_of(&mut c).coef_after = 0.25;
         let json = serde_json::to_string(&c).unwrap();
         assert!(
             json.contains(r#""mixing":"linear","coef_after":0.25}"#),

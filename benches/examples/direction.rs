@@ -341,58 +341,46 @@ fn run() -> Result<(), String> {
         })
         .expect("oracle with epsilon")
     });
-    // the explorer `frontier` the same way: a uniformly random move with
-    // probability 0.1 instead of its own (it is told which move was taken, so
-    // its track stays true)
-    print_exploring("frontier", seeds, o, |seed| {
-        eval.run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
-            let rng = agent::rng::stream(seed, (1 << 40) + p.index as u64);
-            Box::new(ExploringFrontier::new(
-                FrontierPolicy::new(set.view, p.rng),
-                rng,
-                0.1,
-            ))
-        })
-        .expect("frontier with epsilon")
-    });
-    // and the one that knows the path is one chain and sweeps its view
-    print_exploring("frontier-sweep", seeds, o, |seed| {
-        eval.run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
-            let rng = agent::rng::stream(seed, (1 << 40) + p.index as u64);
-            Box::new(ExploringFrontier::new(
-                FrontierPolicy::sweeping(set.view, p.rng),
-                rng,
-                0.1,
-            ))
-        })
-        .expect("frontier-sweep with epsilon")
-    });
-    // the map reader the same way: after a random move it walks back to
-    // the waypoint of its plan it was heading for (it does not plan again)
+    // the explorers `frontier` and `frontier-sweep` the same way: a
+    // uniformly random move with probability 0.1 instead of their own (each
+    // is told which move was taken, so that its track stays true)
+    for (name, sweep) in [("frontier", false), ("frontier-sweep", true)] {
+        print_exploring(name, seeds, o, |seed| {
+            eval.run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
+                let rng = agent::rng::stream(seed, (1 << 40) + p.index as u64);
+                let inner = if sweep {
+                    FrontierPolicy::sweeping(set.view, p.rng)
+                } else {
+                    FrontierPolicy::new(set.view, p.rng)
+                };
+                Box::new(ExploringFrontier::new(inner, rng, 0.1))
+            })
+            .expect("a frontier explorer with epsilon")
+        });
+    }
+    // the map readers the same way: after a random move each walks back to
+    // the waypoint of its plan it was heading for (it does not plan again);
+    // `planner-sweep` walks its plan by the view, cutting the path's bends
     let maps: Vec<Option<PathMap>> = worlds
         .iter()
         .map(|w| PathMap::from_world(w, set.view))
         .collect();
     if maps.iter().all(Option::is_some) {
-        print_exploring("planner", seeds, o, |seed| {
-            eval.run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
-                let rng = agent::rng::stream(seed, (1 << 40) + p.index as u64);
-                let map = maps[p.world_index].as_ref().expect("a map of every world");
-                let inner = PlannerPolicy::new(map, p.start, set.view);
-                Box::new(ExploringPlanner::new(inner, rng, 0.1))
-            })
-            .expect("planner with epsilon")
-        });
-        // and the map reader that walks its plan by the view, cutting corners
-        print_exploring("planner-sweep", seeds, o, |seed| {
-            eval.run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
-                let rng = agent::rng::stream(seed, (1 << 40) + p.index as u64);
-                let map = maps[p.world_index].as_ref().expect("a map of every world");
-                let inner = PlannerPolicy::sweeping(map, p.start, set.view);
-                Box::new(ExploringPlanner::new(inner, rng, 0.1))
-            })
-            .expect("planner-sweep with epsilon")
-        });
+        for (name, sweep) in [("planner", false), ("planner-sweep", true)] {
+            print_exploring(name, seeds, o, |seed| {
+                eval.run_policy(0.1, seed, &mut |p: PolicyStart<'_>| {
+                    let rng = agent::rng::stream(seed, (1 << 40) + p.index as u64);
+                    let map = maps[p.world_index].as_ref().expect("a map of every world");
+                    let inner = if sweep {
+                        PlannerPolicy::sweeping(map, p.start, set.view)
+                    } else {
+                        PlannerPolicy::new(map, p.start, set.view)
+                    };
+                    Box::new(ExploringPlanner::new(inner, rng, 0.1))
+                })
+                .expect("a map reader with epsilon")
+            });
+        }
     } else {
         println!("planner with epsilon 0.1: not scored (a world's path is not one chain)");
     }
