@@ -13,7 +13,8 @@
 //! From the means it prints the share of right guesses a follower would need on
 //! the other starts for its mean steps to reach 2x the oracle's, and splits
 //! the episodes of `frontier` (the same view and own track, cheaper turning
-//! back) the same way on those starts. It also scores `frontier`,
+//! back), `frontier-sweep`, `planner` and `planner-sweep` (the map readers)
+//! the same way on those starts. It also scores `frontier`,
 //! `frontier-sweep`, `planner` (the map reader) and `planner-sweep` under the
 //! protocol's exploration: a uniformly random move instead of their own with
 //! probability 0.1, of which they are told, so that their tracks stay true;
@@ -300,35 +301,43 @@ fn run() -> Result<(), String> {
     );
     println!("right guesses needed on the open starts for 2x the oracle's steps: {need:.3}");
     turnaround(&set, &worlds, o);
-    // the frontier explorer (same view and own track as follow): its right
-    // guesses and what its wrong ones cost, on the same open starts
-    let (mut fr_steps, mut fr_right, mut fr_wrong, mut fr_right_n) = (0.0, 0.0, 0.0, 0usize);
-    for seed in 0..seeds {
-        let f = eval
-            .run_scripted(Scripted::Frontier, seed)
-            .expect("frontier");
-        for (i, ep) in f.episodes.iter().enumerate() {
-            assert!(ep.success, "frontier solves every start");
-            fr_steps += ep.steps as f64;
-            if !wrong[i].is_empty() {
-                if walked_away(ep, &worlds, &dist) {
-                    fr_wrong += ep.steps as f64;
-                } else {
-                    fr_right += ep.steps as f64;
-                    fr_right_n += 1;
+    // the frontier explorers (same view and own track as follow) and the map
+    // readers: their right guesses and what their wrong ones cost, on the
+    // same open starts
+    for kind in [
+        Scripted::Frontier,
+        Scripted::FrontierSweep,
+        Scripted::Planner,
+        Scripted::PlannerSweep,
+    ] {
+        let (mut steps, mut right, mut wrong_steps, mut right_n) = (0.0, 0.0, 0.0, 0usize);
+        for seed in 0..seeds {
+            let f = eval.run_scripted(kind, seed).expect("a scripted searcher");
+            for (i, ep) in f.episodes.iter().enumerate() {
+                assert!(ep.success, "{} solves every start", kind.name());
+                steps += ep.steps as f64;
+                if !wrong[i].is_empty() {
+                    if walked_away(ep, &worlds, &dist) {
+                        wrong_steps += ep.steps as f64;
+                    } else {
+                        right += ep.steps as f64;
+                        right_n += 1;
+                    }
                 }
             }
         }
+        let wrong_n = open.len() * seeds as usize - right_n;
+        let all = n as f64 * seeds as f64;
+        println!(
+            "{:<21} {:.1} ({:.2}x oracle); on the open starts right way first {:.3}, right-way episodes {:.1} steps, wrong-way {:.1}",
+            format!("{} steps", kind.name()),
+            steps / all,
+            steps / all / o,
+            right_n as f64 / (open.len() * seeds as usize) as f64,
+            right / right_n as f64,
+            wrong_steps / wrong_n as f64
+        );
     }
-    let fr_wrong_n = open.len() * seeds as usize - fr_right_n;
-    println!(
-        "frontier steps        {:.1} ({:.2}x oracle); on the open starts right way first {:.3}, right-way episodes {:.1} steps, wrong-way {:.1}",
-        fr_steps / (n as f64 * seeds as f64),
-        fr_steps / (n as f64 * seeds as f64) / o,
-        fr_right_n as f64 / (open.len() * seeds as usize) as f64,
-        fr_right / fr_right_n as f64,
-        fr_wrong / fr_wrong_n as f64
-    );
     // the oracle under the protocol's exploration (told each random move):
     // what the exploration alone costs a searcher that knows the target
     let dists: Vec<Vec<u32>> = worlds.iter().map(worldgen::distances_to_target).collect();
