@@ -18,7 +18,9 @@
 //! nearest pixel. The [`Plan`] gives the expected steps, the steps for every
 //! place, and the walk. [`PlannerPolicy`] walks it and goes straight to the
 //! target once it sees it (also while crossing, which the plan does not count,
-//! so its steps are at most the plan's).
+//! so its steps are at most the plan's). [`PlannerPolicy::sweeping`] walks
+//! the same plan only as far as its view needs, so that it cuts the path's
+//! bends (its steps can be fewer than the plan counts).
 //!
 //! Restricted to walks along the path, the plan's expected steps are an upper
 //! bound on what a searcher with the map needs, not a lower bound for every

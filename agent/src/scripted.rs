@@ -578,7 +578,10 @@ impl Policy for FollowPolicy<'_> {
 ///   `frontier`);
 /// * it walks to the nearest position whose view takes in an unseen
 ///   neighbour of a frontier cell, not to the cell itself, and keeps that
-///   neighbour as its aim until it is seen.
+///   neighbour as its aim until it is seen;
+/// * of equally near neighbours it takes one that lies straight on from an
+///   end's one seen path neighbour (the path going on without a turn)
+///   first, then draws from its stream.
 ///
 /// So at a corner it turns as soon as it sees the path turn, and it crosses
 /// back only until its view reaches the other end.
