@@ -53,6 +53,11 @@ pub struct PathMap {
     size: Option<IVec2>,
 }
 
+/// Does the view of `radius` at `p` show any of the pixels `px`?
+fn in_view(px: &[IVec2], p: IVec2, radius: i32) -> bool {
+    px.iter().any(|&q| chebyshev(p, q) as i32 <= radius)
+}
+
 /// The target's pixels when its three chain cells start at `t`: the plus
 /// (centre `t + 1` and its 4 neighbours) or the line of the 3 chain cells.
 fn target_pixels(chain: &[IVec2], t: usize, shape: TargetShape) -> Vec<IVec2> {
@@ -86,7 +91,7 @@ impl PathMap {
                 pixels
                     .iter()
                     .enumerate()
-                    .filter(|(_, px)| px.iter().any(|&p| chebyshev(x, p) as i32 <= radius))
+                    .filter(|(_, px)| in_view(px, x, radius))
                     .map(|(k, px)| (k, px.iter().map(|&p| manhattan(x, p)).min().unwrap_or(0)))
                     .collect()
             })
@@ -136,9 +141,7 @@ impl PathMap {
 
     /// Does the view at `p` show any pixel of place `k`?
     pub fn shows(&self, p: IVec2, k: usize) -> bool {
-        self.pixels[k]
-            .iter()
-            .any(|&q| chebyshev(p, q) as i32 <= self.radius)
+        in_view(&self.pixels[k], p, self.radius)
     }
 
     /// The chain index nearest `p` (Manhattan, the first on ties), as
@@ -378,7 +381,7 @@ impl Sweep {
     /// Marks the places the view at `p` shows as seen.
     fn look(&mut self, p: IVec2) {
         for (k, px) in self.pixels.iter().enumerate() {
-            if !self.seen[k] && px.iter().any(|&q| chebyshev(p, q) as i32 <= self.radius) {
+            if !self.seen[k] && in_view(px, p, self.radius) {
                 self.seen[k] = true;
             }
         }
@@ -400,11 +403,9 @@ impl Sweep {
                 if !inside || (key.0, key.1) >= (best.0, best.1) {
                     continue;
                 }
-                let shows_all = need.iter().all(|&k| {
-                    self.pixels[k]
-                        .iter()
-                        .any(|&q| chebyshev(p, q) as i32 <= self.radius)
-                });
+                let shows_all = need
+                    .iter()
+                    .all(|&k| in_view(&self.pixels[k], p, self.radius));
                 if shows_all {
                     best = key;
                 }
@@ -420,11 +421,15 @@ impl PlannerPolicy {
     /// view shows every place it has nothing to plan and walks the chain from
     /// its nearest cell, first towards the chain's first end).
     pub fn new(map: &PathMap, start: IVec2, view: u32) -> PlannerPolicy {
-        let walk = Self::walk(map, start);
+        Self::walking(map, start, view, &Self::walk(map, start))
+    }
+
+    /// The map reader of `map` from `start` walking the chain indices `walk`.
+    fn walking(map: &PathMap, start: IVec2, view: u32, walk: &[usize]) -> PlannerPolicy {
         PlannerPolicy {
             view: view as usize,
             pos: start,
-            waypoints: walk.into_iter().map(|i| map.chain[i]).collect(),
+            waypoints: walk.iter().map(|&i| map.chain[i]).collect(),
             next: 0,
             sweep: None,
         }
@@ -447,7 +452,7 @@ impl PlannerPolicy {
         sweep.look(start);
         PlannerPolicy {
             sweep: Some(sweep),
-            ..PlannerPolicy::new(map, start, view)
+            ..Self::walking(map, start, view, &walk)
         }
     }
 
