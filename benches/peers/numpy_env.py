@@ -20,7 +20,8 @@ Rules (``worldgen/src/task.rs``):
   m = view // 2 + 1 (``"code-box"``) terminates with the shaping's ``failure``;
   the ``max_steps``-th step that does neither truncates, also with
   ``failure``. Shaping ``on_path`` is added on a path pixel, ``view_sum`` times
-  the new view's sum (summed in order, float32) on every step.
+  the new view's sum (summed in order, float32) on every step, then ``step`` on
+  every step.
 * Histories (``agent/src/history.rs``), after each action: ``last:N`` shifts
   the rows and puts the one-hot first; ``sum`` is the share of each action;
   ``normed-sum`` adds the one-hot and divides by the largest value;
@@ -87,6 +88,7 @@ class NumpyPathEnv(gymnasium.Env):
         self.on_path = np.float32(s.get("on_path", 0.0))
         self.view_sum = np.float32(s.get("view_sum", 0.0))
         self.failure = np.float32(s.get("failure", 0.0))
+        self.step_reward = np.float32(s.get("step", 0.0))
         target = levels == 255
         path = (levels != 0) & ~target
         self.target, self.path = target, path
@@ -222,6 +224,8 @@ class NumpyPathEnv(gymnasium.Env):
         if self.view_sum != 0:
             view = obs if isinstance(obs, np.ndarray) else obs["view"]
             reward += self.view_sum * np.cumsum(view.reshape(-1), dtype=np.float32)[-1]
+        if self.step_reward != 0:
+            reward += self.step_reward
         terminated = outcome in (TARGET, OUT_OF_BOUNDS)
         truncated = outcome == TIME_LIMIT
         return obs, float(reward), terminated, truncated, {"position": (x, y), "outcome": outcome}

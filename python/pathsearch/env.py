@@ -48,7 +48,8 @@ class PathSearchEnv(gymnasium.Env):
 
     Task rules (``worldgen::task::EnvConfig``, Rust defaults): ``max_steps``
     (500 steps), ``view`` (7 pixels, odd), ``target_reward`` (1.0),
-    ``shaping`` (a dict of ``on_path``, ``view_sum``, ``failure``, each 0),
+    ``shaping`` (a dict of ``on_path``, ``view_sum``, ``failure``, ``step``,
+    each 0),
     ``out_of_bounds`` (``"map-edge"`` or ``"code-box"``), ``start_rule``
     (``"expansive"``, ``"uniform"`` or ``"code-box"``), ``observation``
     (``"halves"``: 0, 0.5, 1, or ``"image-max"``), and ``expansion_episodes``

@@ -19,7 +19,7 @@ CONFIGS = [
     {"history": "last:3", "visit_trace": True, "view": 5},
     {"history": "sum", "observation": "image-max", "out_of_bounds": "code-box"},
     {"history": "normed-sum", "max_steps": 40, "target_reward": 3.0},
-    {"shaping": {"on_path": 0.05, "view_sum": 0.003, "failure": -0.5}, "observation": "image-max"},
+    {"shaping": {"on_path": 0.05, "view_sum": 0.003, "failure": -0.5, "step": -0.002}, "observation": "image-max"},
 ]
 
 

@@ -75,6 +75,19 @@ pub struct Shaping {
     /// (c) Reward added (use a negative value for a penalty) when the agent leaves
     /// the map or runs out of steps.
     pub failure: f32,
+    /// Reward added on every step, whatever it ends on (use a negative value for
+    /// a cost per step; not in the report). With the learner's discount at 1 the
+    /// return of a successful episode of `T` steps is then
+    /// `target_reward + T * step`: an objective linear in the episode's length,
+    /// as the steps metric is, where a discount below 1 alone values
+    /// `gamma^T`. Left out of JSON when 0, so configs without it read and
+    /// write as before.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub step: f32,
+}
+
+fn is_zero(v: &f32) -> bool {
+    *v == 0.0
 }
 
 /// Where an episode ends as out of bounds.
@@ -242,6 +255,7 @@ impl EnvConfig {
             ("shaping.on_path", s.on_path),
             ("shaping.view_sum", s.view_sum),
             ("shaping.failure", s.failure),
+            ("shaping.step", s.step),
         ] {
             if !v.is_finite() {
                 return Err(TaskError::NotFinite(name));
@@ -447,6 +461,9 @@ impl Env {
         }
         if s.view_sum != 0.0 {
             reward += s.view_sum * self.obs.iter().sum::<f32>();
+        }
+        if s.step != 0.0 {
+            reward += s.step;
         }
         Step {
             reward,
@@ -834,6 +851,7 @@ mod tests {
                 on_path: 0.1,
                 view_sum: 0.01,
                 failure: -1.0,
+                step: 0.0,
             },
             ..EnvConfig::default()
         });
@@ -842,6 +860,42 @@ mod tests {
         assert!((s.reward - (0.1 + 0.01 * 3.5)).abs() < 1e-6, "{}", s.reward);
         e.reset(IVec2::new(0, 5)).unwrap();
         assert_eq!(e.step(Action::Left).reward, -1.0);
+    }
+
+    #[test]
+    fn a_step_cost_is_paid_on_every_step_the_target_one_included() {
+        let shaping = Shaping {
+            step: -0.002,
+            ..Shaping::default()
+        };
+        let mut e = env_with(EnvConfig {
+            shaping,
+            ..EnvConfig::default()
+        });
+        // On the background, on the path and off the map alike.
+        e.reset(IVec2::new(10, 10)).unwrap();
+        assert_eq!(e.step(Action::Right).reward, -0.002);
+        e.reset(IVec2::new(14, 45)).unwrap();
+        assert_eq!(e.step(Action::Right).reward, -0.002);
+        e.reset(IVec2::new(0, 5)).unwrap();
+        let off = e.step(Action::Left);
+        assert_eq!((off.reward, off.outcome), (-0.002, Outcome::OutOfBounds));
+        e.reset(IVec2::new(15, 40)).unwrap();
+        e.step(Action::Up);
+        let hit = e.step(Action::Up);
+        assert_eq!((hit.reward, hit.outcome), (1.0 - 0.002, Outcome::Target));
+        let mut nan = EnvConfig::default();
+        nan.shaping.step = f32::NAN;
+        assert_eq!(
+            Env::new(&fig1(), nan).unwrap_err(),
+            TaskError::NotFinite("shaping.step")
+        );
+        // Written to JSON only when set, and read back.
+        let json = serde_json::to_string(&shaping).unwrap();
+        assert!(json.contains(r#""step":-0.002"#), "{json}");
+        assert_eq!(serde_json::from_str::<Shaping>(&json).unwrap(), shaping);
+        let off = serde_json::to_string(&Shaping::default()).unwrap();
+        assert!(!off.contains("step"), "{off}");
     }
 
     #[test]
