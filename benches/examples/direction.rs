@@ -14,7 +14,11 @@
 //! the other starts for its mean steps to reach 2x the oracle's, and splits
 //! the episodes of `frontier` (the same view and own track, cheaper turning
 //! back), `frontier-sweep`, `planner` and `planner-sweep` (the map readers)
-//! the same way on those starts. It also scores `frontier`,
+//! the same way on those starts. For each of them, and for the checkpoints
+//! below, one more line splits the wrong-way-first episodes into legs: the
+//! walk away (to the farthest place along the path it reached), the walk back
+//! to the start's place on the path, and the rest, with how far short of the
+//! path's end on that side it turned. It also scores `frontier`,
 //! `frontier-sweep`, `planner` (the map reader) and `planner-sweep` under the
 //! protocol's exploration: a uniformly random move instead of their own with
 //! probability 0.1, of which they are told, so that their tracks stay true;
@@ -115,6 +119,98 @@ fn walked_away(ep: &EvalEpisode, worlds: &[World], label: &[Vec<u32>]) -> bool {
         .iter()
         .filter_map(|&p| at(p))
         .any(|d| d > d0.saturating_add(SLACK))
+}
+
+/// Along-the-path distance (to the target) of the end of the path on the
+/// start's side: from the path cell nearest the start among those of its label,
+/// the chain of path cells one move farther each, to its last. On path cells
+/// `label` is the along-the-path distance itself.
+fn arm_end(world: &World, label: &[u32], start: glam::IVec2) -> Option<u32> {
+    let d0 = label[world.index(start)];
+    let path = |q: glam::IVec2| world.contains(q) && world.get(q) == worldgen::Cell::Path;
+    let mut at = (0..label.len())
+        .map(|i| world.point(i))
+        .filter(|&q| path(q) && label[world.index(q)] == d0)
+        .min_by_key(|&q| ((q - start).abs().element_sum(), world.index(q)))?;
+    loop {
+        let d = label[world.index(at)];
+        let next = worldgen::geom::DIRS
+            .iter()
+            .map(|&dir| at + dir)
+            .find(|&q| path(q) && label[world.index(q)] == d + 1);
+        match next {
+            Some(q) => at = q,
+            None => return Some(d),
+        }
+    }
+}
+
+/// Where a wrong-way-first episode spends its steps, summed over episodes:
+/// walking away (up to its first position whose along-the-path label is the
+/// episode's largest), walking back (to its first later position labelled as
+/// the start or nearer the target) and the rest (from there to the target),
+/// and how far short of the path's end on that side it turned.
+#[derive(Default)]
+struct Legs {
+    /// Episodes added.
+    n: usize,
+    /// Moves along the path between the turning point and the path's end.
+    short: f64,
+    /// Moves along the path walked away (the turning point's label above the start's).
+    reach: f64,
+    /// Moves of a straight walk (Manhattan distance) from the turning point
+    /// back to the start.
+    straight: f64,
+    /// Steps walking away, back and on.
+    away: f64,
+    back: f64,
+    on: f64,
+}
+
+impl Legs {
+    /// Adds a wrong-way-first episode `ep` of a start whose side of the path
+    /// ends at along-the-path distance `end`.
+    fn add(&mut self, ep: &EvalEpisode, w: &World, label: &[u32], end: u32) {
+        let l: Vec<Option<u32>> = ep
+            .path
+            .iter()
+            .map(|&(x, y)| {
+                let p = glam::IVec2::new(x, y);
+                w.contains(p).then(|| label[w.index(p)])
+            })
+            .collect();
+        let Some(d0) = l[0] else { return };
+        let dm = l.iter().flatten().copied().max().unwrap_or(d0);
+        let turn = l.iter().position(|&d| d == Some(dm)).unwrap_or(0);
+        let back = (turn..l.len())
+            .find(|&t| l[t].is_some_and(|d| d <= d0))
+            .unwrap_or(l.len() - 1);
+        self.n += 1;
+        self.short += end.saturating_sub(dm) as f64;
+        self.reach += (dm - d0) as f64;
+        let (p, q) = (ep.path[turn], ep.path[0]);
+        self.straight += ((p.0 - q.0).abs() + (p.1 - q.1).abs()) as f64;
+        self.away += turn as f64;
+        self.back += (back - turn) as f64;
+        self.on += (ep.steps as usize - back) as f64;
+    }
+
+    /// One line of means.
+    fn print(&self, name: &str) {
+        let k = self.n as f64;
+        println!(
+            "{name:<21} wrong-way episodes {}: turned {:.1} moves short of the path's end, \
+             after {:.1} moves along it ({:.1} straight back to the start); steps away {:.1}, \
+             back to the start's place {:.1}, on to the target {:.1}",
+            self.n,
+            self.short / k,
+            self.reach / k,
+            self.straight / k,
+            self.away / k,
+            self.back / k,
+            self.on / k
+        );
+    }
 }
 
 /// A model of a blind path follower that turns back after `t` moves along the
@@ -246,12 +342,20 @@ fn run() -> Result<(), String> {
     let mut right: Vec<Vec<u32>> = vec![Vec::new(); n];
     let mut wrong: Vec<Vec<u32>> = vec![Vec::new(); n];
     let mut follow_steps = 0.0;
+    // per start: the along-the-path distance of the path's end on its side
+    let ends: Vec<u32> = set
+        .starts
+        .iter()
+        .map(|st| arm_end(&worlds[st.world], &dist[st.world], st.point()).unwrap_or(0))
+        .collect();
+    let mut follow_legs = Legs::default();
     for seed in 0..seeds {
         let f = eval.run_scripted(Scripted::Follow, seed).expect("follow");
         for (i, ep) in f.episodes.iter().enumerate() {
             assert!(ep.success, "follow solves every start");
             follow_steps += ep.steps as f64;
             if walked_away(ep, &worlds, &dist) {
+                follow_legs.add(ep, &worlds[ep.world], &dist[ep.world], ends[i]);
                 wrong[i].push(ep.steps);
             } else {
                 right[i].push(ep.steps);
@@ -301,6 +405,7 @@ fn run() -> Result<(), String> {
     );
     println!("right guesses needed on the open starts for 2x the oracle's steps: {need:.3}");
     turnaround(&set, &worlds, o);
+    follow_legs.print("follow");
     // the frontier explorers (same view and own track as follow) and the map
     // readers: their right guesses and what their wrong ones cost, on the
     // same open starts
@@ -311,6 +416,7 @@ fn run() -> Result<(), String> {
         Scripted::PlannerSweep,
     ] {
         let (mut steps, mut right, mut wrong_steps, mut right_n) = (0.0, 0.0, 0.0, 0usize);
+        let mut legs = Legs::default();
         for seed in 0..seeds {
             let f = eval.run_scripted(kind, seed).expect("a scripted searcher");
             for (i, ep) in f.episodes.iter().enumerate() {
@@ -318,6 +424,7 @@ fn run() -> Result<(), String> {
                 steps += ep.steps as f64;
                 if !wrong[i].is_empty() {
                     if walked_away(ep, &worlds, &dist) {
+                        legs.add(ep, &worlds[ep.world], &dist[ep.world], ends[i]);
                         wrong_steps += ep.steps as f64;
                     } else {
                         right += ep.steps as f64;
@@ -337,6 +444,7 @@ fn run() -> Result<(), String> {
             right / right_n as f64,
             wrong_steps / wrong_n as f64
         );
+        legs.print(kind.name());
     }
     // the oracle under the protocol's exploration (told each random move):
     // what the exploration alone costs a searcher that knows the target
@@ -453,6 +561,7 @@ fn run() -> Result<(), String> {
     println!("seed | episode | success | steps (successful) | open starts: right way first / wrong way first / failed | right-way share (failures as wrong) | the same, no path end in view | steps right way | steps wrong way first");
     let mut shares = Vec::new();
     let mut scores = Vec::new();
+    let mut agent_legs = Legs::default();
     for (seed, (episode, path)) in &last {
         let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let ckpt =
@@ -483,6 +592,7 @@ fn run() -> Result<(), String> {
             } else if right_way {
                 r.push(ep.steps);
             } else {
+                agent_legs.add(ep, &worlds[ep.world], &dist[ep.world], ends[i]);
                 w.push(ep.steps);
             }
         }
@@ -519,6 +629,7 @@ fn run() -> Result<(), String> {
             shares.iter().map(|s| s.0).sum::<f64>() / k,
             shares.iter().map(|s| s.1).sum::<f64>() / k
         );
+        agent_legs.print("the checkpoints");
     }
     Ok(())
 }
