@@ -18,7 +18,9 @@
 //! below, one more line splits the wrong-way-first episodes into legs: the
 //! walk away (to the farthest place along the path it reached), the walk back
 //! to the start's place on the path, and the rest, with how far short of the
-//! path's end on that side it turned. It also scores `frontier`,
+//! path's end on that side it turned; for `frontier` and the checkpoints,
+//! another gives the share of each leg's moves that `frontier` would make,
+//! told the same views and moves (the imitation's teacher). It also scores `frontier`,
 //! `frontier-sweep`, `planner` (the map reader) and `planner-sweep` under the
 //! protocol's exploration: a uniformly random move instead of their own with
 //! probability 0.1, of which they are told, so that their tracks stay true;
@@ -209,6 +211,99 @@ impl Legs {
             self.away / k,
             self.back / k,
             self.on / k
+        );
+    }
+}
+
+/// How often an agent's moves are ones `frontier` would make, told the same
+/// views and moves (as the imitation's teacher is): a move agrees when any of
+/// [`TIE_DRAWS`] teachers with their own tie streams makes it, since equally
+/// good moves are drawn at random. Counted by leg of the wrong-way-first
+/// episodes (as [`Legs`] splits them) and, on the way back, by whether the
+/// view shows any path; and over the right-way episodes.
+#[derive(Default)]
+struct Agreement {
+    /// (agreeing moves, moves) per part: away, back with the path in view,
+    /// back with an empty view, on, right-way episodes.
+    parts: [(usize, usize); 5],
+}
+
+/// Teachers per replayed episode, each with its own tie stream.
+const TIE_DRAWS: u64 = 4;
+
+impl Agreement {
+    /// Replays `ep` (on `world`, under the task rules `env`) through the
+    /// teachers; `wrong` says whether it went the wrong way first.
+    fn add(
+        &mut self,
+        ep: &EvalEpisode,
+        world: &World,
+        env: worldgen::task::EnvConfig,
+        label: &[u32],
+        wrong: bool,
+    ) -> Result<(), String> {
+        use agent::Policy;
+        let mut e = worldgen::task::Env::new(world, env).map_err(|e| e.to_string())?;
+        let start = glam::IVec2::new(ep.start.0, ep.start.1);
+        let mut obs = e.reset(start).map_err(|e| e.to_string())?.to_vec();
+        let mut teachers: Vec<FrontierPolicy> = (0..TIE_DRAWS)
+            .map(|k| FrontierPolicy::new(env.view, agent::rng::stream(k, 1 << 41)))
+            .collect();
+        let at = |p: (i32, i32)| {
+            let q = glam::IVec2::new(p.0, p.1);
+            world.contains(q).then(|| label[world.index(q)])
+        };
+        let d0 = at(ep.path[0]);
+        let dm = ep.path.iter().filter_map(|&p| at(p)).max();
+        let turn = ep.path.iter().position(|&p| at(p) == dm).unwrap_or(0);
+        let back = (turn..ep.path.len())
+            .find(|&t| matches!((at(ep.path[t]), d0), (Some(d), Some(d0)) if d <= d0))
+            .unwrap_or(ep.path.len() - 1);
+        for (t, &taken) in ep.actions.iter().enumerate() {
+            let mut labels = Vec::with_capacity(teachers.len());
+            for teacher in &mut teachers {
+                let a = if t == 0 {
+                    teacher.begin_episode(&obs)
+                } else {
+                    teacher.step(0.0, &obs)
+                }
+                .map_err(|e| e.to_string())?;
+                teacher.took(a, taken);
+                labels.push(a);
+            }
+            let part = if !wrong {
+                4
+            } else if t < turn {
+                0
+            } else if t < back {
+                if obs.iter().any(|&v| v > 0.0) {
+                    1
+                } else {
+                    2
+                }
+            } else {
+                3
+            };
+            self.parts[part].0 += labels.contains(&taken) as usize;
+            self.parts[part].1 += 1;
+            e.step(taken);
+            obs = e.observation().to_vec();
+        }
+        Ok(())
+    }
+
+    /// One line of shares.
+    fn print(&self, name: &str) {
+        let f = |(a, n): (usize, usize)| format!("{:.3} of {n}", a as f64 / n as f64);
+        let p = &self.parts;
+        println!(
+            "{name:<21} moves `frontier` would make: wrong-way episodes away {}, back with the path in view {}, \
+             back with an empty view {}, on {}; right-way episodes {}",
+            f(p[0]),
+            f(p[1]),
+            f(p[2]),
+            f(p[3]),
+            f(p[4])
         );
     }
 }
@@ -417,13 +512,21 @@ fn run() -> Result<(), String> {
     ] {
         let (mut steps, mut right, mut wrong_steps, mut right_n) = (0.0, 0.0, 0.0, 0usize);
         let mut legs = Legs::default();
+        // `frontier`'s own episodes replayed through the teachers: the
+        // agreement a perfect imitator would get
+        let mut own = (kind == Scripted::Frontier).then(Agreement::default);
         for seed in 0..seeds {
             let f = eval.run_scripted(kind, seed).expect("a scripted searcher");
             for (i, ep) in f.episodes.iter().enumerate() {
                 assert!(ep.success, "{} solves every start", kind.name());
                 steps += ep.steps as f64;
                 if !wrong[i].is_empty() {
-                    if walked_away(ep, &worlds, &dist) {
+                    let away = walked_away(ep, &worlds, &dist);
+                    if let Some(a) = own.as_mut() {
+                        let env = Config::default().env;
+                        a.add(ep, &worlds[ep.world], env, &dist[ep.world], away)?;
+                    }
+                    if away {
                         legs.add(ep, &worlds[ep.world], &dist[ep.world], ends[i]);
                         wrong_steps += ep.steps as f64;
                     } else {
@@ -445,6 +548,9 @@ fn run() -> Result<(), String> {
             wrong_steps / wrong_n as f64
         );
         legs.print(kind.name());
+        if let Some(a) = own {
+            a.print(kind.name());
+        }
     }
     // the oracle under the protocol's exploration (told each random move):
     // what the exploration alone costs a searcher that knows the target
@@ -562,6 +668,7 @@ fn run() -> Result<(), String> {
     let mut shares = Vec::new();
     let mut scores = Vec::new();
     let mut agent_legs = Legs::default();
+    let mut agreement = Agreement::default();
     for (seed, (episode, path)) in &last {
         let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let ckpt =
@@ -586,6 +693,10 @@ fn run() -> Result<(), String> {
             if !end_in_view[i] {
                 n_blind += 1;
                 r_blind += right_way as usize;
+            }
+            if ep.success {
+                let w = &worlds[ep.world];
+                agreement.add(ep, w, ckpt.config.env, &dist[ep.world], !right_way)?;
             }
             if !ep.success {
                 failed += 1;
@@ -630,6 +741,7 @@ fn run() -> Result<(), String> {
             shares.iter().map(|s| s.1).sum::<f64>() / k
         );
         agent_legs.print("the checkpoints");
+        agreement.print("the checkpoints");
     }
     Ok(())
 }
