@@ -147,6 +147,27 @@ fn arm_end(world: &World, label: &[u32], start: glam::IVec2) -> Option<u32> {
     }
 }
 
+/// The along-the-path label of each position of `ep` (`None` off the map),
+/// and the episode's split into legs: its turning point (the first position
+/// with the episode's largest label) and the first later position labelled as
+/// the start or nearer the target (the last position if none is).
+fn legs_of(ep: &EvalEpisode, w: &World, label: &[u32]) -> (Vec<Option<u32>>, usize, usize) {
+    let l: Vec<Option<u32>> = ep
+        .path
+        .iter()
+        .map(|&(x, y)| {
+            let p = glam::IVec2::new(x, y);
+            w.contains(p).then(|| label[w.index(p)])
+        })
+        .collect();
+    let dm = l.iter().flatten().copied().max();
+    let turn = l.iter().position(|&d| d == dm).unwrap_or(0);
+    let back = (turn..l.len())
+        .find(|&t| matches!((l[t], l[0]), (Some(d), Some(d0)) if d <= d0))
+        .unwrap_or(l.len() - 1);
+    (l, turn, back)
+}
+
 /// Where a wrong-way-first episode spends its steps, summed over episodes:
 /// walking away (up to its first position whose along-the-path label is the
 /// episode's largest), walking back (to its first later position labelled as
@@ -173,20 +194,10 @@ impl Legs {
     /// Adds a wrong-way-first episode `ep` of a start whose side of the path
     /// ends at along-the-path distance `end`.
     fn add(&mut self, ep: &EvalEpisode, w: &World, label: &[u32], end: u32) {
-        let l: Vec<Option<u32>> = ep
-            .path
-            .iter()
-            .map(|&(x, y)| {
-                let p = glam::IVec2::new(x, y);
-                w.contains(p).then(|| label[w.index(p)])
-            })
-            .collect();
-        let Some(d0) = l[0] else { return };
-        let dm = l.iter().flatten().copied().max().unwrap_or(d0);
-        let turn = l.iter().position(|&d| d == Some(dm)).unwrap_or(0);
-        let back = (turn..l.len())
-            .find(|&t| l[t].is_some_and(|d| d <= d0))
-            .unwrap_or(l.len() - 1);
+        let (l, turn, back) = legs_of(ep, w, label);
+        let (Some(d0), Some(dm)) = (l[0], l[turn]) else {
+            return;
+        };
         self.n += 1;
         self.short += end.saturating_sub(dm) as f64;
         self.reach += (dm - d0) as f64;
@@ -249,16 +260,7 @@ impl Agreement {
         let mut teachers: Vec<FrontierPolicy> = (0..TIE_DRAWS)
             .map(|k| FrontierPolicy::new(env.view, agent::rng::stream(k, 1 << 41)))
             .collect();
-        let at = |p: (i32, i32)| {
-            let q = glam::IVec2::new(p.0, p.1);
-            world.contains(q).then(|| label[world.index(q)])
-        };
-        let d0 = at(ep.path[0]);
-        let dm = ep.path.iter().filter_map(|&p| at(p)).max();
-        let turn = ep.path.iter().position(|&p| at(p) == dm).unwrap_or(0);
-        let back = (turn..ep.path.len())
-            .find(|&t| matches!((at(ep.path[t]), d0), (Some(d), Some(d0)) if d <= d0))
-            .unwrap_or(ep.path.len() - 1);
+        let (_, turn, back) = legs_of(ep, world, label);
         for (t, &taken) in ep.actions.iter().enumerate() {
             let mut labels = Vec::with_capacity(teachers.len());
             for teacher in &mut teachers {
@@ -515,6 +517,7 @@ fn run() -> Result<(), String> {
         // `frontier`'s own episodes replayed through the teachers: the
         // agreement a perfect imitator would get
         let mut own = (kind == Scripted::Frontier).then(Agreement::default);
+        let env = Config::default().env;
         for seed in 0..seeds {
             let f = eval.run_scripted(kind, seed).expect("a scripted searcher");
             for (i, ep) in f.episodes.iter().enumerate() {
@@ -523,7 +526,6 @@ fn run() -> Result<(), String> {
                 if !wrong[i].is_empty() {
                     let away = walked_away(ep, &worlds, &dist);
                     if let Some(a) = own.as_mut() {
-                        let env = Config::default().env;
                         a.add(ep, &worlds[ep.world], env, &dist[ep.world], away)?;
                     }
                     if away {
@@ -694,16 +696,16 @@ fn run() -> Result<(), String> {
                 n_blind += 1;
                 r_blind += right_way as usize;
             }
-            if ep.success {
-                let w = &worlds[ep.world];
-                agreement.add(ep, w, ckpt.config.env, &dist[ep.world], !right_way)?;
-            }
             if !ep.success {
                 failed += 1;
-            } else if right_way {
+                continue;
+            }
+            let (world, label) = (&worlds[ep.world], &dist[ep.world]);
+            agreement.add(ep, world, ckpt.config.env, label, !right_way)?;
+            if right_way {
                 r.push(ep.steps);
             } else {
-                agent_legs.add(ep, &worlds[ep.world], &dist[ep.world], ends[i]);
+                agent_legs.add(ep, world, label, ends[i]);
                 w.push(ep.steps);
             }
         }
