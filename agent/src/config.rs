@@ -57,6 +57,20 @@ pub struct Config {
     /// codes). Default off, and left out of the JSON written when off.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub odometry: bool,
+    /// A frontier aim (our addition, not in the report): three inputs after
+    /// the odometry, where the nearest *frontier* cell lies, a path cell seen
+    /// in this episode with a neighbour not yet seen: its displacement from
+    /// the agent, `x / 32` and `y / 32` (x right, y down, in cells), and a
+    /// third input that is 1 when there is none (then the first two are 0).
+    /// Of equally near cells it takes the first in row order. The agent keeps
+    /// it from its own views and moves (dead reckoning), never from the world;
+    /// it is the bookkeeping the scripted searcher `frontier` walks by, so
+    /// once the view has shown an end of the path it points across to where
+    /// the path seen at the other end goes on. For the actor-critic learner
+    /// only ([`Config::actor_critic`]). Default off, and left out of the JSON
+    /// written when off.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub frontier_aim: bool,
     /// A seen map (our addition for aliasing, not in the report): an
     /// egocentric map of what the agent has seen in this episode, `size x size`
     /// cells per channel around it, after the history features and the visit
@@ -114,6 +128,7 @@ impl Default for Config {
             history_storage: HistoryStorage::True,
             visit_trace: false,
             odometry: false,
+            frontier_aim: false,
             seen_map: None,
             actor_critic: None,
             world_order: WorldOrder::Uniform,
@@ -983,6 +998,10 @@ pub const MAX_HISTORY: usize = 1024;
 pub const ODOMETRY_LEN: usize = 2;
 /// Cells per unit of the [`Config::odometry`] inputs.
 pub const ODOMETRY_SCALE: f32 = 32.0;
+/// Inputs of [`Config::frontier_aim`]: the displacement to the nearest
+/// frontier cell, x and y (in units of [`ODOMETRY_SCALE`] cells), and 1 when
+/// there is none.
+pub const FRONTIER_AIM_LEN: usize = 3;
 /// The most training episodes of one run.
 pub const MAX_EPISODES: u32 = 10_000_000;
 /// The widest view (cells per side).
@@ -1014,8 +1033,9 @@ impl Config {
 
     /// Length of the agent's memory part of the network input that replay
     /// stores as f32: the history features, then (with
-    /// [`Config::visit_trace`]) `view * view` trace cells. The seen map follows
-    /// them ([`Config::seen_map_len`]).
+    /// [`Config::visit_trace`]) `view * view` trace cells, then the odometry
+    /// and the frontier aim (if on). The seen map follows them
+    /// ([`Config::seen_map_len`]).
     pub fn memory_len(&self) -> usize {
         self.history.features()
             + if self.visit_trace {
@@ -1024,6 +1044,11 @@ impl Config {
                 0
             }
             + if self.odometry { ODOMETRY_LEN } else { 0 }
+            + if self.frontier_aim {
+                FRONTIER_AIM_LEN
+            } else {
+                0
+            }
     }
 
     /// Length of the seen-map part of the network input (0 without
@@ -1033,7 +1058,8 @@ impl Config {
     }
 
     /// Number of network inputs: view pixels, then history features, then the
-    /// visit trace (if on), then the odometry (if on), then the seen map (if on).
+    /// visit trace (if on), then the odometry (if on), then the frontier aim
+    /// (if on), then the seen map (if on).
     pub fn input_len(&self) -> usize {
         self.observation_len() + self.memory_len() + self.seen_map_len()
     }
@@ -1100,6 +1126,9 @@ impl Config {
         }
         if self.odometry && self.actor_critic.is_none() {
             return err("odometry needs the actor-critic learner (set actor_critic): the DQN's replay stores histories as a few codes");
+        }
+        if self.frontier_aim && self.actor_critic.is_none() {
+            return err("frontier_aim needs the actor-critic learner (set actor_critic): the DQN's replay stores histories as a few codes");
         }
         if self.network.recurrent.is_some() && !self.network.conv.is_empty() {
             return err("network.conv and network.recurrent cannot be combined: the GRU takes the view directly");

@@ -3,8 +3,10 @@
 //! trace ([`crate::Config::visit_trace`]) and the seen map
 //! ([`crate::Config::seen_map`], which also remembers the views it is shown).
 
-use crate::config::{Config, History, ODOMETRY_LEN, ODOMETRY_SCALE};
+use crate::config::{Config, History, FRONTIER_AIM_LEN, ODOMETRY_LEN, ODOMETRY_SCALE};
 use crate::seen::SeenMap;
+use crate::seen_path::SeenPath;
+use glam::IVec2;
 use worldgen::task::Action;
 
 /// Side of the square grid of visit stamps; positions are taken modulo this, so
@@ -90,9 +92,9 @@ impl Trace {
 /// [`ActionHistory::reset`], i.e. before an episode's first action; the trace
 /// then marks the start cell only.
 ///
-/// A seen map also needs the views: call [`ActionHistory::see`] with the
-/// observation after [`ActionHistory::reset`] and after every
-/// [`ActionHistory::push`] (without a seen map it does nothing).
+/// A seen map and a frontier aim also need the views: call
+/// [`ActionHistory::see`] with the observation after [`ActionHistory::reset`]
+/// and after every [`ActionHistory::push`] (without either it does nothing).
 #[derive(Clone, Debug)]
 pub struct ActionHistory {
     kind: History,
@@ -102,7 +104,36 @@ pub struct ActionHistory {
     trace: Option<Trace>,
     /// With [`Config::odometry`]: the displacement from the start, in cells.
     odometry: Option<(i32, i32)>,
+    /// With [`Config::frontier_aim`]: the path seen and its frontier.
+    aim: Option<Aim>,
     seen: Option<SeenMap>,
+}
+
+/// The running state of [`Config::frontier_aim`].
+#[derive(Clone, Debug)]
+struct Aim {
+    /// The view's side, in cells.
+    view: usize,
+    /// Position relative to the start, in cells.
+    pos: IVec2,
+    track: SeenPath,
+    /// Where its inputs start in the features.
+    at: usize,
+}
+
+impl Aim {
+    fn write(&self, features: &mut [f32]) {
+        let out = &mut features[self.at..self.at + FRONTIER_AIM_LEN];
+        match self.track.nearest(self.pos) {
+            Some(c) => {
+                let d = c - self.pos;
+                out[0] = d.x as f32 / ODOMETRY_SCALE;
+                out[1] = d.y as f32 / ODOMETRY_SCALE;
+                out[2] = 0.0;
+            }
+            None => out.copy_from_slice(&[0.0, 0.0, 1.0]),
+        }
+    }
 }
 
 impl ActionHistory {
@@ -115,6 +146,7 @@ impl ActionHistory {
             taken: 0,
             trace: None,
             odometry: None,
+            aim: None,
             seen: None,
         }
     }
@@ -132,10 +164,19 @@ impl ActionHistory {
         if config.odometry {
             h.odometry = Some((0, 0));
         }
+        if config.frontier_aim {
+            let at = config.memory_len() - FRONTIER_AIM_LEN;
+            h.aim = Some(Aim {
+                view: config.env.view as usize,
+                pos: IVec2::ZERO,
+                track: SeenPath::default(),
+                at,
+            });
+        }
         if let Some(m) = &config.seen_map {
             h.seen = Some(SeenMap::new(m, config.env.view));
         }
-        if h.trace.is_some() || h.odometry.is_some() || h.seen.is_some() {
+        if h.trace.is_some() || h.odometry.is_some() || h.aim.is_some() || h.seen.is_some() {
             h.features
                 .resize(config.memory_len() + config.seen_map_len(), 0.0);
             h.reset();
@@ -165,6 +206,12 @@ impl ActionHistory {
             write_odometry(*o, &mut self.features[k..k + ODOMETRY_LEN]);
             k += ODOMETRY_LEN;
         }
+        if let Some(a) = &mut self.aim {
+            a.pos = IVec2::ZERO;
+            a.track.clear();
+            a.write(&mut self.features);
+            k += FRONTIER_AIM_LEN;
+        }
         if let Some(s) = &mut self.seen {
             s.reset();
             s.write(&mut self.features[k..]);
@@ -172,11 +219,15 @@ impl ActionHistory {
     }
 
     /// Records the observation `obs` (`view * view` values) of the current
-    /// position in the seen map, if there is one: call it after
-    /// [`ActionHistory::reset`] with the episode's first observation and after
-    /// each [`ActionHistory::push`] with the observation the action led to.
-    /// Without a seen map it does nothing.
+    /// position in the frontier aim and the seen map, if there are: call it
+    /// after [`ActionHistory::reset`] with the episode's first observation and
+    /// after each [`ActionHistory::push`] with the observation the action led
+    /// to. Without either it does nothing.
     pub fn see(&mut self, obs: &[f32]) {
+        if let Some(a) = &mut self.aim {
+            a.track.look(obs, a.view, a.pos);
+            a.write(&mut self.features);
+        }
         if let Some(s) = &mut self.seen {
             s.see(obs);
             let k = self.features.len() - s.len();
@@ -235,6 +286,11 @@ impl ActionHistory {
             write_odometry(*o, &mut self.features[k..k + ODOMETRY_LEN]);
             k += ODOMETRY_LEN;
         }
+        if let Some(a) = &mut self.aim {
+            a.pos += action.delta();
+            a.write(&mut self.features);
+            k += FRONTIER_AIM_LEN;
+        }
         if let Some(s) = &mut self.seen {
             s.step(action);
             s.write(&mut self.features[k..]);
@@ -242,7 +298,8 @@ impl ActionHistory {
     }
 
     /// The current features (`Config::memory_len() + Config::seen_map_len()`
-    /// values: history, then trace, then odometry, then seen map).
+    /// values: history, then trace, then odometry, then frontier aim, then
+    /// seen map).
     pub fn features(&self) -> &[f32] {
         &self.features
     }
@@ -498,6 +555,77 @@ mod tests {
         h.reset();
         assert_eq!(odo(&h), [0.0, 0.0]);
         assert_eq!(h.features().len(), config.memory_len());
+    }
+
+    #[test]
+    fn the_frontier_aim_points_across_to_the_other_end_once_an_end_is_in_view() {
+        let config = Config {
+            history: History::Last(1),
+            odometry: true,
+            frontier_aim: true,
+            actor_critic: Some(Default::default()),
+            ..Config::default()
+        };
+        assert_eq!(config.memory_len(), 4 + ODOMETRY_LEN + FRONTIER_AIM_LEN);
+        // a straight path along row 0 from x = -10 to its end at x = 5; the
+        // 7 x 7 view at `pos`, relative to the start
+        let view = |pos: IVec2| -> Vec<f32> {
+            let mut o = vec![0.0; 49];
+            for (i, v) in o.iter_mut().enumerate() {
+                let c = pos + IVec2::new(i as i32 % 7 - 3, i as i32 / 7 - 3);
+                if c.y == 0 && (-10..=5).contains(&c.x) {
+                    *v = 0.5;
+                }
+            }
+            o
+        };
+        let mut h = ActionHistory::for_config(&config);
+        let aim = |h: &ActionHistory| h.features()[6..9].to_vec();
+        assert_eq!(aim(&h), [0.0, 0.0, 1.0], "nothing seen yet: no frontier");
+        h.see(&view(IVec2::ZERO));
+        // the path leaves the view at both sides, 3 away: the first in row
+        // order, the left one
+        assert_eq!(aim(&h), [-3.0 / ODOMETRY_SCALE, 0.0, 0.0]);
+        let mut pos = IVec2::ZERO;
+        for _ in 0..3 {
+            h.push(Right);
+            pos.x += 1;
+            h.see(&view(pos));
+        }
+        // at x = 3 the view shows the end at 5 and the background past it:
+        // the only frontier left is where the path went on at the left, 6 back
+        assert_eq!(aim(&h), [-6.0 / ODOMETRY_SCALE, 0.0, 0.0]);
+        h.push(Down);
+        assert_eq!(aim(&h), [-6.0 / ODOMETRY_SCALE, -1.0 / ODOMETRY_SCALE, 0.0]);
+        // the odometry before it is untouched
+        assert_eq!(
+            h.features()[4..6],
+            [3.0 / ODOMETRY_SCALE, 1.0 / ODOMETRY_SCALE]
+        );
+        h.reset();
+        assert_eq!(aim(&h), [0.0, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn the_frontier_aim_needs_the_actor_critic_learner_and_is_left_out_when_off() {
+        let dqn = Config {
+            frontier_aim: true,
+            ..Config::default()
+        };
+        let e = dqn.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("frontier_aim needs the actor-critic learner"),
+            "{e}"
+        );
+        let a2c = Config {
+            frontier_aim: true,
+            ..crate::preset("a2c-gru").unwrap()
+        };
+        a2c.validate().unwrap();
+        let on = a2c.to_json();
+        assert!(on.contains("\"frontier_aim\": true"), "{on}");
+        assert!(Config::from_json(&on).unwrap().frontier_aim);
+        assert!(!Config::default().to_json().contains("frontier_aim"));
     }
 
     #[test]

@@ -137,6 +137,7 @@ pub mod rng;
 mod runner;
 pub mod scripted;
 mod seen;
+mod seen_path;
 
 pub use a2c::{ActorCritic, UpdateStats};
 pub use checkpoint::Checkpoint;

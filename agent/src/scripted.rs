@@ -40,6 +40,7 @@
 
 use crate::planner::{nearest_target, toward, view_cells, PathMap, PlannerPolicy};
 use crate::policy::Policy;
+use crate::seen_path::SeenPath;
 use crate::Error;
 use glam::IVec2;
 use rand::Rng;
@@ -591,10 +592,8 @@ pub struct FrontierPolicy {
     view: usize,
     /// Own position relative to the start.
     pos: IVec2,
-    /// Cells seen so far, relative to the start: true for path (or target).
-    seen: HashMap<IVec2, bool>,
-    /// Seen path cells with a neighbour not yet seen, in row order.
-    frontier: std::collections::BTreeSet<(i32, i32)>,
+    /// The path seen so far, relative to the start, and its frontier.
+    track: SeenPath,
     /// The frontier cell it is walking to (`frontier`), or the unseen cell
     /// next to a frontier cell its view is to take in (`frontier-sweep`).
     goal: Option<IVec2>,
@@ -610,8 +609,7 @@ impl FrontierPolicy {
             rng,
             view: view as usize,
             pos: IVec2::ZERO,
-            seen: HashMap::new(),
-            frontier: Default::default(),
+            track: SeenPath::default(),
             goal: None,
             sweep: false,
         }
@@ -627,31 +625,12 @@ impl FrontierPolicy {
     }
 
     fn is_path(&self, c: IVec2) -> bool {
-        self.seen.get(&c).copied().unwrap_or(false)
+        self.track.is_path(c)
     }
 
     /// Records the view; returns the nearest target cell in it.
     fn look(&mut self, obs: &[f32]) -> Option<IVec2> {
-        let mut fresh = Vec::new();
-        for (cell, v) in view_cells(obs, self.view, self.pos) {
-            if self.seen.insert(cell, v > 0.25).is_none() {
-                fresh.push(cell);
-            }
-        }
-        // only the new cells and their neighbours can change frontier status
-        for c in fresh {
-            for q in std::iter::once(c).chain(worldgen::geom::DIRS.iter().map(|&d| c + d)) {
-                let open = self.is_path(q)
-                    && worldgen::geom::DIRS
-                        .iter()
-                        .any(|&d| !self.seen.contains_key(&(q + d)));
-                if open {
-                    self.frontier.insert((q.y, q.x));
-                } else {
-                    self.frontier.remove(&(q.y, q.x));
-                }
-            }
-        }
+        self.track.look(obs, self.view, self.pos);
         nearest_target(obs, self.view, self.pos)
     }
 
@@ -666,12 +645,13 @@ impl FrontierPolicy {
     fn frontier_goal(&mut self) -> Option<IVec2> {
         let keep = self
             .goal
-            .filter(|g| *g != self.pos && self.frontier.contains(&(g.y, g.x)));
+            .filter(|g| *g != self.pos && self.track.is_frontier(*g));
         keep.or_else(|| {
             let d = |&(y, x): &(i32, i32)| worldgen::geom::manhattan(IVec2::new(x, y), self.pos);
-            let best = self.frontier.iter().map(d).min()?;
+            let best = self.track.frontier().iter().map(d).min()?;
             let near: Vec<(i32, i32)> = self
-                .frontier
+                .track
+                .frontier()
                 .iter()
                 .copied()
                 .filter(|c| d(c) == best)
@@ -690,11 +670,12 @@ impl FrontierPolicy {
     /// The unseen neighbour of a frontier cell to take into view, kept while
     /// it is unseen (see [`FrontierPolicy::sweeping`]).
     fn sweep_goal(&mut self) -> Option<IVec2> {
-        if let Some(u) = self.goal.filter(|u| !self.seen.contains_key(u)) {
+        if let Some(u) = self.goal.filter(|u| !self.track.is_seen(*u)) {
             return Some(u);
         }
         let cells: Vec<IVec2> = self
-            .frontier
+            .track
+            .frontier()
             .iter()
             .map(|&(y, x)| IVec2::new(x, y))
             .collect();
@@ -723,7 +704,7 @@ impl FrontierPolicy {
             for &d in &worldgen::geom::DIRS {
                 let u = c + d;
                 let straight = back.len() == 1 && u == c + (c - back[0]);
-                if self.seen.contains_key(&u) {
+                if self.track.is_seen(u) {
                     continue;
                 }
                 match unseen.iter_mut().find(|(v, _)| *v == u) {
@@ -774,8 +755,7 @@ impl FrontierPolicy {
 impl Policy for FrontierPolicy {
     fn begin_episode(&mut self, obs: &[f32]) -> Result<Action, Error> {
         self.pos = IVec2::ZERO;
-        self.seen.clear();
-        self.frontier.clear();
+        self.track.clear();
         self.goal = None;
         Ok(self.choose(obs))
     }
