@@ -302,7 +302,7 @@ fn run() -> Result<(), String> {
             "set {name} is not generated: the prior needs its generator"
         ));
     };
-    let train = training_starts(spec, 0..n_train)?;
+    let train: Vec<LineStart> = training_starts(spec, 0..n_train)?.concat();
     let bayes = Bayes::solve(&train);
     let (c, b, o, open) = score(&train, &bayes);
     // the walk of the programme's policy costs what the programme says
@@ -325,10 +325,11 @@ fn run() -> Result<(), String> {
         100.0 * (1.0 - b / c)
     );
     // the same policy on as many fresh worlds of the generator: what it buys
-    // out of sample, with a 95% interval over worlds (10 starts to a world)
-    let fresh = training_starts(spec, n_train..2 * n_train)?;
+    // out of sample, with a 95% interval over worlds
+    let fresh_worlds = training_starts(spec, n_train..2 * n_train)?;
+    let fresh = fresh_worlds.concat();
     let (c, b, o, open) = score(&fresh, &bayes);
-    let (lo, hi) = saving_interval(&fresh, &bayes);
+    let (lo, hi) = saving_interval(&fresh_worlds, &bayes);
     println!(
         "fresh worlds (seeds {n_train}..{}, out of sample): {} starts, {open} open; steps commit {c:.2} ({:.3}x oracle), bayes {b:.2} ({:.3}x), oracle {o:.2}; bayes saves {:.2}% [{lo:.2}, {hi:.2}]",
         2 * n_train,
@@ -345,13 +346,13 @@ fn run() -> Result<(), String> {
             .filter(|s| s.world == wi)
             .map(|s| s.point())
             .collect();
-        held.extend(
-            line_starts(world, &points).map_err(|e| format!("set {name}, world {wi}: {e}"))?,
-        );
+        held.push(line_starts(world, &points).map_err(|e| format!("set {name}, world {wi}: {e}"))?);
     }
+    let (lo, hi) = saving_interval(&held, &bayes);
+    let held = held.concat();
     let (c, b, o, open) = score(&held, &bayes);
     println!(
-        "held-out set {name}: {} starts, {open} open; steps commit {c:.2} ({:.3}x oracle), bayes {b:.2} ({:.3}x), oracle {o:.2}; bayes saves {:.2}%",
+        "held-out set {name}: {} starts, {open} open; steps commit {c:.2} ({:.3}x oracle), bayes {b:.2} ({:.3}x), oracle {o:.2}; bayes saves {:.2}% [{lo:.2}, {hi:.2}]",
         held.len(),
         c / o,
         b / o,
@@ -360,12 +361,12 @@ fn run() -> Result<(), String> {
     Ok(())
 }
 
-/// A 95% interval of `bayes`'s saving over `commit`, in percent, on
-/// `starts` that come in consecutive groups of 10 a world: a normal
-/// approximation over the groups (the ratio's delta method).
-fn saving_interval(starts: &[LineStart], bayes: &Bayes) -> (f64, f64) {
-    let groups: Vec<(f64, f64)> = starts
-        .chunks(10)
+/// A 95% interval of `bayes`'s saving over `commit`, in percent, over the
+/// worlds of `by_world` (each world's starts): a normal approximation over
+/// the worlds (the ratio's delta method).
+fn saving_interval(by_world: &[Vec<LineStart>], bayes: &Bayes) -> (f64, f64) {
+    let groups: Vec<(f64, f64)> = by_world
+        .iter()
         .map(|g| {
             let c: f64 = g.iter().map(commit).sum();
             let b: f64 = g
@@ -392,11 +393,11 @@ fn saving_interval(starts: &[LineStart], bayes: &Bayes) -> (f64, f64) {
 
 /// The line starts of seeds `seeds` of the set's generator (below the
 /// held-out range), up to 10 corner-route starts each, drawn as the held-out
-/// sets are.
+/// sets are; one list a world.
 fn training_starts(
     spec: &WorldSpec,
     seeds: std::ops::Range<u64>,
-) -> Result<Vec<LineStart>, String> {
+) -> Result<Vec<Vec<LineStart>>, String> {
     let params = WorldParams {
         size: spec.size(),
         corners: spec.corners(),
@@ -417,7 +418,7 @@ fn training_starts(
         )
         .map_err(|e| e.to_string())?;
         let points: Vec<glam::IVec2> = one.starts.iter().map(|s| s.point()).collect();
-        out.extend(line_starts(&w, &points).map_err(|e| format!("training seed {seed}: {e}"))?);
+        out.push(line_starts(&w, &points).map_err(|e| format!("training seed {seed}: {e}"))?);
     }
     Ok(out)
 }
