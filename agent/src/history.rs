@@ -1,7 +1,10 @@
 //! [`ActionHistory`]: the agent's memory of its own moves in an episode: the
 //! running state of a [`History`] function (II-B) and, optionally, the visit
-//! trace ([`crate::Config::visit_trace`]) and the seen map
-//! ([`crate::Config::seen_map`], which also remembers the views it is shown).
+//! trace ([`crate::Config::visit_trace`]), the odometry
+//! ([`crate::Config::odometry`]), the frontier aim
+//! ([`crate::Config::frontier_aim`]) and the seen map
+//! ([`crate::Config::seen_map`]); the last two also remember the views they
+//! are shown.
 
 use crate::config::{Config, History, FRONTIER_AIM_LEN, ODOMETRY_LEN, ODOMETRY_SCALE};
 use crate::seen::SeenMap;
