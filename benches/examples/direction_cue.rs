@@ -22,7 +22,7 @@ use glam::IVec2;
 use std::collections::BTreeMap;
 use std::path::Path;
 use worldgen::testset::{StartFilter, WorldSource};
-use worldgen::{Cell, TestSet, World, WorldParams, WorldSpec};
+use worldgen::{Cell, TestSet, World, WorldSpec};
 
 /// A border cell of the window, relative to the start.
 type Exit = (i32, i32);
@@ -102,13 +102,7 @@ fn main() {
     let WorldSource::Spec(spec) = &set.worlds[0].source else {
         panic!("a generated set");
     };
-    let params = WorldParams {
-        size: spec.size(),
-        corners: spec.corners(),
-        any_angle: spec.any_angle(),
-        target: spec.target(),
-        generator: spec.generator(),
-    };
+    let params = spec.params();
     // training: worlds of the same generator, seeds below the held-out range
     let train_worlds: Vec<(WorldSource, World)> = (0..n_train)
         .map(|seed| {

@@ -36,7 +36,7 @@
 use std::path::Path;
 use std::process::ExitCode;
 use worldgen::testset::{StartFilter, WorldSource};
-use worldgen::{Layout, TestSet, World, WorldParams, WorldSpec};
+use worldgen::{Layout, TestSet, World, WorldSpec};
 
 /// How far the view reaches along a straight path, in cells (a 7 x 7 view).
 const RADIUS: u32 = 3;
@@ -398,13 +398,7 @@ fn training_starts(
     spec: &WorldSpec,
     seeds: std::ops::Range<u64>,
 ) -> Result<Vec<Vec<LineStart>>, String> {
-    let params = WorldParams {
-        size: spec.size(),
-        corners: spec.corners(),
-        any_angle: spec.any_angle(),
-        target: spec.target(),
-        generator: spec.generator(),
-    };
+    let params = spec.params();
     let mut out = Vec::new();
     for seed in seeds {
         let s = WorldSpec::new(spec.kind(), seed, &params).map_err(|e| e.to_string())?;

@@ -525,6 +525,18 @@ impl WorldSpec {
         self.generator
     }
 
+    /// The parameters it was checked from: with
+    /// [`WorldSpec::new`] they make another seed of the same world family.
+    pub fn params(&self) -> WorldParams {
+        WorldParams {
+            size: self.size(),
+            corners: self.corners,
+            any_angle: self.any_angle,
+            target: self.target,
+            generator: self.generator,
+        }
+    }
+
     /// A short human name, for example `multi-corner/seed=7/70x70/corners=2..6`.
     pub fn label(&self) -> String {
         let mut s = format!(
@@ -544,5 +556,53 @@ impl WorldSpec {
             s += &format!("/target={}", self.target);
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn check(kind: Kind, params: WorldParams) {
+        let spec = WorldSpec::new(kind, 7, &params).unwrap();
+        assert_eq!(spec.params(), params, "{kind:?}");
+        let other = WorldSpec::new(kind, 8, &spec.params()).unwrap();
+        assert_eq!(other.label().replace("seed=8", "seed=7"), spec.label());
+    }
+
+    #[test]
+    fn a_spec_gives_back_the_params_it_was_checked_from() {
+        check(Kind::Static, WorldParams::default());
+        check(
+            Kind::Rotated,
+            WorldParams {
+                any_angle: true,
+                target: TargetShape::Line,
+                ..WorldParams::default()
+            },
+        );
+        check(
+            Kind::OneCorner,
+            WorldParams {
+                size: (40, 50),
+                ..WorldParams::default()
+            },
+        );
+        check(
+            Kind::MultiCorner,
+            WorldParams {
+                size: (60, 64),
+                corners: Some(CornerRange { min: 3, max: 4 }),
+                target: TargetShape::Line,
+                ..WorldParams::default()
+            },
+        );
+        check(
+            Kind::MultiCorner,
+            WorldParams {
+                generator: Generator::Code,
+                ..WorldParams::default()
+            },
+        );
     }
 }
