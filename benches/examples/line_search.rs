@@ -33,7 +33,8 @@
 //! same policy, so the two figures bracket what the prior can buy. Its
 //! saving over `commit` is the most a searcher without the map could gain by
 //! the order of its search on this line, the first guess of the way included.
-use std::path::Path;
+mod sets;
+
 use std::process::ExitCode;
 use worldgen::testset::{StartFilter, WorldSource};
 use worldgen::{Layout, TestSet, World, WorldSpec};
@@ -290,13 +291,7 @@ fn run() -> Result<(), String> {
             .parse()
             .map_err(|_| format!("training worlds {a:?}: give a whole number, such as 20000"))?,
     };
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../datasets/sets");
-    let set = TestSet::read(&dir.join(format!("{name}.json"))).map_err(|e| {
-        format!("set {name}: {e} (name a checked-in set of datasets/sets, such as multi-corner or one-corner)")
-    })?;
-    let worlds = set
-        .load_worlds(&dir)
-        .map_err(|e| format!("set {name}: {e}"))?;
+    let (set, worlds) = sets::read_set(&name)?;
     let WorldSource::Spec(spec) = &set.worlds[0].source else {
         return Err(format!(
             "set {name} is not generated: the prior needs its generator"

@@ -29,13 +29,14 @@
 //! each plan's first way along the path is towards the actual target (the
 //! learned agent's first way is right on about half of such starts). With
 //! `OUT.csv` it writes one line per start.
+mod sets;
+
 use agent::planner::{normalised, observation_posterior, plan, PathMap};
 use glam::IVec2;
 use std::fmt::Write as _;
-use std::path::Path;
 use std::process::ExitCode;
 use worldgen::geom::chebyshev;
-use worldgen::{Layout, TestSet, World};
+use worldgen::{Layout, World};
 
 /// Cells whose view shows path: within the view's radius of a chain cell (a
 /// chain cell under the target is not path, but a view that shows it shows
@@ -117,13 +118,7 @@ fn run() -> Result<(), String> {
         .nth(1)
         .unwrap_or_else(|| "multi-corner".into());
     let out = std::env::args().nth(2);
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../datasets/sets");
-    let set = TestSet::read(&dir.join(format!("{name}.json"))).map_err(|e| {
-        format!("set {name}: {e} (name a checked-in set of datasets/sets, such as multi-corner or one-corner)")
-    })?;
-    let worlds = set
-        .load_worlds(&dir)
-        .map_err(|e| format!("set {name}: {e}"))?;
+    let (set, worlds) = sets::read_set(&name)?;
     let per_world = (0..worlds.len())
         .map(|w| set.starts.iter().filter(|s| s.world == w).count())
         .max()
@@ -222,7 +217,7 @@ fn run() -> Result<(), String> {
 mod tests {
     use super::*;
     use worldgen::testset::{StartFilter, WorldSource};
-    use worldgen::{Kind, WorldParams, WorldSpec};
+    use worldgen::{Kind, TestSet, WorldParams, WorldSpec};
 
     #[test]
     fn the_model_of_the_start_pool_is_the_sets_own() {
