@@ -40,7 +40,7 @@
 
 use crate::planner::{nearest_target, toward, view_cells, PathMap, PlannerPolicy};
 use crate::policy::Policy;
-use crate::seen_path::SeenPath;
+use crate::seen_path::{SeenPath, PATH_ABOVE};
 use crate::Error;
 use glam::IVec2;
 use rand::Rng;
@@ -438,7 +438,7 @@ impl<'a> FollowPolicy<'a> {
 
     fn look(&mut self, obs: &[f32]) -> Option<IVec2> {
         for (cell, v) in view_cells(obs, self.view, self.pos) {
-            self.seen.insert(cell, v > 0.25);
+            self.seen.insert(cell, v > PATH_ABOVE);
         }
         nearest_target(obs, self.view, self.pos)
     }

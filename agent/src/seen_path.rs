@@ -10,7 +10,7 @@ use worldgen::geom::{manhattan, DIRS};
 
 /// An observation value above this is path (or target); the path's gray level
 /// reads as 0.5 and the target as 1.
-const PATH_ABOVE: f32 = 0.25;
+pub(crate) const PATH_ABOVE: f32 = 0.25;
 
 /// The cells seen in an episode, at positions relative to the start, and the
 /// *frontier*: the seen path cells with a neighbour not yet seen.

@@ -257,18 +257,62 @@ fn commit(s: &LineStart) -> f64 {
     (first + other) / 2.0
 }
 
-/// Mean steps of `commit`, `bayes` and the oracle on `starts`, and how many
-/// of them are open (neither the target nor an end in the first view).
-fn score(starts: &[LineStart], bayes: &Bayes) -> (f64, f64, f64, usize) {
-    let n = starts.len() as f64;
-    let c: f64 = starts.iter().map(commit).sum();
-    let b: f64 = starts
-        .iter()
-        .map(|s| walk(s, |l, r, a| bayes.crosses(l, r, a)) as f64)
-        .sum();
-    let o: f64 = starts.iter().map(|s| s.distance as f64).sum();
-    let open = starts.iter().filter(|s| s.forced().is_none()).count();
-    (c / n, b / n, o / n, open)
+/// Summed steps of `commit`, `bayes` and the oracle over some starts (a
+/// world's, or a whole set's), walked once.
+#[derive(Clone, Copy, Debug, Default)]
+struct Tally {
+    starts: usize,
+    /// Starts with neither the target nor an end in the first view.
+    open: usize,
+    commit: f64,
+    bayes: f64,
+    /// `bayes`'s steps on the open starts alone (the programme's value).
+    bayes_open: f64,
+    oracle: f64,
+}
+
+impl Tally {
+    fn of(starts: &[LineStart], bayes: &Bayes) -> Tally {
+        let mut t = Tally::default();
+        for s in starts {
+            let b = walk(s, |l, r, a| bayes.crosses(l, r, a)) as f64;
+            t.starts += 1;
+            t.commit += commit(s);
+            t.bayes += b;
+            t.oracle += s.distance as f64;
+            if s.forced().is_none() {
+                t.open += 1;
+                t.bayes_open += b;
+            }
+        }
+        t
+    }
+
+    fn sum(tallies: &[Tally]) -> Tally {
+        tallies.iter().fold(Tally::default(), |a, t| Tally {
+            starts: a.starts + t.starts,
+            open: a.open + t.open,
+            commit: a.commit + t.commit,
+            bayes: a.bayes + t.bayes,
+            bayes_open: a.bayes_open + t.bayes_open,
+            oracle: a.oracle + t.oracle,
+        })
+    }
+
+    /// The line's figures: starts, open ones, mean steps and their ratios to
+    /// the oracle's, and `bayes`'s saving over `commit`.
+    fn describe(&self) -> String {
+        let n = self.starts as f64;
+        let (c, b, o) = (self.commit / n, self.bayes / n, self.oracle / n);
+        format!(
+            "{} starts, {} open; steps commit {c:.2} ({:.3}x oracle), bayes {b:.2} ({:.3}x), oracle {o:.2}; bayes saves {:.2}%",
+            self.starts,
+            self.open,
+            c / o,
+            b / o,
+            100.0 * (1.0 - b / c)
+        )
+    }
 }
 
 fn main() -> ExitCode {
@@ -299,39 +343,30 @@ fn run() -> Result<(), String> {
     };
     let train: Vec<LineStart> = training_starts(spec, 0..n_train)?.concat();
     let bayes = Bayes::solve(&train);
-    let (c, b, o, open) = score(&train, &bayes);
+    let t = Tally::of(&train, &bayes);
     // the walk of the programme's policy costs what the programme says
-    let walked: f64 = train
-        .iter()
-        .filter(|s| s.forced().is_none())
-        .map(|s| walk(s, |l, r, a| bayes.crosses(l, r, a)) as f64)
-        .sum();
     assert!(
-        (walked - bayes.total).abs() <= 1e-6 * bayes.total.max(1.0),
-        "the programme's value {} against its walk's {walked}",
-        bayes.total
+        (t.bayes_open - bayes.total).abs() <= 1e-6 * bayes.total.max(1.0),
+        "the programme's value {} against its walk's {}",
+        bayes.total,
+        t.bayes_open
     );
-    assert_eq!(open, bayes.open);
+    assert_eq!(t.open, bayes.open);
     println!(
-        "training (the prior, in-sample): {n_train} worlds, {} starts, {open} open; steps commit {c:.2} ({:.3}x oracle), bayes {b:.2} ({:.3}x), oracle {o:.2}; bayes saves {:.2}%",
-        train.len(),
-        c / o,
-        b / o,
-        100.0 * (1.0 - b / c)
+        "training (the prior, in-sample): {n_train} worlds, {}",
+        t.describe()
     );
     // the same policy on as many fresh worlds of the generator: what it buys
     // out of sample, with a 95% interval over worlds
-    let fresh_worlds = training_starts(spec, n_train..2 * n_train)?;
-    let fresh = fresh_worlds.concat();
-    let (c, b, o, open) = score(&fresh, &bayes);
-    let (lo, hi) = saving_interval(&fresh_worlds, &bayes);
+    let fresh: Vec<Tally> = training_starts(spec, n_train..2 * n_train)?
+        .iter()
+        .map(|w| Tally::of(w, &bayes))
+        .collect();
+    let (lo, hi) = saving_interval(&fresh);
     println!(
-        "fresh worlds (seeds {n_train}..{}, out of sample): {} starts, {open} open; steps commit {c:.2} ({:.3}x oracle), bayes {b:.2} ({:.3}x), oracle {o:.2}; bayes saves {:.2}% [{lo:.2}, {hi:.2}]",
+        "fresh worlds (seeds {n_train}..{}, out of sample): {} [{lo:.2}, {hi:.2}]",
         2 * n_train,
-        fresh.len(),
-        c / o,
-        b / o,
-        100.0 * (1.0 - b / c)
+        Tally::sum(&fresh).describe()
     );
     let mut held = Vec::new();
     for (wi, world) in worlds.iter().enumerate() {
@@ -341,36 +376,23 @@ fn run() -> Result<(), String> {
             .filter(|s| s.world == wi)
             .map(|s| s.point())
             .collect();
-        held.push(line_starts(world, &points).map_err(|e| format!("set {name}, world {wi}: {e}"))?);
+        let starts =
+            line_starts(world, &points).map_err(|e| format!("set {name}, world {wi}: {e}"))?;
+        held.push(Tally::of(&starts, &bayes));
     }
-    let (lo, hi) = saving_interval(&held, &bayes);
-    let held = held.concat();
-    let (c, b, o, open) = score(&held, &bayes);
+    let (lo, hi) = saving_interval(&held);
     println!(
-        "held-out set {name}: {} starts, {open} open; steps commit {c:.2} ({:.3}x oracle), bayes {b:.2} ({:.3}x), oracle {o:.2}; bayes saves {:.2}% [{lo:.2}, {hi:.2}]",
-        held.len(),
-        c / o,
-        b / o,
-        100.0 * (1.0 - b / c)
+        "held-out set {name}: {} [{lo:.2}, {hi:.2}]",
+        Tally::sum(&held).describe()
     );
     Ok(())
 }
 
 /// A 95% interval of `bayes`'s saving over `commit`, in percent, over the
-/// worlds of `by_world` (each world's starts): a normal approximation over
+/// worlds of `by_world` (each world's tally): a normal approximation over
 /// the worlds (the ratio's delta method).
-fn saving_interval(by_world: &[Vec<LineStart>], bayes: &Bayes) -> (f64, f64) {
-    let groups: Vec<(f64, f64)> = by_world
-        .iter()
-        .map(|g| {
-            let c: f64 = g.iter().map(commit).sum();
-            let b: f64 = g
-                .iter()
-                .map(|s| walk(s, |l, r, a| bayes.crosses(l, r, a)) as f64)
-                .sum();
-            (c, b)
-        })
-        .collect();
+fn saving_interval(by_world: &[Tally]) -> (f64, f64) {
+    let groups: Vec<(f64, f64)> = by_world.iter().map(|t| (t.commit, t.bayes)).collect();
     let n = groups.len() as f64;
     let mc = groups.iter().map(|g| g.0).sum::<f64>() / n;
     let mb = groups.iter().map(|g| g.1).sum::<f64>() / n;
