@@ -121,7 +121,8 @@ pub enum Command {
     Experiment(ExperimentArgs),
     /// Compare run folders as rliable does: IQM, mean, median and optimality
     /// gap with 95% stratified bootstrap intervals, the probability of
-    /// improvement of every pair, and performance profiles.
+    /// improvement of every pair, and performance profiles; per test set, the
+    /// steps of successful episodes against the oracle's.
     #[command(after_help = concat!(compare_help!(), exit_status!()))]
     Compare(CompareArgs),
     /// List the agent presets and the experiments.
@@ -168,7 +169,8 @@ pub struct CompareArgs {
     /// Also write compare.md, compare.json, compare.csv, profiles.png and
     /// profiles.svg (and, for two or more folders, poi.png and poi.svg; for
     /// each set some folder has checkpoints on, curves-SET.png and
-    /// curves-SET.svg) to this folder.
+    /// curves-SET.svg; for each set some folder succeeds on, steps-SET.png and
+    /// steps-SET.svg, success against steps) to this folder.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// The test sets to compare over, comma-separated (default: every set all

@@ -15,17 +15,22 @@
 //!   each task);
 //! * per folder, the performance profile (the share of run x task scores above
 //!   `tau`, for `tau` = 0, 0.01, ..., 1) with its 95% band
-//!   ([`crate::compare_plot`] draws it, and the probability of improvement).
+//!   ([`crate::compare_plot`] draws it, and the probability of improvement);
+//! * per set, the steps of the successful episodes of each folder and their
+//!   ratio to the set's oracle steps, and the difference of every pair
+//!   ([`crate::compare_steps`]; [`crate::compare_plot::steps`] draws success
+//!   against steps).
 //!
 //! Every bootstrap starts from the ChaCha8 stream of the `--seed` (default 0):
 //! a folder's intervals, and a pair's, do not depend on the other folders nor
 //! on the order they are given in (a pair is resampled in the order of its
 //! folders' config sha256, then path).
-//! [`Comparison`] is a pure function of the loaded folders, the sets, the
-//! number of resamples and the seed; [`crate::compare_output::run`] reads the folders, prints the
+//! [`Comparison`] is a pure function of the loaded folders, the sets, their
+//! oracle steps, the number of resamples and the seed; [`crate::compare_output::run`] reads the folders, prints the
 //! tables and writes the files.
 
 use crate::arm::RunConfig;
+use crate::compare_steps::{set_steps, SetSteps};
 use crate::seed_files::read_seeds;
 use anyhow::{Context, Result};
 use pathsearch_stats::{
@@ -116,6 +121,10 @@ pub struct Input {
     /// Final success rate (0..=1) per set name, one value per seed, in `seeds` order;
     /// only sets that every seed has.
     pub scores: BTreeMap<String, Vec<f64>>,
+    /// Mean steps of the successful episodes per set of `scores`, one value
+    /// per seed in the order of `scores` (`None` for a seed with no success
+    /// on the set).
+    pub steps: BTreeMap<String, Vec<Option<f64>>>,
     /// The sets of `sets` that some seed has no final score on, with that seed.
     pub missing: BTreeMap<String, u64>,
     /// Learning curve per set of `scores` ([`Input::read`]): the checkpoints
@@ -178,6 +187,7 @@ impl Input {
             }
         }
         let mut scores = BTreeMap::new();
+        let mut steps = BTreeMap::new();
         let mut missing = BTreeMap::new();
         for (set, _) in &sets {
             match results.iter().find(|r| !r.final_scores.contains_key(set)) {
@@ -190,6 +200,11 @@ impl Input {
                         .map(|r| r.final_scores[set].success)
                         .collect();
                     scores.insert(set.clone(), v);
+                    let s = results
+                        .iter()
+                        .map(|r| r.final_scores[set].steps_success)
+                        .collect();
+                    steps.insert(set.clone(), s);
                 }
             }
         }
@@ -205,6 +220,7 @@ impl Input {
             sets,
             seeds,
             scores,
+            steps,
             missing,
             curves,
         })
@@ -429,7 +445,8 @@ pub struct Estimate {
 }
 
 impl Estimate {
-    fn new(estimate: f64, (lo, hi): (f64, f64)) -> Estimate {
+    /// The estimate with its interval `(lo, hi)`.
+    pub(crate) fn new(estimate: f64, (lo, hi): (f64, f64)) -> Estimate {
         Estimate { estimate, lo, hi }
     }
 
@@ -527,6 +544,9 @@ pub struct Comparison {
     pub taus: Vec<f64>,
     /// Profiles per input, in input order.
     pub profiles: Vec<Profile>,
+    /// The steps of the successful episodes, per set in `sets` order
+    /// ([`crate::compare_steps`]).
+    pub steps: Vec<SetSteps>,
 }
 
 /// The statistics bootstrapped together for one input: median, IQM, mean,
@@ -544,8 +564,15 @@ fn input_stats(tasks: &[Vec<f64>], taus: &[f64]) -> Vec<f64> {
 
 impl Comparison {
     /// Compares `inputs` over `sets` (each in every input) with `reps` bootstrap
-    /// resamples from `seed`.
-    pub fn new(inputs: &[Input], sets: &[String], reps: usize, seed: u64) -> Result<Comparison> {
+    /// resamples from `seed`; `oracle` holds the oracle steps of the sets
+    /// whose steps are also given as a ratio ([`crate::compare_steps::oracles`]).
+    pub fn new(
+        inputs: &[Input],
+        sets: &[String],
+        oracle: &BTreeMap<String, f64>,
+        reps: usize,
+        seed: u64,
+    ) -> Result<Comparison> {
         if reps == 0 {
             return Err(CompareError::NoReps.into());
         }
@@ -641,6 +668,10 @@ impl Comparison {
             probability_of_improvement,
             taus,
             profiles,
+            steps: sets
+                .iter()
+                .map(|s| set_steps(inputs, &labels, s, oracle.get(s).copied(), reps, seed))
+                .collect(),
         })
     }
 
@@ -711,6 +742,10 @@ impl Comparison {
             }
             None => s += "Probability of improvement: needs at least two run folders.\n",
         }
+        for steps in &self.steps {
+            s += "\n";
+            s += &crate::compare_steps::table(steps);
+        }
         s += "\nInputs:\n\n";
         for i in &self.inputs {
             s += &format!(
@@ -726,7 +761,10 @@ impl Comparison {
         s
     }
 
-    /// Tidy CSV (`compare.csv`): one row per (statistic, agent, versus, tau).
+    /// Tidy CSV (`compare.csv`): one row per (statistic, agent, versus, tau,
+    /// set); `set` is empty for the statistics over every set, and the steps'
+    /// rows (`steps`, `steps_per_oracle`, `success_iqm_on_set`,
+    /// `steps_difference`) name theirs.
     pub fn to_csv(&self) -> Result<Vec<u8>> {
         #[derive(Serialize)]
         struct CompareCsvRow<'a> {
@@ -739,6 +777,7 @@ impl Comparison {
             ci_hi: f64,
             runs: usize,
             tasks: usize,
+            set: Option<&'a str>,
         }
         let mut w = csv::Writer::from_writer(Vec::new());
         let runs = |label: &str| {
@@ -765,6 +804,7 @@ impl Comparison {
                     ci_hi: e.hi,
                     runs: a.runs,
                     tasks,
+                    set: None,
                 })?;
             }
         }
@@ -779,6 +819,7 @@ impl Comparison {
                 ci_hi: p.p.hi,
                 runs: runs(&p.x),
                 tasks,
+                set: None,
             })?;
         }
         for p in &self.profiles {
@@ -793,6 +834,46 @@ impl Comparison {
                     ci_hi: p.hi[k],
                     runs: runs(&p.label),
                     tasks,
+                    set: None,
+                })?;
+            }
+        }
+        for st in &self.steps {
+            for i in &st.inputs {
+                let rows = [
+                    ("success_iqm_on_set", Some(i.success_iqm), runs(&i.label)),
+                    ("steps", i.steps, i.seeds),
+                    ("steps_per_oracle", i.per_oracle, i.seeds),
+                ];
+                for (statistic, e, runs) in rows {
+                    if let Some(e) = e {
+                        w.serialize(CompareCsvRow {
+                            statistic,
+                            agent: &i.label,
+                            versus: None,
+                            tau: None,
+                            estimate: e.estimate,
+                            ci_lo: e.lo,
+                            ci_hi: e.hi,
+                            runs,
+                            tasks: 1,
+                            set: Some(&st.set),
+                        })?;
+                    }
+                }
+            }
+            for d in &st.differences {
+                w.serialize(CompareCsvRow {
+                    statistic: "steps_difference",
+                    agent: &d.x,
+                    versus: Some(&d.y),
+                    tau: None,
+                    estimate: d.difference.estimate,
+                    ci_lo: d.difference.lo,
+                    ci_hi: d.difference.hi,
+                    runs: runs(&d.x),
+                    tasks: 1,
+                    set: Some(&st.set),
                 })?;
             }
         }
@@ -821,6 +902,7 @@ mod tests {
                 .iter()
                 .map(|(s, v)| (s.to_string(), v.to_vec()))
                 .collect(),
+            steps: BTreeMap::new(),
             missing: BTreeMap::new(),
             curves: BTreeMap::new(),
         }
@@ -926,7 +1008,7 @@ mod tests {
 
     fn compare(inputs: &[Input]) -> Comparison {
         let (sets, _) = select_sets(inputs, &[]).unwrap();
-        Comparison::new(inputs, &sets, 500, 0).unwrap()
+        Comparison::new(inputs, &sets, &BTreeMap::new(), 500, 0).unwrap()
     }
 
     #[test]
@@ -1009,10 +1091,13 @@ mod tests {
     fn same_inputs_give_the_same_comparison_and_another_seed_other_intervals() {
         let inputs = pair();
         let sets = strings(&["standard", "corner"]);
-        let a = Comparison::new(&inputs, &sets, 300, 9).unwrap();
-        assert_eq!(a, Comparison::new(&inputs, &sets, 300, 9).unwrap());
+        let a = Comparison::new(&inputs, &sets, &BTreeMap::new(), 300, 9).unwrap();
+        assert_eq!(
+            a,
+            Comparison::new(&inputs, &sets, &BTreeMap::new(), 300, 9).unwrap()
+        );
         assert_eq!(a.to_csv().unwrap(), a.clone().to_csv().unwrap());
-        let b = Comparison::new(&inputs, &sets, 300, 10).unwrap();
+        let b = Comparison::new(&inputs, &sets, &BTreeMap::new(), 300, 10).unwrap();
         assert_eq!(a.aggregates[0].iqm.estimate, b.aggregates[0].iqm.estimate);
         assert_ne!(a.aggregates, b.aggregates);
     }
@@ -1021,8 +1106,8 @@ mod tests {
     fn an_input_s_intervals_do_not_depend_on_the_others() {
         let inputs = pair();
         let sets = strings(&["standard", "corner"]);
-        let both = Comparison::new(&inputs, &sets, 300, 1).unwrap();
-        let alone = Comparison::new(&inputs[1..], &sets, 300, 1).unwrap();
+        let both = Comparison::new(&inputs, &sets, &BTreeMap::new(), 300, 1).unwrap();
+        let alone = Comparison::new(&inputs[1..], &sets, &BTreeMap::new(), 300, 1).unwrap();
         assert_eq!(both.aggregates[1], alone.aggregates[0]);
         assert_eq!(both.profiles[1], alone.profiles[0]);
     }
@@ -1037,9 +1122,9 @@ mod tests {
         ));
         inputs[1].config_sha256 = format!("{:064}", 1);
         let sets = strings(&["standard", "corner"]);
-        let abc = Comparison::new(&inputs, &sets, 300, 2).unwrap();
+        let abc = Comparison::new(&inputs, &sets, &BTreeMap::new(), 300, 2).unwrap();
         inputs.reverse();
-        let cba = Comparison::new(&inputs, &sets, 300, 2).unwrap();
+        let cba = Comparison::new(&inputs, &sets, &BTreeMap::new(), 300, 2).unwrap();
         for x in ["a", "b", "c"] {
             for y in ["a", "b", "c"] {
                 assert_eq!(abc.poi(x, y), cba.poi(x, y), "{x} {y}");
@@ -1067,10 +1152,12 @@ mod tests {
         assert!(md.contains("| P(row > column) | a | b |"), "{md}");
         assert!(md.contains(&format!("| a | – | {} |", c.poi("a", "b").unwrap().cell())));
         let csv = String::from_utf8(c.to_csv().unwrap()).unwrap();
-        // header + 4 aggregates x 2 + 2 ordered pairs + 101 taus x 2
-        assert_eq!(csv.lines().count(), 1 + 8 + 2 + 202);
-        assert!(csv.starts_with("statistic,agent,versus,tau,estimate,ci_lo,ci_hi,runs,tasks\n"));
+        // header + 4 aggregates x 2 + 2 ordered pairs + 101 taus x 2 + each
+        // input's IQM on each of the 2 sets (no seed has steps)
+        assert_eq!(csv.lines().count(), 1 + 8 + 2 + 202 + 4);
+        assert!(csv.starts_with("statistic,agent,versus,tau,estimate,ci_lo,ci_hi,runs,tasks,set\n"));
         assert!(csv.contains("\nprobability_of_improvement,a,b,,"));
+        assert!(csv.contains("\nsuccess_iqm_on_set,b,,,"));
     }
 
     #[test]
@@ -1188,7 +1275,8 @@ mod tests {
     #[test]
     fn zero_reps_are_refused() {
         let inputs = pair();
-        let err = Comparison::new(&inputs, &strings(&["standard"]), 0, 0).unwrap_err();
+        let err =
+            Comparison::new(&inputs, &strings(&["standard"]), &BTreeMap::new(), 0, 0).unwrap_err();
         assert_eq!(
             err.downcast::<CompareError>().unwrap(),
             CompareError::NoReps

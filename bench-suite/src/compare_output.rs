@@ -9,7 +9,8 @@ use std::path::{Path, PathBuf};
 
 /// The files of `--out`, name and bytes, in writing order (`poi.png` and
 /// `poi.svg` only for two or more folders; `curves-SET.png` and `.svg` for
-/// each compared set some folder has checkpoints on, `SET` with every
+/// each compared set some folder has checkpoints on, and `steps-SET.png` and
+/// `.svg` for each set some folder has a successful episode on, `SET` with every
 /// character other than a letter, digit, `-`, `_` or `.` written `_`, and
 /// the set's position added where two sets come out the same).
 pub fn files(c: &Comparison, inputs: &[Input]) -> Result<Vec<(String, Vec<u8>)>> {
@@ -29,23 +30,27 @@ pub fn files(c: &Comparison, inputs: &[Input]) -> Result<Vec<(String, Vec<u8>)>>
     let labels = labels(inputs);
     let mut taken = std::collections::BTreeSet::new();
     for (k, set) in c.sets.iter().enumerate() {
+        let mut name: String = set
+            .chars()
+            .map(|ch| {
+                if ch.is_ascii_alphanumeric() || "-_.".contains(ch) {
+                    ch
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        if !taken.insert(name.clone()) {
+            // two sets that differ only in such characters
+            name = format!("{name}-{k}");
+        }
         if let Some((png, svg)) = compare_plot::curves(inputs, &labels, set, c.seed)? {
-            let mut name: String = set
-                .chars()
-                .map(|ch| {
-                    if ch.is_ascii_alphanumeric() || "-_.".contains(ch) {
-                        ch
-                    } else {
-                        '_'
-                    }
-                })
-                .collect();
-            if !taken.insert(name.clone()) {
-                // two sets that differ only in such characters
-                name = format!("{name}-{k}");
-            }
             files.push((format!("curves-{name}.png"), png));
             files.push((format!("curves-{name}.svg"), svg.into_bytes()));
+        }
+        if let Some((png, svg)) = compare_plot::steps(c, set)? {
+            files.push((format!("steps-{name}.png"), png));
+            files.push((format!("steps-{name}.svg"), svg.into_bytes()));
         }
     }
     Ok(files)
@@ -76,7 +81,8 @@ pub fn run(
     for w in &warnings {
         eprintln!("bench-suite: warning: {w}");
     }
-    let c = Comparison::new(&inputs, &sets, reps, seed)?;
+    let oracle = crate::compare_steps::oracles(&inputs, &sets);
+    let c = Comparison::new(&inputs, &sets, &oracle, reps, seed)?;
     let mut report = c.to_markdown();
     if let Some(out) = out {
         let files = files(&c, &inputs)?;

@@ -11,7 +11,11 @@
 //!   mean success over its seeds at each checkpoint against the environment
 //!   steps trained (or the episodes, where a folder's seeds did not record
 //!   the steps), with the 95% bootstrap interval of that mean shaded
-//!   ([`curve_series`] gives the lines).
+//!   ([`curve_series`] gives the lines);
+//! * [`steps`], success against steps on one test set: per run folder, a dot
+//!   at its mean steps of successful episodes (as a multiple of the set's
+//!   oracle steps where that is known) and its success IQM on the set, with
+//!   both 95% intervals as bars ([`crate::compare_steps`]).
 //!
 //! Each is drawn once on an RGB bitmap (returned as PNG bytes) and once as SVG
 //! text, from the same drawing code; nothing here touches the file system.
@@ -136,6 +140,172 @@ pub fn curves(
         Some((0.0, 1.04)),
     )?;
     Ok(Some((fig.png, fig.svg)))
+}
+
+/// The success-against-steps figure of `set` (one of `c.sets`) as (PNG bytes,
+/// SVG text), or `None` when no folder has a successful episode there.
+pub fn steps(c: &Comparison, set: &str) -> Result<Option<(Vec<u8>, String)>> {
+    let Some(st) = c.steps.iter().find(|s| s.set == set) else {
+        return Ok(None);
+    };
+    let points: Vec<StepsPoint<'_>> = st
+        .inputs
+        .iter()
+        .enumerate()
+        .filter_map(|(k, i)| {
+            let x = if st.oracle.is_some() {
+                i.per_oracle
+            } else {
+                i.steps
+            };
+            x.map(|x| (k, i.label.as_str(), x, i.success_iqm))
+        })
+        .collect();
+    if points.is_empty() {
+        return Ok(None);
+    }
+    ensure!(
+        st.inputs.len() <= COLOURS,
+        "{} folders, more than the {} colours",
+        st.inputs.len(),
+        COLOURS
+    );
+    let x_desc = match st.oracle {
+        Some(o) => format!("steps of successful episodes / the oracle's ({o:.1}), mean over seeds"),
+        None => "steps of successful episodes, mean over seeds".to_string(),
+    };
+    let extent = |f: fn(&StepsPoint<'_>) -> (f64, f64)| {
+        let (a, b) = points
+            .iter()
+            .map(f)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (lo, hi)| {
+                (a.min(lo), b.max(hi))
+            });
+        let w = (b - a).max(1e-3 * b.abs().max(1.0));
+        (a - 0.08 * w, b + 0.08 * w)
+    };
+    let xs = extent(|p| (p.2.lo, p.2.hi));
+    let ys = extent(|p| (p.3.lo, p.3.hi));
+    let ys = (ys.0.max(0.0), ys.1.min(1.02));
+    let title = format!("Success against steps on {set}: one dot per run folder");
+    // the legend goes under the chart, a row per folder
+    let size = (SIZE.0, SIZE.1 + LEGEND_ROW * points.len() as u32 + 12);
+    render(size, |r| draw_steps(r, c, &title, &x_desc, &points, xs, ys)).map(Some)
+}
+
+/// One dot of [`steps`]: the folder's position, label, steps (or their ratio
+/// to the oracle's) and success IQM.
+type StepsPoint<'a> = (usize, &'a str, Estimate, Estimate);
+
+/// Height of one row of [`steps`]' legend.
+const LEGEND_ROW: u32 = 26;
+
+/// Decimals that tell apart the ticks of an axis over `lo..hi` (about 6
+/// ticks): at least 2.
+fn decimals(lo: f64, hi: f64) -> usize {
+    let step = (hi - lo) / 6.0;
+    if step.is_finite() && step > 0.0 {
+        (-step.log10()).ceil().max(2.0) as usize
+    } else {
+        2
+    }
+}
+
+/// One dot per folder at (steps, success IQM) with both intervals as bars,
+/// and under the chart a legend row per folder with its numbers.
+fn draw_steps<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    c: &Comparison,
+    title: &str,
+    x_desc: &str,
+    points: &[StepsPoint<'_>],
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> Result<()> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing the figure: {e}");
+    root.fill(&WHITE).map_err(err)?;
+    let (top, rest) = root.split_vertically(62);
+    let (rest, legend) = rest.split_vertically(SIZE.1 - 62);
+    top.draw(&Text::new(
+        title.to_string(),
+        (20, 10),
+        (FONT, 21).into_font().color(&BLACK),
+    ))
+    .map_err(err)?;
+    top.draw(&Text::new(
+        format!(
+            "bars: {:.0}% bootstrap intervals over seeds ({} resamples, seed {}); steps over the seeds with a success",
+            c.confidence * 100.0,
+            c.reps,
+            c.seed
+        ),
+        (20, 38),
+        (FONT, 14).into_font().color(&RGBColor(80, 80, 80)),
+    ))
+    .map_err(err)?;
+    let mut chart = ChartBuilder::on(&rest)
+        .margin(14)
+        .margin_top(4)
+        .x_label_area_size(48)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?;
+    let (dx, dy) = (decimals(x0, x1), decimals(y0, y1));
+    chart
+        .configure_mesh()
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .light_line_style(RGBColor(240, 240, 240))
+        .max_light_lines(1)
+        .x_labels(8)
+        .y_labels(6)
+        .x_label_formatter(&|v| format!("{v:.dx$}"))
+        .y_label_formatter(&|v| format!("{v:.dy$}"))
+        .x_desc(x_desc)
+        .y_desc("success IQM (final, over seeds)")
+        .draw()
+        .map_err(err)?;
+    for &(k, _, x, y) in points {
+        let colour = colour(k);
+        let bars = [
+            vec![(x.lo, y.estimate), (x.hi, y.estimate)],
+            vec![(x.estimate, y.lo), (x.estimate, y.hi)],
+        ];
+        chart
+            .draw_series(
+                bars.into_iter()
+                    .map(|b| PathElement::new(b, colour.stroke_width(2))),
+            )
+            .map_err(err)?;
+        chart
+            .draw_series(std::iter::once(Circle::new(
+                (x.estimate, y.estimate),
+                6,
+                colour.filled(),
+            )))
+            .map_err(err)?;
+    }
+    for (row, &(k, label, x, y)) in points.iter().enumerate() {
+        let top = 10 + LEGEND_ROW as i32 * row as i32;
+        legend
+            .draw(&Circle::new((92, top + 8), 6, colour(k).filled()))
+            .map_err(err)?;
+        legend
+            .draw(&Text::new(
+                format!(
+                    "{label}: steps {:.2} [{:.2}, {:.2}], success {}",
+                    x.estimate,
+                    x.lo,
+                    x.hi,
+                    y.cell()
+                ),
+                (108, top),
+                (FONT, 15).into_font().color(&BLACK),
+            ))
+            .map_err(err)?;
+    }
+    Ok(())
 }
 
 /// The rows of [`poi`]: (index of X, label of the row, P(X > Y)), X before Y.
@@ -347,6 +517,7 @@ mod tests {
             sets: vec![("standard".into(), String::new())],
             seeds: vec![0, 1],
             scores: BTreeMap::new(),
+            steps: BTreeMap::new(),
             missing: BTreeMap::new(),
             curves: BTreeMap::from([("standard".to_string(), curve)]),
         }

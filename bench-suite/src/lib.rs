@@ -70,6 +70,7 @@ pub mod commands;
 pub mod compare;
 pub mod compare_output;
 pub mod compare_plot;
+pub mod compare_steps;
 pub mod error;
 pub mod experiments;
 pub mod explain;

@@ -179,7 +179,9 @@ fn compare_prints_the_tables_and_writes_every_file() {
     let csv = std::fs::read_to_string(out.join("compare.csv")).unwrap();
     let mut r = csv::Reader::from_reader(csv.as_bytes());
     let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
-    assert_eq!(rows.len(), 4 * 2 + 2 + 101 * 2);
+    // the success aggregates, the pair, the profiles and each set's own IQM
+    // (no seed has steps)
+    assert_eq!(rows.len(), 4 * 2 + 2 + 101 * 2 + 4 * 2);
     assert!(rows
         .iter()
         .any(|row| &row[0] == "probability_of_improvement"
@@ -438,4 +440,103 @@ fn compare_draws_the_learning_curves_of_folders_with_checkpoints() {
     compare(&out2);
     let svg = std::fs::read_to_string(out2.join("curves-standard.svg")).unwrap();
     assert!(svg.contains("episodes trained") && !svg.contains("environment steps"));
+}
+
+/// Sets the seeds of the run folder `dir` on `set`: the set's sha256 in its
+/// config, and seed `k`'s steps of successful episodes `steps[k]`.
+fn set_steps(dir: &Path, set: &str, sha: &str, steps: &[Option<f64>]) {
+    let p = dir.join("config.json");
+    let mut c: serde_json::Value = serde_json::from_slice(&std::fs::read(&p).unwrap()).unwrap();
+    for t in c["test_sets"].as_array_mut().unwrap() {
+        if t[0] == set {
+            t[1] = sha.into();
+        }
+    }
+    std::fs::write(&p, serde_json::to_string_pretty(&c).unwrap()).unwrap();
+    for (k, st) in steps.iter().enumerate() {
+        let p = dir.join("seeds").join(format!("{k}.json"));
+        let mut r: serde_json::Value = serde_json::from_slice(&std::fs::read(&p).unwrap()).unwrap();
+        r["final_scores"][set]["steps_success"] = serde_json::json!(st);
+        std::fs::write(&p, serde_json::to_string(&r).unwrap()).unwrap();
+    }
+}
+
+#[test]
+fn compare_gives_the_steps_against_the_oracle_of_a_built_in_set_and_draws_them() {
+    use worldgen::testset::{GeneratedSize, TestSet};
+    let (d, a, b) = fixture("steps");
+    let corner = TestSet::builtin("corner", GeneratedSize::default(), &Default::default()).unwrap();
+    let sha = worldgen::sha256_hex(corner.to_json().as_bytes());
+    let oracle = corner
+        .starts
+        .iter()
+        .map(|s| f64::from(s.distance))
+        .sum::<f64>()
+        / corner.starts.len() as f64;
+    set_steps(
+        &a,
+        "corner",
+        &sha,
+        &[Some(20.0), Some(22.0), Some(24.0), Some(26.0)],
+    );
+    // poor's first seed has no success there
+    set_steps(&b, "corner", &sha, &[None, Some(40.0), Some(44.0)]);
+    let out = d.join("out");
+    let o = bench(&[
+        "compare",
+        s(&a),
+        s(&b),
+        "--sets",
+        "corner,standard",
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let stdout = text(&o.stdout);
+    let expect = [
+        format!("Steps of successful episodes on corner (oracle: {oracle:.1} steps"),
+        format!("| 23.0 [21.0, 25.0] | {:.2} [", 23.0 / oracle),
+        "| 42.0 [40.0, 44.0] |".to_string(),
+        "| 2 |\n".to_string(),
+        "| good - poor | -19.0 [".to_string(),
+        // the other set's seeds have no steps and no known oracle
+        "Steps of successful episodes on standard (oracle steps unknown for this set)".to_string(),
+        "steps-corner.png, steps-corner.svg to".to_string(),
+    ];
+    for e in &expect {
+        assert!(stdout.contains(e.as_str()), "no {e:?} in\n{stdout}");
+    }
+    assert!(
+        !out.join("steps-standard.png").exists(),
+        "no steps, no figure"
+    );
+    let png = std::fs::read(out.join("steps-corner.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"));
+    let svg = std::fs::read_to_string(out.join("steps-corner.svg")).unwrap();
+    for needle in [
+        "Success against steps on corner",
+        "good: steps ",
+        "poor: steps ",
+    ] {
+        assert!(svg.contains(needle), "no {needle:?} in the SVG");
+    }
+    let j: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("compare.json")).unwrap()).unwrap();
+    assert_eq!(j["steps"][0]["set"], "corner");
+    assert_eq!(j["steps"][0]["oracle"].as_f64(), Some(oracle));
+    assert_eq!(j["steps"][0]["inputs"][1]["seeds"], 2);
+    assert_eq!(j["steps"][1]["oracle"], serde_json::Value::Null);
+    let csv = std::fs::read_to_string(out.join("compare.csv")).unwrap();
+    let mut r = csv::Reader::from_reader(csv.as_bytes());
+    let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+    assert!(rows.iter().any(|row| &row[0] == "steps_difference"
+        && &row[1] == "good"
+        && &row[2] == "poor"
+        && row[4].parse::<f64>() == Ok(-19.0)
+        && &row[9] == "corner"));
+    let ratio = rows
+        .iter()
+        .find(|row| &row[0] == "steps_per_oracle" && &row[1] == "good")
+        .unwrap();
+    assert_eq!(ratio[4].parse::<f64>().unwrap(), 23.0 / oracle);
 }

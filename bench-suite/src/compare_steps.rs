@@ -1,0 +1,353 @@
+//! The steps side of `bench-suite compare`: how long the successful episodes
+//! of each run folder are on each compared set, against the set's oracle.
+//!
+//! A seed's steps on a set are the mean steps of its successful episodes (the
+//! report's "steps", [`pathsearch_stats::SetScore::steps_success`]); a seed
+//! with no success has none and is left out. Per set this module computes:
+//!
+//! * per folder ([`StepsOf`]), the mean over its seeds of those steps with a
+//!   95% percentile bootstrap interval (seeds resampled with replacement), the
+//!   same divided by the set's oracle steps where that is known, and the
+//!   set's success IQM over the folder's seeds with its interval (the other
+//!   axis of the figure [`crate::compare_plot::steps`] draws);
+//! * per pair of folders ([`StepsDifference`]), X's mean steps minus Y's, with
+//!   a 95% interval in which X's and Y's seeds are resampled independently.
+//!
+//! The oracle steps of a set ([`oracle_steps`]) are the mean over its starts
+//! of the shortest number of moves to the target, known for the built-in
+//! sets (`worldgen testset NAME` with its defaults) whose sha256 the folders
+//! record; for another set the ratio is left out.
+//!
+//! Every bootstrap starts from the ChaCha8 stream of the comparison's seed, as
+//! the success statistics' do, and a pair is resampled in the order of its
+//! folders' config sha256 (then path), so that no interval depends on the
+//! order of the folders.
+
+use crate::compare::{Estimate, Input};
+use pathsearch_stats::{iqm, mean_std, stratified_bootstrap, stratified_independent_bootstrap};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use worldgen::testset::{GeneratedSize, TestSet};
+use worldgen::WorldParams;
+
+/// One folder's steps on one set.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StepsOf {
+    /// The folder's label.
+    pub label: String,
+    /// Seeds with at least one successful episode on the set (the runs of
+    /// `steps`).
+    pub seeds: usize,
+    /// Mean over those seeds of the mean steps of their successful episodes,
+    /// with its interval; `None` when no seed succeeded.
+    pub steps: Option<Estimate>,
+    /// `steps` divided by the set's oracle steps (interval included); `None`
+    /// when either is unknown.
+    pub per_oracle: Option<Estimate>,
+    /// Interquartile mean of the folder's final success rates on this set
+    /// alone, with its interval (seeds resampled with replacement).
+    pub success_iqm: Estimate,
+}
+
+/// X's mean steps minus Y's on one set.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StepsDifference {
+    /// X's label.
+    pub x: String,
+    /// Y's label.
+    pub y: String,
+    /// mean steps of X - mean steps of Y, with its interval (negative: X is
+    /// shorter).
+    #[serde(flatten)]
+    pub difference: Estimate,
+}
+
+/// The steps of every folder on one set.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SetSteps {
+    /// The set's name.
+    pub set: String,
+    /// Mean shortest moves to the target over the set's starts, if known
+    /// ([`oracle_steps`]).
+    pub oracle: Option<f64>,
+    /// Per folder, in input order.
+    pub inputs: Vec<StepsOf>,
+    /// For every pair of folders with steps, X given before Y.
+    pub differences: Vec<StepsDifference>,
+}
+
+/// The mean of `tasks[0]` as the only statistic (for the bootstraps).
+fn mean_of(tasks: &[Vec<f64>]) -> Vec<f64> {
+    vec![mean_std(&tasks[0]).0]
+}
+
+/// The steps of `inputs` (labelled `labels`) on `set`, with `reps` resamples
+/// from `seed`; `oracle` divides the steps where given.
+pub fn set_steps(
+    inputs: &[Input],
+    labels: &[String],
+    set: &str,
+    oracle: Option<f64>,
+    reps: usize,
+    seed: u64,
+) -> SetSteps {
+    // each folder's seeds with a success: their steps
+    let steps: Vec<Vec<f64>> = inputs
+        .iter()
+        .map(|i| {
+            i.steps
+                .get(set)
+                .map(|v| v.iter().flatten().copied().collect())
+                .unwrap_or_default()
+        })
+        .collect();
+    let per_input = inputs
+        .iter()
+        .zip(labels)
+        .zip(&steps)
+        .map(|((i, label), s)| {
+            let est = (!s.is_empty()).then(|| {
+                let task = vec![s.clone()];
+                let ci = stratified_bootstrap(&task, reps, seed, mean_of)[0];
+                Estimate::new(mean_std(s).0, ci)
+            });
+            let per_oracle = est.zip(oracle).map(|(e, o)| Estimate {
+                estimate: e.estimate / o,
+                lo: e.lo / o,
+                hi: e.hi / o,
+            });
+            let scores = vec![i.scores[set].clone()];
+            let ci = stratified_bootstrap(&scores, reps, seed, |t| vec![iqm(&t[0])])[0];
+            StepsOf {
+                label: label.clone(),
+                seeds: s.len(),
+                steps: est,
+                per_oracle,
+                success_iqm: Estimate::new(iqm(&scores[0]), ci),
+            }
+        })
+        .collect();
+    let key = |i: &Input| (i.config_sha256.clone(), i.dir.clone());
+    let mut differences = Vec::new();
+    for a in 0..inputs.len() {
+        for b in a + 1..inputs.len() {
+            if steps[a].is_empty() || steps[b].is_empty() {
+                continue;
+            }
+            // resampled in the fixed order of the two folders
+            let swap = key(&inputs[b]) < key(&inputs[a]);
+            let (p, q) = if swap { (b, a) } else { (a, b) };
+            let diff = |x: &[Vec<f64>], y: &[Vec<f64>]| vec![mean_of(x)[0] - mean_of(y)[0]];
+            let (x, y) = (vec![steps[p].clone()], vec![steps[q].clone()]);
+            let (lo, hi) = stratified_independent_bootstrap(&x, &y, reps, seed, diff)[0];
+            let d = diff(&x, &y)[0];
+            let difference = if swap {
+                Estimate {
+                    estimate: -d,
+                    lo: -hi,
+                    hi: -lo,
+                }
+            } else {
+                Estimate {
+                    estimate: d,
+                    lo,
+                    hi,
+                }
+            };
+            differences.push(StepsDifference {
+                x: labels[a].clone(),
+                y: labels[b].clone(),
+                difference,
+            });
+        }
+    }
+    SetSteps {
+        set: set.to_string(),
+        oracle,
+        inputs: per_input,
+        differences,
+    }
+}
+
+/// The oracle steps of the set `name` whose JSON has sha256 `sha256`: the mean
+/// over its starts of the shortest number of moves to the target, when
+/// `name` is a built-in set and `sha256` is that of its JSON as `worldgen
+/// testset NAME` writes it (default size and parameters); `None` otherwise
+/// (a set file of one's own, another size or target shape).
+pub fn oracle_steps(name: &str, sha256: &str) -> Option<f64> {
+    let set = TestSet::builtin(name, GeneratedSize::default(), &WorldParams::default()).ok()?;
+    if worldgen::sha256_hex(set.to_json().as_bytes()) != sha256 || set.starts.is_empty() {
+        return None;
+    }
+    let sum: u64 = set.starts.iter().map(|s| u64::from(s.distance)).sum();
+    Some(sum as f64 / set.starts.len() as f64)
+}
+
+/// The oracle steps of each of `sets` that is known ([`oracle_steps`]) by
+/// the sha256 the first folder having that set records.
+pub fn oracles(inputs: &[Input], sets: &[String]) -> BTreeMap<String, f64> {
+    sets.iter()
+        .filter_map(|set| {
+            let sha = inputs.iter().find_map(|i| {
+                i.sets
+                    .iter()
+                    .find(|(n, h)| n == set && !h.is_empty())
+                    .map(|(_, h)| h.clone())
+            })?;
+            oracle_steps(set, &sha).map(|o| (set.clone(), o))
+        })
+        .collect()
+}
+
+/// `63.8 [63.1, 64.5]`.
+fn cell(e: &Estimate) -> String {
+    format!("{:.1} [{:.1}, {:.1}]", e.estimate, e.lo, e.hi)
+}
+
+/// `2.18 [2.15, 2.20]`.
+fn ratio_cell(e: &Estimate) -> String {
+    format!("{:.2} [{:.2}, {:.2}]", e.estimate, e.lo, e.hi)
+}
+
+/// The steps tables of one set (markdown): per folder, then per pair.
+pub fn table(s: &SetSteps) -> String {
+    let oracle = s
+        .oracle
+        .map_or("oracle steps unknown for this set".into(), |o| {
+            format!("oracle: {o:.1} steps, the mean shortest route over its starts")
+        });
+    let mut t = format!(
+        "Steps of successful episodes on {} ({oracle}): per folder the mean over its seeds with a success, 95% bootstrap interval over seeds; success IQM on this set alone.\n\n",
+        s.set
+    );
+    t += "| agent | success IQM [95% CI] | steps [95% CI] | steps / oracle [95% CI] | seeds with a success |\n|---|---|---|---|---|\n";
+    for i in &s.inputs {
+        t += &format!(
+            "| {} | {} | {} | {} | {} |\n",
+            i.label,
+            i.success_iqm.cell(),
+            i.steps.as_ref().map_or("–".into(), cell),
+            i.per_oracle.as_ref().map_or("–".into(), ratio_cell),
+            i.seeds
+        );
+    }
+    if !s.differences.is_empty() {
+        t += "\n| steps of X - steps of Y | difference [95% CI] |\n|---|---|\n";
+        for d in &s.differences {
+            t += &format!("| {} - {} | {} |\n", d.x, d.y, cell(&d.difference));
+        }
+    }
+    t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An input of `agent` on `standard` with these per-seed successes and
+    /// steps.
+    fn input(agent: &str, sha: &str, success: &[f64], steps: &[Option<f64>]) -> Input {
+        Input {
+            dir: agent.into(),
+            agent: agent.into(),
+            config_sha256: sha.into(),
+            episodes: 100,
+            sets: vec![("standard".into(), String::new())],
+            seeds: (0..success.len() as u64).collect(),
+            scores: BTreeMap::from([("standard".to_string(), success.to_vec())]),
+            steps: BTreeMap::from([("standard".to_string(), steps.to_vec())]),
+            missing: BTreeMap::new(),
+            curves: BTreeMap::new(),
+        }
+    }
+
+    fn labels(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn steps_are_the_mean_over_seeds_with_a_success_and_divide_by_the_oracle() {
+        let a = input("a", "1", &[0.5, 0.0, 1.0], &[Some(40.0), None, Some(60.0)]);
+        let s = set_steps(&[a], &labels(&["a"]), "standard", Some(20.0), 500, 0);
+        let i = &s.inputs[0];
+        assert_eq!(i.seeds, 2, "the seed without a success has no steps");
+        let steps = i.steps.unwrap();
+        assert_eq!(steps.estimate, 50.0);
+        assert!(steps.lo >= 40.0 && steps.hi <= 60.0 && steps.lo < 50.0 && 50.0 < steps.hi);
+        let r = i.per_oracle.unwrap();
+        assert_eq!(
+            (r.estimate, r.lo, r.hi),
+            (2.5, steps.lo / 20.0, steps.hi / 20.0)
+        );
+        assert_eq!(i.success_iqm.estimate, iqm(&[0.5, 0.0, 1.0]));
+        let none = set_steps(
+            &[input("a", "1", &[1.0], &[Some(3.0)])],
+            &labels(&["a"]),
+            "standard",
+            None,
+            50,
+            0,
+        );
+        assert_eq!(none.inputs[0].per_oracle, None, "no oracle, no ratio");
+    }
+
+    #[test]
+    fn a_folder_without_a_success_has_no_steps_and_no_difference() {
+        let a = input("a", "1", &[0.0, 0.0], &[None, None]);
+        let b = input("b", "2", &[1.0, 1.0], &[Some(10.0), Some(12.0)]);
+        let s = set_steps(&[a, b], &labels(&["a", "b"]), "standard", Some(5.0), 100, 0);
+        assert_eq!((s.inputs[0].steps, s.inputs[0].per_oracle), (None, None));
+        assert!(s.differences.is_empty());
+        assert!(table(&s).contains("| a | 0.000 [0.000, 0.000] | – | – | 0 |"));
+    }
+
+    #[test]
+    fn the_difference_of_a_pair_does_not_depend_on_the_order_of_the_folders() {
+        let a = input(
+            "a",
+            "1",
+            &[1.0; 4],
+            &[Some(30.0), Some(34.0), Some(31.0), Some(33.0)],
+        );
+        let b = input("b", "2", &[1.0; 3], &[Some(40.0), Some(45.0), Some(41.0)]);
+        let ab = set_steps(
+            &[a.clone(), b.clone()],
+            &labels(&["a", "b"]),
+            "standard",
+            None,
+            400,
+            3,
+        );
+        let ba = set_steps(&[b, a], &labels(&["b", "a"]), "standard", None, 400, 3);
+        let (d, e) = (ab.differences[0].difference, ba.differences[0].difference);
+        assert_eq!(
+            (ab.differences[0].x.as_str(), ba.differences[0].x.as_str()),
+            ("a", "b")
+        );
+        assert_eq!(d.estimate, 32.0 - 42.0);
+        assert_eq!((d.estimate, d.lo, d.hi), (-e.estimate, -e.hi, -e.lo));
+        assert!(d.lo < d.estimate && d.estimate < d.hi && d.hi < 0.0);
+        // a folder's own interval is the same beside any other folder
+        assert_eq!(ab.inputs[0], ba.inputs[1]);
+    }
+
+    #[test]
+    fn the_oracle_of_a_built_in_set_is_its_mean_shortest_route_and_only_for_its_own_bytes() {
+        let set =
+            TestSet::builtin("corner", GeneratedSize::default(), &WorldParams::default()).unwrap();
+        let sha = worldgen::sha256_hex(set.to_json().as_bytes());
+        let mean = set
+            .starts
+            .iter()
+            .map(|s| f64::from(s.distance))
+            .sum::<f64>()
+            / set.starts.len() as f64;
+        assert_eq!(oracle_steps("corner", &sha), Some(mean));
+        assert_eq!(
+            oracle_steps("corner", &"0".repeat(64)),
+            None,
+            "another set of that name"
+        );
+        assert_eq!(oracle_steps("my-own-set", &sha), None);
+    }
+}
