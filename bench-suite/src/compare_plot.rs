@@ -26,6 +26,7 @@
 use crate::compare::{Comparison, Estimate, Input};
 use crate::plots::{bootstrap_mean, Series};
 use anyhow::{anyhow, ensure, Result};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -226,46 +227,28 @@ fn draw_steps<DB: DrawingBackend>(
     root.fill(&WHITE).map_err(err)?;
     let (top, rest) = root.split_vertically(62);
     let (rest, legend) = rest.split_vertically(SIZE.1 - 62);
-    top.draw(&Text::new(
-        title.to_string(),
-        (20, 10),
-        (FONT, 21).into_font().color(&BLACK),
-    ))
-    .map_err(err)?;
-    top.draw(&Text::new(
-        format!(
-            "bars: {:.0}% bootstrap intervals over seeds ({} resamples, seed {}); steps over the seeds with a success",
-            c.confidence * 100.0,
-            c.reps,
-            c.seed
-        ),
-        (20, 38),
-        (FONT, 14).into_font().color(&RGBColor(80, 80, 80)),
-    ))
-    .map_err(err)?;
-    let mut chart = ChartBuilder::on(&rest)
-        .margin(14)
-        .margin_top(4)
-        .x_label_area_size(48)
-        .y_label_area_size(64)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(err)?;
-    let (dx, dy) = (decimals(x0, x1), decimals(y0, y1));
-    chart
-        .configure_mesh()
-        .label_style((FONT, 15))
-        .axis_desc_style((FONT, 17))
-        .bold_line_style(RGBColor(215, 215, 215))
-        .light_line_style(RGBColor(240, 240, 240))
-        .max_light_lines(1)
-        .x_labels(8)
-        .y_labels(6)
-        .x_label_formatter(&|v| format!("{v:.dx$}"))
-        .y_label_formatter(&|v| format!("{v:.dy$}"))
-        .x_desc(x_desc)
-        .y_desc("success IQM (final, over seeds)")
-        .draw()
-        .map_err(err)?;
+    let caption = format!(
+        "bars: {:.0}% bootstrap intervals over seeds ({} resamples, seed {}); steps over the seeds with a success",
+        c.confidence * 100.0,
+        c.reps,
+        c.seed
+    );
+    heading(&top, title, &caption, 14)?;
+    let mut chart = chart_on(
+        &rest,
+        Axis {
+            range: (x0, x1),
+            ticks: 8,
+            decimals: decimals(x0, x1),
+            desc: x_desc,
+        },
+        Axis {
+            range: (y0, y1),
+            ticks: 6,
+            decimals: decimals(y0, y1),
+            desc: "success IQM (final, over seeds)",
+        },
+    )?;
     for &(k, _, x, y) in points {
         let colour = colour(k);
         let bars = [
@@ -321,6 +304,76 @@ fn pairs(c: &Comparison) -> Vec<(usize, String, Estimate)> {
     v
 }
 
+/// Draws a figure's title and, under it in grey, its caption of `size`
+/// points on `top`.
+fn heading<DB: DrawingBackend>(
+    top: &DrawingArea<DB, Shift>,
+    title: &str,
+    caption: &str,
+    size: u32,
+) -> Result<()> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing the figure: {e}");
+    top.draw(&Text::new(
+        title.to_string(),
+        (20, 10),
+        (FONT, 21).into_font().color(&BLACK),
+    ))
+    .map_err(err)?;
+    top.draw(&Text::new(
+        caption.to_string(),
+        (20, 38),
+        (FONT, size).into_font().color(&RGBColor(80, 80, 80)),
+    ))
+    .map_err(err)?;
+    Ok(())
+}
+
+/// One axis of [`chart_on`].
+struct Axis<'a> {
+    /// From and to, in data units.
+    range: (f64, f64),
+    /// About how many tick labels.
+    ticks: usize,
+    /// Decimals of a tick label.
+    decimals: usize,
+    /// The axis's name.
+    desc: &'a str,
+}
+
+/// A chart over `x` by `y` on `area` with its mesh drawn in the style of
+/// these figures (light grid, DejaVu Sans labels).
+fn chart_on<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    x: Axis<'_>,
+    y: Axis<'_>,
+) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing the figure: {e}");
+    let mut chart = ChartBuilder::on(area)
+        .margin(14)
+        .margin_top(4)
+        .x_label_area_size(48)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x.range.0..x.range.1, y.range.0..y.range.1)
+        .map_err(err)?;
+    let (dx, dy) = (x.decimals, y.decimals);
+    chart
+        .configure_mesh()
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .light_line_style(RGBColor(240, 240, 240))
+        .max_light_lines(1)
+        .x_labels(x.ticks)
+        .y_labels(y.ticks)
+        .x_label_formatter(&|v| format!("{v:.dx$}"))
+        .y_label_formatter(&|v| format!("{v:.dy$}"))
+        .x_desc(x.desc)
+        .y_desc(y.desc)
+        .draw()
+        .map_err(err)?;
+    Ok(chart)
+}
+
 /// Draws a figure of `size` once as SVG; the PNG is rasterized from it
 /// ([`crate::plots::render`]).
 fn render(
@@ -339,26 +392,17 @@ fn draw_poi<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Comparison) -
     let rows = pairs(c);
     let n = rows.len() as f64;
     let (top, rest) = root.split_vertically(62);
-    top.draw(&Text::new(
-        format!(
-            "Probability of improvement over {} test set{}",
-            c.sets.len(),
-            if c.sets.len() == 1 { "" } else { "s" }
-        ),
-        (20, 10),
-        (FONT, 21).into_font().color(&BLACK),
-    ))
-    .map_err(err)?;
-    top.draw(&Text::new(
-        format!(
-            "dot: P(X > Y), the mean over sets of Mann-Whitney U / (n m); bar: {:.0}% stratified bootstrap interval ({} resamples)",
-            c.confidence * 100.0,
-            c.reps
-        ),
-        (20, 38),
-        (FONT, 14).into_font().color(&RGBColor(80, 80, 80)),
-    ))
-    .map_err(err)?;
+    let title = format!(
+        "Probability of improvement over {} test set{}",
+        c.sets.len(),
+        if c.sets.len() == 1 { "" } else { "s" }
+    );
+    let caption = format!(
+        "dot: P(X > Y), the mean over sets of Mann-Whitney U / (n m); bar: {:.0}% stratified bootstrap interval ({} resamples)",
+        c.confidence * 100.0,
+        c.reps
+    );
+    heading(&top, &title, &caption, 14)?;
     let mut chart = ChartBuilder::on(&rest)
         .margin(14)
         .margin_top(4)
@@ -431,40 +475,22 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Comparison) -> Re
         c.seed
     );
     let (top, rest) = root.split_vertically(62);
-    top.draw(&Text::new(
-        title,
-        (20, 10),
-        (FONT, 21).into_font().color(&BLACK),
-    ))
-    .map_err(err)?;
-    top.draw(&Text::new(
-        caption,
-        (20, 38),
-        (FONT, 15).into_font().color(&RGBColor(80, 80, 80)),
-    ))
-    .map_err(err)?;
-    let mut chart = ChartBuilder::on(&rest)
-        .margin(14)
-        .margin_top(4)
-        .x_label_area_size(48)
-        .y_label_area_size(64)
-        .build_cartesian_2d(0f64..1f64, 0f64..1.02f64)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .label_style((FONT, 15))
-        .axis_desc_style((FONT, 17))
-        .bold_line_style(RGBColor(215, 215, 215))
-        .light_line_style(RGBColor(240, 240, 240))
-        .max_light_lines(1)
-        .x_labels(11)
-        .y_labels(6)
-        .x_label_formatter(&|v| format!("{v:.1}"))
-        .y_label_formatter(&|v| format!("{v:.1}"))
-        .x_desc("success rate τ (final, per seed and test set)")
-        .y_desc("fraction of runs with score > τ")
-        .draw()
-        .map_err(err)?;
+    heading(&top, &title, &caption, 15)?;
+    let mut chart = chart_on(
+        &rest,
+        Axis {
+            range: (0.0, 1.0),
+            ticks: 11,
+            decimals: 1,
+            desc: "success rate τ (final, per seed and test set)",
+        },
+        Axis {
+            range: (0.0, 1.02),
+            ticks: 6,
+            decimals: 1,
+            desc: "fraction of runs with score > τ",
+        },
+    )?;
     for (k, p) in c.profiles.iter().enumerate() {
         let colour = colour(k);
         let mut band: Vec<(f64, f64)> = c.taus.iter().copied().zip(p.hi.iter().copied()).collect();
