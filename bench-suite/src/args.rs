@@ -183,6 +183,11 @@ pub struct CompareArgs {
     /// Seed of the bootstrap's ChaCha8 stream.
     #[arg(long, default_value_t = 0, value_name = "SEED", allow_hyphen_values = true, value_parser = whole_u64)]
     pub seed: u64,
+    /// A goal to check in the steps tables and draw on the steps figures: a
+    /// success IQM of at least SUCCESS (0..=1) with steps at most STEPS times
+    /// the oracle's, such as 0.9,2.
+    #[arg(long, value_name = "SUCCESS,STEPS", allow_hyphen_values = true, value_parser = crate::compare_steps::Goal::parse)]
+    pub goal: Option<crate::compare_steps::Goal>,
 }
 
 /// The folders of `pack`, `unpack` and `redraw`.

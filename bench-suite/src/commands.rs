@@ -27,7 +27,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Run(a) => run_cmd(a),
         Command::Merge(a) => output::merge(&a.dirs, &a.out),
         Command::Compare(a) => {
-            compare_output::run(&a.dirs, &a.sets, a.reps, a.seed, a.out.as_deref())
+            compare_output::run(&a.dirs, &a.sets, a.reps, a.seed, a.goal, a.out.as_deref())
         }
         Command::Experiment(a) => experiment_cmd(a),
         Command::Tune(a) => tune_cmd(a),

@@ -30,7 +30,7 @@
 //! tables and writes the files.
 
 use crate::arm::RunConfig;
-use crate::compare_steps::{set_steps, SetSteps};
+use crate::compare_steps::{set_steps, Goal, SetSteps};
 use crate::seed_files::read_seeds;
 use anyhow::{Context, Result};
 use pathsearch_stats::{
@@ -547,6 +547,9 @@ pub struct Comparison {
     /// The steps of the successful episodes, per set in `sets` order
     /// ([`crate::compare_steps`]).
     pub steps: Vec<SetSteps>,
+    /// The goal the steps tables check and the steps figures draw, if given
+    /// (`--goal`).
+    pub goal: Option<Goal>,
 }
 
 /// The statistics bootstrapped together for one input: median, IQM, mean,
@@ -672,6 +675,7 @@ impl Comparison {
                 .iter()
                 .map(|s| set_steps(inputs, &labels, s, oracle.get(s).copied(), reps, seed))
                 .collect(),
+            goal: None,
         })
     }
 
@@ -744,7 +748,7 @@ impl Comparison {
         }
         for steps in &self.steps {
             s += "\n";
-            s += &crate::compare_steps::table(steps);
+            s += &crate::compare_steps::table(steps, self.goal.as_ref());
         }
         s += "\nInputs:\n\n";
         for i in &self.inputs {

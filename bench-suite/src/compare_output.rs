@@ -3,6 +3,7 @@
 
 use crate::compare::{labels, select_sets, CompareError, Comparison, Input, MAX_INPUTS};
 use crate::compare_plot;
+use crate::compare_steps::Goal;
 use crate::files::{say, write_file};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
@@ -56,13 +57,14 @@ pub fn files(c: &Comparison, inputs: &[Input]) -> Result<Vec<(String, Vec<u8>)>>
     Ok(files)
 }
 
-/// `bench-suite compare`: reads the folders, prints the tables and, with
-/// `out`, writes the files (all computed before the first is written).
+/// `bench-suite compare`: reads the folders, prints the tables (checking
+/// `goal` where given) and, with `out`, writes the files (all computed before the first is written).
 pub fn run(
     dirs: &[PathBuf],
     requested_sets: &[String],
     reps: usize,
     seed: u64,
+    goal: Option<Goal>,
     out: Option<&Path>,
 ) -> Result<()> {
     if dirs.len() > MAX_INPUTS {
@@ -82,7 +84,10 @@ pub fn run(
         eprintln!("bench-suite: warning: {w}");
     }
     let oracle = crate::compare_steps::oracles(&inputs, &sets);
-    let c = Comparison::new(&inputs, &sets, &oracle, reps, seed)?;
+    let c = Comparison {
+        goal,
+        ..Comparison::new(&inputs, &sets, &oracle, reps, seed)?
+    };
     let mut report = c.to_markdown();
     if let Some(out) = out {
         let files = files(&c, &inputs)?;

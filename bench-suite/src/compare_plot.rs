@@ -172,8 +172,10 @@ pub fn steps(c: &Comparison, set: &str) -> Result<Option<(Vec<u8>, String)>> {
         COLOURS
     );
     let x_desc = match st.oracle {
-        Some(o) => format!("steps of successful episodes / the oracle's ({o:.1}), mean over seeds"),
-        None => "steps of successful episodes, mean over seeds".to_string(),
+        Some(o) => format!(
+            "steps of successful episodes / the oracle's ({o:.1}), mean over the seeds with a success"
+        ),
+        None => "steps of successful episodes, mean over the seeds with a success".to_string(),
     };
     let extent = |f: fn(&StepsPoint<'_>) -> (f64, f64)| {
         let (a, b) = points
@@ -185,18 +187,52 @@ pub fn steps(c: &Comparison, set: &str) -> Result<Option<(Vec<u8>, String)>> {
         let w = (b - a).max(1e-3 * b.abs().max(1.0));
         (a - 0.08 * w, b + 0.08 * w)
     };
+    // the goal's lines inside the axes: its steps only where they are a ratio
+    let goal = c
+        .goal
+        .map(|g| (st.oracle.map(|_| g.steps_per_oracle), g.success));
+    let with = |(a, b): (f64, f64), v: Option<f64>| v.map_or((a, b), |v| (a.min(v), b.max(v)));
     let xs = extent(|p| (p.2.lo, p.2.hi));
+    let xs = with(xs, goal.and_then(|g| g.0).map(|v| v - 0.02 * (xs.1 - xs.0)));
+    let xs = with(xs, goal.and_then(|g| g.0).map(|v| v + 0.02 * (xs.1 - xs.0)));
     let ys = extent(|p| (p.3.lo, p.3.hi));
+    let ys = with(ys, goal.map(|g| g.1 - 0.02 * (ys.1 - ys.0)));
     let ys = (ys.0.max(0.0), ys.1.min(1.02));
     let title = format!("Success against steps on {set}: one dot per run folder");
-    // the legend goes under the chart, a row per folder
-    let size = (SIZE.0, SIZE.1 + LEGEND_ROW * points.len() as u32 + 12);
-    render(size, |r| draw_steps(r, c, &title, &x_desc, &points, xs, ys)).map(Some)
+    // the legend goes under the chart, a row per folder and one for the goal
+    let rows = points.len() + usize::from(goal.is_some());
+    let size = (SIZE.0, SIZE.1 + LEGEND_ROW * rows as u32 + 12);
+    let chart = StepsChart {
+        title: &title,
+        x_desc: &x_desc,
+        points: &points,
+        goal,
+        xs,
+        ys,
+    };
+    render(size, |r| draw_steps(r, c, &chart)).map(Some)
 }
 
 /// One dot of [`steps`]: the folder's position, label, steps (or their ratio
 /// to the oracle's) and success IQM.
 type StepsPoint<'a> = (usize, &'a str, Estimate, Estimate);
+
+/// What [`draw_steps`] draws besides the comparison's numbers.
+#[derive(Clone, Copy)]
+struct StepsChart<'a> {
+    /// The figure's title.
+    title: &'a str,
+    /// The x axis's name.
+    x_desc: &'a str,
+    /// One dot per folder with steps.
+    points: &'a [StepsPoint<'a>],
+    /// The goal's steps (as a ratio, where the oracle is known) and success.
+    goal: Option<(Option<f64>, f64)>,
+    /// The x axis's range.
+    xs: (f64, f64),
+    /// The y axis's range.
+    ys: (f64, f64),
+}
 
 /// Height of one row of [`steps`]' legend.
 const LEGEND_ROW: u32 = 26;
@@ -217,18 +253,22 @@ fn decimals(lo: f64, hi: f64) -> usize {
 fn draw_steps<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     c: &Comparison,
-    title: &str,
-    x_desc: &str,
-    points: &[StepsPoint<'_>],
-    (x0, x1): (f64, f64),
-    (y0, y1): (f64, f64),
+    chart: &StepsChart<'_>,
 ) -> Result<()> {
+    let StepsChart {
+        title,
+        x_desc,
+        points,
+        goal,
+        xs: (x0, x1),
+        ys: (y0, y1),
+    } = *chart;
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing the figure: {e}");
     root.fill(&WHITE).map_err(err)?;
     let (top, rest) = root.split_vertically(62);
     let (rest, legend) = rest.split_vertically(SIZE.1 - 62);
     let caption = format!(
-        "bars: {:.0}% bootstrap intervals over seeds ({} resamples, seed {}); steps over the seeds with a success",
+        "bars: {:.0}% bootstrap intervals over seeds ({} resamples, seed {})",
         c.confidence * 100.0,
         c.reps,
         c.seed
@@ -249,6 +289,16 @@ fn draw_steps<DB: DrawingBackend>(
             desc: "success IQM (final, over seeds)",
         },
     )?;
+    if let Some((steps, success)) = goal {
+        let grey = RGBColor(90, 90, 90).stroke_width(2);
+        let mut lines = vec![vec![(x0, success), (x1, success)]];
+        lines.extend(steps.map(|r| vec![(r, y0), (r, y1)]));
+        for l in lines {
+            chart
+                .draw_series(DashedLineSeries::new(l, 8, 5, grey))
+                .map_err(err)?;
+        }
+    }
     for &(k, _, x, y) in points {
         let colour = colour(k);
         let bars = [
@@ -267,6 +317,35 @@ fn draw_steps<DB: DrawingBackend>(
                 6,
                 colour.filled(),
             )))
+            .map_err(err)?;
+    }
+    if let (Some(g), Some((steps, _))) = (c.goal, goal) {
+        let top = 10 + LEGEND_ROW as i32 * points.len() as i32;
+        // a dashed swatch: three dashes
+        for x in [78, 88, 98] {
+            legend
+                .draw(&PathElement::new(
+                    vec![(x, top + 8), (x + 6, top + 8)],
+                    RGBColor(90, 90, 90).stroke_width(2),
+                ))
+                .map_err(err)?;
+        }
+        let text = match steps {
+            Some(r) => format!(
+                "dashed: the goal, success IQM at least {} with steps at most {r}x the oracle's",
+                g.success
+            ),
+            None => format!(
+                "dashed: the goal's success IQM, {} (its steps need the oracle's, unknown for this set)",
+                g.success
+            ),
+        };
+        legend
+            .draw(&Text::new(
+                text,
+                (108, top),
+                (FONT, 15).into_font().color(&BLACK),
+            ))
             .map_err(err)?;
     }
     for (row, &(k, label, x, y)) in points.iter().enumerate() {

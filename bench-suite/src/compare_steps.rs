@@ -76,6 +76,54 @@ pub struct SetSteps {
     pub differences: Vec<StepsDifference>,
 }
 
+/// A goal drawn on the steps figures and checked in the tables (`compare
+/// --goal SUCCESS,STEPS`): a success IQM of at least `success` with steps at
+/// most `steps_per_oracle` times the oracle's.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Goal {
+    /// Least success IQM, in [0, 1].
+    pub success: f64,
+    /// Most steps as a multiple of the oracle's, finite and above 0.
+    pub steps_per_oracle: f64,
+}
+
+impl Goal {
+    /// Parses `SUCCESS,STEPS` (`0.9,2`), each checked.
+    pub fn parse(s: &str) -> Result<Goal, String> {
+        let (a, b) = s.split_once(',').ok_or(
+            "expected SUCCESS,STEPS, such as 0.9,2 (success IQM >= 0.9, steps <= 2x the oracle's)",
+        )?;
+        let success: f64 = a
+            .trim()
+            .parse()
+            .map_err(|_| format!("success '{a}' is not a number"))?;
+        let steps_per_oracle: f64 = b
+            .trim()
+            .parse()
+            .map_err(|_| format!("steps '{b}' is not a number"))?;
+        if !(0.0..=1.0).contains(&success) {
+            return Err(format!("success {success} must be in [0, 1]"));
+        }
+        if !(steps_per_oracle.is_finite() && steps_per_oracle > 0.0) {
+            return Err(format!(
+                "steps {steps_per_oracle} must be a finite multiple of the oracle's above 0"
+            ));
+        }
+        Ok(Goal {
+            success,
+            steps_per_oracle,
+        })
+    }
+
+    /// Whether a folder's point estimates meet the goal (never without the
+    /// oracle's steps).
+    pub fn met_by(&self, s: &StepsOf) -> bool {
+        s.success_iqm.estimate >= self.success
+            && s.per_oracle
+                .is_some_and(|r| r.estimate <= self.steps_per_oracle)
+    }
+}
+
 /// The mean of `tasks[0]` as the only statistic (for the bootstraps).
 fn mean_of(tasks: &[Vec<f64>]) -> Vec<f64> {
     vec![mean_std(&tasks[0]).0]
@@ -209,8 +257,9 @@ fn ratio_cell(e: &Estimate) -> String {
     format!("{:.2} [{:.2}, {:.2}]", e.estimate, e.lo, e.hi)
 }
 
-/// The steps tables of one set (markdown): per folder, then per pair.
-pub fn table(s: &SetSteps) -> String {
+/// The steps tables of one set (markdown): per folder, then per pair; with a
+/// goal, the line saying which folders meet it.
+pub fn table(s: &SetSteps, goal: Option<&Goal>) -> String {
     let oracle = s
         .oracle
         .map_or("oracle steps unknown for this set".into(), |o| {
@@ -229,6 +278,24 @@ pub fn table(s: &SetSteps) -> String {
             i.steps.as_ref().map_or("–".into(), cell),
             i.per_oracle.as_ref().map_or("–".into(), ratio_cell),
             i.seeds
+        );
+    }
+    if let Some(g) = goal {
+        let met: Vec<&str> = s
+            .inputs
+            .iter()
+            .filter(|i| g.met_by(i))
+            .map(|i| i.label.as_str())
+            .collect();
+        t += &format!(
+            "\nGoal (success IQM at least {} with steps at most {}x the oracle's; point estimates): {}.\n",
+            g.success,
+            g.steps_per_oracle,
+            match (s.oracle, met.is_empty()) {
+                (None, _) => "not checked, the oracle steps of this set are unknown".to_string(),
+                (Some(_), true) => "met by none".to_string(),
+                (Some(_), false) => format!("met by {}", met.join(", ")),
+            }
         );
     }
     if !s.differences.is_empty() {
@@ -292,13 +359,45 @@ mod tests {
     }
 
     #[test]
+    fn a_goal_is_met_by_the_folders_whose_success_and_steps_are_both_within_it() {
+        let check = |s: &str, expected: Result<(f64, f64), &str>| {
+            let got = Goal::parse(s).map(|g| (g.success, g.steps_per_oracle));
+            match expected {
+                Ok(v) => assert_eq!(got, Ok(v), "{s}"),
+                Err(needle) => assert!(got.unwrap_err().contains(needle), "{s}"),
+            }
+        };
+        check("0.9,2", Ok((0.9, 2.0)));
+        check(" 1 , 1.5", Ok((1.0, 1.5)));
+        check("0.9", Err("expected SUCCESS,STEPS"));
+        check("1.1,2", Err("must be in [0, 1]"));
+        check("NaN,2", Err("must be in [0, 1]"));
+        check("0.9,0", Err("above 0"));
+        check("0.9,inf", Err("above 0"));
+        check("0.9,x", Err("'x' is not a number"));
+        let fast = input("fast", "1", &[0.95, 0.95], &[Some(38.0), Some(40.0)]);
+        let slow = input("slow", "2", &[0.95, 0.95], &[Some(50.0), Some(52.0)]);
+        let weak = input("weak", "3", &[0.5, 0.5], &[Some(30.0), Some(30.0)]);
+        let l = labels(&["fast", "slow", "weak"]);
+        let goal = Goal::parse("0.9,2").unwrap();
+        let s = set_steps(&[fast, slow, weak], &l, "standard", Some(20.0), 100, 0);
+        let met: Vec<bool> = s.inputs.iter().map(|i| goal.met_by(i)).collect();
+        assert_eq!(met, [true, false, false]);
+        assert!(table(&s, Some(&goal))
+            .contains("steps at most 2x the oracle's; point estimates): met by fast."));
+        let unknown = SetSteps { oracle: None, ..s };
+        assert!(table(&unknown, Some(&goal))
+            .contains("not checked, the oracle steps of this set are unknown"));
+    }
+
+    #[test]
     fn a_folder_without_a_success_has_no_steps_and_no_difference() {
         let a = input("a", "1", &[0.0, 0.0], &[None, None]);
         let b = input("b", "2", &[1.0, 1.0], &[Some(10.0), Some(12.0)]);
         let s = set_steps(&[a, b], &labels(&["a", "b"]), "standard", Some(5.0), 100, 0);
         assert_eq!((s.inputs[0].steps, s.inputs[0].per_oracle), (None, None));
         assert!(s.differences.is_empty());
-        assert!(table(&s).contains("| a | 0.000 [0.000, 0.000] | – | – | 0 |"));
+        assert!(table(&s, None).contains("| a | 0.000 [0.000, 0.000] | – | – | 0 |"));
     }
 
     #[test]

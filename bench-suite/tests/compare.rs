@@ -297,6 +297,20 @@ fn compare_refuses_bad_input_with_one_line() {
         "is not a bench-suite run folder",
         &out,
     );
+    for (goal, needle) in [
+        ("0.9", "expected SUCCESS,STEPS"),
+        ("1.5,2", "success 1.5 must be in [0, 1]"),
+        (
+            "0.9,-1",
+            "must be a finite multiple of the oracle's above 0",
+        ),
+    ] {
+        check_refused(
+            &["compare", s(&a), "--goal", goal, "--out", o],
+            needle,
+            &out,
+        );
+    }
     let other = d.join("other-kind");
     write_run(&other, "multi", 1000, &[("multi-corner", &[0.5, 0.2])]);
     check_refused(
@@ -539,4 +553,38 @@ fn compare_gives_the_steps_against_the_oracle_of_a_built_in_set_and_draws_them()
         .find(|row| &row[0] == "steps_per_oracle" && &row[1] == "good")
         .unwrap();
     assert_eq!(ratio[4].parse::<f64>().unwrap(), 23.0 / oracle);
+    // a goal: checked in the tables, drawn as dashed lines
+    let goal = d.join("goal");
+    let o = bench(&[
+        "compare",
+        s(&a),
+        s(&b),
+        "--sets",
+        "corner,standard",
+        "--goal",
+        "0.75,1.5",
+        "--out",
+        s(&goal),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let stdout = text(&o.stdout);
+    // good: IQM 0.75 on corner (its middle seeds 0.7 and 0.8), steps 23 well
+    // within 1.5x of the set's oracle; poor: IQM 0.1
+    assert!(
+        23.0 / oracle < 1.5,
+        "the fixture assumes a long oracle route: {oracle}"
+    );
+    let met = "met by good.";
+    for e in [
+        format!("Goal (success IQM at least 0.75 with steps at most 1.5x the oracle's; point estimates): {met}"),
+        "not checked, the oracle steps of this set are unknown".to_string(),
+    ] {
+        assert!(stdout.contains(e.as_str()), "no {e:?} in\n{stdout}");
+    }
+    let svg = std::fs::read_to_string(goal.join("steps-corner.svg")).unwrap();
+    assert!(svg.contains("dashed: the goal, success IQM at least 0.75 with steps at most 1.5x"));
+    // without a goal the files are those of before
+    assert!(!std::fs::read_to_string(out.join("steps-corner.svg"))
+        .unwrap()
+        .contains("dashed"));
 }
