@@ -30,7 +30,8 @@
 //! tables and writes the files.
 
 use crate::arm::RunConfig;
-use crate::compare_steps::{set_steps, Goal, SetSteps};
+use crate::compare_steps::{set_steps, Folder, Goal, SetSteps};
+pub use crate::estimate::Estimate;
 use crate::seed_files::read_seeds;
 use anyhow::{Context, Result};
 use pathsearch_stats::{
@@ -404,6 +405,23 @@ fn set_names(i: &Input) -> String {
     }
 }
 
+/// The oracle steps of each of `sets` that is known
+/// ([`crate::compare_steps::oracle_steps`]), by the sha256 the first input
+/// having that set records.
+pub fn oracles(inputs: &[Input], sets: &[String]) -> BTreeMap<String, f64> {
+    sets.iter()
+        .filter_map(|set| {
+            let sha = inputs.iter().find_map(|i| {
+                i.sets
+                    .iter()
+                    .find(|(n, h)| n == set && !h.is_empty())
+                    .map(|(_, h)| h.clone())
+            })?;
+            crate::compare_steps::oracle_steps(set, &sha).map(|o| (set.clone(), o))
+        })
+        .collect()
+}
+
 /// Labels for the inputs: the agent label, with the folder's name added where
 /// two inputs share a label, and the whole path where that is not enough.
 pub fn labels(inputs: &[Input]) -> Vec<String> {
@@ -431,29 +449,6 @@ pub fn labels(inputs: &[Input]) -> Vec<String> {
             }
         })
         .collect()
-}
-
-/// A point estimate with its 95% interval.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Estimate {
-    /// The statistic on the data.
-    pub estimate: f64,
-    /// 2.5th percentile of its bootstrap distribution.
-    pub lo: f64,
-    /// 97.5th percentile of its bootstrap distribution.
-    pub hi: f64,
-}
-
-impl Estimate {
-    /// The estimate with its interval `(lo, hi)`.
-    pub(crate) fn new(estimate: f64, (lo, hi): (f64, f64)) -> Estimate {
-        Estimate { estimate, lo, hi }
-    }
-
-    /// `0.823 [0.751, 0.880]`.
-    pub fn cell(&self) -> String {
-        format!("{:.3} [{:.3}, {:.3}]", self.estimate, self.lo, self.hi)
-    }
 }
 
 /// One input as the comparison records it.
@@ -673,7 +668,19 @@ impl Comparison {
             profiles,
             steps: sets
                 .iter()
-                .map(|s| set_steps(inputs, &labels, s, oracle.get(s).copied(), reps, seed))
+                .map(|s| {
+                    let folders: Vec<Folder<'_>> = inputs
+                        .iter()
+                        .zip(&labels)
+                        .map(|(i, label)| Folder {
+                            label,
+                            key: (&i.config_sha256, &i.dir),
+                            success: &i.scores[s],
+                            steps: i.steps.get(s).map_or(&[], Vec::as_slice),
+                        })
+                        .collect();
+                    set_steps(&folders, s, oracle.get(s).copied(), reps, seed)
+                })
                 .collect(),
             goal: None,
         })

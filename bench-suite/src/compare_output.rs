@@ -83,7 +83,7 @@ pub fn run(
     for w in &warnings {
         eprintln!("bench-suite: warning: {w}");
     }
-    let oracle = crate::compare_steps::oracles(&inputs, &sets);
+    let oracle = crate::compare::oracles(&inputs, &sets);
     let c = Comparison {
         goal,
         ..Comparison::new(&inputs, &sets, &oracle, reps, seed)?

@@ -23,12 +23,26 @@
 //! folders' config sha256 (then path), so that no interval depends on the
 //! order of the folders.
 
-use crate::compare::{Estimate, Input};
+use crate::estimate::Estimate;
 use pathsearch_stats::{iqm, mean_std, stratified_bootstrap, stratified_independent_bootstrap};
 use serde::Serialize;
-use std::collections::BTreeMap;
 use worldgen::testset::{GeneratedSize, TestSet};
 use worldgen::WorldParams;
+
+/// What the steps of one run folder on one set are computed from.
+#[derive(Clone, Copy, Debug)]
+pub struct Folder<'a> {
+    /// The folder's label in the tables.
+    pub label: &'a str,
+    /// The order pairs are resampled in: the folder's config sha256, then its
+    /// path.
+    pub key: (&'a str, &'a str),
+    /// Final success rate per seed on the set.
+    pub success: &'a [f64],
+    /// Mean steps of the successful episodes per seed (`None`: no success);
+    /// empty when the seeds give none.
+    pub steps: &'a [Option<f64>],
+}
 
 /// One folder's steps on one set.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -129,31 +143,24 @@ fn mean_of(tasks: &[Vec<f64>]) -> Vec<f64> {
     vec![mean_std(&tasks[0]).0]
 }
 
-/// The steps of `inputs` (labelled `labels`) on `set`, with `reps` resamples
-/// from `seed`; `oracle` divides the steps where given.
+/// The steps of `folders` on `set`, with `reps` resamples from `seed`;
+/// `oracle` divides the steps where given.
 pub fn set_steps(
-    inputs: &[Input],
-    labels: &[String],
+    folders: &[Folder<'_>],
     set: &str,
     oracle: Option<f64>,
     reps: usize,
     seed: u64,
 ) -> SetSteps {
     // each folder's seeds with a success: their steps
-    let steps: Vec<Vec<f64>> = inputs
+    let steps: Vec<Vec<f64>> = folders
         .iter()
-        .map(|i| {
-            i.steps
-                .get(set)
-                .map(|v| v.iter().flatten().copied().collect())
-                .unwrap_or_default()
-        })
+        .map(|f| f.steps.iter().flatten().copied().collect())
         .collect();
-    let per_input = inputs
+    let inputs = folders
         .iter()
-        .zip(labels)
         .zip(&steps)
-        .map(|((i, label), s)| {
+        .map(|(f, s)| {
             let est = (!s.is_empty()).then(|| {
                 let task = vec![s.clone()];
                 let ci = stratified_bootstrap(&task, reps, seed, mean_of)[0];
@@ -164,10 +171,10 @@ pub fn set_steps(
                 lo: e.lo / o,
                 hi: e.hi / o,
             });
-            let scores = vec![i.scores[set].clone()];
+            let scores = vec![f.success.to_vec()];
             let ci = stratified_bootstrap(&scores, reps, seed, |t| vec![iqm(&t[0])])[0];
             StepsOf {
-                label: label.clone(),
+                label: f.label.to_string(),
                 seeds: s.len(),
                 steps: est,
                 per_oracle,
@@ -175,15 +182,14 @@ pub fn set_steps(
             }
         })
         .collect();
-    let key = |i: &Input| (i.config_sha256.clone(), i.dir.clone());
     let mut differences = Vec::new();
-    for a in 0..inputs.len() {
-        for b in a + 1..inputs.len() {
+    for a in 0..folders.len() {
+        for b in a + 1..folders.len() {
             if steps[a].is_empty() || steps[b].is_empty() {
                 continue;
             }
             // resampled in the fixed order of the two folders
-            let swap = key(&inputs[b]) < key(&inputs[a]);
+            let swap = folders[b].key < folders[a].key;
             let (p, q) = if swap { (b, a) } else { (a, b) };
             let diff = |x: &[Vec<f64>], y: &[Vec<f64>]| vec![mean_of(x)[0] - mean_of(y)[0]];
             let (x, y) = (vec![steps[p].clone()], vec![steps[q].clone()]);
@@ -203,8 +209,8 @@ pub fn set_steps(
                 }
             };
             differences.push(StepsDifference {
-                x: labels[a].clone(),
-                y: labels[b].clone(),
+                x: folders[a].label.to_string(),
+                y: folders[b].label.to_string(),
                 difference,
             });
         }
@@ -212,7 +218,7 @@ pub fn set_steps(
     SetSteps {
         set: set.to_string(),
         oracle,
-        inputs: per_input,
+        inputs,
         differences,
     }
 }
@@ -229,22 +235,6 @@ pub fn oracle_steps(name: &str, sha256: &str) -> Option<f64> {
     }
     let sum: u64 = set.starts.iter().map(|s| u64::from(s.distance)).sum();
     Some(sum as f64 / set.starts.len() as f64)
-}
-
-/// The oracle steps of each of `sets` that is known ([`oracle_steps`]) by
-/// the sha256 the first folder having that set records.
-pub fn oracles(inputs: &[Input], sets: &[String]) -> BTreeMap<String, f64> {
-    sets.iter()
-        .filter_map(|set| {
-            let sha = inputs.iter().find_map(|i| {
-                i.sets
-                    .iter()
-                    .find(|(n, h)| n == set && !h.is_empty())
-                    .map(|(_, h)| h.clone())
-            })?;
-            oracle_steps(set, &sha).map(|o| (set.clone(), o))
-        })
-        .collect()
 }
 
 /// `63.8 [63.1, 64.5]`.
@@ -311,31 +301,26 @@ pub fn table(s: &SetSteps, goal: Option<&Goal>) -> String {
 mod tests {
     use super::*;
 
-    /// An input of `agent` on `standard` with these per-seed successes and
+    /// A folder `label` (sorted by `sha`) with these per-seed successes and
     /// steps.
-    fn input(agent: &str, sha: &str, success: &[f64], steps: &[Option<f64>]) -> Input {
-        Input {
-            dir: agent.into(),
-            agent: agent.into(),
-            config_sha256: sha.into(),
-            episodes: 100,
-            sets: vec![("standard".into(), String::new())],
-            seeds: (0..success.len() as u64).collect(),
-            scores: BTreeMap::from([("standard".to_string(), success.to_vec())]),
-            steps: BTreeMap::from([("standard".to_string(), steps.to_vec())]),
-            missing: BTreeMap::new(),
-            curves: BTreeMap::new(),
+    fn folder<'a>(
+        label: &'a str,
+        sha: &'a str,
+        success: &'a [f64],
+        steps: &'a [Option<f64>],
+    ) -> Folder<'a> {
+        Folder {
+            label,
+            key: (sha, label),
+            success,
+            steps,
         }
-    }
-
-    fn labels(v: &[&str]) -> Vec<String> {
-        v.iter().map(|s| s.to_string()).collect()
     }
 
     #[test]
     fn steps_are_the_mean_over_seeds_with_a_success_and_divide_by_the_oracle() {
-        let a = input("a", "1", &[0.5, 0.0, 1.0], &[Some(40.0), None, Some(60.0)]);
-        let s = set_steps(&[a], &labels(&["a"]), "standard", Some(20.0), 500, 0);
+        let a = folder("a", "1", &[0.5, 0.0, 1.0], &[Some(40.0), None, Some(60.0)]);
+        let s = set_steps(&[a], "standard", Some(20.0), 500, 0);
         let i = &s.inputs[0];
         assert_eq!(i.seeds, 2, "the seed without a success has no steps");
         let steps = i.steps.unwrap();
@@ -348,8 +333,7 @@ mod tests {
         );
         assert_eq!(i.success_iqm.estimate, iqm(&[0.5, 0.0, 1.0]));
         let none = set_steps(
-            &[input("a", "1", &[1.0], &[Some(3.0)])],
-            &labels(&["a"]),
+            &[folder("a", "1", &[1.0], &[Some(3.0)])],
             "standard",
             None,
             50,
@@ -375,12 +359,11 @@ mod tests {
         check("0.9,0", Err("above 0"));
         check("0.9,inf", Err("above 0"));
         check("0.9,x", Err("'x' is not a number"));
-        let fast = input("fast", "1", &[0.95, 0.95], &[Some(38.0), Some(40.0)]);
-        let slow = input("slow", "2", &[0.95, 0.95], &[Some(50.0), Some(52.0)]);
-        let weak = input("weak", "3", &[0.5, 0.5], &[Some(30.0), Some(30.0)]);
-        let l = labels(&["fast", "slow", "weak"]);
+        let fast = folder("fast", "1", &[0.95, 0.95], &[Some(38.0), Some(40.0)]);
+        let slow = folder("slow", "2", &[0.95, 0.95], &[Some(50.0), Some(52.0)]);
+        let weak = folder("weak", "3", &[0.5, 0.5], &[Some(30.0), Some(30.0)]);
         let goal = Goal::parse("0.9,2").unwrap();
-        let s = set_steps(&[fast, slow, weak], &l, "standard", Some(20.0), 100, 0);
+        let s = set_steps(&[fast, slow, weak], "standard", Some(20.0), 100, 0);
         let met: Vec<bool> = s.inputs.iter().map(|i| goal.met_by(i)).collect();
         assert_eq!(met, [true, false, false]);
         assert!(table(&s, Some(&goal))
@@ -392,9 +375,9 @@ mod tests {
 
     #[test]
     fn a_folder_without_a_success_has_no_steps_and_no_difference() {
-        let a = input("a", "1", &[0.0, 0.0], &[None, None]);
-        let b = input("b", "2", &[1.0, 1.0], &[Some(10.0), Some(12.0)]);
-        let s = set_steps(&[a, b], &labels(&["a", "b"]), "standard", Some(5.0), 100, 0);
+        let a = folder("a", "1", &[0.0, 0.0], &[None, None]);
+        let b = folder("b", "2", &[1.0, 1.0], &[Some(10.0), Some(12.0)]);
+        let s = set_steps(&[a, b], "standard", Some(5.0), 100, 0);
         assert_eq!((s.inputs[0].steps, s.inputs[0].per_oracle), (None, None));
         assert!(s.differences.is_empty());
         assert!(table(&s, None).contains("| a | 0.000 [0.000, 0.000] | – | – | 0 |"));
@@ -402,22 +385,15 @@ mod tests {
 
     #[test]
     fn the_difference_of_a_pair_does_not_depend_on_the_order_of_the_folders() {
-        let a = input(
+        let a = folder(
             "a",
             "1",
             &[1.0; 4],
             &[Some(30.0), Some(34.0), Some(31.0), Some(33.0)],
         );
-        let b = input("b", "2", &[1.0; 3], &[Some(40.0), Some(45.0), Some(41.0)]);
-        let ab = set_steps(
-            &[a.clone(), b.clone()],
-            &labels(&["a", "b"]),
-            "standard",
-            None,
-            400,
-            3,
-        );
-        let ba = set_steps(&[b, a], &labels(&["b", "a"]), "standard", None, 400, 3);
+        let b = folder("b", "2", &[1.0; 3], &[Some(40.0), Some(45.0), Some(41.0)]);
+        let ab = set_steps(&[a, b], "standard", None, 400, 3);
+        let ba = set_steps(&[b, a], "standard", None, 400, 3);
         let (d, e) = (ab.differences[0].difference, ba.differences[0].difference);
         assert_eq!(
             (ab.differences[0].x.as_str(), ba.differences[0].x.as_str()),

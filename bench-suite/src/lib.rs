@@ -72,6 +72,7 @@ pub mod compare_output;
 pub mod compare_plot;
 pub mod compare_steps;
 pub mod error;
+pub mod estimate;
 pub mod experiments;
 pub mod explain;
 pub mod explain_plot;
