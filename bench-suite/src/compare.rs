@@ -563,7 +563,7 @@ fn input_stats(tasks: &[Vec<f64>], taus: &[f64]) -> Vec<f64> {
 impl Comparison {
     /// Compares `inputs` over `sets` (each in every input) with `reps` bootstrap
     /// resamples from `seed`; `oracle` holds the oracle steps of the sets
-    /// whose steps are also given as a ratio ([`crate::compare_steps::oracles`]).
+    /// whose steps are also given as a ratio ([`oracles`]).
     pub fn new(
         inputs: &[Input],
         sets: &[String],

@@ -58,7 +58,8 @@ pub fn files(c: &Comparison, inputs: &[Input]) -> Result<Vec<(String, Vec<u8>)>>
 }
 
 /// `bench-suite compare`: reads the folders, prints the tables (checking
-/// `goal` where given) and, with `out`, writes the files (all computed before the first is written).
+/// `goal` where given) and, with `out`, writes the files (all computed
+/// before the first is written).
 pub fn run(
     dirs: &[PathBuf],
     requested_sets: &[String],
