@@ -495,18 +495,17 @@ fn compare_gives_the_steps_against_the_oracle_of_a_built_in_set_and_draws_them()
     );
     // poor's first seed has no success there
     set_steps(&b, "corner", &sha, &[None, Some(40.0), Some(44.0)]);
+    // compare on corner and standard with `extra` arguments, into `out`
+    let compare = |extra: &[&str], out: &Path| {
+        let mut args = vec!["compare", s(&a), s(&b), "--sets", "corner,standard"];
+        args.extend_from_slice(extra);
+        args.extend(["--out", s(out)]);
+        let o = bench(&args);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        text(&o.stdout)
+    };
     let out = d.join("out");
-    let o = bench(&[
-        "compare",
-        s(&a),
-        s(&b),
-        "--sets",
-        "corner,standard",
-        "--out",
-        s(&out),
-    ]);
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    let stdout = text(&o.stdout);
+    let stdout = compare(&[], &out);
     let expect = [
         format!("Steps of successful episodes on corner (oracle: {oracle:.1} steps"),
         format!("| 23.0 [21.0, 25.0] | {:.2} [", 23.0 / oracle),
@@ -555,19 +554,7 @@ fn compare_gives_the_steps_against_the_oracle_of_a_built_in_set_and_draws_them()
     assert_eq!(ratio[4].parse::<f64>().unwrap(), 23.0 / oracle);
     // a goal: checked in the tables, drawn as dashed lines
     let goal = d.join("goal");
-    let o = bench(&[
-        "compare",
-        s(&a),
-        s(&b),
-        "--sets",
-        "corner,standard",
-        "--goal",
-        "0.75,1.5",
-        "--out",
-        s(&goal),
-    ]);
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    let stdout = text(&o.stdout);
+    let stdout = compare(&["--goal", "0.75,1.5"], &goal);
     // good: IQM 0.75 on corner (its middle seeds 0.7 and 0.8), steps 23 well
     // within 1.5x of the set's oracle; poor: IQM 0.1
     assert!(
