@@ -191,12 +191,13 @@ pub fn steps(c: &Comparison, set: &str) -> Result<Option<(Vec<u8>, String)>> {
     let goal = c
         .goal
         .map(|g| (st.oracle.map(|_| g.steps_per_oracle), g.success));
-    let with = |(a, b): (f64, f64), v: Option<f64>| v.map_or((a, b), |v| (a.min(v), b.max(v)));
-    let xs = extent(|p| (p.2.lo, p.2.hi));
-    let xs = with(xs, goal.and_then(|g| g.0).map(|v| v - 0.02 * (xs.1 - xs.0)));
-    let xs = with(xs, goal.and_then(|g| g.0).map(|v| v + 0.02 * (xs.1 - xs.0)));
-    let ys = extent(|p| (p.3.lo, p.3.hi));
-    let ys = with(ys, goal.map(|g| g.1 - 0.02 * (ys.1 - ys.0)));
+    // a range widened to hold `v` with a margin of 2% of the range
+    let around = |(a, b): (f64, f64), v: Option<f64>| {
+        let m = 0.02 * (b - a);
+        v.map_or((a, b), |v| (a.min(v - m), b.max(v + m)))
+    };
+    let xs = around(extent(|p| (p.2.lo, p.2.hi)), goal.and_then(|g| g.0));
+    let ys = around(extent(|p| (p.3.lo, p.3.hi)), goal.map(|g| g.1));
     let ys = (ys.0.max(0.0), ys.1.min(1.02));
     let title = format!("Success against steps on {set}: one dot per run folder");
     // the legend goes under the chart, a row per folder and one for the goal
