@@ -294,6 +294,10 @@ fn get_floats(dst: &mut [f32], src: &[u8]) {
     }
 }
 
+/// Records a [`Ring`] reserves room for when it is made (at 4 lines a record,
+/// 256 MiB of address space).
+const RESERVE_MAX: usize = 1 << 20;
+
 /// A ring of at most `cap` transitions overwriting its oldest.
 #[derive(Clone, Debug)]
 struct Ring {
@@ -303,7 +307,14 @@ struct Ring {
 }
 
 impl Ring {
-    fn new(cap: usize, store: Store) -> Ring {
+    fn new(cap: usize, mut store: Store) -> Ring {
+        // Room for the whole ring at once, so that it never grows by copying
+        // (growing by doubling moved about twice its final size, and touched
+        // pages twice, in every run). Only address space is taken: the pages
+        // are mapped as records are written. Up to `RESERVE_MAX` records; a
+        // failed reservation only leaves growth to `push`.
+        let lines = cap.min(RESERVE_MAX) * store.lines_per;
+        let _ = store.lines.try_reserve_exact(lines);
         Ring {
             store,
             cap,
@@ -917,5 +928,33 @@ mod tests {
             c.encode(&[-1.0], &mut out),
             Err(Error::ObservationValue(_))
         ));
+    }
+
+    #[test]
+    fn filling_a_ring_never_moves_its_records() {
+        // both sections of a proportional replay (capacity 1000: 500 each)
+        // hold their records where the first one went, full and overwriting;
+        // growing by doubling copied every record about twice per run
+        let mut r = Replay::new(&config(ReplayKind::Proportional, 1000, 0.5), 2, 1);
+        push_episode(&mut r, 1, 1.0, true);
+        push_episode(&mut r, 1, 0.0, false);
+        let at = |r: &Replay| {
+            (
+                r.rewarding.store.lines.as_ptr(),
+                r.other.store.lines.as_ptr(),
+            )
+        };
+        let first = at(&r);
+        for _ in 0..7 {
+            push_episode(&mut r, 100, 1.0, true);
+            push_episode(&mut r, 100, 0.0, false);
+            assert_eq!(at(&r), first);
+        }
+        assert_eq!(r.lens(), (500, 500));
+        // a huge capacity reserves a bounded amount, and still works
+        let mut big = Replay::new(&config(ReplayKind::Uniform, usize::MAX / 1024, 0.5), 2, 1);
+        assert!(big.other.store.lines.capacity() <= RESERVE_MAX * big.other.store.lines_per);
+        push_episode(&mut big, 3, 0.0, false);
+        assert_eq!(big.lens(), (0, 3));
     }
 }
