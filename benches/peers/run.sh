@@ -56,16 +56,21 @@ fi
 py="$venv/bin/python"
 
 # 2. our release binaries
-echo "== cargo build --release -p bench-suite -p worldgen" >&2
-(cd "$root" && cargo build --quiet --release -p bench-suite -p worldgen)
+echo "== cargo build --release -p bench-suite -p worldgen, and the train_rate example" >&2
+(cd "$root" && cargo build --quiet --release -p bench-suite -p worldgen \
+    && cargo build --quiet --release -p pathsearch-benches --example train_rate)
 bin="$root/target/release"
 
 # 3. the static world, exactly as our runs use it
 "$bin/worldgen" --kind static -o "$tmp/static.png"
 
-# 4. and 5., alternated `rounds` times: ours, `best` on one thread (training,
-# plus its evaluations: see README), then the peer
+# 4. and 5., alternated `rounds` times: ours, `best` on one thread, training
+# alone (the train_rate example: the same episodes as bench-suite run, no
+# evaluation) and as `bench-suite run` (training plus its evaluations: see
+# README), then the peer
 for r in $(seq "$rounds"); do
+    echo "== round $r of $rounds: ours: train_rate best $ours_seeds" >&2
+    "$bin/examples/train_rate" best "$ours_seeds" > "$tmp/train-$r.json"
     echo "== round $r of $rounds: ours: bench-suite run --agent best --seeds $ours_seeds --threads 1" >&2
     "$bin/bench-suite" run --agent best --seeds "$ours_seeds" --threads 1 --quiet --out "$tmp/ours-$r" >/dev/null
     echo "== round $r of $rounds: peer: torch_dqn.py --episodes $peer_episodes --seed $peer_seed" >&2
@@ -100,29 +105,49 @@ def ours_of(ours_dir):
     }
 
 
+def training_of(path):
+    t = json.loads(path.read_text())
+    t["tool"] = "pathsearch best, training alone (Rust)"
+    return t
+
+
 per_round = []
 for r in range(1, rounds + 1):
     o = ours_of(tmp / f"ours-{r}")
+    t = training_of(tmp / f"train-{r}.json")
     p = json.loads((tmp / f"peer-{r}.json").read_text())
-    per_round.append({"ours": o, "peer": p, "ratio_steps_per_s": o["steps_per_s"] / p["steps_per_s"]})
-# the table shows the round of the median ratio (the lower middle one for an even count)
-ratios = [x["ratio_steps_per_s"] for x in per_round]
+    per_round.append({"ours": o, "ours_training": t, "peer": p,
+                      "ratio_steps_per_s": o["steps_per_s"] / p["steps_per_s"],
+                      "ratio_training_steps_per_s": t["steps_per_s"] / p["steps_per_s"]})
+# the table shows the round of the median training ratio (the lower middle
+# one for an even count)
+ratios = [x["ratio_training_steps_per_s"] for x in per_round]
+with_eval = [x["ratio_steps_per_s"] for x in per_round]
 mid = sorted(range(rounds), key=lambda k: ratios[k])[(rounds - 1) // 2]
-ours, peer, ratio = per_round[mid]["ours"], per_round[mid]["peer"], ratios[mid]
+ours, peer, ratio = per_round[mid]["ours"], per_round[mid]["peer"], with_eval[mid]
+training = per_round[mid]["ours_training"]
 result = {
     "ours": ours,
+    "ours_training": training,
     "peer": peer,
     "ratio_steps_per_s": ratio,
+    "ratio_training_steps_per_s": ratios[mid],
     "rounds": per_round,
-    "ratio_median": statistics.median(ratios),
+    "ratio_median": statistics.median(with_eval),
+    "ratio_training_median": statistics.median(ratios),
     "machine": {"cpu": os.environ["MODEL"], "nproc": int(os.environ["CORES"]),
                 "loadavg_at_start": os.environ["LOAD_START"], "loadavg_at_end": os.environ["LOAD"]},
     "commit": commit,
-    "note": "ours: wall_s includes the checkpoint and final evaluations (a lower bound on its training speed)",
+    "note": "ours_training: training alone, timed as the peer times its episode loop (the like-for-like "
+            "ratio, ratio_training_*); ours: bench-suite run, whose wall_s includes the checkpoint and final "
+            "evaluations (a lower bound on its training speed, ratio_steps_per_s and ratio_median)",
 }
 rows = [
     ("tool", "episodes", "env steps", "seconds", "env steps/s"),
-    (ours["tool"], str(ours["episodes"]), str(ours["env_steps"]), f"{ours['wall_s']:.1f}", f"{ours['steps_per_s']:,.0f}"),
+    (training["tool"], str(training["episodes"]), str(training["env_steps"]), f"{training['wall_s']:.1f}",
+     f"{training['steps_per_s']:,.0f}"),
+    (ours["tool"] + ", bench-suite run with evaluations", str(ours["episodes"]), str(ours["env_steps"]),
+     f"{ours['wall_s']:.1f}", f"{ours['steps_per_s']:,.0f}"),
     (f"PyTorch peer (torch {peer['torch_version']})", str(peer["episodes"]), str(peer["env_steps"]),
      f"{peer['wall_s']:.1f}", f"{peer['steps_per_s']:,.0f}"),
 ]
@@ -132,18 +157,23 @@ for k, r in enumerate(rows):
     if k == 0:
         print("  ".join("-" * w for w in widths))
 if rounds == 1:
-    print(f"\nratio ours/peer (env steps/s): {ratio:.1f}x   (goal: at least 100x)")
+    print(f"\nratio ours/peer, training alone (env steps/s): {ratios[0]:.1f}x   (goal: at least 100x)")
+    print(f"ratio ours/peer, bench-suite run with its evaluations: {ratio:.1f}x")
 else:
-    print(f"\nthe table is round {mid + 1} of {rounds}, the one of the median ratio")
+    print(f"\nthe table is round {mid + 1} of {rounds}, the one of the median ratio of training alone")
     for k, x in enumerate(per_round):
-        print(f"round {k + 1}: ours {x['ours']['steps_per_s']:,.0f}, peer {x['peer']['steps_per_s']:,.0f} "
-              f"env steps/s: {x['ratio_steps_per_s']:.1f}x")
-    print(f"ratio ours/peer (env steps/s): median {statistics.median(ratios):.1f}x over {rounds} rounds "
-          f"(range {min(ratios):.1f}-{max(ratios):.1f}x; goal: at least 100x)")
+        print(f"round {k + 1}: ours {x['ours_training']['steps_per_s']:,.0f} training alone, "
+              f"{x['ours']['steps_per_s']:,.0f} in bench-suite run; peer {x['peer']['steps_per_s']:,.0f} "
+              f"env steps/s: {x['ratio_training_steps_per_s']:.1f}x and {x['ratio_steps_per_s']:.1f}x")
+    print(f"ratio ours/peer, training alone (env steps/s): median {statistics.median(ratios):.1f}x over "
+          f"{rounds} rounds (range {min(ratios):.1f}-{max(ratios):.1f}x; goal: at least 100x)")
+    print(f"ratio ours/peer, bench-suite run with its evaluations: median {statistics.median(with_eval):.1f}x "
+          f"(range {min(with_eval):.1f}-{max(with_eval):.1f}x)")
 print(f"machine: {result['machine']['cpu']}, nproc {result['machine']['nproc']}, "
       f"load average {result['machine']['loadavg_at_start']} at start, "
       f"{result['machine']['loadavg_at_end']} at end; both single-threaded; commit {commit}")
-print("ours' seconds include its checkpoint and final evaluations; the peer runs the first "
+print("training alone times the episode loop as the peer does; bench-suite run's seconds also hold its "
+      "checkpoint and final evaluations; the peer runs the first "
       f"{peer['episodes']} episodes of its {peer['schedule_episodes']}-episode schedule, "
       "so rates are compared, not whole runs")
 out = os.environ.get("OUT")
