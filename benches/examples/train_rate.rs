@@ -40,7 +40,9 @@ fn parse_seeds(text: &str) -> Result<std::ops::Range<u64>, String> {
         None => num(text)?..num(text)? + 1,
     };
     if r.is_empty() {
-        return Err(format!("seeds {text} name no seed: give A..B with B above A"));
+        return Err(format!(
+            "seeds {text} name no seed: give A..B with B above A"
+        ));
     }
     Ok(r)
 }
@@ -71,4 +73,29 @@ fn run() -> Result<String, String> {
         env_steps as f64 / wall_s,
         agent::kernels::active_path().name(),
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_seeds;
+
+    fn check(text: &str, expected: Result<std::ops::Range<u64>, &str>) {
+        match (parse_seeds(text), expected) {
+            (Ok(r), Ok(e)) => assert_eq!(r, e, "{text}"),
+            (Err(m), Err(e)) => assert!(m.contains(e), "{text}: {m}"),
+            (got, want) => panic!("{text}: got {got:?}, want {want:?}"),
+        }
+    }
+
+    #[test]
+    fn seeds_are_one_number_or_a_range_with_its_end_excluded() {
+        check("0", Ok(0..1));
+        check("7", Ok(7..8));
+        check("0..20", Ok(0..20));
+        check("3..1", Err("name no seed"));
+        check("2..2", Err("name no seed"));
+        check("x", Err("whole numbers"));
+        check("1..", Err("whole numbers"));
+        check("-1", Err("whole numbers"));
+    }
 }
