@@ -9,9 +9,11 @@
 //! cargo run --release -p pathsearch-benches --example train_rate -- best 0..1
 //! ```
 //!
-//! Arguments: the preset (default `best`) and the seeds (`N` or `A..B`, B
-//! excluded; default 0), trained one after the other; one JSON line on
-//! stdout with the sums over the seeds. All on one thread.
+//! Arguments: the preset (default `best`) and the seeds (default 0), written as
+//! for `bench-suite run --seeds` and read by its parser (`A..B`, `A..=B` or a
+//! list like `0,3,7`), so that `run.sh` gives both the same `OURS_SEEDS`;
+//! trained one after the other; one JSON line on stdout with the sums over
+//! the seeds. All on one thread.
 
 use agent::{preset, train, Event};
 use worldgen::WorldSpec;
@@ -29,22 +31,9 @@ fn main() -> std::process::ExitCode {
     }
 }
 
-/// The seeds `N` or `A..B` (B excluded, above A).
-fn parse_seeds(text: &str) -> Result<std::ops::Range<u64>, String> {
-    let num = |t: &str| {
-        t.parse::<u64>()
-            .map_err(|_| format!("seeds must be N or A..B (whole numbers), not '{text}'"))
-    };
-    let r = match text.split_once("..") {
-        Some((a, b)) => num(a)?..num(b)?,
-        None => num(text)?..num(text)? + 1,
-    };
-    if r.is_empty() {
-        return Err(format!(
-            "seeds {text} name no seed: give A..B with B above A"
-        ));
-    }
-    Ok(r)
+/// The seeds, as `bench-suite run --seeds` reads them.
+fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
+    bench_suite::args::parse_seeds(text).map_err(|e| e.to_string())
 }
 
 fn run() -> Result<String, String> {
@@ -53,7 +42,7 @@ fn run() -> Result<String, String> {
     let config = preset(&name).map_err(|e| format!("{e}"))?;
     let world = WorldSpec::static_world().generate();
     let (mut episodes, mut env_steps, mut learn_steps, mut wall_s) = (0, 0u64, 0u64, 0.0f64);
-    for seed in seeds.clone() {
+    for &seed in &seeds {
         let t = std::time::Instant::now();
         let result = train(&config, std::slice::from_ref(&world), seed, None, |event| {
             if let Event::Episode(stats) = event {
@@ -65,21 +54,24 @@ fn run() -> Result<String, String> {
         episodes += result.episodes.len();
         learn_steps += result.learn_steps;
     }
-    Ok(format!(
-        "{{\"preset\": \"{name}\", \"seeds\": \"{}..{}\", \"episodes\": {episodes}, \"env_steps\": {env_steps}, \
-         \"learn_steps\": {learn_steps}, \"wall_s\": {wall_s:.6}, \"steps_per_s\": {:.1}, \"kernels\": \"{}\"}}",
-        seeds.start,
-        seeds.end,
-        env_steps as f64 / wall_s,
-        agent::kernels::active_path().name(),
-    ))
+    let line = serde_json::json!({
+        "preset": name,
+        "seeds": seeds,
+        "episodes": episodes,
+        "env_steps": env_steps,
+        "learn_steps": learn_steps,
+        "wall_s": wall_s,
+        "steps_per_s": env_steps as f64 / wall_s,
+        "kernels": agent::kernels::active_path().name(),
+    });
+    Ok(line.to_string())
 }
 
 #[cfg(test)]
 mod tests {
     use super::parse_seeds;
 
-    fn check(text: &str, expected: Result<std::ops::Range<u64>, &str>) {
+    fn check(text: &str, expected: Result<Vec<u64>, &str>) {
         match (parse_seeds(text), expected) {
             (Ok(r), Ok(e)) => assert_eq!(r, e, "{text}"),
             (Err(m), Err(e)) => assert!(m.contains(e), "{text}: {m}"),
@@ -88,14 +80,16 @@ mod tests {
     }
 
     #[test]
-    fn seeds_are_one_number_or_a_range_with_its_end_excluded() {
-        check("0", Ok(0..1));
-        check("7", Ok(7..8));
-        check("0..20", Ok(0..20));
-        check("3..1", Err("name no seed"));
-        check("2..2", Err("name no seed"));
-        check("x", Err("whole numbers"));
-        check("1..", Err("whole numbers"));
-        check("-1", Err("whole numbers"));
+    fn seeds_are_read_as_bench_suite_run_reads_them() {
+        check("0", Ok(vec![0]));
+        check("7", Ok(vec![7]));
+        check("0..20", Ok((0..20).collect()));
+        check("0..=2", Ok(vec![0, 1, 2]));
+        check("7,3,0", Ok(vec![0, 3, 7]));
+        check("3..1", Err("is empty"));
+        check("2..2", Err("is empty"));
+        check("x", Err("expected A..B"));
+        check("1..", Err("expected A..B"));
+        check("-1", Err("expected A..B"));
     }
 }
